@@ -117,40 +117,82 @@ def _raycaster(vertices: np.ndarray, triangles: np.ndarray) -> o3d.t.geometry.Ra
 class LidarScene:
     """Scene geometry ready to be scanned: solid triangles plus wire tubes."""
 
-    def __init__(self, vertices, triangles, tri_code, tri_instance, wires=(), cfg=None) -> None:
+    def __init__(
+        self, vertices, triangles, tri_code, tri_instance, wires=(), cfg=None,
+        reflectance=None, porosity=None,
+    ) -> None:  # fmt: skip
         self.cfg = cfg or LidarConfig()
         self.solid = _raycaster(vertices, triangles)
         self.code = np.asarray(tri_code, np.uint8)
         self.instance = np.asarray(tri_instance, np.uint32)
+        table = np.full(256, _DEFAULT_REFL)
+        for c, r in _REFL.items():
+            table[c] = r
+        self.refl = table[self.code] if reflectance is None else np.asarray(reflectance, float)
+        self.porosity = np.zeros(len(self.code)) if porosity is None else np.asarray(porosity)
         wv, wt, self.wcode, self.winst, self.wdiam, self.wseg = tube_mesh(
             list(wires), self.cfg.wire_radius_m
         )
         self.wire = _raycaster(wv, wt) if len(wt) else None
         self.dirs = ray_directions(self.cfg)
 
-    def scan(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """One scan: float32 (N, 4) x, y, z, intensity in the frame of ``poses[0]``, uint32 labels.
+    @classmethod
+    def from_scene(cls, scene, cfg: LidarConfig | None = None) -> LidarScene:
+        """From a :class:`synthetic.scene.Scene` (its materials give reflectance and porosity)."""
+        from synthetic.mesh import POROSITY, REFLECTANCE
 
-        ``poses`` is (4, 4) or, with motion distortion, (columns, 4, 4) with one pose per column.
+        m = scene.meshes
+        wires = [Wire(w.points, w.code, w.diameter) for w in scene.wires]
+        mat = np.asarray(m.tri_material, np.intp)
+        return cls(m.vertices, m.triangles, m.tri_code, m.tri_instance, wires, cfg,
+                   REFLECTANCE[mat], POROSITY[mat])  # fmt: skip
+
+    def _cast(self, o: np.ndarray, d: np.ndarray, rng: np.random.Generator):
+        """First solid hit per ray; a porous hit (vegetation, fences) lets the pulse go on."""
+        t = np.full(len(d), np.inf)
+        prim = np.zeros(len(d), np.int64)
+        nrm = np.zeros((len(d), 3), np.float32)
+        todo, start = np.arange(len(d)), np.zeros(len(d))
+        for _ in range(3):
+            rays = np.hstack([o[todo] + d[todo] * start[todo, None], d[todo]])
+            hit = self.solid.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
+            th = hit["t_hit"].numpy().astype(np.float64) + start[todo]
+            pid = hit["primitive_ids"].numpy().astype(np.int64)
+            ok = np.isfinite(th)
+            t[todo[ok]], prim[todo[ok]] = th[ok], pid[ok]
+            nrm[todo[ok]] = hit["primitive_normals"].numpy()[ok]
+            through = ok & (rng.random(len(todo)) < self.porosity[np.where(ok, pid, 0)])
+            if not through.any():
+                break
+            t[todo[through]] = np.inf
+            todo = todo[through]
+            start[todo] = th[through] + 0.05
+        return t, prim, nrm
+
+    def scan(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """One scan: float32 (N, 4) x, y, z, intensity in the sensor frame, uint32 labels.
+
+        ``poses`` is (4, 4) or, with motion distortion, (columns, 4, 4): one pose per column.
+        Each point is where the sensor saw it at its column's time, so a moving sensor's scan is
+        distorted relative to ``poses[0]`` as a real one is (not deskewed).
         """
         cfg = self.cfg
         poses = np.asarray(poses).reshape(-1, 4, 4)
         col = np.tile(np.arange(cfg.columns), cfg.channels) if len(poses) > 1 else 0
         rot, org = poses[col, :3, :3], poses[col, :3, 3]
-        d = np.einsum("nij,nj->ni", rot, self.dirs) if len(poses) > 1 else self.dirs @ rot.T
+        sub = "nij,nj->ni" if len(poses) > 1 else "ij,nj->ni"  # einsum: matmul with K=3 is slow
+        d = np.einsum(sub, rot, self.dirs)
         o = np.broadcast_to(org, d.shape)
-        rays = o3d.core.Tensor(np.hstack([o, d]).astype(np.float32))
-        hit = self.solid.cast_rays(rays)
-        t = hit["t_hit"].numpy().astype(np.float64)
-        prim = hit["primitive_ids"].numpy().astype(np.int64)
+        t, prim, nrm = self._cast(o, d, rng)
         ok = np.isfinite(t)
         code = np.zeros(len(t), np.uint8)
         inst = np.zeros(len(t), np.uint32)
         code[ok], inst[ok] = self.code[prim[ok]], self.instance[prim[ok]]
-        cos = np.abs(np.einsum("ij,ij->i", hit["primitive_normals"].numpy(), d))
-        refl = np.full(len(t), _DEFAULT_REFL)
+        cos = np.abs(np.einsum("ij,ij->i", nrm, d))
+        refl = np.where(ok, self.refl[prim], _DEFAULT_REFL)
+        gain = np.ones(len(t))
         if self.wire is not None:
-            wh = self.wire.cast_rays(rays)
+            wh = self.wire.cast_rays(o3d.core.Tensor(np.hstack([o, d]).astype(np.float32)))
             tw = wh["t_hit"].numpy().astype(np.float64)
             wp = wh["primitive_ids"].numpy().astype(np.int64)
             cand = np.flatnonzero(np.isfinite(tw) & (tw < np.where(ok, t, np.inf)))
@@ -160,18 +202,18 @@ class LidarScene:
             keep[cand[dist <= foot]] = True
             t[cand[dist <= foot]] = tc[dist <= foot]
             ok |= keep
+            refl[keep] = _REFL[14]
+            cover = np.minimum(1.0, self.wdiam[wp[cand]] / (2 * foot))
+            gain[cand[dist <= foot]] = cover[dist <= foot]  # a wire fills part of the footprint
+            cos[keep] = 1.0
             code[keep], inst[keep] = self.wcode[wp[keep]], self.winst[wp[keep]]
             cos[keep] = 1.0
-        for c, r in _REFL.items():
-            refl[code == c] = r
         ok &= (t >= cfg.min_range_m) & (t <= cfg.max_range_m)
-        signal = refl * (0.2 + 0.8 * cos) / (1.0 + (t / 80.0) ** 2)
-        ok &= rng.random(len(t)) >= cfg.dropout + 0.5 * (signal < 0.02)
+        signal = refl * gain * (0.2 + 0.8 * cos) / (1.0 + (t / 80.0) ** 2)
+        ok &= rng.random(len(t)) >= cfg.dropout + np.clip(1 - signal / 0.02, 0, 1)
         idx = np.flatnonzero(ok)
         r = t[idx] + rng.normal(0.0, cfg.range_noise_m, len(idx))
-        world = o[idx] + d[idx] * r[:, None]
-        ref = poses[0]
-        local = (world - ref[:3, 3]) @ ref[:3, :3]
+        local = self.dirs[idx] * r[:, None]  # as measured: the sensor frame at the column's time
         inten = np.clip(signal[idx] * rng.normal(1.0, 0.05, len(idx)), 0.0, 1.0)
         pts = np.hstack([local, inten[:, None]]).astype(np.float32)
         return pts, semantic_kitti_join(code[idx], inst[idx] & 0xFFFF)

@@ -1,0 +1,248 @@
+"""A synthetic trip: network, route, scene, train-LiDAR scans, GNSS and an OSM map.
+
+``generate_trip`` writes a KITTI / SemanticKITTI trip folder (see DESIGN.md). The scene is
+built once per trip and each scan is ray-cast against it. Every random draw comes from
+generators seeded from ``seed``, so the same seed and options give byte-identical files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from synthetic.gnss import (
+    GnssConfig,
+    draw_gnss_config,
+    simulate_gnss,
+    write_gnss_csv,
+    zones_along_route,
+)
+from synthetic.lidar import LidarConfig, LidarScene
+from synthetic.network import Network, build_network
+from synthetic.osm import LocalFrame, draw_frame, dump_frame, write_osm
+from synthetic.route import Route, SpeedProfile, Trajectory, draw_route, draw_speed_profile
+
+LOOKAHEAD_M = 250.0  # scene beyond the last pose, so the last scans see 200 m ahead
+SLACK_M = 300.0  # extra route length, to move the start so that a stop is at the platform
+
+
+def preset(rng: np.random.Generator, poles: str) -> dict:
+    """Scene overrides for ``many`` (electrified, urban) and ``few`` (mostly unelectrified)."""
+    u = rng.uniform
+    if poles == "many":
+        return {"electrified": True, "electrified_fraction": 1.0, "mast_spacing": u(40, 60),
+                "n_buildings": int(rng.integers(3, 8)), "lamp_posts": True,
+                "station": True, "overbridge": bool(rng.random() < 0.7),
+                "n_signals": 3}  # fmt: skip
+    if poles == "few":
+        return {"electrified": bool(rng.random() < 0.4), "electrified_fraction": u(0.15, 0.35),
+                "n_buildings": int(rng.integers(0, 2)), "lamp_posts": False,
+                "station": bool(rng.random() < 0.3), "trees_per_ha": u(20, 60),
+                "n_signals": int(rng.integers(0, 3))}  # fmt: skip
+    raise ValueError(f"poles must be 'many' or 'few', not {poles!r}")
+
+
+@dataclass
+class World:
+    """Everything a trip is rendered from."""
+
+    net: Network
+    route: Route
+    speed: SpeedProfile
+    traj: Trajectory
+    scene: object
+    lidar: LidarScene
+    frame: LocalFrame
+    scene_overrides: dict
+    stop_at_platform: bool = False
+
+
+def _rngs(seed: int) -> dict[str, np.random.Generator]:
+    names = ("speed", "net", "route", "scene", "frame", "osm", "gnss", "scan")
+    return {n: np.random.default_rng([seed, i]) for i, n in enumerate(names)}
+
+
+def prepare_world(rng: np.random.Generator | int, duration: float, poles: str = "many",
+                  lidar: LidarConfig | None = None, **scene_overrides) -> World:  # fmt: skip
+    """Draw network, route and scene for a trip of ``duration`` s (no scans cast yet)."""
+    from synthetic.scene import SceneParams, build_scene
+
+    seed = int(rng if isinstance(rng, int) else rng.integers(2**31))
+    r = _rngs(seed)
+    lidar = lidar or LidarConfig()
+    speed = draw_speed_profile(r["speed"], duration)
+    need = float(speed.s[-1]) + LOOKAHEAD_M + SLACK_M
+    net = build_network(r["net"], need + 60.0)
+    route = draw_route(r["route"], net, need)
+    traj = Trajectory(route, speed, height=lidar.height_m)
+    overrides = {**preset(r["scene"], poles), **scene_overrides}
+    params = SceneParams.draw(r["scene"], **overrides)
+    scene = build_scene(net.axes(), params, r["scene"])
+    world = World(net, route, speed, traj, scene, LidarScene.from_scene(scene, lidar),
+                  draw_frame(r["frame"]), overrides)  # fmt: skip
+    world.stop_at_platform = _stop_at_platform(world)
+    return world
+
+
+def _zones(world: World) -> tuple[list, list]:
+    """Trip-distance intervals without GNSS (under the bridge) and with multipath (platform)."""
+    truth, axes = world.scene.truth, world.scene.axes
+    outages, multipath = [], []
+    bridge = truth.get("plan", {}).get("bridge")
+    if bridge:
+        xy = axes[bridge["axis"]].xyz[bridge["vertex"], :2]
+        outages = zones_along_route(world.route, xy[None], np.array([bridge["width"] / 2]))
+    plat = truth.get("platform")
+    if plat:
+        ax = axes[plat["axis"]].xyz
+        xy, half = ax[(plat["v0"] + plat["v1"]) // 2, :2], abs(plat["v1"] - plat["v0"]) / 2
+        multipath = zones_along_route(world.route, xy[None], np.array([half + 50.0]))
+    return outages, multipath
+
+
+def _stop_at_platform(world: World) -> bool:
+    """Shift the trip start along the route so that a station stop is at the platform."""
+    plat, route = world.scene.truth.get("platform"), world.route
+    if not plat or not world.speed.stops:
+        return False
+    xy = world.scene.axes[plat["axis"]].xyz[(plat["v0"] + plat["v1"]) // 2, :2]
+    d = np.linalg.norm(route.points[:, :2] - xy, axis=1)
+    if d.min() > 12.0:
+        return False
+    target = route.arc[int(np.argmin(d))] - world.speed.stops[-1][2]
+    hi = route.length - world.speed.s[-1] - LOOKAHEAD_M
+    route.s0 = float(np.clip(target, 20.0, max(hi, 20.0)))
+    return bool(abs(route.s0 - target) < 20.0)
+
+
+def _write_poses(outdir: Path, times: np.ndarray, poses: np.ndarray) -> None:
+    kitti = [" ".join(f"{v:.9e}" for v in p[:3].reshape(-1)) for p in poses]
+    (outdir / "poses.txt").write_text("\n".join(kitti) + "\n")
+    q = Rotation.from_matrix(poses[:, :3, :3]).as_quat()  # x, y, z, w
+    tum = [f"{t:.6f} " + " ".join(f"{v:.9f}" for v in (*p[:3, 3], *qq))
+           for t, p, qq in zip(times, poses, q, strict=True)]  # fmt: skip
+    (outdir / "poses_tum.txt").write_text("\n".join(tum) + "\n")
+    (outdir / "times.txt").write_text("\n".join(f"{t:.6e}" for t in times) + "\n")
+
+
+def _progress(items, enabled: bool, label: str):
+    if not enabled:
+        yield from items
+        return
+    from rich.progress import track
+
+    yield from track(items, description=label, transient=True)
+
+
+def generate_trip(
+    outdir: str | Path,
+    seed: int = 0,
+    duration: float = 60.0,
+    poles: str = "many",
+    *,
+    lidar: LidarConfig | None = None,
+    gnss: GnssConfig | None = None,
+    progress: bool = True,
+    **options,
+) -> Path:
+    """Write a trip folder; ``options`` set LidarConfig fields (``channels``, ``columns``, ...)
+    or, prefixed ``scene_``, SceneParams fields (``scene_station=False``)."""
+    outdir = Path(outdir)
+    lidar_opts = {k: v for k, v in options.items() if k in LidarConfig.model_fields}
+    scene_opts = {k[6:]: v for k, v in options.items() if k.startswith("scene_")}
+    unknown = set(options) - set(lidar_opts) - {f"scene_{k}" for k in scene_opts}
+    if unknown:
+        raise TypeError(f"unknown trip options: {sorted(unknown)}")
+    cfg = (lidar or LidarConfig()).model_copy(update=lidar_opts)
+    world = prepare_world(seed, duration, poles, cfg, **scene_opts)
+    r = _rngs(seed)
+    gcfg = gnss or draw_gnss_config(r["gnss"])
+    for sub in ("velodyne", "labels"):
+        (outdir / sub).mkdir(parents=True, exist_ok=True)
+    times = np.arange(int(round(duration * cfg.rate_hz))) / cfg.rate_hz
+    poses = world.traj.poses(times)
+    col_dt = np.arange(cfg.columns) / cfg.columns / cfg.rate_hz
+    counts: dict[int, int] = {}
+    for k in _progress(range(len(times)), progress, "ray-casting scans"):
+        p = world.traj.poses(times[k] + col_dt) if cfg.motion_distortion else poses[k]
+        pts, lab = world.lidar.scan(p, np.random.default_rng([seed, 1000 + k]))
+        pts.tofile(outdir / "velodyne" / f"{k:06d}.bin")
+        lab.tofile(outdir / "labels" / f"{k:06d}.label")
+        for c, n in zip(*np.unique(lab & 0xFFFF, return_counts=True), strict=True):
+            counts[int(c)] = counts.get(int(c), 0) + int(n)
+    _write_poses(outdir, times, poses)
+    dump_frame(outdir / "frame.json", world.frame)
+    outages, multipath = _zones(world)
+    fixes = simulate_gnss(r["gnss"], world.traj, duration, gcfg, outages, multipath)
+    write_gnss_csv(outdir / "gnss.csv", fixes, world.frame)
+    truth = world.scene.truth
+    masts = np.array([[*m["xy"], 0.0] for m in truth.get("masts", [])]).reshape(-1, 3)
+    map_err = write_osm(outdir / "map.osm", world.net, masts, world.frame, r["osm"],
+                        electrified=bool(truth.get("electrified", True)))  # fmt: skip
+    meta = {
+        "seed": seed, "duration_s": duration, "poles": poles, "lidar": cfg.model_dump(),
+        "gnss": {**gcfg.model_dump(), "n_fixes": len(fixes), "outages_m": outages,
+                 "multipath_m": multipath},
+        "network": {**world.net.params, "edges": {e.id: [e.u, e.v, e.track, round(e.length, 3)]
+                                                  for e in world.net.edges.values()}},
+        "route": {"edges": world.route.edges, "s0_m": world.route.s0,
+                  "stop_at_platform": world.stop_at_platform,
+                  "length_m": world.route.length},
+        "speed": world.speed.summary(), "scene_overrides": world.scene_overrides,
+        "scene_params": truth.get("params", {}),
+        "masts": [{"instance": m["instance"], "xy": m["xy"], "portal": m.get("portal", False)}
+                  for m in truth.get("masts", [])],
+        "map_errors": map_err, "counts": {"scans": len(times), "points_per_code": counts},
+    }  # fmt: skip
+    (outdir / "trip.json").write_text(json.dumps(_plain(meta), indent=1, sort_keys=True) + "\n")
+    return outdir
+
+
+def _plain(x):
+    """JSON-safe copy (numpy scalars and arrays, tuples)."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def cli_trip(argv: list[str]) -> int:
+    """``python -m synthetic trip OUTDIR --seed S --duration SECONDS --poles many|few``."""
+    ap = argparse.ArgumentParser(
+        prog="python -m synthetic trip", description="Write a synthetic train-LiDAR trip.",
+        epilog="example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --poles few",
+    )  # fmt: skip
+    ap.add_argument("outdir", type=Path)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--duration", type=float, default=60.0, help="seconds of driving")
+    ap.add_argument("--poles", choices=["many", "few"], default="many")
+    ap.add_argument("--channels", type=int, default=64)
+    ap.add_argument("--columns", type=int, default=1024)
+    ap.add_argument("--hfov-deg", type=float, default=120.0)
+    ap.add_argument("--rate-hz", type=float, default=10.0)
+    ap.add_argument("--max-range-m", type=float, default=200.0)
+    ap.add_argument("--motion-distortion", action="store_true")
+    ap.add_argument("--gnss-rate-hz", type=float, default=None, help="1-10; drawn if not set")
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    gnss = None
+    if a.gnss_rate_hz is not None:
+        gnss = draw_gnss_config(_rngs(a.seed)["gnss"], rate_hz=a.gnss_rate_hz)
+    out = generate_trip(a.outdir, a.seed, a.duration, a.poles, gnss=gnss,
+                        progress=not a.no_progress, channels=a.channels, columns=a.columns,
+                        hfov_deg=a.hfov_deg, rate_hz=a.rate_hz, max_range_m=a.max_range_m,
+                        motion_distortion=a.motion_distortion)  # fmt: skip
+    print(f"wrote {out}")
+    return 0
