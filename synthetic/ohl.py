@@ -1,0 +1,253 @@
+"""Overhead line: mast placement along arbitrary axes, contact and messenger wires, droppers.
+
+Masts stand every ``mast_spacing`` m (shorter on tight curves), ``mast_offset`` m beside the
+track they serve, never within ``CLEARANCE`` m of any track centre line. A station on a group
+of parallel tracks gets either one portal spanning the group or a mast on each outer side.
+Contact wires run straight in plan between supports (stagger alternating on straights, pulled
+to the outside on curves) at ``contact_height`` above the rail top; the messenger runs
+``system_height`` higher at the supports and sags parabolically between them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synthetic import structures as st
+from synthetic.scene import Wire
+
+CONTACT, MESSENGER, IGNORE, OTHER_WIRE = 14, 64, 0, 13
+CLEARANCE = 2.2  # no mast closer than this to a track centre line
+GROUP_GAP = 6.5  # tracks closer than this (laterally) form a parallel group
+
+
+def _curvature(ax) -> np.ndarray:
+    t = ax.tangents()
+    h = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+    return np.gradient(h, ax.s, edge_order=1) if len(h) > 2 else np.zeros(len(h))
+
+
+def _group(ctx, i: int, v: int) -> list[tuple[int, int, float]]:
+    """Tracks crossing the normal of axis ``i`` at vertex ``v``: (axis, vertex, lateral)."""
+    ax = ctx.axes[i]
+    p, t, n = ax.xyz[v, :2], ax.tangents()[v], ax.normals()[v]
+    best: dict[int, tuple[float, int, float]] = {}
+    for k in ctx._tree.query_ball_point(p, 25.0):
+        j, vj = int(ctx._ids[k]), int(ctx._vix[k])
+        d = ctx.axes[j].xyz[vj, :2] - p
+        along, lat = float(d @ t), float(d @ n)
+        if abs(along) < 0.8 and (j not in best or abs(along) < best[j][0]):
+            if j == i or abs(lat) > 0.5:
+                best[j] = (abs(along), vj, lat)
+    members = sorted((lat, j, vj) for j, (_, vj, lat) in best.items())
+    k0 = next(k for k, m in enumerate(members) if m[1] == i)
+    lo = hi = k0
+    while lo > 0 and members[lo][0] - members[lo - 1][0] < GROUP_GAP:
+        lo -= 1
+    while hi < len(members) - 1 and members[hi + 1][0] - members[hi][0] < GROUP_GAP:
+        hi += 1
+    return [(j, vj, lat) for lat, j, vj in members[lo : hi + 1]]
+
+
+def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
+    """Try to put a structure at vertex ``v`` of axis ``i``; record the supports it gives."""
+    p, ax = ctx.params, ctx.axes[i]
+    grp = _group(ctx, i, v)
+    p0, n = ax.xyz[v, :2], ax.normals()[v]
+    off = p.mast_offset
+    lats = [g[2] for g in grp]
+    portal = len(grp) >= 3 or (len(grp) == 2 and p.portal_prob > 0.5)
+    if portal:
+        legs = [(min(lats) - off, None), (max(lats) + off, None)]
+    elif len(grp) == 2:
+        legs = [(min(lats) - off, grp[0]), (max(lats) + off, grp[-1])]
+    else:
+        side = {"left": 1, "right": -1}.get(p.mast_side, 1 if k % 2 == 0 else -1)
+        cand = [side * off, -side * off]
+        ok = [c for c in cand if ctx.free(p0 + c * n, CLEARANCE)[0]]
+        legs = [(ok[0] if ok else cand[0], grp[0])]
+    xy = [p0 + lat * n for lat, _ in legs]
+    if not all(ctx.free(q, CLEARANCE)[0] for q in xy):
+        return False
+    kind = p.mast_type
+    if kind == "mixed":
+        kind = str(ctx.rng.choice(["h_beam", "lattice", "concrete"]))
+    if portal:
+        kind = "lattice" if kind == "concrete" else kind
+    inst = ctx.instance()
+    zr = ax.xyz[v, 2]
+    top = zr + p.contact_height + p.system_height + float(ctx.rng.uniform(0.5, 1.0))
+    for q, (_, serves) in zip(xy, legs, strict=False):
+        ctx.keepout.append((float(q[0]), float(q[1]), 2.0))
+        if not portal:
+            inst = inst if serves is grp[0] else ctx.instance()
+        z0 = float(ctx.ground(q[None])[0]) - 0.3
+        st.mast(ctx.mesh, kind, q, ax.tangents()[v], z0, top, inst)
+        ctx.truth["masts"].append(
+            {
+                "instance": inst,
+                "xy": [float(q[0]), float(q[1])],
+                "type": kind,
+                "top": top,
+                "portal": portal,
+                "axis": i,
+                "vertex": v,
+            }
+        )
+        for j, vj, _ in grp if portal else [serves]:
+            supports[j].append({"v": vj, "mast": inst, "xy": q, "portal": portal, "beam": top})
+    if portal:
+        st.portal_beam(ctx.mesh, [*xy[0], top - 0.2], [*xy[1], top - 0.2], inst)
+    return True
+
+
+def _walk(ctx, i: int, supports: dict) -> None:
+    p, ax, rng = ctx.params, ctx.axes[i], ctx.rng
+    s, kap = ax.s, np.abs(_curvature(ctx.axes[i]))
+    if len(s) < 3:
+        return
+    e0 = float(rng.uniform(0, s[-1] * (1 - p.electrified_fraction)))
+    e1 = e0 + p.electrified_fraction * s[-1]
+    pos, k = e0 + float(rng.uniform(0, p.mast_spacing)), 0
+    while pos < e1:
+        win = (s > pos - 40) & (s < pos + 40)
+        radius = 1.0 / max(kap[win].max(), 1e-6)
+        span = min(
+            p.mast_spacing * float(rng.uniform(0.92, 1.08)), np.sqrt(8 * radius * (p.stagger + 0.4))
+        )
+        near = [s[q["v"]] for q in supports[i] if abs(s[q["v"]] - pos) < 0.6 * span]
+        if near:
+            pos = max(near) + span
+            continue
+        for shift in (0, 3, -3, 6, -6):
+            vv = int(np.searchsorted(s, pos + shift).clip(0, len(s) - 1))
+            if _place(ctx, i, vv, k, supports):
+                pos = s[vv]
+                break
+        k += 1
+        pos += span
+
+
+def _wires(ctx, i: int, sup: list[dict]) -> None:
+    p, ax, b = ctx.params, ctx.axes[i], ctx.mesh
+    s, z, kap = ax.s, ax.xyz[:, 2], _curvature(ax)
+    n2 = ax.normals()
+    sup = sorted({q["v"]: q for q in sup}.values(), key=lambda q: q["v"])
+    hc, hs = p.contact_height, p.system_height
+    sign = 1.0
+    for q in sup:
+        v = q["v"]
+        curve = abs(kap[v]) > 1 / 4000
+        q["stagger"] = float(-np.sign(kap[v]) * p.stagger if curve else sign * p.stagger)
+        sign = -sign
+        q["wire_xy"] = ax.xyz[v, :2] + q["stagger"] * n2[v]
+        zc = z[v] + hc
+        if q["portal"]:
+            st.hanger(b, q["beam"] - 0.2, q["wire_xy"], zc, n2[v])
+        else:
+            d = q["wire_xy"] - q["xy"]
+            anchor = q["xy"] + 0.2 * d / np.linalg.norm(d)
+            st.cantilever(b, anchor, q["wire_xy"], zc, zc + hs)
+        ctx.truth["supports"].append(
+            {
+                "axis": i,
+                "vertex": int(v),
+                "s": float(s[v]),
+                "mast": int(q["mast"]),
+                "stagger": q["stagger"],
+                "contact_z": float(zc),
+                "messenger_z": float(zc + hs),
+            }
+        )
+    for qa, qb in zip(sup[:-1], sup[1:], strict=False):
+        va, vb = qa["v"], qb["v"]
+        span = float(s[vb] - s[va])
+        if span > 2.2 * p.mast_spacing or span < 5:
+            continue
+        ks = np.arange(va, vb + 1)
+        u = (s[ks] - s[va]) / span
+        xy = (1 - u)[:, None] * qa["wire_xy"] + u[:, None] * qb["wire_xy"]
+        sag = min(p.sag_60m * (span / 60) ** 2, hs - 0.4)
+        zc = z[ks] + hc
+        zm = zc + hs - 4 * sag * u * (1 - u)
+        ctx.wires.append(Wire(np.column_stack([xy, zc]), CONTACT, p.contact_diameter, "contact", i))
+        ctx.wires.append(
+            Wire(np.column_stack([xy, zm]), MESSENGER, p.messenger_diameter, "messenger", i)
+        )
+        nd = max(1, int(round((span - 5) / p.dropper_spacing)))
+        for ud in np.linspace(2.5, span - 2.5, nd + 1) / span:
+            pxy = (1 - ud) * qa["wire_xy"] + ud * qb["wire_xy"]
+            zr = np.interp(ud, u, z[ks])
+            zlo, zhi = zr + hc, zr + hc + hs - 4 * sag * ud * (1 - ud)
+            ctx.wires.append(Wire(np.array([[*pxy, zlo], [*pxy, zhi]]), IGNORE, 0.005, "dropper"))
+        ctx.truth["spans"].append(
+            {
+                "axis": i,
+                "v0": int(va),
+                "v1": int(vb),
+                "length": span,
+                "sag": float(sag),
+                "stagger0": qa["stagger"],
+                "stagger1": qb["stagger"],
+            }
+        )
+
+
+def _sagged(p0, p1, sag: float, step: float = 1.0) -> np.ndarray:
+    n = max(2, int(np.linalg.norm(np.subtract(p1, p0)[:2]) / step) + 1)
+    u = np.linspace(0, 1, n)[:, None]
+    pts = (1 - u) * np.asarray(p0, float) + u * np.asarray(p1, float)
+    pts[:, 2] -= 4 * sag * (u * (1 - u))[:, 0]
+    return pts
+
+
+def _feeders(ctx) -> None:
+    """Feeder / return wires on the mast tops, one per side of each axis (other wire)."""
+    groups: dict[tuple[int, int], list[dict]] = {}
+    for m in ctx.truth["masts"]:
+        ax = ctx.axes[m["axis"]]
+        lat = (np.asarray(m["xy"]) - ax.xyz[m["vertex"], :2]) @ ax.normals()[m["vertex"]]
+        groups.setdefault((m["axis"], int(np.sign(lat))), []).append(m)
+    for ms in groups.values():
+        ms.sort(key=lambda m: m["vertex"])
+        for a, b in zip(ms[:-1], ms[1:], strict=False):
+            span = float(np.hypot(*np.subtract(a["xy"], b["xy"])))
+            if span < 2.2 * ctx.params.mast_spacing:
+                sag = 0.5 * (span / 60) ** 2
+                pts = _sagged([*a["xy"], a["top"] + 0.3], [*b["xy"], b["top"] + 0.3], sag)
+                ctx.wires.append(Wire(pts, OTHER_WIRE, 0.02, "feeder"))
+
+
+def _hv(ctx) -> None:
+    """A high-voltage line crossing the corridor (3 or 6 conductors, other wire)."""
+    rng, ax = ctx.rng, ctx.axes[0]
+    v = int(rng.integers(len(ax.xyz) * 3 // 10, max(len(ax.xyz) * 7 // 10, 1) + 1))
+    n = ax.normals()[v]
+    a = float(rng.uniform(-0.6, 0.6))
+    d = np.array([n[0] * np.cos(a) - n[1] * np.sin(a), n[0] * np.sin(a) + n[1] * np.cos(a)])
+    e = ctx.extent
+    half = 0.5 * np.hypot(e[2] - e[0], e[3] - e[1]) + 20
+    perp = np.array([-d[1], d[0]])
+    z0 = ax.xyz[v, 2] + float(rng.uniform(15, 25))
+    levels = [0.0] if rng.random() < 0.5 else [0.0, 5.0]
+    for dz in levels:
+        for lat in (-4.5, 0.0, 4.5):
+            c = ax.xyz[v, :2] + lat * perp
+            p0, p1 = [*(c - half * d), z0 + dz + 8], [*(c + half * d), z0 + dz + 8]
+            ctx.wires.append(Wire(_sagged(p0, p1, 8.0, 2.0), OTHER_WIRE, 0.03, "hv"))
+    ctx.truth["hv_crossing"] = {"xy": ax.xyz[v, :2].tolist(), "z_low": float(z0)}
+
+
+def add_overhead_line(ctx) -> None:
+    """Masts, portals, cantilevers and wires for all axes; feeders and HV crossing if drawn."""
+    p = ctx.params
+    ctx.truth.update(masts=[], spans=[], supports=[], electrified=bool(p.electrified))
+    if p.electrified:
+        supports: dict[int, list[dict]] = {i: [] for i in range(len(ctx.axes))}
+        for i in range(len(ctx.axes)):
+            _walk(ctx, i, supports)
+        for i, sup in supports.items():
+            _wires(ctx, i, sup)
+        if p.feeder:
+            _feeders(ctx)
+    if p.hv_crossing:
+        _hv(ctx)

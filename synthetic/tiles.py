@@ -1,0 +1,159 @@
+"""Labelled ALS tiles: a pure function of (seed, tile index), written through railseg.io.las."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from synthetic.alignment import draw_corridor
+from synthetic.als import ALSParams, sample_als
+from synthetic.scene import Scene, SceneParams, build_scene
+
+CRS_EPSG = 7415  # Amersfoort / RD New + NAP height
+MARGIN = 15.0  # scene beyond the tile edge (occluders, terrain)
+
+
+def make_tile(
+    seed: int,
+    index: int,
+    *,
+    size: float = 200.0,
+    density: float | None = None,
+    n_tracks: int | None = None,
+    scene_overrides: dict | None = None,
+    als_overrides: dict | None = None,
+) -> tuple[dict, Scene, dict]:
+    """Draw and scan one tile. Returns (points in world coordinates, scene, metadata)."""
+    ss = np.random.SeedSequence([int(seed), int(index)])
+    r_cor, r_scene, r_als = (np.random.default_rng(s) for s in ss.spawn(3))
+    origin = np.array(
+        [float(r_cor.integers(20, 270) * 1000), float(r_cor.integers(310, 610) * 1000), 0.0]
+    )
+    centre = np.array([*(size / 2 + r_cor.uniform(-0.2, 0.2, 2) * size), r_cor.uniform(-2, 25)])
+    cor = draw_corridor(r_cor, size * np.sqrt(2) + 120.0, centre=centre, n_tracks=n_tracks)
+    params = SceneParams.draw(r_scene, **(scene_overrides or {}))
+    ext = (-MARGIN, -MARGIN, size + MARGIN, size + MARGIN)
+    scene = build_scene(cor.axes, params, r_scene, extent=ext)
+    ov = dict(als_overrides or {})
+    if density is not None:
+        ov["density"] = float(density)
+    als = ALSParams.draw(r_als, **ov)
+    pts = sample_als(scene, als, r_als, bbox=(0.0, 0.0, size, size))
+    pts["xyz"] = pts["xyz"] + origin
+    meta = {
+        "seed": int(seed),
+        "index": int(index),
+        "size_m": size,
+        "origin": origin.tolist(),
+        "crs_epsg": CRS_EPSG,
+        "local_frame": "local = world - origin",
+        "corridor": cor.truth(),
+        "centre_local": centre.tolist(),
+        "als": dataclasses.asdict(als),
+        "scene": scene.truth,
+        "axes_local": [a.xyz[::10].round(3).tolist() for a in scene.axes],
+        "n_points": int(len(pts["xyz"])),
+        "class_counts": {
+            str(int(c)): int(n)
+            for c, n in zip(*np.unique(pts["classification"], return_counts=True), strict=False)
+        },
+    }
+    return pts, scene, meta
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def write_tile(
+    outdir: Path | str,
+    seed: int,
+    index: int,
+    *,
+    laz: bool = True,
+    ground_preclassified: bool = False,
+    **options,
+) -> list[Path]:
+    """Write ``tile_XXX.laz`` (truth), ``tile_XXX_input.laz`` (stripped) and ``tile_XXX.json``."""
+    import pyproj
+
+    from railseg.io.las import write_points
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    pts, _, meta = make_tile(seed, index, **options)
+    meta["ground_preclassified"] = bool(ground_preclassified)
+    wkt = pyproj.CRS.from_epsg(CRS_EPSG).to_wkt()
+    ext = ".laz" if laz else ".las"
+    stem = outdir / f"tile_{index:03d}"
+    common = {
+        k: pts[k]
+        for k in (
+            "intensity",
+            "return_number",
+            "number_of_returns",
+            "gps_time",
+            "scan_angle",
+            "point_source_id",
+        )
+    }
+    truth = Path(f"{stem}{ext}")
+    write_points(
+        truth,
+        pts["xyz"],
+        classification=pts["classification"],
+        **common,
+        extra={"instance": pts["instance"]},
+        crs_wkt=wkt,
+    )
+    stripped = np.ones(len(pts["xyz"]), np.uint8)
+    if ground_preclassified:
+        stripped[pts["classification"] == 2] = 2
+    inp = Path(f"{stem}_input{ext}")
+    write_points(inp, pts["xyz"], classification=stripped, **common, crs_wkt=wkt)
+    js = Path(f"{stem}.json")
+    js.write_text(json.dumps(meta, indent=1, sort_keys=True, default=_json_default))
+    return [truth, inp, js]
+
+
+def generate_tiles(
+    outdir: Path | str,
+    tiles: int = 1,
+    seed: int = 0,
+    *,
+    start: int = 0,
+    size: float = 200.0,
+    density: float | None = None,
+    n_tracks: int | None = None,
+    ground_preclassified: bool = False,
+    laz: bool = True,
+    progress: bool = True,
+    scene_overrides: dict | None = None,
+    als_overrides: dict | None = None,
+) -> list[Path]:
+    """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index)."""
+    from rich.progress import Progress
+
+    paths: list[Path] = []
+    opts = dict(
+        size=size,
+        density=density,
+        n_tracks=n_tracks,
+        laz=laz,
+        ground_preclassified=ground_preclassified,
+        scene_overrides=scene_overrides,
+        als_overrides=als_overrides,
+    )
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("ALS tiles", total=tiles)
+        for i in range(start, start + tiles):
+            paths += write_tile(outdir, seed, i, **opts)
+            bar.advance(task)
+    return paths
