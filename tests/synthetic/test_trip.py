@@ -1,0 +1,122 @@
+"""A short synthetic trip: layout, labels against the drawn truth, GNSS, determinism, CLI."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from railseg.classes import semantic_kitti_split
+from synthetic.lidar import LidarConfig
+from synthetic.osm import LocalFrame
+from synthetic.trip import cli_trip, generate_trip, prepare_world
+
+OPTS = {"seed": 4, "duration": 1.5, "poles": "many", "channels": 32, "columns": 512}
+
+
+@pytest.fixture(scope="module")
+def trip(tmp_path_factory):
+    return generate_trip(tmp_path_factory.mktemp("trip") / "a", progress=False, **OPTS)
+
+
+def _scans(path):
+    for k in range(len(list((path / "velodyne").glob("*.bin")))):
+        pts = np.fromfile(path / "velodyne" / f"{k:06d}.bin", np.float32).reshape(-1, 4)
+        lab = np.fromfile(path / "labels" / f"{k:06d}.label", np.uint32)
+        yield pts, lab
+
+
+def _poses(path):
+    p = np.loadtxt(path / "poses.txt").reshape(-1, 3, 4)
+    return np.concatenate([p, np.tile([[[0, 0, 0, 1.0]]], (len(p), 1, 1))], 1)
+
+
+def _to_local(pts, pose):
+    return pts[:, :3].astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
+
+
+def test_layout(trip):
+    meta = json.loads((trip / "trip.json").read_text())
+    n = meta["counts"]["scans"]
+    assert n == 15 == len(np.loadtxt(trip / "times.txt")) == len(_poses(trip))
+    assert len(np.loadtxt(trip / "poses_tum.txt")) == n
+    for pts, lab in _scans(trip):
+        assert len(pts) == len(lab) > 1000
+    frame = json.loads((trip / "frame.json").read_text())
+    assert "25832" in frame["crs"] and len(frame["origin"]) == 3
+    tum = np.loadtxt(trip / "poses_tum.txt")
+    np.testing.assert_allclose(tum[:, 1:4], _poses(trip)[:, :3, 3], atol=1e-6)
+
+
+def test_mast_points_at_truth_masts(trip):
+    meta = json.loads((trip / "trip.json").read_text())
+    legs: dict[int, list] = {}  # a portal's two legs share an instance; its beam joins them
+    for m in meta["masts"]:
+        legs.setdefault(m["instance"], []).append(m["xy"])
+    seen = set()
+    for (pts, lab), pose in zip(_scans(trip), _poses(trip), strict=True):
+        sem, inst = semantic_kitti_split(lab)
+        xy = _to_local(pts, pose)[:, :2]
+        for i in np.unique(inst[sem == 15]):
+            a, b = np.array(legs[i][0]), np.array(legs[i][-1])
+            p = xy[(sem == 15) & (inst == i)]
+            u = np.clip((p - a) @ (b - a) / max((b - a) @ (b - a), 1e-9), 0, 1)
+            assert np.linalg.norm(a + u[:, None] * (b - a) - p, axis=1).max() < 0.5
+            seen.add(int(i))
+    assert len(seen) >= 3
+
+
+def test_rail_points_on_rails(trip):
+    cfg = LidarConfig(channels=OPTS["channels"], columns=OPTS["columns"])
+    world = prepare_world(OPTS["seed"], OPTS["duration"], OPTS["poles"], cfg)
+    tops = []
+    for r in world.scene.rails:
+        t, s = r["top"], np.linspace(0, len(r["top"]) - 1, 10 * len(r["top"]))
+        tops.append(np.stack([np.interp(s, np.arange(len(t)), t[:, k]) for k in range(3)], 1))
+    tops = np.concatenate(tops)
+    tree = cKDTree(tops[:, :2])
+    n = 0
+    for (pts, lab), pose in zip(_scans(trip), _poses(trip), strict=True):
+        rail = (lab & 0xFFFF) == 10
+        p = _to_local(pts[rail], pose)
+        d, i = tree.query(p[:, :2])
+        assert (d < 0.1).all()  # rail head half width + foot + range noise
+        dz = p[:, 2] - tops[i, 2]
+        assert (dz > -0.25).all() and (dz < 0.06).all()
+        n += rail.sum()
+    assert n > 100
+
+
+def test_gnss(trip):
+    meta = json.loads((trip / "trip.json").read_text())
+    g = np.loadtxt(trip / "gnss.csv", delimiter=",", skiprows=1, ndmin=2)
+    rate = meta["gnss"]["rate_hz"]
+    assert 1 <= rate <= 10 and len(g) == meta["gnss"]["n_fixes"] > 0
+    np.testing.assert_allclose(g[:, 0] * rate, np.round(g[:, 0] * rate), atol=1e-6)
+    f = json.loads((trip / "frame.json").read_text())
+    frame = LocalFrame(f["crs"], tuple(f["origin"]))
+    xyz = frame.from_wgs84(g[:, 1], g[:, 2], g[:, 3])
+    tum = np.loadtxt(trip / "poses_tum.txt")
+    truth = np.stack([np.interp(g[:, 0], tum[:, 0], tum[:, k]) for k in (1, 2, 3)], 1)
+    err = np.linalg.norm(xyz[:, :2] - truth[:, :2], axis=1)
+    bound = 5 * (meta["gnss"]["sigma_m"] * 3 + meta["gnss"]["bias_sigma_m"]) + 0.01
+    assert err.max() < bound and (g[:, 4] > 0).all()
+
+
+def test_same_seed_same_bytes(trip, tmp_path):
+    again = generate_trip(tmp_path / "b", progress=False, **OPTS)
+    files = sorted(p.relative_to(trip) for p in trip.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+    for f in files:
+        assert (trip / f).read_bytes() == (again / f).read_bytes(), f
+
+
+def test_cli_few_poles(tmp_path):
+    argv = [str(tmp_path / "c"), "--seed", "2", "--duration", "0.3", "--poles", "few",
+            "--channels", "8", "--columns", "64", "--gnss-rate-hz", "10", "--no-progress",
+            "--motion-distortion"]  # fmt: skip
+    assert cli_trip(argv) == 0
+    meta = json.loads((tmp_path / "c" / "trip.json").read_text())
+    assert meta["poles"] == "few" and meta["gnss"]["rate_hz"] == 10
+    assert meta["lidar"]["motion_distortion"] and meta["counts"]["scans"] == 3
+    assert meta["scene_overrides"]["electrified_fraction"] < 0.4
