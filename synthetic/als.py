@@ -190,6 +190,9 @@ def sample_als(scene, params: ALSParams, rng: np.random.Generator, bbox=None) ->
         "scan_angle": ang[ray].astype(np.float32),
         "point_source_id": (strip[ray] + 1).astype(np.uint16),
     }
+    inside = (pos[:, 0] >= bbox[0]) & (pos[:, 0] < bbox[2])
+    inside &= (pos[:, 1] >= bbox[1]) & (pos[:, 1] < bbox[3])
+    out = {k: v[inside] for k, v in out.items()}  # a tile holds what lies over it
     return _add_noise(out, params, len(org), bbox, scene, rng)
 
 

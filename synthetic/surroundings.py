@@ -78,7 +78,9 @@ def vegetation(ctx) -> None:
         )
         ch = crown * rng.uniform(1.0, 1.8, len(xy))
         c = np.column_stack([xy, zg + trunk + ch])
-        ctx.mesh.ellipsoids(c, np.column_stack([crown, crown, ch]), HIGH_VEG, 0, mat("vegetation"))
+        for f in (1.0, 0.6, 0.3):  # nested porous shells give returns inside the crown
+            r3 = np.column_stack([crown, crown, ch]) * f
+            ctx.mesh.ellipsoids(c, r3, HIGH_VEG, 0, mat("vegetation"))
     ns = int(rng.poisson(p.shrubs_per_ha * ha))
     xy = _random_xy(ctx, ns)
     r = rng.uniform(0.4, 1.8, ns)
