@@ -136,14 +136,17 @@ def sample_als(scene, params: ALSParams, rng: np.random.Generator, bbox=None) ->
     for _ in range(10):
         if not len(alive):
             break
-        o = org[alive] - shift + d[alive] * t0[alive, None]
-        rays = o3d.core.Tensor(np.column_stack([o, d[alive]]).astype(np.float32))
+        buf = np.empty((len(alive), 6), np.float32)
+        da = d[alive]
+        buf[:, 3:] = da
+        buf[:, :3] = org[alive] - shift + da * t0[alive, None]
+        rays = o3d.core.Tensor(buf)
         ans = rc.cast_rays(rays, nthreads=0)
         th = ans["t_hit"].numpy().astype(np.float64)
         pid = ans["primitive_ids"].numpy().astype(np.int64)
         nrm = ans["primitive_normals"].numpy().astype(np.float64)
         hit = np.isfinite(th)
-        alive, th, pid, nrm, o = alive[hit], th[hit], pid[hit], nrm[hit], o[hit]
+        alive, th, pid, nrm = alive[hit], th[hit], pid[hit], nrm[hit]
         rng_ = t0[alive] + th
         pos = org[alive] + d[alive] * rng_[:, None]
         isw = pid >= n_solid
