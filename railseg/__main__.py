@@ -1,0 +1,3 @@
+from railseg.cli import main
+
+main()

@@ -1,0 +1,61 @@
+"""One typed configuration: defaults in code, YAML under configs/ overrides them.
+
+Each section is a pydantic model; :class:`Settings` nests them. ``railseg dump-config`` writes
+the effective settings back as YAML.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from railseg.errors import InputError
+
+
+class Section(BaseModel):
+    """Base for config sections: unknown keys are errors, so typos do not pass silently."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class IOConfig(Section):
+    chunk_size: int = Field(1_000_000, gt=0, description="points per chunk when streaming")
+    write_probabilities: bool = Field(True, description="write prob_<class> and entropy dims")
+
+
+class Settings(Section):
+    io: IOConfig = IOConfig()
+
+
+def load_yaml(path: Path | str | None) -> dict:
+    """Read a YAML mapping, with one-line errors."""
+    if path is None:
+        return {}
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "config file not found")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise InputError(path, f"invalid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise InputError(path, "config must be a YAML mapping")
+    return data
+
+
+def load_settings(path: Path | str | None = None, model: type[Section] = Settings) -> Section:
+    """Defaults, overridden by the YAML file at ``path`` (if any)."""
+    data = load_yaml(path)
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise InputError(path, f"config error at {where}: {first['msg']}") from None
+
+
+def dump_settings(settings: Section) -> str:
+    """The settings as YAML text."""
+    return yaml.safe_dump(settings.model_dump(mode="json"), sort_keys=False)

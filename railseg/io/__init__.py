@@ -1,0 +1,1 @@
+"""File formats: LAS/LAZ tiles, scan sequences and maps."""
