@@ -90,7 +90,7 @@ def prepare_world(rng: np.random.Generator | int, duration: float, poles: str = 
 
 
 def _zones(world: World) -> tuple[list, list]:
-    """Trip-distance intervals without GNSS (under the bridge) and with multipath (platform)."""
+    """Trip-distance intervals without GNSS (under the bridge) and with multipath (station)."""
     truth, axes = world.scene.truth, world.scene.axes
     outages, multipath = [], []
     bridge = truth.get("plan", {}).get("bridge")
@@ -102,6 +102,8 @@ def _zones(world: World) -> tuple[list, list]:
         ax = axes[plat["axis"]].xyz
         xy, half = ax[(plat["v0"] + plat["v1"]) // 2, :2], abs(plat["v1"] - plat["v0"]) / 2
         multipath = zones_along_route(world.route, xy[None], np.array([half + 50.0]))
+    if not multipath:  # no platform drawn: the train still stops at stations
+        multipath = [(s - 100.0, s + 100.0) for _, _, s in world.speed.stops]
     return outages, multipath
 
 

@@ -120,3 +120,22 @@ def test_cli_few_poles(tmp_path):
     assert meta["poles"] == "few" and meta["gnss"]["rate_hz"] == 10
     assert meta["lidar"]["motion_distortion"] and meta["counts"]["scans"] == 3
     assert meta["scene_overrides"]["electrified_fraction"] < 0.4
+
+
+def test_gnss_outage_and_multipath():
+    from synthetic.gnss import GnssConfig, simulate_gnss
+    from synthetic.network import build_network
+    from synthetic.route import Trajectory, draw_route, draw_speed_profile
+
+    rng = np.random.default_rng(0)
+    sp = draw_speed_profile(rng, 120.0, v_range_kmh=(60, 60))
+    traj = Trajectory(draw_route(rng, build_network(rng, 2600.0), 2500.0), sp)
+    cfg = GnssConfig(rate_hz=10, sigma_m=0.05, bias_sigma_m=0.05, p_dropout=0.0)
+    fix = simulate_gnss(rng, traj, 120.0, cfg, outages=[(600, 620)], multipath=[(1000, 1300)])
+    s = sp.distance(fix[:, 0])
+    assert not ((s > 600 - cfg.outage_pad_m) & (s < 620 + cfg.outage_pad_m)).any()
+    assert ((s > 560) & (s < 580)).any() and ((s > 640) & (s < 660)).any()
+    err = np.linalg.norm(fix[:, 1:3] - traj.poses(fix[:, 0])[:, :2, 3], axis=1)
+    mp, calm = (s > 1000) & (s < 1300), (s > 200) & (s < 500)
+    assert err[mp].mean() > 5 * err[calm].mean()
+    assert (fix[mp, 4] < err[mp]).mean() > 0.5  # multipath: the reported std is too optimistic
