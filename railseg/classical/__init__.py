@@ -1,0 +1,25 @@
+"""Rule-based segmentation of ALS railway tiles: seed 000's method and the robust pipeline.
+
+``classify(xyz_local, classification, cfg) -> (indices, probs)`` picks the variant from
+``cfg.variant``; :mod:`railseg.classical.tracks` defines the stage interface.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.classical.config import ClassicalConfig
+
+
+def classify(
+    xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point training indices (N,) uint8 and probabilities (N, K) float32."""
+    cfg = cfg or ClassicalConfig()
+    if cfg.variant == "seed":
+        from railseg.classical.seed import classify_seed
+
+        return classify_seed(xyz, classification, cfg)
+    from railseg.classical.pipeline import classify_robust
+
+    return classify_robust(xyz, classification, cfg)

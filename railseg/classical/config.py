@@ -1,0 +1,73 @@
+"""Typed settings of the classical segmenter (the ``classical`` section of railseg's Settings).
+
+The wire/mast engineer adds ``contact``, ``catenary``, ``mast`` and ``poles`` sections to
+:class:`ClassicalConfig` below (marked "wires/masts sections"); each stage reads its own.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from railseg.config import Section
+
+
+class CoarseConfig(Section):
+    cell: float = Field(1.0, gt=0, description="2D grid cell (m) of the ground / bed level")
+    ground_quantile: float = Field(0.1, ge=0, le=1, description="low quantile per cell")
+    max_ground_step: float = Field(0.6, gt=0, description="m a cell may rise above its min ring")
+    band_min: float = Field(3.5, description="lowest wire height above rail top searched (m)")
+    band_max: float = Field(10.0, description="highest wire height above rail top searched (m)")
+    corridor: float = Field(2.5, gt=0, description="lateral half width for wire histograms (m)")
+
+
+class RailsConfig(Section):
+    cell: float = Field(1.0, gt=0, description="2D cell (m) for the local bed level")
+    bed_quantile: float = Field(0.25, ge=0, le=1, description="bed level quantile per cell")
+    head_min: float = Field(0.10, description="min rail-head height above the bed level (m)")
+    head_max: float = Field(0.32, description="max rail-head height above the bed level (m)")
+    max_cell_spread: float = Field(0.55, gt=0, description="cells steeper than this are skipped")
+    gauge: float = Field(1.435, gt=0, description="track gauge, inner faces (m)")
+    head_width: float = Field(0.072, gt=0, description="rail head width (m)")
+    gauge_tol: float = Field(0.04, gt=0, description="pairing tolerance on the gauge (m)")
+    block: float = Field(24.0, gt=0, description="seed search block edge (m)")
+    step: float = Field(2.0, gt=0, description="tracker step along track (m)")
+    window: float = Field(8.0, gt=0, description="tracker fit window ahead (m)")
+    search_tol: float = Field(0.12, gt=0, description="lateral gate around a predicted rail (m)")
+    fit_tol: float = Field(0.04, gt=0, description="lateral gate of the final refit (m)")
+    min_support: int = Field(4, ge=1, description="rail points a window needs to continue")
+    max_gap: float = Field(16.0, gt=0, description="m the tracker coasts without support")
+    min_length: float = Field(12.0, gt=0, description="shortest track kept (m)")
+    label_lateral: float = Field(0.09, gt=0, description="half width of labelled rail (m)")
+    label_below: float = Field(0.185, gt=0, description="labelled depth below rail top (m)")
+    label_above: float = Field(0.05, gt=0, description="labelled height above rail top (m)")
+
+
+class SeedConfig(Section):
+    """Seed 000's constants, as published (the eigenvalue is normalised by the trace)."""
+
+    bed_half: float = Field(0.5, description="track bed window around the median height (m)")
+    contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
+    radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")
+    max_neighbours: int = Field(48, ge=4, description="neighbours per sphere (subsampled)")
+    lambda3: float = Field(0.07, ge=0, description="normalised lambda3 threshold")
+    percentile: float = Field(90.0, description="height percentile within the neighbourhood")
+    inlier: float = Field(0.05, gt=0, description="RANSAC line inlier threshold (m)")
+    min_line_points: int = Field(60, ge=2, description="minimum points per RANSAC line")
+    ransac_iters: int = Field(400, ge=1, description="RANSAC hypotheses per line")
+    max_lines: int = Field(16, ge=1, description="lines extracted before stopping")
+    gauge_tol: float = Field(0.1, gt=0, description="tolerance on the 1.435 m pairing")
+    dbscan_eps: float = Field(1.0, gt=0, description="DBSCAN epsilon for contact wires (m)")
+    dbscan_min: int = Field(5, ge=1, description="DBSCAN minimum samples")
+    min_wire_points: int = Field(20, ge=1, description="minimum points of a contact cluster")
+    parabola_rms: float = Field(0.05, gt=0, description="max RMS of the parabola fit (m)")
+
+
+class ClassicalConfig(Section):
+    variant: Literal["robust", "seed"] = Field("robust", description="robust pipeline or seed 000")
+    seed: int = Field(0, description="random seed of every RANSAC step")
+    coarse: CoarseConfig = CoarseConfig()
+    rails: RailsConfig = RailsConfig()
+    seed_method: SeedConfig = SeedConfig()
+    # wires/masts sections (contact, catenary, mast, poles) go here.
