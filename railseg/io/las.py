@@ -8,6 +8,7 @@ into an :class:`~railseg.errors.InputError` naming the file. Writes LAS 1.4 with
 from __future__ import annotations
 
 import copy
+import datetime
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -234,10 +235,12 @@ def write_points(
     crs_wkt: str | None = None,
     point_format: int = 6,
     scale: float = 0.001,
+    creation_date: datetime.date | None = None,
 ) -> None:
     """Write a new LAS 1.4 / LAZ file from arrays (float64 xyz in the projected CRS), atomically.
 
     ``scan_angle`` is in degrees. ``extra`` names extra dimensions, stored with their dtypes.
+    ``creation_date`` pins the header date (default: today), for byte-identical reruns.
     """
     path = Path(path)
     xyz = np.asarray(xyz, dtype=np.float64)
@@ -246,6 +249,8 @@ def write_points(
     if len(xyz) and not np.all(np.isfinite(xyz)):
         raise ValueError("xyz contains NaN or infinite coordinates")
     header = laspy.LasHeader(point_format=point_format, version="1.4")
+    if creation_date is not None:
+        header.creation_date = creation_date
     header.scales = np.full(3, scale)
     header.offsets = np.floor(xyz.min(axis=0)) if len(xyz) else np.zeros(3)
     if extra:
