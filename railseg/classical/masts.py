@@ -1,0 +1,148 @@
+"""Catenary masts and portals: slim vertical columns beside the tracks up to wire height.
+
+A 0.5 m column grid is filled with the points ``min_height`` m above the rail top and
+``min_lateral``..``max_lateral`` m beside a track. Connected columns form candidates; a mast is
+a candidate with a small footprint whose top reaches the wire height of its track (estimated
+from the contact wire points found before, else ``default_contact``) without towering far
+above it. All points of a mast's columns above its local ground (a low quantile of a ring
+around it) are labelled, and two legs joined by points along the line between them at their
+top height form a portal, whose cross beam is labelled too.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import ndimage
+
+from railseg.classes import CONTACT_WIRE
+from railseg.classical.tracks import nearest_track
+from railseg.classical.wire_config import MastConfig
+from railseg.classical.wires import corridor_candidates, section
+from railseg.features import axis_frame
+
+if TYPE_CHECKING:
+    from railseg.classical.tracks import Track
+
+
+def contact_heights(xyz, tracks, labels, default: float) -> np.ndarray:
+    """Median contact wire height above rail top per track (``default`` where none)."""
+    out = np.full(len(tracks), default)
+    idx = np.flatnonzero(labels == CONTACT_WIRE)
+    if len(idx) and tracks:
+        tid, _, _, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[idx], np.float64))
+        for k in range(len(tracks)):
+            if (tid == k).sum() >= 5:
+                out[k] = np.median(h[tid == k])
+    return out
+
+
+def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.ndarray:
+    """Points of a portal beam leaving a leg at ``foot`` (xy) along ``toward`` at its top.
+
+    The beam is the run of points from the leg (gaps < 2.5 m) along the line; it counts only
+    if it reaches past the track axis, ``reach`` m away.
+    """
+    p = xyz[cand, :2] - foot
+    u = p @ toward
+    off = np.abs(p[:, 0] * toward[1] - p[:, 1] * toward[0])
+    z = xyz[cand, 2]
+    k = np.flatnonzero(
+        (u > 0.3) & (u < 45.0) & (off < cfg.beam_halfwidth)
+        & (z > top - cfg.beam_below) & (z < top + cfg.beam_above)
+    )  # fmt: skip
+    if len(k) < cfg.min_beam_points:
+        return np.zeros(0, np.int64)
+    k = k[np.argsort(u[k])]
+    gaps = np.flatnonzero(np.diff(np.r_[0.3, u[k]]) > 2.5)
+    k = k[: gaps[0]] if len(gaps) else k
+    if len(k) < cfg.min_beam_points or u[k[-1]] < reach + 1.0:
+        return np.zeros(0, np.int64)
+    return cand[k]
+
+
+def segment_masts(
+    xyz: np.ndarray, tracks: list[Track], labels_so_far: np.ndarray, cfg=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mast and portal points.
+
+    ``xyz`` (N, 3) local; ``labels_so_far`` uint8 (N,) training indices of the earlier stages
+    (contact wire points give the wire height). ``cfg`` a ClassicalConfig (``mast`` section),
+    a MastConfig or None. Returns mask (N,) bool, confidence (N,) float32 and instance (N,)
+    uint32 (one id per mast, one per portal, 0 elsewhere).
+    """
+    mc = section(cfg, "mast", MastConfig)
+    n = len(xyz)
+    mask, conf, inst = np.zeros(n, bool), np.zeros(n, np.float32), np.zeros(n, np.uint32)
+    if not tracks or n == 0:
+        return mask, conf, inst
+    hc = contact_heights(xyz, tracks, labels_so_far, mc.default_contact)
+    hi = float(hc.max()) + mc.max_top_above + 1.0
+    cand = corridor_candidates(xyz, tracks, mc.min_height, hi, mc.max_lateral)
+    cand = cand[labels_so_far[cand] == 0]
+    tid, _, d, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[cand], np.float64))
+    ok = (h >= mc.min_height) & (h <= hi)
+    cand, tid, d, h = cand[ok], tid[ok], d[ok], h[ok]
+    col = (np.abs(d) >= mc.min_lateral) & (np.abs(d) <= mc.max_lateral)
+    if col.sum() == 0:
+        return mask, conf, inst
+    lo = np.floor(xyz[:, :2].min(0) / mc.cell) * mc.cell
+    ij = np.floor((xyz[cand[col], :2] - lo) / mc.cell).astype(np.int64)
+    shaft = h[col] < mc.shaft_frac * hc[tid[col]]  # below the cantilevers and portal beams
+    occ = np.zeros(tuple(ij.max(0) + 1), bool)
+    occ[ij[shaft, 0], ij[shaft, 1]] = True
+    comp, ncomp = ndimage.label(occ, structure=np.ones((3, 3)))
+    lab = comp[ij[:, 0], ij[:, 1]] - 1
+    inc = lab >= 0
+    lab, hh, tt = lab[inc], h[col][inc], tid[col][inc]
+    if ncomp == 0:
+        return mask, conf, inst
+    top = np.full(ncomp, -np.inf)
+    np.maximum.at(top, lab, hh)
+    track_of = np.zeros(ncomp, np.int64)
+    track_of[lab[np.argsort(hh)]] = tt[np.argsort(hh)]  # the track beside the column top
+    levels = np.zeros((ncomp, int(hi) + 2), bool)
+    levels[lab, hh.astype(np.int64)] = True
+    slices = ndimage.find_objects(comp)
+    foot = np.array([max(sl[0].stop - sl[0].start, sl[1].stop - sl[1].start) for sl in slices])
+    hct = hc[track_of]
+    good = (foot * mc.cell <= mc.max_footprint) & (levels.sum(1) >= mc.min_levels)
+    good &= (top >= mc.min_top_frac * hct) & (top <= hct + mc.max_top_above)
+    ids = np.flatnonzero(good)
+    if len(ids) == 0:
+        return mask, conf, inst
+    # every point of the mast columns (one cell of margin) above the local ground
+    pad = 3
+    table = np.zeros(occ.shape, np.int64)  # > 0: mast id; < 0: ring of that mast
+    for m, c in enumerate(ids):
+        sl = tuple(slice(max(s.start - pad, 0), s.stop + pad) for s in slices[c])
+        table[sl] = np.where(table[sl] == 0, -(m + 1), table[sl])
+    for m, c in enumerate(ids):
+        core = ndimage.binary_dilation(comp[slices[c]] == c + 1, iterations=1)
+        sub = table[slices[c]]
+        sub[core & (sub <= 0)] = m + 1
+    ij_all = np.floor((xyz[:, :2] - lo) / mc.cell).astype(np.int64)
+    inside = (ij_all >= 0).all(1) & (ij_all[:, 0] < occ.shape[0]) & (ij_all[:, 1] < occ.shape[1])
+    near = np.flatnonzero(inside)
+    v = table[ij_all[near, 0], ij_all[near, 1]]
+    near, v = near[v != 0], v[v != 0]
+    top_abs = np.zeros(len(ids))
+    for m in range(len(ids)):
+        ring, core = near[v == -(m + 1)], near[v == m + 1]
+        zg = np.quantile(xyz[ring, 2], mc.ground_quantile) if len(ring) else xyz[core, 2].min()
+        top_abs[m] = xyz[core, 2].max() if len(core) else zg
+        sel = core[(xyz[core, 2] > zg + mc.ground_margin) & (xyz[core, 2] <= top_abs[m] + 0.3)]
+        mask[sel] = True
+        inst[sel] = m + 1
+        conf[sel] = min(1.0, 0.5 + 0.1 * levels[ids[m]].sum())
+        if len(sel) == 0:
+            continue
+        foot = xyz[sel, :2].mean(0)
+        t_j, v_j, lat, _ = nearest_track(tracks, foot[None])
+        tan = tracks[int(t_j[0])].tangent[int(v_j[0])]
+        toward = -np.sign(lat[0]) * np.array([-tan[1], tan[0]])
+        beam = _beam(xyz, cand, foot, toward, top_abs[m], mc, abs(float(lat[0])))
+        beam = beam[~mask[beam]]
+        mask[beam], conf[beam], inst[beam] = True, 0.8, m + 1
+    return mask, conf, inst
