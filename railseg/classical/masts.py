@@ -11,19 +11,14 @@ top height form a portal, whose cross beam is labelled too.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from scipy import ndimage
 
 from railseg.classes import CONTACT_WIRE
-from railseg.classical.tracks import nearest_track
+from railseg.classical.tracks import Track, nearest_track
 from railseg.classical.wire_config import MastConfig
 from railseg.classical.wires import corridor_candidates, section
 from railseg.features import axis_frame
-
-if TYPE_CHECKING:
-    from railseg.classical.tracks import Track
 
 
 def contact_heights(xyz, tracks, labels, default: float) -> np.ndarray:
@@ -36,6 +31,20 @@ def contact_heights(xyz, tracks, labels, default: float) -> np.ndarray:
             if (tid == k).sum() >= 5:
                 out[k] = np.median(h[tid == k])
     return out
+
+
+def _top(p: np.ndarray, track: Track) -> float:
+    """Mast top: the highest points unless they run along the track (a feeder on the top)."""
+    z = p[:, 2]
+    t = track.tangent[len(track.tangent) // 2]
+    for _ in range(3):
+        hi = z > z.max() - 0.2
+        along = p[hi, :2] @ t
+        across = p[hi, 0] * t[1] - p[hi, 1] * t[0]
+        if np.ptp(along) < 0.7 or np.ptp(across) > 0.5 or hi.all():
+            break
+        z = np.where(hi, -np.inf, z)
+    return float(z.max())
 
 
 def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.ndarray:
@@ -131,7 +140,7 @@ def segment_masts(
     for m in range(len(ids)):
         ring, core = near[v == -(m + 1)], near[v == m + 1]
         zg = np.quantile(xyz[ring, 2], mc.ground_quantile) if len(ring) else xyz[core, 2].min()
-        top_abs[m] = xyz[core, 2].max() if len(core) else zg
+        top_abs[m] = _top(xyz[core], tracks[int(track_of[ids[m]])]) if len(core) else zg
         sel = core[(xyz[core, 2] > zg + mc.ground_margin) & (xyz[core, 2] <= top_abs[m] + 0.3)]
         mask[sel] = True
         inst[sel] = m + 1

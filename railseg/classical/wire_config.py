@@ -47,7 +47,7 @@ class MastConfig(Section):
     min_lateral: float = Field(1.6, description="min mast offset from a track axis (m)")
     max_lateral: float = Field(6.5, description="max mast offset from a track axis (m)")
     min_height: float = Field(0.6, description="column points start this high above rail (m)")
-    max_footprint: float = Field(1.2, gt=0, description="max horizontal extent of a mast (m)")
+    max_footprint: float = Field(1.6, gt=0, description="max horizontal extent of a mast (m)")
     shaft_frac: float = Field(0.8, gt=0, description="footprint below this x contact height")
     min_top_frac: float = Field(0.85, gt=0, description="top must reach this x contact height")
     max_top_above: float = Field(3.5, description="top at most this far above the contact (m)")

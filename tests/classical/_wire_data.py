@@ -1,0 +1,46 @@
+"""Small synthetic ALS tiles (60 m) for the wire and mast tests, generated once per session."""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+import railseg.config  # noqa: F401  (import order: settings before the classical package)
+from railseg.classical.tracks import Track, tracks_from_truth
+
+SIZE = 60.0
+
+
+@dataclass
+class WireTile:
+    xyz: np.ndarray  # local coordinates (json origin subtracted)
+    codes: np.ndarray  # truth LAS codes
+    instance: np.ndarray
+    meta: dict
+    tracks: list[Track]
+
+
+@functools.lru_cache(maxsize=8)
+def wire_tile(seed: int = 5, n_tracks: int = 2, **overrides) -> WireTile:
+    """One truth tile from ``synthetic.tiles.make_tile`` (no file I/O)."""
+    from synthetic.tiles import _json_default, make_tile
+
+    scene = {"electrified": True, "electrified_fraction": 1.0, **overrides}
+    pts, _, meta = make_tile(seed, 0, size=SIZE, density=30, n_tracks=n_tracks,
+                             scene_overrides=scene)  # fmt: skip
+    meta = json.loads(json.dumps(meta, default=_json_default))
+    xyz = pts["xyz"] - np.asarray(meta["origin"])
+    return WireTile(xyz, np.asarray(pts["classification"]), np.asarray(pts["instance"]), meta,
+                    tracks_from_truth(meta))  # fmt: skip
+
+
+def iou(pred: np.ndarray, codes: np.ndarray, code: int) -> float:
+    """IoU of a predicted mask against a truth code, truth code 0 ignored."""
+    valid = codes != 0
+    truth = codes == code
+    inter = (pred & truth).sum()
+    union = ((pred & valid) | truth).sum()
+    return float(inter / union) if union else 1.0

@@ -1,0 +1,43 @@
+"""Contact and catenary wires on small synthetic tiles with truth tracks."""
+
+from __future__ import annotations
+
+import numpy as np
+from _wire_data import iou, wire_tile
+
+from railseg.classical.wire_config import ContactConfig
+from railseg.classical.wires import contact_band, segment_wires
+from railseg.features import axis_frame
+
+
+def test_wires_match_truth_with_distractors():
+    w = wire_tile(5, 2, feeder=True, hv_crossing=True, portal_prob=1.0)
+    contact, catenary, conf = segment_wires(w.xyz, w.tracks, None, None)
+    assert iou(contact, w.codes, 14) > 0.85
+    assert iou(catenary, w.codes, 64) > 0.85
+    assert not (contact & catenary).any()
+    assert not ((contact | catenary) & (w.codes == 13)).any()  # feeders, HV line rejected
+    assert conf.dtype == np.float32 and (conf[contact | catenary] > 0).all()
+    assert (conf[~(contact | catenary)] == 0).all()
+
+
+def test_contact_band_is_estimated_from_the_data():
+    w = wire_tile(6, 1, contact_height=6.3)
+    tid, s, d, h = axis_frame([t.axis for t in w.tracks], w.xyz)
+    near = (tid == 0) & (h > 3)
+    hc = contact_band(s[near], d[near], h[near], ContactConfig())
+    assert hc is not None and abs(hc - 6.3) < 0.1
+
+
+def test_unelectrified_tile_has_no_wires():
+    w = wire_tile(5, 2, electrified=False, hv_crossing=True)
+    contact, catenary, _ = segment_wires(w.xyz, w.tracks, None, None)
+    assert contact.sum() == 0 and catenary.sum() == 0
+
+
+def test_no_tracks_no_points():
+    xyz = np.random.default_rng(0).uniform(0, 50, (100, 3))
+    for tracks, pts in (([], xyz), (wire_tile(5, 2).tracks, xyz[:0])):
+        contact, catenary, conf = segment_wires(pts, tracks, None, None)
+        assert contact.shape == catenary.shape == conf.shape == (len(pts),)
+        assert not contact.any() and not catenary.any()
