@@ -10,6 +10,8 @@ import numpy as np
 from synthetic.mesh import mat
 
 UNCLASSIFIED, GROUND, BRIDGE = 1, 2, 17
+PLATFORM_EDGE = 1.65  # platform edge from the track centre line (m)
+PLATFORM_HEIGHT = 0.76  # platform surface above the rail top (m)
 
 
 def _station(ctx, frac=(0.25, 0.75)) -> tuple[int, int]:
@@ -128,9 +130,16 @@ def pole(ctx, xy, height: float, r: float, head: bool = False) -> int:
     return inst
 
 
-def _free_side(ctx, clearance: float, off: tuple[float, float], length: float):
-    """An axis stretch and side where a strip at offset ``off`` is free of other tracks."""
+def _free_side(
+    ctx, clearance: float, off: tuple[float, float], length: float, half_width: float = 0.0
+):
+    """An axis stretch and side where a strip at offset ``off`` is free of other tracks.
+
+    The strip's centre line (and, with ``half_width``, its edges and quarter lines) must keep
+    ``clearance`` from every track centre line, the strip stay clear of the tunnel if any.
+    """
     rng = ctx.rng
+    lat = np.linspace(-half_width, half_width, 5) if half_width > 0 else np.zeros(1)
     for _ in range(20):
         i = int(rng.integers(len(ctx.axes)))
         ax = ctx.axes[i]
@@ -141,9 +150,36 @@ def _free_side(ctx, clearance: float, off: tuple[float, float], length: float):
         o = float(rng.uniform(*off))
         vs = np.arange(v0, v0 + ln)
         xy = ax.xyz[vs, :2] + sgn * o * ax.normals()[vs]
-        if len(vs) > 1 and ctx.nearest_track(xy)[0].min() >= clearance:
-            return i, vs, sgn, o, xy
+        if len(vs) < 2:
+            continue
+        band = np.concatenate([xy + sgn * d * ax.normals()[vs] for d in lat])
+        if ctx.nearest_track(band)[0].min() < clearance:
+            continue
+        if ctx.tunnel is not None and ctx.tunnel.contains(band, 3.0).any():
+            continue
+        return i, vs, sgn, o, xy
     return None
+
+
+def _clear_of_plans(ctx, xy: np.ndarray, w: float) -> np.ndarray:
+    """Per point of a strip of half width ``w`` about ``xy``: off the bridge and the road."""
+    ok = np.ones(len(xy), bool)
+    for item in ctx.truth.get("plan", {}).values():
+        ax = ctx.axes[item["axis"]]
+        c = ax.xyz[item["vertex"], :2]
+        d = np.asarray(item["dir"]) if "dir" in item else ax.normals()[item["vertex"]]
+        rel = xy - c
+        across = np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0])  # distance from the road/deck line
+        ok &= across >= item["width"] / 2 + w + 3.0
+    return ok
+
+
+def _longest_run(ok: np.ndarray) -> slice:
+    e = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    if not len(e):
+        return slice(0, 0)
+    k = int(np.argmax(e[1::2] - e[::2]))
+    return slice(int(e[2 * k]), int(e[2 * k + 1]))
 
 
 def _wall(ctx, xy, nrm, height: float, thick: float, code: int, material: str) -> None:
@@ -169,12 +205,19 @@ def add_all(ctx) -> None:
     if "crossing" in plans:
         _crossing(ctx, plans["crossing"])
     if p.station:
+        # the strip runs PLATFORM_EDGE .. PLATFORM_EDGE + w from its own track; every point
+        # of it keeps PLATFORM_EDGE from every track, so it stands beside an outer track
         w = float(rng.uniform(4, 8))
-        got = _free_side(ctx, 1.65 + w + 1.0, (1.65 + w / 2, 1.65 + w / 2), rng.uniform(100, 200))
+        o = PLATFORM_EDGE + w / 2
+        got = _free_side(ctx, PLATFORM_EDGE - 0.01, (o, o), rng.uniform(100, 200), w / 2)
+        if got:  # a bridge or road over the strip cuts it: keep the longest clear part
+            run = _longest_run(_clear_of_plans(ctx, got[4], w / 2))
+            got = (*got[:4], got[4][run], got[1][run]) if run.stop - run.start >= 40 else None
         if got:
-            i, vs, sgn, o, xy = got
+            i, _, sgn, o, xy, vs = got
             ax = ctx.axes[i]
-            prof = [(-w / 2, -1.2), (w / 2, -1.2), (w / 2, 0.76), (-w / 2, 0.76)]
+            ph = PLATFORM_HEIGHT
+            prof = [(-w / 2, -1.2), (w / 2, -1.2), (w / 2, ph), (-w / 2, ph)]
             path = np.column_stack([xy, ax.xyz[vs, 2]])
             side = np.column_stack([ax.normals()[vs], np.zeros(len(vs))])
             ctx.mesh.sweep(
@@ -188,7 +231,9 @@ def add_all(ctx) -> None:
             )
             for k in range(5, len(vs) - 5, int(rng.uniform(20, 30))):
                 pole(ctx, xy[k] + sgn * 0.3 * w * ax.normals()[vs[k]], rng.uniform(4, 5), 0.06)
-            ctx.truth["platform"] = {"axis": i, "v0": int(vs[0]), "v1": int(vs[-1]), "width": w}
+            ctx.truth["platform"] = {"axis": i, "v0": int(vs[0]), "v1": int(vs[-1]), "width": w,
+                                     "side": sgn, "offset": o, "edge": PLATFORM_EDGE,
+                                     "height": ph}  # fmt: skip
     if p.noise_barrier:
         got = _free_side(ctx, 4.0, (4.5, 6.0), rng.uniform(60, 250))
         if got:

@@ -52,6 +52,17 @@ def zones_along_route(route: Route, xy: np.ndarray, half_length: np.ndarray, wid
     return out
 
 
+def zones_where(route: Route, inside: np.ndarray):
+    """Trip-distance intervals (s0, s1) of the runs of route points flagged ``inside``
+    (one flag per ``route.points`` row), e.g. the stretch through a tunnel."""
+    inside = np.asarray(inside, bool)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], inside.astype(np.int8), [0]])))
+    arc = route.arc - route.s0
+    return [
+        (float(arc[a]), float(arc[b - 1])) for a, b in zip(edges[::2], edges[1::2], strict=True)
+    ]
+
+
 def _gauss_markov(rng: np.random.Generator, n: int, dim: int, sigma: float, a: float):
     x = np.empty((n, dim))
     x[0] = rng.normal(0, sigma, dim)

@@ -5,7 +5,8 @@ track they serve, never within ``CLEARANCE`` m of any track centre line. A stati
 of parallel tracks gets either one portal spanning the group or a mast on each outer side.
 Contact wires run straight in plan between supports (stagger alternating on straights, pulled
 to the outside on curves) at ``contact_height`` above the rail top; the messenger runs
-``system_height`` higher at the supports and sags parabolically between them.
+``system_height`` higher at the supports and sags parabolically between them. Inside a tunnel
+there are no masts: the supports hang from the ceiling.
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ def _group(ctx, i: int, v: int) -> list[tuple[int, int, float]]:
 def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
     """Try to put a structure at vertex ``v`` of axis ``i``; record the supports it gives."""
     p, ax = ctx.params, ctx.axes[i]
+    if ctx.tunnel is not None and ctx.tunnel.contains(ax.xyz[v, :2], CLEARANCE)[0]:
+        return _ceiling(ctx, i, v, supports)
     grp = _group(ctx, i, v)
     p0, n = ax.xyz[v, :2], ax.normals()[v]
     off = p.mast_offset
@@ -98,6 +101,23 @@ def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
     if portal:
         st.portal_beam(ctx.mesh, [*xy[0], top - 0.2], [*xy[1], top - 0.2], inst)
     return True
+
+
+def _ceiling(ctx, i: int, v: int, supports: dict) -> bool:
+    """Supports hung from the tunnel ceiling (no mast) for the tracks at vertex ``v``, moved
+    to at least 2 m inside the tunnel."""
+    tun, ax = ctx.tunnel, ctx.axes[i]
+    along = tun.local(ax.xyz[v, :2])[0][0]
+    want = np.clip(along, tun.s[tun.v0] + 2.0, tun.s[tun.v1] - 2.0)
+    sgn = np.sign(ax.tangents()[v] @ tun.tangents[tun.local(ax.xyz[v, :2])[2][0]]) or 1.0
+    v = int(np.searchsorted(ax.s, ax.s[v] + sgn * (want - along)).clip(0, len(ax.s) - 1))
+    grp = [g for g in _group(ctx, i, v) if tun.contains(ctx.axes[g[0]].xyz[g[1], :2])[0]]
+    for j, vj, _ in grp:
+        q = ctx.axes[j].xyz[vj, :2]
+        beam = float(tun.ceiling_z(q)[0]) + 0.5  # the hanger starts at the ceiling
+        supports[j].append({"v": vj, "mast": 0, "xy": q, "portal": True, "beam": beam,
+                            "ceiling": True})  # fmt: skip
+    return bool(grp)
 
 
 def _walk(ctx, i: int, supports: dict) -> None:
@@ -156,6 +176,7 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
                 "stagger": q["stagger"],
                 "contact_z": float(zc),
                 "messenger_z": float(zc + hs),
+                **({"ceiling": True} if q.get("ceiling") else {}),
             }
         )
     for qa, qb in zip(sup[:-1], sup[1:], strict=False):
@@ -214,6 +235,8 @@ def _feeders(ctx) -> None:
             if span < 2.2 * ctx.params.mast_spacing:
                 sag = 0.5 * (span / 60) ** 2
                 pts = _sagged([*a["xy"], a["top"] + 0.3], [*b["xy"], b["top"] + 0.3], sag)
+                if ctx.tunnel is not None and ctx.tunnel.contains(pts[:, :2], 1.0).any():
+                    continue  # no feeder over the tunnel roof
                 ctx.wires.append(Wire(pts, OTHER_WIRE, 0.02, "feeder"))
 
 

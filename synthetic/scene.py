@@ -61,10 +61,18 @@ class SceneParams:
     lamp_posts: bool = False
     overbridge: bool = False
     level_crossing: bool = False
+    tunnel_prob: float = 0.15  # chance :meth:`draw` gives the scene a tunnel
+    tunnel: bool = False  # a tunnel over the tracks (synthetic.tunnel)
 
     @classmethod
     def draw(cls, rng: np.random.Generator, **overrides) -> SceneParams:
-        """Draw every field at random from ``rng``; ``overrides`` fix chosen fields."""
+        """Draw every field at random from ``rng``; ``overrides`` fix chosen fields.
+
+        ``tunnel`` is drawn with probability ``tunnel_prob`` from a generator jumped off
+        ``rng``, so it consumes none of ``rng``'s draws (scenes without a tunnel are unchanged).
+        """
+        from synthetic.tunnel import side_rng
+
         u = rng.uniform
         electrified = bool(rng.random() < 0.85)
         d = dict(
@@ -107,6 +115,9 @@ class SceneParams:
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise TypeError(f"unknown scene parameters: {sorted(unknown)}")
+        prob = float(overrides.get("tunnel_prob", cls.tunnel_prob))
+        d["tunnel_prob"] = prob
+        d["tunnel"] = bool(side_rng(rng, 1).random() < prob)
         return cls(**{**d, **overrides})
 
 
@@ -130,6 +141,7 @@ class Scene:
     rails: list[dict]  # {"axis", "side", "top": (K, 3) rail-head top centre}
     ground: object  # callable (N, 2) -> (N,) terrain height
     extent: tuple[float, float, float, float]
+    tunnel: object = None  # synthetic.tunnel.Tunnel or None
 
 
 @dataclass
@@ -147,6 +159,7 @@ class Ctx:
     keepout: list[tuple[float, float, float]] = field(default_factory=list)  # x, y, radius
     next_instance: int = 1
     ground: object = None
+    tunnel: object = None  # synthetic.tunnel.Tunnel once planned
 
     def __post_init__(self) -> None:
         pts = [a.xyz[:, :2] for a in self.axes]
@@ -164,11 +177,14 @@ class Ctx:
         return d, self._ids[i], self._vix[i]
 
     def free(self, xy: np.ndarray, clearance: float) -> np.ndarray:
-        """True where no track centre line and no keep-out zone lies within ``clearance``."""
+        """True where no track centre line and no keep-out zone lies within ``clearance``
+        (nor the tunnel, if any)."""
         xy = np.asarray(xy, float).reshape(-1, 2)
         ok = self.nearest_track(xy)[0] >= clearance
         for x, y, r in self.keepout:
             ok &= np.hypot(xy[:, 0] - x, xy[:, 1] - y) >= r
+        if self.tunnel is not None:
+            ok &= ~self.tunnel.contains(xy, clearance)
         return ok
 
 
@@ -188,7 +204,7 @@ def build_scene(
     Without ``extent`` the bounding box of the axes plus ``margin`` is used. The terrain grid
     covers the extent at ``params.terrain_res`` (coarsened to stay below ~1.5 M cells).
     """
-    from synthetic import ohl, surroundings, track
+    from synthetic import ohl, surroundings, track, tunnel
 
     axes = [_as_axis(a) for a in track_axes]
     if extent is None:
@@ -198,8 +214,11 @@ def build_scene(
     ctx.truth["params"] = dataclasses.asdict(params)
     ctx.ground = surroundings.terrain(ctx)
     surroundings.plan_keepouts(ctx)
+    tunnel.plan(ctx)
     for i in range(len(axes)):
         track.add_track(ctx, i)
     ohl.add_overhead_line(ctx)
+    tunnel.add(ctx)
     surroundings.add_surroundings(ctx)
-    return Scene(ctx.mesh.build(), ctx.wires, ctx.truth, axes, ctx.rails, ctx.ground, ctx.extent)
+    mesh = ctx.mesh.build()
+    return Scene(mesh, ctx.wires, ctx.truth, axes, ctx.rails, ctx.ground, ctx.extent, ctx.tunnel)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import json
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from synthetic.scene import Scene, SceneParams, build_scene
 
 CRS_EPSG = 7415  # Amersfoort / RD New + NAP height
 MARGIN = 15.0  # scene beyond the tile edge (occluders, terrain)
+CREATION_DATE = datetime.date(2026, 1, 1)  # LAS header date: the same bytes on any day
 
 
 def make_tile(
@@ -112,12 +114,20 @@ def write_tile(
         **common,
         extra={"instance": pts["instance"]},
         crs_wkt=wkt,
+        creation_date=CREATION_DATE,
     )
     stripped = np.ones(len(pts["xyz"]), np.uint8)
     if ground_preclassified:
         stripped[pts["classification"] == 2] = 2
     inp = Path(f"{stem}_input{ext}")
-    write_points(inp, pts["xyz"], classification=stripped, **common, crs_wkt=wkt)
+    write_points(
+        inp,
+        pts["xyz"],
+        classification=stripped,
+        **common,
+        crs_wkt=wkt,
+        creation_date=CREATION_DATE,
+    )
     js = Path(f"{stem}.json")
     js.write_text(json.dumps(meta, indent=1, sort_keys=True, default=_json_default))
     return [truth, inp, js]

@@ -21,6 +21,7 @@ from synthetic.gnss import (
     simulate_gnss,
     write_gnss_csv,
     zones_along_route,
+    zones_where,
 )
 from synthetic.lidar import LidarConfig, LidarScene
 from synthetic.network import Network, build_network
@@ -90,13 +91,17 @@ def prepare_world(rng: np.random.Generator | int, duration: float, poles: str = 
 
 
 def _zones(world: World) -> tuple[list, list]:
-    """Trip-distance intervals without GNSS (under the bridge) and with multipath (station)."""
+    """Trip-distance intervals without GNSS (under the bridge, in the tunnel) and with
+    multipath (station)."""
     truth, axes = world.scene.truth, world.scene.axes
     outages, multipath = [], []
     bridge = truth.get("plan", {}).get("bridge")
     if bridge:
         xy = axes[bridge["axis"]].xyz[bridge["vertex"], :2]
         outages = zones_along_route(world.route, xy[None], np.array([bridge["width"] / 2]))
+    tunnel = getattr(world.scene, "tunnel", None)
+    if tunnel is not None:
+        outages += zones_where(world.route, tunnel.contains(world.route.points[:, :2]))
     plat = truth.get("platform")
     if plat:
         ax = axes[plat["axis"]].xyz

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime
 import json
 
 import laspy
@@ -85,6 +86,7 @@ def test_files_byte_identical_and_stripped_copy(tmp_path):
     for pa, pb in zip(a, b, strict=True):
         assert pa.read_bytes() == pb.read_bytes()
     truth, inp = laspy.read(a[0]), laspy.read(a[1])
+    assert truth.header.creation_date == inp.header.creation_date == datetime.date(2026, 1, 1)
     assert truth.header.version.minor == 4 and truth.header.point_format.id >= 6
     assert "instance" in truth.point_format.extra_dimension_names
     assert "instance" not in inp.point_format.extra_dimension_names
@@ -95,3 +97,17 @@ def test_files_byte_identical_and_stripped_copy(tmp_path):
     assert truth.header.x_min >= meta["origin"][0] - 1 and meta["n_points"] == len(truth)
     c = generate_tiles(tmp_path / "c", tiles=1, seed=6, progress=False, size=50.0, density=8.0)
     assert c[0].read_bytes() != a[0].read_bytes()
+
+
+def test_als_sees_no_ground_under_the_tunnel_roof():
+    pts, scene, meta = make_tile(0, 0, size=100.0, density=8.0, scene_overrides={"tunnel": True})
+    tun = scene.tunnel
+    assert tun is not None and meta["scene"]["tunnel"]["length"] >= 30
+    xyz = pts["xyz"] - np.asarray(meta["origin"])
+    cls = pts["classification"]
+    # between the walls, more than 5 m in from the portals (scan angles reach a little inside)
+    inner = tun.contains(xyz[:, :2], -5.0, outer=False)
+    roof = tun.contains(xyz[:, :2], 0.0) & (cls == 1)
+    assert inner.sum() > 100 and roof.sum() > 100
+    assert not (inner & (cls == 2)).any()
+    assert (xyz[inner, 2] > tun.ceiling_z(xyz[inner, :2])).all()  # only the roof is seen

@@ -145,3 +145,67 @@ def test_same_seed_same_scene_and_overrides():
     assert SceneParams.draw(np.random.default_rng(0), contact_height=6.0).contact_height == 6.0
     with pytest.raises(TypeError):
         SceneParams.draw(np.random.default_rng(0), no_such_field=1)
+
+
+NO_FURNITURE = dict(noise_barrier=False, overbridge=False, level_crossing=False, tunnel=False)
+
+
+@pytest.mark.parametrize("seed,n", [(2, 1), (4, 3)])
+def test_station_platform_beside_outer_track_at_edge_height(seed, n):
+    from synthetic.furniture import PLATFORM_EDGE, PLATFORM_HEIGHT
+
+    scene, _ = corridor_scene(seed, n, station=True, **NO_FURNITURE)
+    plat = scene.truth["platform"]
+    assert plat["v1"] - plat["v0"] >= 40
+    m = scene.meshes
+    sel = (m.tri_code == 1) & (m.tri_instance == 0) & (m.tri_material == 3)  # concrete
+    v = m.vertices[np.unique(m.triangles[sel])]
+    assert len(v)
+    ax = scene.axes[plat["axis"]]
+    lat, k = _lateral(ax, v)
+    lat = plat["side"] * lat
+    w = plat["width"]
+    assert lat.min() == pytest.approx(PLATFORM_EDGE, abs=0.02)
+    assert lat.max() == pytest.approx(PLATFORM_EDGE + w, abs=0.02)
+    top = v[:, 2] - ax.xyz[k, 2] > 0
+    assert v[top, 2] - ax.xyz[k[top], 2] == pytest.approx(np.full(top.sum(), PLATFORM_HEIGHT))
+    allaxes = np.concatenate([a.xyz[:, :2] for a in scene.axes])
+    assert cKDTree(allaxes).query(v[:, :2])[0].min() >= PLATFORM_EDGE - 0.02
+    mid = (plat["v0"] + plat["v1"]) // 2
+    for j, other in enumerate(scene.axes):  # an outer track: no other track on its side
+        if j != plat["axis"]:
+            d, _ = _lateral(ax, other.xyz[::20])
+            assert (plat["side"] * d < 0).all() or cKDTree(other.xyz[:, :2]).query(ax.xyz[mid, :2])[
+                0
+            ] > 20
+
+
+def test_forced_tunnel_over_tracks_with_wires_and_no_masts_inside():
+    scene, p = corridor_scene(3, 2, tunnel=True, **ON)
+    assert p.tunnel and scene.tunnel is not None
+    tun, tr = scene.tunnel, scene.truth["tunnel"]
+    assert 30 <= tr["length"] <= 81
+    m = scene.meshes
+    v = m.vertices[np.unique(m.triangles[m.tri_code == 1])]
+    assert tun.contains(v[:, :2], 3.5).sum() > 8  # walls, roof and portal walls
+    for ax in scene.axes:  # every track crossing the tunnel lies between its walls
+        _, lat, _ = tun.local(ax.xyz[tun.contains(ax.xyz[:, :2]), :2])
+        assert (lat > tun.lo + 3.5).all() and (lat < tun.hi - 3.5).all()
+    masts = np.array([q["xy"] for q in scene.truth["masts"]])
+    assert not tun.contains(masts, 1.0).any()
+    assert any(s.get("ceiling") for s in scene.truth["supports"])
+    for kind in ("contact", "messenger"):
+        wires = [w for w in scene.wires if w.kind == kind]
+        pts = np.concatenate([w.points for w in wires])
+        inside = tun.contains(pts[:, :2], outer=False)
+        assert inside.sum() > 0.5 * tr["length"]  # the line continues through the tunnel
+        assert (pts[inside, 2] < tun.ceiling_z(pts[inside, :2])).all()
+
+
+def test_tunnel_draw_leaves_other_draws_alone():
+    a = SceneParams.draw(np.random.default_rng(0), tunnel_prob=0.0)
+    b = SceneParams.draw(np.random.default_rng(0), tunnel_prob=1.0)
+    assert not a.tunnel and b.tunnel
+    assert {**vars(a), "tunnel": 0, "tunnel_prob": 0} == {**vars(b), "tunnel": 0, "tunnel_prob": 0}
+    drawn = [SceneParams.draw(np.random.default_rng(s)).tunnel for s in range(400)]
+    assert 0.08 < np.mean(drawn) < 0.22

@@ -139,3 +139,35 @@ def test_gnss_outage_and_multipath():
     mp, calm = (s > 1000) & (s < 1300), (s > 200) & (s < 500)
     assert err[mp].mean() > 5 * err[calm].mean()
     assert (fix[mp, 4] < err[mp]).mean() > 0.5  # multipath: the reported std is too optimistic
+
+
+def test_gnss_outage_while_in_tunnel():
+    from synthetic.gnss import GnssConfig, simulate_gnss
+    from synthetic.trip import _zones
+
+    cfg = LidarConfig(channels=8, columns=64)
+    world = prepare_world(1, 30.0, "many", cfg, tunnel=True)  # this route runs through it
+    tun = world.scene.tunnel
+    t = np.arange(0.0, 30.0, 0.1)
+    inside = tun.contains(world.traj.poses(t)[:, :2, 3])
+    assert inside.sum() >= 10
+    outages, _ = _zones(world)
+    gcfg = GnssConfig(rate_hz=10, p_dropout=0.0)
+    fix = simulate_gnss(np.random.default_rng(0), world.traj, 30.0, gcfg, *_zones(world))
+    assert len(fix) > 100
+    assert not tun.contains(world.traj.poses(fix[:, 0])[:, :2, 3]).any()
+    s = world.speed.distance(t[inside])
+    assert any(a <= s.min() and s.max() <= b for a, b in outages)
+
+
+def test_station_stop_at_the_platform_with_multipath():
+    from synthetic.trip import _zones
+
+    world = prepare_world(0, 40.0, "many", LidarConfig(channels=8, columns=64))
+    plat = world.scene.truth["platform"]
+    assert world.stop_at_platform
+    xy = world.scene.axes[plat["axis"]].xyz[(plat["v0"] + plat["v1"]) // 2, :2]
+    stop = world.traj.poses(np.array([world.speed.stops[-1][0]]))[0, :2, 3]
+    assert np.linalg.norm(stop - xy) < 25.0  # the train halts beside the platform
+    s_stop = world.speed.stops[-1][2]
+    assert any(a <= s_stop <= b for a, b in _zones(world)[1])
