@@ -6,9 +6,13 @@ so no national standard height appears here.
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field
 
-from railseg.config import Section
+
+class Section(BaseModel):
+    """Unknown keys are errors (as in :mod:`railseg.config`); local so no import cycle forms."""
+
+    model_config = ConfigDict(extra="forbid")
 
 
 class ContactConfig(Section):
