@@ -51,7 +51,7 @@ def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.nda
     """Points of a portal beam leaving a leg at ``foot`` (xy) along ``toward`` at its top.
 
     The beam is the run of points from the leg (gaps < 2.5 m) along the line; it counts only
-    if it reaches past the track axis, ``reach`` m away.
+    if it reaches past the track axis, ``reach`` m away, with nothing at its height beside it.
     """
     p = xyz[cand, :2] - foot
     u = p @ toward
@@ -67,6 +67,10 @@ def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.nda
     gaps = np.flatnonzero(np.diff(np.r_[0.3, u[k]]) > 2.5)
     k = k[: gaps[0]] if len(gaps) else k
     if len(k) < cfg.min_beam_points or u[k[-1]] < reach + 1.0:
+        return np.zeros(0, np.int64)
+    side = (u > 0.3) & (u < u[k[-1]]) & (off > 2 * cfg.beam_halfwidth)
+    side &= (off < 4 * cfg.beam_halfwidth) & (z > top - cfg.beam_below) & (z < top + cfg.beam_above)
+    if side.sum() > 0.5 * len(k):  # a roof or deck beside the line, not a slim beam
         return np.zeros(0, np.int64)
     return cand[k]
 
