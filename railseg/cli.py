@@ -71,6 +71,53 @@ def dump_config(
     print(dump_settings(load_settings(config)), end="")
 
 
+_CONFIG = typer.Option("--config", "-c", help="YAML overriding the defaults (configs/*.yaml).")
+
+
+@app.command()
+def segment(
+    input: Annotated[Path, typer.Argument(help="LAS/LAZ tile, or a directory of tiles.")],
+    output: Annotated[Path, typer.Argument(help="Output file, or directory for a directory run.")],
+    method: Annotated[str, typer.Option(help="Segmenter: classical.")] = "classical",
+    variant: Annotated[
+        str | None, typer.Option(help="Classical variant: robust (default) or seed.")
+    ] = None,
+    config: Annotated[Path | None, _CONFIG] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar over tiles.")] = True,
+) -> None:
+    """Label rails, wires and masts. Example: railseg segment tiles/ out/ --variant seed"""
+    from railseg.segment import run_cli
+
+    run_cli(input, output, method, variant, config, progress)
+
+
+@app.command()
+def evaluate(
+    pred: Annotated[Path, typer.Argument(help="Predicted LAS/LAZ file or directory.")],
+    truth: Annotated[Path, typer.Argument(help="Truth file or directory (code 0 = ignore).")],
+    markdown: Annotated[
+        Path | None, typer.Option(help="Also write the table as markdown here.")
+    ] = None,
+) -> None:
+    """Per-class IoU per tile and pooled. Example: railseg evaluate out/ tiles/"""
+    from railseg import classes
+    from railseg.metrics import REPORTED, evaluate_pairs, pair_files
+    from railseg.metrics import markdown as to_md
+
+    ev = evaluate_pairs(pair_files(pred, truth))
+    table = Table(title=f"IoU: {pred} vs {truth}")
+    table.add_column("tile")
+    for k in REPORTED:
+        table.add_column(classes.NAMES[k], justify="right")
+    fmt = lambda v: "-" if v != v else f"{v:.3f}"  # noqa: E731
+    for name, iou in ev.tiles:
+        table.add_row(name, *(fmt(iou[k]) for k in REPORTED))
+    table.add_row("[bold]pooled[/bold]", *(fmt(ev.pooled[k]) for k in REPORTED))
+    Console().print(table)
+    if markdown is not None:
+        markdown.write_text(to_md(ev, f"IoU: {pred} vs {truth}"))
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: user errors become one line on stderr and exit code 2."""
     try:

@@ -25,8 +25,7 @@ class IOConfig(Section):
     write_probabilities: bool = Field(True, description="write prob_<class> and entropy dims")
 
 
-# Section must exist before the subsystem configs that build on it are imported.
-from railseg.classical.config import ClassicalConfig  # noqa: E402
+from railseg.classical.config import ClassicalConfig  # noqa: E402  (after Section)
 
 
 class Settings(Section):

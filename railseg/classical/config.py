@@ -8,9 +8,16 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field
 
-from railseg.config import Section
+from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastConfig, PoleConfig
+
+
+class Section(BaseModel):
+    """Like :class:`railseg.config.Section` (unknown keys are errors); kept here so that
+    ``railseg.config`` can import this module without a cycle."""
+
+    model_config = ConfigDict(extra="forbid")
 
 
 class CoarseConfig(Section):
@@ -30,17 +37,23 @@ class RailsConfig(Section):
     max_cell_spread: float = Field(0.55, gt=0, description="cells steeper than this are skipped")
     gauge: float = Field(1.435, gt=0, description="track gauge, inner faces (m)")
     head_width: float = Field(0.072, gt=0, description="rail head width (m)")
-    gauge_tol: float = Field(0.04, gt=0, description="pairing tolerance on the gauge (m)")
+    max_cant: float = Field(0.17, gt=0, description="largest rail-top height difference (m)")
+    min_spacing: float = Field(2.5, gt=0, description="closest two track axes may come (m)")
+    seed_min_score: float = Field(15.0, gt=0, description="points a seed's weaker rail needs")
     block: float = Field(24.0, gt=0, description="seed search block edge (m)")
     step: float = Field(2.0, gt=0, description="tracker step along track (m)")
     window: float = Field(8.0, gt=0, description="tracker fit window ahead (m)")
-    search_tol: float = Field(0.12, gt=0, description="lateral gate around a predicted rail (m)")
+    search_tol: float = Field(0.12, gt=0, description="gauge/lateral tolerance of each rail (m)")
     fit_tol: float = Field(0.04, gt=0, description="lateral gate of the final refit (m)")
+    min_contrast: float = Field(3.0, gt=0, description="rail gate vs beside-rail density ratio")
     min_support: int = Field(4, ge=1, description="rail points a window needs to continue")
     max_gap: float = Field(16.0, gt=0, description="m the tracker coasts without support")
-    min_length: float = Field(12.0, gt=0, description="shortest track kept (m)")
-    label_lateral: float = Field(0.09, gt=0, description="half width of labelled rail (m)")
-    label_below: float = Field(0.185, gt=0, description="labelled depth below rail top (m)")
+    min_length: float = Field(20.0, gt=0, description="shortest track kept (m)")
+    top_offset: float = Field(0.01, description="rail top above the mean of head points (m)")
+    label_profile: list[tuple[float, float]] = Field(
+        [(0.06, 0.25), (0.075, 0.20), (0.09, 0.185)],
+        description="labelled cross-section: (half width, depth below rail top) steps (m)",
+    )
     label_above: float = Field(0.05, gt=0, description="labelled height above rail top (m)")
 
 
@@ -70,4 +83,8 @@ class ClassicalConfig(Section):
     coarse: CoarseConfig = CoarseConfig()
     rails: RailsConfig = RailsConfig()
     seed_method: SeedConfig = SeedConfig()
-    # wires/masts sections (contact, catenary, mast, poles) go here.
+    # wires/masts sections (contact, catenary, mast, poles)
+    contact: ContactConfig = ContactConfig()
+    catenary: CatenaryConfig = CatenaryConfig()
+    mast: MastConfig = MastConfig()
+    poles: PoleConfig = PoleConfig()

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
 #: Rail head centre to track centre: (gauge 1.435 m + head width 0.072 m) / 2.
@@ -61,7 +60,7 @@ class Track:
 
 
 def resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
-    """A polyline resampled every ``step`` m of 2D arc length (cubic through the vertices)."""
+    """A polyline resampled every ``step`` m of 2D arc length (Catmull-Rom through vertices)."""
     poly = np.asarray(poly, dtype=np.float64)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poly[:, :2], axis=0), axis=1))])
     keep = np.concatenate([[True], np.diff(s) > 1e-9])
@@ -70,14 +69,32 @@ def resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
         return poly
     n = max(int(np.ceil(s[-1] / step)), 1) + 1
     t = np.linspace(0.0, s[-1], n)
-    if len(poly) < 4:
-        return np.column_stack([np.interp(t, s, poly[:, k]) for k in range(3)])
-    return CubicSpline(s, poly, axis=0)(t)
+    i = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(s) - 2)
+    h = s[i + 1] - s[i]
+    u = ((t - s[i]) / h)[:, None]
+    m = np.gradient(poly, s, axis=0)  # tangents per unit arc length
+    h = h[:, None]
+    return (
+        (2 * u**3 - 3 * u**2 + 1) * poly[i]
+        + (u**3 - 2 * u**2 + u) * h * m[i]
+        + (-2 * u**3 + 3 * u**2) * poly[i + 1]
+        + (u**3 - u**2) * h * m[i + 1]
+    )
 
 
-def tracks_from_truth(meta_json: dict, step: float = 1.0) -> list[Track]:
-    """Tracks from a synthetic tile's json (``axes_local``), for developing the wire stages."""
-    return [Track.from_axis(resample(np.asarray(a), step)) for a in meta_json["axes_local"]]
+def tracks_from_truth(
+    meta_json: dict, origin: np.ndarray | None = None, step: float = 1.0
+) -> list[Track]:
+    """Tracks from a synthetic tile's json (``axes_local``), for developing the wire stages.
+
+    The json's local frame is world - ``meta_json["origin"]``; pass the tile origin the points
+    were made local with (``Tile.origin``) to get the tracks in that frame.
+    """
+    shift = np.zeros(3)
+    if origin is not None:
+        shift = np.asarray(meta_json["origin"], float) - np.asarray(origin, float)
+    axes = [resample(np.asarray(a, float) + shift, step) for a in meta_json["axes_local"]]
+    return [Track.from_axis(a) for a in axes]
 
 
 def nearest_track(

@@ -1,0 +1,74 @@
+"""The robust classical pipeline: ground → tracks and rails → wires → masts → labels + confidence.
+
+The wire and mast stages live in :mod:`railseg.classical.wires` and
+:mod:`railseg.classical.masts` (signatures in :mod:`railseg.classical.tracks`); while a stage's
+module is missing it is skipped.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+
+import numpy as np
+
+from railseg import classes
+from railseg.classical.coarse import ground_level
+from railseg.classical.config import ClassicalConfig
+from railseg.classical.rails import detect_tracks, label_rails
+from railseg.classical.tracks import Track
+
+log = logging.getLogger(__name__)
+
+
+def _stage(module: str, name: str):
+    try:
+        return getattr(importlib.import_module(f"railseg.classical.{module}"), name)
+    except (ImportError, AttributeError):
+        log.debug("stage %s.%s not available; skipped", module, name)
+        return None
+
+
+def to_probs(indices: np.ndarray, confidence: np.ndarray) -> np.ndarray:
+    """(N, K) soft scores: the assigned class gets its confidence, the rest goes to "other"."""
+    n = len(indices)
+    probs = np.zeros((n, classes.NUM_CLASSES), np.float32)
+    conf = np.where(indices == classes.OTHER, 1.0, np.clip(confidence, 0.0, 1.0))
+    probs[np.arange(n), indices] = conf
+    probs[:, classes.OTHER] += np.where(indices == classes.OTHER, 0.0, 1.0 - conf)
+    return probs
+
+
+def run_stages(
+    xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig
+) -> tuple[np.ndarray, np.ndarray, list[Track]]:
+    """Indices (N,) uint8, confidence (N,) float32 and the tracks found."""
+    n = len(xyz)
+    indices = np.zeros(n, np.uint8)
+    conf = np.ones(n, np.float32)
+    tracks = detect_tracks(xyz, cfg.rails)
+    if not tracks:
+        return indices, conf, tracks
+    rail, rail_conf = label_rails(xyz, tracks, cfg.rails)
+    indices[rail], conf[rail] = classes.RAIL, rail_conf[rail]
+    segment_wires = _stage("wires", "segment_wires")
+    if segment_wires is not None:
+        ground = ground_level(xyz, classification, cfg.coarse)
+        contact, catenary, wconf = segment_wires(xyz, tracks, ground, cfg)
+        for mask, k in ((contact, classes.CONTACT_WIRE), (catenary, classes.CATENARY_WIRE)):
+            m = np.asarray(mask, bool) & (indices == classes.OTHER)
+            indices[m], conf[m] = k, np.asarray(wconf)[m]
+    segment_masts = _stage("masts", "segment_masts")
+    if segment_masts is not None:
+        mast, mconf = segment_masts(xyz, tracks, indices.copy(), cfg)[:2]  # may add instances
+        m = np.asarray(mast, bool) & (indices == classes.OTHER)
+        indices[m], conf[m] = classes.MAST, np.asarray(mconf)[m]
+    return indices, conf, tracks
+
+
+def classify_robust(
+    xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point training indices and (N, K) probabilities (the pseudo-labels)."""
+    indices, conf, _ = run_stages(np.asarray(xyz), classification, cfg)
+    return indices, to_probs(indices, conf)

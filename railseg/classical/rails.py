@@ -1,0 +1,185 @@
+"""Rails: head candidates above the local bed, seeds by a gauge-paired Hough, tracking, labels.
+
+1. Candidates: points 0.10-0.32 m above the bed level (a low quantile per 1 m cell), in cells
+   that are not slopes.
+2. Seeds: per block, a Hough over headings scores pairs of candidate lines 1.507 m apart.
+3. Tracks: :func:`railseg.classical.tracker.follow_both` from the best unexplained seeds.
+4. Labels: every point within the rail's cross-section (head, web, foot) of a fitted rail.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from railseg.classical.config import RailsConfig
+from railseg.classical.tracker import follow_both
+from railseg.classical.tracks import Track, resample
+from railseg.features import cell_ids, group_quantiles
+
+
+def rail_candidates(xyz: np.ndarray, cfg: RailsConfig) -> np.ndarray:
+    """Indices of possible rail-head points."""
+    ids, _ = cell_ids(xyz, cfg.cell)
+    q = group_quantiles(ids, xyz[:, 2], [0.1, cfg.bed_quantile, 0.5])
+    h = xyz[:, 2] - q[ids, 1]
+    flat = (q[:, 2] - q[:, 0] < cfg.max_cell_spread)[ids]
+    return np.flatnonzero((h > cfg.head_min) & (h < cfg.head_max) & flat)
+
+
+def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tuple]:
+    """(score, centre xy, unit direction) of gauge-paired line pairs, best first."""
+    half = 0.5 * (cfg.gauge + cfg.head_width)
+    shift = int(round(half / bin_m))
+    theta = np.radians(np.arange(0.0, 180.0, 1.0))
+    normals = np.stack([-np.sin(theta), np.cos(theta)], 1)
+    ids, (lo, shape) = cell_ids(p, cfg.block)
+    seeds = []
+    order = np.argsort(ids, kind="stable")
+    bounds = np.searchsorted(ids[order], np.arange(shape[0] * shape[1] + 1))
+    for b in range(shape[0] * shape[1]):
+        sel = order[bounds[b] : bounds[b + 1]]
+        if len(sel) < 4 * cfg.min_support:
+            continue
+        q = p[sel, :2] - p[sel, :2].mean(axis=0)
+        rho = q @ normals.T  # (n, T)
+        nb = int(np.ceil(2 * np.abs(rho).max() / bin_m)) + 2 * shift + 4
+        k = np.floor(rho / bin_m).astype(np.int64) + nb // 2
+        hist = np.bincount((np.arange(len(theta)) * nb + k).ravel(), minlength=len(theta) * nb)
+        hist = hist.reshape(len(theta), nb).astype(float)
+        hist = hist + np.roll(hist, 1, 1) + np.roll(hist, -1, 1)
+        pair = np.minimum(np.roll(hist, shift, 1), np.roll(hist, -shift, 1))
+        for _ in range(4):  # a few tracks per block
+            ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
+            score = pair[ti, bi]
+            if score < cfg.seed_min_score:
+                break
+            r0 = (bi - nb // 2 + 0.5) * bin_m
+            on = np.abs(np.abs(rho[:, ti] - r0) - half) < 2 * bin_m
+            t = np.array([np.cos(theta[ti]), np.sin(theta[ti])])
+            along = np.median(q[on] @ t) if on.any() else 0.0
+            c = p[sel, :2].mean(axis=0) + r0 * normals[ti] + along * t
+            seeds.append((float(score), c, t))
+            pair[max(ti - 10, 0) : ti + 11, max(bi - 60, 0) : bi + 61] = 0.0
+    seeds.sort(key=lambda s: -s[0])
+    return seeds
+
+
+def _to_track(rows: np.ndarray, cfg: RailsConfig) -> Track | None:
+    ok = rows[:, 4] > 0
+    if ok.sum() < 3:
+        return None
+    rows = rows.copy()
+    for k in (2, 3):  # coasting rows take their neighbours' rail heights
+        rows[:, k] = np.interp(np.arange(len(rows)), np.flatnonzero(ok), rows[ok, k])
+    half = 0.5 * (cfg.gauge + cfg.head_width)
+    axis = resample(np.column_stack([rows[:, :2], 0.5 * (rows[:, 2] + rows[:, 3])]), 1.0)
+    cant = resample(np.column_stack([rows[:, :2], rows[:, 2] - rows[:, 3]]), 1.0)[:, 2]
+    track = Track.from_axis(axis, half, confidence=float(ok.mean()))
+    track.left[:, 2] += 0.5 * cant
+    track.right[:, 2] -= 0.5 * cant
+    return track if track.length >= cfg.min_length else None
+
+
+def _smooth(values: np.ndarray, weights: np.ndarray, half: int) -> np.ndarray:
+    k = np.ones(2 * half + 1)
+    den = np.convolve(weights, k, "same")
+    return np.where(den > 0, np.convolve(values * weights, k, "same") / np.maximum(den, 1e-9), 0)
+
+
+def refine(track: Track, pts: np.ndarray, tree: cKDTree, cfg: RailsConfig) -> Track:
+    """Move each rail line onto its own head points (lateral centre and top), smoothed."""
+    for line in (track.left, track.right):
+        tang = np.gradient(line[:, :2], axis=0)
+        tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-9)
+        near = tree.query_ball_point(line[:, :2], 0.75)
+        idx = np.unique(np.concatenate([np.asarray(i, dtype=np.int64) for i in near]))
+        if len(idx) == 0:
+            continue
+        p = pts[idx]
+        _, j = cKDTree(line[:, :2]).query(p[:, :2])
+        rel = p - line[j]
+        lat = tang[j, 0] * rel[:, 1] - tang[j, 1] * rel[:, 0]
+        ok = (np.abs(lat) < cfg.fit_tol) & (np.abs(rel[:, 2]) < 0.06)
+        m = len(line)
+        w = np.bincount(j[ok], minlength=m).astype(float)
+        dlat = _smooth(np.bincount(j[ok], lat[ok], m) / np.maximum(w, 1), w, 4)
+        dz = _smooth(np.bincount(j[ok], rel[ok, 2], m) / np.maximum(w, 1), w, 4)
+        line[:, 0] -= dlat * tang[:, 1]
+        line[:, 1] += dlat * tang[:, 0]
+        line[:, 2] += dz + cfg.top_offset
+    track.axis = 0.5 * (track.left + track.right)
+    return track
+
+
+def _resolve(traced: list[np.ndarray], cfg: RailsConfig) -> list[Track]:
+    """Keep the best-supported traces; cut others where they come within ``min_spacing``."""
+    tracks: list[Track] = []
+    for rows in sorted(traced, key=lambda r: -r[:, 4].sum()):
+        if tracks:
+            near = cKDTree(np.concatenate([t.axis[:, :2] for t in tracks]))
+            free = near.query(rows[:, :2])[0] >= cfg.min_spacing
+        else:
+            free = np.ones(len(rows), bool)
+        cuts = np.flatnonzero(np.diff(free.astype(np.int8))) + 1
+        for piece in np.split(np.arange(len(rows)), cuts):
+            if len(piece) and free[piece[0]]:
+                track = _to_track(rows[piece], cfg)
+                if track is not None:
+                    tracks.append(track)
+    return tracks
+
+
+def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
+    """Tracks (any number, any heading, curved, graded) in a local-coordinate tile."""
+    cand = rail_candidates(xyz, cfg)
+    if len(cand) < 4 * cfg.min_support:
+        return []
+    pts = np.asarray(xyz[cand], dtype=np.float64)
+    tree = cKDTree(pts[:, :2])
+    bounds = (pts[:, :2].min(axis=0), pts[:, :2].max(axis=0))
+    traced: list[np.ndarray] = []
+    for _, c, t in find_seeds(pts, cfg):
+        if traced and min(cKDTree(r[:, :2]).query(c)[0] for r in traced) < 1.0:
+            continue
+        rows = follow_both(tree, pts, c, t, cfg, bounds)
+        if (rows[:, 4] > 0).sum() >= 3:
+            traced.append(rows)
+    return [refine(t, pts, tree, cfg) for t in _resolve(traced, cfg)]
+
+
+def label_rails(
+    xyz: np.ndarray, tracks: list[Track], cfg: RailsConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rail mask and confidence: points inside a fitted rail's cross-section (head to foot)."""
+    n = len(xyz)
+    mask, conf = np.zeros(n, bool), np.zeros(n, np.float32)
+    if not tracks or n == 0:
+        return mask, conf
+    lines = [resample(r, 0.5) for t in tracks for r in (t.left, t.right)]
+    verts = np.concatenate(lines)
+    quality = np.concatenate(
+        [np.full(len(lines[2 * i + k]), t.confidence) for i, t in enumerate(tracks) for k in (0, 1)]
+    )
+    tang = np.concatenate([np.gradient(ln, axis=0) for ln in lines])
+    tang /= np.maximum(np.linalg.norm(tang[:, :2], axis=1, keepdims=True), 1e-9)
+    # cheap preselection: points in 1 m cells that a rail passes through
+    lo = np.floor(xyz[:, :2].min(axis=0))
+    key = lambda xy: np.floor(xy - lo).astype(np.int64) @ np.array([1 << 20, 1])  # noqa: E731
+    near = np.isin(key(xyz[:, :2]), np.unique(key(resample(verts, 0.25)[:, :2])))
+    sub = np.flatnonzero(near)
+    p = np.asarray(xyz[sub], np.float64)
+    d, j = cKDTree(verts[:, :2]).query(p[:, :2])
+    rel = p - verts[j]
+    along = np.einsum("ij,ij->i", rel[:, :2], tang[j, :2])
+    lateral = np.abs(tang[j, 0] * rel[:, 1] - tang[j, 1] * rel[:, 0])
+    dz = rel[:, 2] - along * tang[j, 2]
+    widths = np.array([w for w, _ in cfg.label_profile])
+    depths = np.array([d for _, d in cfg.label_profile] + [-np.inf])
+    depth = depths[np.searchsorted(widths, lateral)]
+    inside = (dz >= -depth) & (dz <= cfg.label_above)
+    inside &= np.abs(along) <= 0.5
+    mask[sub[inside]] = True
+    fit = np.exp(-0.5 * (lateral[inside] / widths[-1]) ** 2)
+    conf[sub[inside]] = (quality[j[inside]] * (0.6 + 0.4 * fit)).astype(np.float32)
+    return mask, conf

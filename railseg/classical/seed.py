@@ -1,0 +1,137 @@
+"""Seed 000's method, as published, so that its limits can be measured (``--variant seed``).
+
+1. Coarse: median height of the non-ground points; track bed = median ± 0.5 m; contact band
+   6.0-6.7 m and catenary band > 6.7 m above the bed top (catenary is not segmented).
+2. Rails: spherical neighbourhoods in the bed; where λ3 ≥ 0.07 (read as λ3 normalised by the
+   trace, the only reading under which the published constant is meaningful), the points above
+   the neighbourhood's 90th height percentile are candidates. The candidates are rotated to
+   the x axis, RANSAC lines are extracted one by one, and lines whose mean y differ by
+   1.435 m ± tolerance are rails; their inliers are labelled.
+3. Contact wires: DBSCAN clusters of the contact band whose points fit a parabola.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg import classes
+from railseg.classical.config import ClassicalConfig, SeedConfig
+from railseg.classical.pipeline import to_probs
+from railseg.features import knn_neighbourhoods, padded_covariance
+
+CONFIDENCE = 0.6  # the seed has no fit-quality measure; a flat score for its labels
+
+
+def coarse_seed(xyz: np.ndarray, classification: np.ndarray, sc: SeedConfig):
+    """Masks (bed, contact band, catenary band), from the median height."""
+    pool = np.asarray(classification) != 2  # ground filtered out, as in the seed
+    if not pool.any():
+        pool = np.ones(len(xyz), bool)
+    med = float(np.median(xyz[pool, 2]))
+    top = med + sc.bed_half
+    z = xyz[:, 2]
+    bed = pool & (z >= med - sc.bed_half) & (z < top)
+    contact = pool & (z >= top + sc.contact_band[0]) & (z < top + sc.contact_band[1])
+    catenary = pool & (z >= top + sc.contact_band[1])
+    return bed, contact, catenary
+
+
+def rail_candidates_seed(xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig) -> np.ndarray:
+    """Indices of points above the 90th percentile of neighbourhoods with large λ3."""
+    idx_bed = np.flatnonzero(bed)
+    p = np.asarray(xyz[idx_bed], np.float64)
+    out = np.zeros(len(p), bool)
+    for lo in range(0, len(p), 100_000):
+        c = p[lo : lo + 100_000]
+        nb, valid = knn_neighbourhoods(p, c, sc.radius, sc.max_neighbours)
+        lam = np.linalg.eigvalsh(padded_covariance(p, nb, valid))
+        change = lam[:, 0] / np.maximum(lam.sum(axis=1), 1e-12)
+        hit = (change >= sc.lambda3) & (valid.sum(axis=1) >= 4)
+        zn = np.where(valid[hit], p[nb[hit], 2], np.nan)
+        hp = np.nanpercentile(zn, sc.percentile, axis=1)
+        above = valid[hit] & (zn > hp[:, None])
+        out[nb[hit][above]] = True
+    return idx_bed[out]
+
+
+def ransac_lines(p: np.ndarray, sc: SeedConfig, rng: np.random.Generator) -> list[np.ndarray]:
+    """Inlier index sets of 3D lines, extracted one by one."""
+    left, lines = np.arange(len(p)), []
+    for _ in range(sc.max_lines):
+        if len(left) < sc.min_line_points:
+            break
+        q = p[left]
+        ij = rng.integers(0, len(q), (sc.ransac_iters, 2))
+        a, d = q[ij[:, 0]], q[ij[:, 1]] - q[ij[:, 0]]
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+        sub = q[rng.choice(len(q), min(len(q), 4000), replace=False)]
+        best, best_n = 0, -1
+        for h in range(sc.ransac_iters):
+            r = sub - a[h]
+            n_in = (np.linalg.norm(r - np.outer(r @ d[h], d[h]), axis=1) < sc.inlier).sum()
+            if n_in > best_n:
+                best, best_n = h, n_in
+        r = q - a[best]
+        inl = np.linalg.norm(r - np.outer(r @ d[best], d[best]), axis=1) < sc.inlier
+        if inl.sum() < sc.min_line_points:
+            break
+        lines.append(left[inl])
+        left = left[~inl]
+    return lines
+
+
+def seed_rails(xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig, seed: int) -> np.ndarray:
+    """Rail mask: inliers of RANSAC lines paired at the 1.435 m gauge (x-axis frame)."""
+    mask = np.zeros(len(xyz), bool)
+    cand = rail_candidates_seed(xyz, bed, sc)
+    if len(cand) < sc.min_line_points:
+        return mask
+    xy = xyz[bed, :2] - xyz[bed, :2].mean(axis=0)
+    _, vec = np.linalg.eigh(np.cov(xy.T))  # fit the segment to the x axis, as the seed did
+    rot = vec[:, ::-1]
+    p = np.asarray(xyz[cand], np.float64)
+    p[:, :2] = (p[:, :2] - xyz[bed, :2].mean(axis=0)) @ rot
+    lines = ransac_lines(p, sc, np.random.default_rng(seed))
+    ys = [float(p[ln, 1].mean()) for ln in lines]
+    for i in range(len(lines)):
+        for j in range(len(lines)):
+            if i != j and abs(abs(ys[i] - ys[j]) - 1.435) < sc.gauge_tol:
+                mask[cand[lines[i]]] = True
+    return mask
+
+
+def seed_contact(xyz: np.ndarray, band: np.ndarray, sc: SeedConfig) -> np.ndarray:
+    """Contact mask: DBSCAN clusters of the band that fit a parabola along their direction."""
+    from sklearn.cluster import DBSCAN
+
+    mask = np.zeros(len(xyz), bool)
+    idx = np.flatnonzero(band)
+    if len(idx) < sc.min_wire_points:
+        return mask
+    p = np.asarray(xyz[idx], np.float64)
+    lab = DBSCAN(eps=sc.dbscan_eps, min_samples=sc.dbscan_min).fit_predict(p)
+    for k in np.unique(lab[lab >= 0]):
+        m = lab == k
+        if m.sum() < sc.min_wire_points:
+            continue
+        q = p[m] - p[m].mean(axis=0)
+        _, vec = np.linalg.eigh(np.cov(q[:, :2].T))
+        s = q[:, :2] @ vec[:, -1]
+        coef = np.polyfit(s, q[:, 2], 2)
+        rms = np.sqrt(np.mean((np.polyval(coef, s) - q[:, 2]) ** 2))
+        if rms < sc.parabola_rms and np.ptp(s) > 10.0:
+            mask[idx[m]] = True
+    return mask
+
+
+def classify_seed(
+    xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """Seed 000's labels (rail, contact wire) and flat-confidence probabilities."""
+    sc = cfg.seed_method
+    xyz = np.asarray(xyz)
+    bed, contact, _ = coarse_seed(xyz, classification, sc)
+    indices = np.zeros(len(xyz), np.uint8)
+    indices[seed_rails(xyz, bed, sc, cfg.seed)] = classes.RAIL
+    indices[seed_contact(xyz, contact, sc) & (indices == 0)] = classes.CONTACT_WIRE
+    return indices, to_probs(indices, np.full(len(xyz), CONFIDENCE, np.float32))
