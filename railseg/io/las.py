@@ -127,8 +127,16 @@ def _check_bounds(path: Path, header: laspy.LasHeader, lo: np.ndarray, hi: np.nd
         raise InputError(path, f"header bounds {hmin}..{hmax} disagree with data {dmin}..{dmax}")
 
 
+def _raw_bounds(header: laspy.LasHeader, array: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Scaled min/max of the raw X, Y, Z integers."""
+    scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
+    lo = np.array([array[k].min() for k in "XYZ"]) * scales + offsets
+    hi = np.array([array[k].max() for k in "XYZ"]) * scales + offsets
+    return lo, hi
+
+
 def iter_chunks(
-    path: Path | str, chunk_size: int = DEFAULT_CHUNK
+    path: Path | str, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = True
 ) -> Iterator[laspy.ScaleAwarePointRecord]:
     """Yield validated chunks of points, in file order.
 
@@ -141,7 +149,6 @@ def iter_chunks(
     n_seen = 0
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
-    scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
     with reader:
         it = reader.chunk_iterator(chunk_size)
         while True:
@@ -154,16 +161,16 @@ def iter_chunks(
             if len(chunk) == 0:
                 break
             n_seen += len(chunk)
-            for k, name in enumerate("XYZ"):
-                raw = chunk.array[name]
-                lo[k] = min(lo[k], raw.min() * scales[k] + offsets[k])
-                hi[k] = max(hi[k], raw.max() * scales[k] + offsets[k])
+            if check_bounds:
+                c_lo, c_hi = _raw_bounds(header, chunk.array)
+                lo, hi = np.minimum(lo, c_lo), np.maximum(hi, c_hi)
             yield chunk
     if n_seen != header.point_count:
         raise InputError(
             path, f"file is truncated: header says {header.point_count} points, read {n_seen}"
         )
-    _check_bounds(path, header, lo, hi)
+    if check_bounds:
+        _check_bounds(path, header, lo, hi)
 
 
 def read_header(path: Path | str) -> laspy.LasHeader:
@@ -177,27 +184,34 @@ def read_tile(path: Path | str, chunk_size: int = DEFAULT_CHUNK) -> Tile:
     path = Path(path)
     header = read_header(path)
     n = header.point_count
-    xyz = np.empty((n, 3), dtype=np.float64)
-    cls = np.empty(n, dtype=np.uint8)
+    # A LAZ header's count is not checked against the file size, so grow towards it instead
+    # of trusting it with one allocation.
+    cap = min(n, 4 * chunk_size) if header.are_points_compressed else n
+    xyz = np.empty((cap, 3), dtype=np.float64)
+    cls = np.empty(cap, dtype=np.uint8)
     i = 0
-    for chunk in iter_chunks(path, chunk_size):
+    scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
+    for chunk in iter_chunks(path, chunk_size, check_bounds=False):
         m = len(chunk)
-        xyz[i : i + m, 0] = chunk.x
-        xyz[i : i + m, 1] = chunk.y
-        xyz[i : i + m, 2] = chunk.z
+        if i + m > len(xyz):
+            cap = min(n, max(2 * len(xyz), i + m))
+            xyz = _grow(xyz, cap)
+            cls = _grow(cls, cap)
+        for k, name in enumerate("XYZ"):
+            np.multiply(chunk.array[name], scales[k], out=xyz[i : i + m, k])
+            xyz[i : i + m, k] += offsets[k]
         cls[i : i + m] = chunk.classification
         i += m
+    cols = [xyz[:, k] for k in range(3)]
+    lo, hi = np.array([c.min() for c in cols]), np.array([c.max() for c in cols])
+    _check_bounds(path, header, lo, hi)
     return Tile(path=path, xyz=xyz, classification=cls, header=header)
 
 
-def read_las(path: Path | str) -> laspy.LasData:
-    """Read a whole file with every dimension, validated."""
-    path = Path(path)
-    header = read_header(path)
-    chunks = list(iter_chunks(path))
-    points = np.concatenate([c.array for c in chunks])
-    record = PackedPointRecord(points, header.point_format)
-    return laspy.LasData(header=header, points=record)
+def _grow(a: np.ndarray, rows: int) -> np.ndarray:
+    out = np.empty((rows, *a.shape[1:]), dtype=a.dtype)
+    out[: len(a)] = a
+    return out
 
 
 def _lookup_vlr() -> ClassificationLookupVlr:
@@ -299,6 +313,29 @@ def _output_header(src: laspy.LasHeader, with_probs: bool) -> laspy.LasHeader:
     return header
 
 
+def _convert(chunk, fmt: PointFormat, legacy: bool) -> PackedPointRecord:
+    """The chunk's points in the output format.
+
+    When the output layout starts with the input layout (same base format, extra dimensions
+    appended), the records are copied as raw bytes; otherwise field by field.
+    """
+    if legacy:
+        return PackedPointRecord.from_point_record(chunk, fmt)
+    rec = PackedPointRecord.zeros(len(chunk), fmt)
+    src, dst = chunk.array, rec.array
+    k = len(src.dtype.names)
+    if src.dtype.descr == dst.dtype.descr[:k]:
+        width = src.dtype.itemsize
+        dst.view(np.uint8).reshape(len(dst), -1)[:, :width] = src.view(np.uint8).reshape(
+            len(src), -1
+        )
+        return rec
+    for name in src.dtype.names:
+        if name in dst.dtype.names:
+            dst[name] = src[name]
+    return rec
+
+
 def entropy(probs: np.ndarray) -> np.ndarray:
     """Shannon entropy (nats) of per-point class probabilities."""
     p = np.clip(np.asarray(probs, dtype=np.float64), 1e-12, 1.0)
@@ -331,9 +368,9 @@ def write_prediction(
     legacy = in_header.point_format.id < 6
     i = 0
     with atomic_path(dst) as tmp, _writer(tmp, header, dst) as writer:
-        for chunk in iter_chunks(src, chunk_size):
+        for chunk in iter_chunks(src, chunk_size, check_bounds=False):
             m = len(chunk)
-            rec = PackedPointRecord.from_point_record(chunk, header.point_format)
+            rec = _convert(chunk, header.point_format, legacy)
             if legacy:
                 angle = np.asarray(chunk["scan_angle_rank"], dtype=np.float64)
                 rec["scan_angle"] = np.round(angle / _SCAN_ANGLE_UNIT).astype(np.int16)
@@ -347,5 +384,9 @@ def write_prediction(
                 rec["entropy"] = entropy(p)
             writer.write_points(rec)
             i += m
+        # the writer grew its bounds over exactly the input's points: check them once here
+        _check_bounds(
+            src, in_header, np.asarray(writer.header.mins), np.asarray(writer.header.maxs)
+        )
         if in_header.evlrs:
             writer.write_evlrs(in_header.evlrs)

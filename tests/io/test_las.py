@@ -227,3 +227,15 @@ def test_random_corruption_reads_cleanly_or_errors(good_bytes, tmp_path, suffix,
     tol = 2 * np.asarray(header.scales) + 1e-3
     assert np.all(tile.xyz.min(0) >= np.asarray(header.mins) - tol)
     assert np.all(tile.xyz.max(0) <= np.asarray(header.maxs) + tol)
+
+
+def test_prediction_refuses_header_that_disagrees(tmp_path):
+    src = tmp_path / "b.las"
+    make_las(src, n=200)
+    raw = bytearray(src.read_bytes())
+    raw[179:187] = np.float64(85001.0).tobytes()  # max x lies below the data
+    src.write_bytes(bytes(raw))
+    dst = tmp_path / "o.las"
+    with pytest.raises(InputError, match="bounds"):
+        L.write_prediction(src, dst, np.zeros(200, np.uint8))
+    assert not dst.exists()
