@@ -118,6 +118,18 @@ def evaluate(
         markdown.write_text(to_md(ev, f"IoU: {pred} vs {truth}"))
 
 
+@app.command()
+def demo(
+    out: Annotated[Path, typer.Option(help="Folder for every demo output.")] = Path("demo_out"),
+    seed: Annotated[int, typer.Option(help="Seed of the synthetic data.")] = 7,
+    tiles: Annotated[int, typer.Option(help="Number of synthetic ALS tiles.")] = 2,
+) -> None:
+    """Run the end-to-end demo on synthetic data. Example: railseg demo --out demo_out"""
+    from railseg.demo import run
+
+    run(out, seed=seed, tiles=tiles)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: user errors become one line on stderr and exit code 2."""
     try:

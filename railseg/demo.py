@@ -1,0 +1,139 @@
+"""The end-to-end demo behind ``make demo``: everything on a small embedded default.
+
+synthetic ALS tiles -> classical labels (robust and seed variants) -> IoU against truth ->
+a short train-LiDAR trip -> pole pseudo-labels -> ``summary.md`` with figures. Stages for the
+network (training, ONNX, inference) and the localization replay join as they land.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from railseg import classes
+from railseg.config import Settings
+
+
+def _segment_tiles(inputs: list[Path], out: Path, settings: Settings) -> float:
+    from rich.progress import track
+
+    from railseg.segment import segment_file
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0, n = time.perf_counter(), 0
+    for src in track(inputs, description=f"classical ({settings.classical.variant})"):
+        n += segment_file(src, out / src.name, settings)[1]
+    return n / (time.perf_counter() - t0)
+
+
+def _iou_figure(results: dict[str, np.ndarray], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [classes.NAMES[k] for k in classes.RAILWAY_INDICES]
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for j, (label, iou) in enumerate(results.items()):
+        vals = np.nan_to_num(iou[list(classes.RAILWAY_INDICES)])
+        ax.bar(x + (j - 0.5) * 0.38, vals, 0.38, label=label)
+    ax.set(xticks=x, xticklabels=names, ylim=(0, 1), ylabel="pooled IoU")
+    ax.axhline(0.9, color="k", lw=0.6, ls=":")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _poles(trip: Path) -> dict:
+    """Pole pseudo-labels on every scan of a trip, scored against the scans' truth labels."""
+    from railseg.classical.poles import detect_poles, read_scan
+    from railseg.metrics import jaccard, new_metric
+
+    metric, n_poles, scans = new_metric(), [], sorted((trip / "velodyne").glob("*.bin"))
+    for scan in scans:
+        pts = read_scan(scan)
+        sem = np.fromfile(trip / "labels" / f"{scan.stem}.label", np.uint32) & 0xFFFF
+        poles = detect_poles(pts)
+        jaccard(poles.labels, classes.codes_to_indices(sem, truth=True), metric)
+        n_poles.append(len(poles.xy))
+    iou = metric.compute().numpy()
+    return {"scans": len(scans), "poles_per_scan": float(np.mean(n_poles)), "mast_iou": iou[4]}
+
+
+def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: float = 3.0) -> Path:
+    """Run the demo into ``out`` and return the path of ``summary.md``."""
+    from rich.console import Console
+
+    from railseg.metrics import evaluate_pairs, markdown, pair_files
+    from synthetic.als import generate_tiles
+    from synthetic.preview import render
+    from synthetic.trip import generate_trip
+
+    console = Console(stderr=True)
+    out = Path(out)
+    als = out / "als"
+    console.rule(f"1. synthetic ALS: {tiles} tiles, seed {seed}")
+    generate_tiles(als, tiles=tiles, seed=seed)
+    inputs = sorted(als.glob("tile_*_input.laz"))
+    results, sections, rates = {}, [], {}
+    for variant in ("robust", "seed"):
+        console.rule(f"2. classical segmentation, variant {variant}")
+        settings = Settings()
+        settings.classical.variant = variant
+        pred = out / f"pred_{variant}"
+        rates[variant] = _segment_tiles(inputs, pred, settings)
+        ev = evaluate_pairs(pair_files(pred, als))
+        results[variant] = ev.pooled
+        sections.append(markdown(ev, f"### IoU, classical {variant}"))
+    console.rule("3. figures")
+    _iou_figure(results, out / "iou.png")
+    render(als / "tile_000.laz", out / "truth_tile_000.png")
+    render(out / "pred_robust" / "tile_000_input.laz", out / "robust_tile_000.png")
+    console.rule(f"4. train-LiDAR trip ({trip_s:.0f} s) and pole pseudo-labels")
+    trip = generate_trip(out / "trip", seed=seed, duration=trip_s, poles="many", channels=32)
+    poles = _poles(trip)
+    summary = out / "summary.md"
+    lines = [
+        "# railseg demo",
+        "",
+        f"Synthetic ALS tiles: {len(inputs)} (seed {seed}) in `als/`; predictions in "
+        "`pred_robust/` and `pred_seed/` (LAS 1.4, `prob_<class>` and `entropy` dims).",
+        "",
+        *sections,
+        "",
+        "| variant | throughput (Mpts/s, read + classify + write) |",
+        "|---|---|",
+        *(f"| {k} | {v / 1e6:.2f} |" for k, v in rates.items()),
+        "",
+        "![pooled IoU](iou.png)",
+        "",
+        "Truth (left figure) and robust prediction (right figure) of tile 0:",
+        "",
+        "![truth](truth_tile_000.png)",
+        "![robust](robust_tile_000.png)",
+        "",
+        f"## Train-LiDAR trip (`trip/`, {poles['scans']} scans)",
+        "",
+        f"Pole detector: {poles['poles_per_scan']:.1f} poles per scan; point IoU of the "
+        f"mast pseudo-labels against truth: {poles['mast_iou']:.3f}.",
+        "",
+        "Network training, ONNX export and the localization replay are not part of the demo yet.",
+    ]
+    summary.write_text("\n".join(lines) + "\n")
+    (out / "summary.json").write_text(
+        json.dumps(
+            {
+                "iou": {k: v.tolist() for k, v in results.items()},
+                "throughput_pts_s": rates,
+                "poles": {k: float(v) for k, v in poles.items()},
+            },
+            indent=1,
+        )
+    )
+    console.print(summary.read_text(), markup=False, highlight=False)
+    return summary
