@@ -1,8 +1,8 @@
 """Time the synthetic generators: one 200 m ALS tile at 30 pts/m2 (target <= 5 s on 2 cores).
 
-Prints the stages side by side (scene, ray casting, LAZ writes) and appends to
-``bench/results_synthetic.txt``. The train-LiDAR scan timing comes from
-``synthetic.lidar.bench_scan`` when that exists.
+Prints the stages side by side (scene, ray casting, LAZ writes), the time of one 64x1024
+train-LiDAR scan (target <= 0.2 s) and, with ``--trip 60``, of a whole 60 s trip at 10 Hz
+(target < 3 min). Appends to ``bench/results/synthetic.txt``.
 """
 
 from __future__ import annotations
@@ -49,7 +49,22 @@ def bench_als(size: float = 200.0, density: float = 30.0, seed: int = 0, index: 
     }  # fmt: skip
 
 
+def bench_trip(duration: float, seed: int = 9) -> float:
+    """Seconds to write a whole trip (scene, scans, labels, poses, GNSS, map)."""
+    from synthetic.trip import generate_trip
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        generate_trip(Path(tmp) / "trip", seed=seed, duration=duration, progress=False)
+        return time.perf_counter() - t0
+
+
 def main() -> None:
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trip", type=float, default=0.0, help="also time a trip of this many s")
+    args = ap.parse_args()
     r = bench_als()
     lines = [
         f"ALS 200 m tile @30 pts/m2: scene {r['scene_s']:.2f} s + ray casting {r['als_s']:.2f} s"
@@ -57,15 +72,16 @@ def main() -> None:
         f"ALS full tile incl. 2 LAZ + json ({r['files']} files): {r['tile_total_s']:.2f} s"
         f" (target <= 5 s)",
     ]
-    try:
-        from synthetic.lidar import bench_scan
-    except ImportError:
-        lines.append("scan: not available")
-    else:
-        lines.append(f"scan: {bench_scan()}")
+    from synthetic.lidar import bench_scan
+
+    lines.append(f"train-LiDAR 64x1024 scan: {bench_scan():.3f} s (target <= 0.2 s)")
+    if args.trip:
+        t = bench_trip(args.trip)
+        lines.append(f"trip of {args.trip:.0f} s at 10 Hz: {t:.1f} s (target < 180 s for 60 s)")
     text = "\n".join(lines)
     print(text)
-    out = Path(__file__).with_name("results_synthetic.txt")
+    out = _HERE / "results" / "synthetic.txt"
+    out.parent.mkdir(exist_ok=True)
     with out.open("a") as f:
         f.write(time.strftime("%Y-%m-%d %H:%M ") + text.replace("\n", "\n  ") + "\n")
 
