@@ -135,8 +135,8 @@ def ground_grid(
     """Low-quantile ground level per cell, with raised cells (roofs, canopies) removed.
 
     ``mask`` selects the points to use (e.g. pre-classified ground). A cell more than
-    ``max_step`` per cell of distance above the lowest cell within 3 cells is treated as
-    off-ground, and holes take the nearest valid cell.
+    ``max_step`` per cell of distance (at most 4 m) above the lowest cell within 1, 3 and 7
+    cells is treated as off-ground, and holes take the nearest valid cell.
     """
     pts = xyz if mask is None else xyz[mask]
     ids, (lo, shape) = cell_ids(pts, cell)
@@ -144,9 +144,9 @@ def ground_grid(
     z = np.full(shape[0] * shape[1], np.nan)
     z[: len(q)] = q
     z = z.reshape(shape)
-    for size in (3, 7):
+    for size in (3, 7, 15):  # growing windows reach the middle of wide roofs
         zmin = ndimage.minimum_filter(np.where(np.isnan(z), np.inf, z), size=size)
-        z = np.where(z - zmin > max_step * (size // 2) + 0.5, np.nan, z)
+        z = np.where(z - zmin > min(max_step * (size // 2), 4.0) + 0.5, np.nan, z)
     bad = np.isnan(z)
     if bad.all():
         z = np.zeros_like(z)

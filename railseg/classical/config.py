@@ -64,7 +64,9 @@ class SeedConfig(Section):
     contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
     radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")
     max_neighbours: int = Field(48, ge=4, description="neighbours per sphere (subsampled)")
-    lambda3: float = Field(0.07, ge=0, description="normalised lambda3 threshold")
+    lambda3: float = Field(
+        0.02, ge=0, description="normalised λ3 threshold (published 0.07 selects nothing in ALS)"
+    )
     percentile: float = Field(90.0, description="height percentile within the neighbourhood")
     inlier: float = Field(0.05, gt=0, description="RANSAC line inlier threshold (m)")
     min_line_points: int = Field(60, ge=2, description="minimum points per RANSAC line")

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 from scipy.spatial import cKDTree
 
 from railseg.classical.config import RailsConfig
@@ -48,6 +49,7 @@ def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tup
         hist = np.bincount((np.arange(len(theta)) * nb + k).ravel(), minlength=len(theta) * nb)
         hist = hist.reshape(len(theta), nb).astype(float)
         hist = hist + np.roll(hist, 1, 1) + np.roll(hist, -1, 1)
+        hist = np.maximum(hist - uniform_filter1d(hist, 15, axis=1, mode="constant"), 0.0)
         pair = np.minimum(np.roll(hist, shift, 1), np.roll(hist, -shift, 1))
         for _ in range(4):  # a few tracks per block
             ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
@@ -60,7 +62,7 @@ def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tup
             along = np.median(q[on] @ t) if on.any() else 0.0
             c = p[sel, :2].mean(axis=0) + r0 * normals[ti] + along * t
             seeds.append((float(score), c, t))
-            pair[max(ti - 10, 0) : ti + 11, max(bi - 60, 0) : bi + 61] = 0.0
+            pair[max(ti - 10, 0) : ti + 11, max(bi - shift, 0) : bi + shift + 1] = 0.0
     seeds.sort(key=lambda s: -s[0])
     return seeds
 

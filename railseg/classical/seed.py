@@ -2,11 +2,11 @@
 
 1. Coarse: median height of the non-ground points; track bed = median ± 0.5 m; contact band
    6.0-6.7 m and catenary band > 6.7 m above the bed top (catenary is not segmented).
-2. Rails: spherical neighbourhoods in the bed; where λ3 ≥ 0.07 (read as λ3 normalised by the
-   trace, the only reading under which the published constant is meaningful), the points above
-   the neighbourhood's 90th height percentile are candidates. The candidates are rotated to
-   the x axis, RANSAC lines are extracted one by one, and lines whose mean y differ by
-   1.435 m ± tolerance are rails; their inliers are labelled.
+2. Rails: spherical neighbourhoods in the bed; where λ3 / (λ1+λ2+λ3) ≥ a threshold, the
+   points above the neighbourhood's 90th height percentile are candidates. (The published
+   0.07 was tuned by eye on other data; at a rail step in ALS the ratio peaks near 0.04, so
+   the default is 0.02.) The candidates are rotated to the x axis, RANSAC lines are extracted
+   one by one, and lines whose mean y differ by 1.435 m ± tolerance are rails.
 3. Contact wires: DBSCAN clusters of the contact band whose points fit a parabola.
 """
 

@@ -1,0 +1,82 @@
+"""Rails: candidates, tracker on curves, detection at any heading, labelling."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from railseg.classical.config import RailsConfig
+from railseg.classical.rails import detect_tracks, label_rails
+from railseg.classical.tracks import HALF_SPAN, Track, resample, tracks_from_truth
+
+
+def _axis_error(found: list[Track], truth: list[Track], xyz: np.ndarray) -> float:
+    """Median distance from truth axis samples inside the tile to the nearest found axis."""
+    dets = np.concatenate([resample(t.axis, 0.01) for t in found])
+    tree = cKDTree(dets[:, :2])
+    lo, hi = xyz[:, :2].min(axis=0) + 3.0, xyz[:, :2].max(axis=0) - 3.0
+    samples = np.concatenate([resample(t.axis, 0.5)[:, :2] for t in truth])
+    inside = samples[np.all((samples > lo) & (samples < hi), axis=1)]
+    return float(np.median(tree.query(inside)[0]))
+
+
+def _curved_corridor(radius: float, grade: float, heading: float, seed: int = 0) -> np.ndarray:
+    """Points of a curved, graded track (rail heads + ballast) on an arc of ``radius``."""
+    rng = np.random.default_rng(seed)
+    s = rng.uniform(0, 80, 40_000)
+    lat = rng.uniform(-3, 3, len(s))
+    head = np.abs(np.abs(lat) - HALF_SPAN) < 0.036
+    ang = heading + s / radius
+    cx, cy = -radius * np.sin(heading), radius * np.cos(heading)
+    r = radius - lat
+    x, y = cx + r * np.sin(ang), cy - r * np.cos(ang)
+    z = grade * s - 0.2 + rng.normal(0, 0.015, len(s)) + np.where(head, 0.2, 0.0)
+    return np.column_stack([x, y, z])
+
+
+def test_tracker_follows_curve_and_grade():
+    xyz = _curved_corridor(radius=300.0, grade=0.025, heading=0.7)
+    tracks = detect_tracks(xyz, RailsConfig())
+    assert len(tracks) == 1
+    t = tracks[0]
+    assert t.length > 70
+    # the found axis stays on the arc (radius 300 around the centre) within 2 cm
+    c = np.array([-300 * np.sin(0.7), 300 * np.cos(0.7)])
+    r = np.linalg.norm(t.axis[:, :2] - c, axis=1)
+    assert np.abs(r - 300.0).max() < 0.02
+
+
+def test_detects_every_track_of_a_tile(small_tile):
+    found = detect_tracks(small_tile["xyz"].astype(np.float64), RailsConfig())
+    truth = tracks_from_truth(small_tile["meta"], small_tile["origin"])
+    assert len(found) == len(truth)
+    assert _axis_error(found, truth, small_tile["xyz"]) < 0.03
+
+
+def test_any_heading_without_rotation(small_tile):
+    xyz = small_tile["xyz"].astype(np.float64)
+    a = np.radians(37.0)
+    rot = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    found = detect_tracks(xyz @ rot.T, RailsConfig())
+    truth = tracks_from_truth(small_tile["meta"], small_tile["origin"])
+    for t in truth:
+        t.axis = t.axis @ rot.T
+    assert len(found) == len(truth)
+    assert _axis_error(found, truth, xyz @ rot.T) < 0.03
+
+
+def test_labels_cover_head_web_and_foot(small_tile):
+    xyz = small_tile["xyz"].astype(np.float64)
+    cfg = RailsConfig()
+    mask, conf = label_rails(xyz, detect_tracks(xyz, cfg), cfg)
+    truth = small_tile["codes"] == 10
+    iou = (mask & truth).sum() / (mask | (truth & (small_tile["codes"] != 0))).sum()
+    assert iou > 0.8
+    assert np.all((conf[mask] > 0) & (conf[mask] <= 1)) and np.all(conf[~mask] == 0)
+
+
+def test_no_tracks_on_flat_ground():
+    from tests.classical.conftest import flat_ground
+
+    xyz = flat_ground() - [85000.0, 446000.0, 0.0]
+    assert detect_tracks(xyz, RailsConfig()) == []
