@@ -51,10 +51,10 @@ class RailsConfig(Section):
     min_length: float = Field(20.0, gt=0, description="shortest track kept (m)")
     top_offset: float = Field(0.01, description="rail top above the mean of head points (m)")
     label_profile: list[tuple[float, float]] = Field(
-        [(0.06, 0.25), (0.075, 0.20), (0.09, 0.185)],
+        [(0.06, 0.22), (0.075, 0.20), (0.09, 0.175)],
         description="labelled cross-section: (half width, depth below rail top) steps (m)",
     )
-    label_above: float = Field(0.05, gt=0, description="labelled height above rail top (m)")
+    label_above: float = Field(0.06, gt=0, description="labelled height above rail top (m)")
 
 
 class SeedConfig(Section):
