@@ -7,21 +7,21 @@ import shutil
 import laspy
 import numpy as np
 import pytest
+from classical._rail_data import no_railway_path, small_tile_data
 
 from railseg import classes
 from railseg.cli import main
-from tests.classical.conftest import make_small_tile, write_no_railway
 from tests.conftest import make_las
 
 
-@pytest.fixture(scope="module")
-def small_tile(tmp_path_factory) -> dict:
-    return make_small_tile(tmp_path_factory.mktemp("als"))
+@pytest.fixture
+def small_tile() -> dict:
+    return small_tile_data()
 
 
-@pytest.fixture(scope="module")
-def no_railway_tile(tmp_path_factory):
-    return write_no_railway(tmp_path_factory.mktemp("flat") / "flat.laz")
+@pytest.fixture
+def no_railway_tile():
+    return no_railway_path()
 
 
 def _run(args: list[str]) -> int:

@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from _rail_data import flat_ground, small_tile_data
 
 from railseg import classes
 from railseg.classical import classify
 from railseg.classical.config import ClassicalConfig
 from railseg.classical.pipeline import to_probs
+
+
+@pytest.fixture
+def small_tile() -> dict:
+    return small_tile_data()
 
 
 def test_robust_labels_rails_and_probs(small_tile):
@@ -28,8 +35,6 @@ def test_deterministic(small_tile):
 
 
 def test_no_railway_is_all_other():
-    from tests.classical.conftest import flat_ground
-
     xyz = (flat_ground() - [85000.0, 446000.0, 0.0]).astype(np.float32)
     idx, probs = classify(xyz, np.ones(len(xyz), np.uint8), ClassicalConfig())
     assert np.all(idx == classes.OTHER) and np.all(probs[:, classes.OTHER] == 1.0)

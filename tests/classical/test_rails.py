@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from _rail_data import flat_ground, small_tile_data
 from scipy.spatial import cKDTree
 
 from railseg.classical.config import RailsConfig
 from railseg.classical.rails import detect_tracks, label_rails
 from railseg.classical.tracks import HALF_SPAN, Track, resample, tracks_from_truth
+
+
+@pytest.fixture
+def small_tile() -> dict:
+    return small_tile_data()
 
 
 def _axis_error(found: list[Track], truth: list[Track], xyz: np.ndarray) -> float:
@@ -76,7 +83,5 @@ def test_labels_cover_head_web_and_foot(small_tile):
 
 
 def test_no_tracks_on_flat_ground():
-    from tests.classical.conftest import flat_ground
-
     xyz = flat_ground() - [85000.0, 446000.0, 0.0]
     assert detect_tracks(xyz, RailsConfig()) == []

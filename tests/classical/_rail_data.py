@@ -1,12 +1,19 @@
-"""Session fixtures for the classical tests: one small synthetic tile and a railway-free tile."""
+"""Small tiles for the rail/pipeline tests: a 60 m synthetic tile and a railway-free one.
+
+Generated once per test session (cached); a plain module, not a conftest, so that the
+module name ``conftest`` stays the top-level one that other tests import from.
+"""
 
 from __future__ import annotations
 
+import atexit
+import functools
 import json
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import railseg.config  # noqa: F401  (settings before the classical package)
 from railseg.io.las import read_tile, write_points
@@ -46,11 +53,20 @@ def write_no_railway(path: Path) -> Path:
     return path
 
 
-@pytest.fixture(scope="session")
-def small_tile(tmp_path_factory) -> dict:
-    return make_small_tile(tmp_path_factory.mktemp("als"))
+@functools.cache
+def _workdir() -> Path:
+    d = Path(tempfile.mkdtemp(prefix="railseg-rails-"))
+    atexit.register(shutil.rmtree, d, True)
+    return d
 
 
-@pytest.fixture(scope="session")
-def no_railway_tile(tmp_path_factory) -> Path:
-    return write_no_railway(tmp_path_factory.mktemp("flat") / "flat.laz")
+@functools.cache
+def small_tile_data() -> dict:
+    """The small tile, generated once per session."""
+    (_workdir() / "als").mkdir(exist_ok=True)
+    return make_small_tile(_workdir() / "als")
+
+
+@functools.cache
+def no_railway_path() -> Path:
+    return write_no_railway(_workdir() / "flat.laz")
