@@ -132,6 +132,9 @@ def demo(
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point: user errors become one line on stderr and exit code 2."""
+    import os
+
+    os.environ["RUST_BACKTRACE"] = "0"  # a LAZ decoder panic on a corrupt file: no Rust trace
     try:
         app(args=argv, standalone_mode=False)
     except RailsegError as exc:

@@ -56,6 +56,12 @@ def tile_origin(header: laspy.LasHeader) -> np.ndarray:
     return np.floor(np.asarray(header.mins, dtype=np.float64))
 
 
+def _reraise_fatal(exc: BaseException) -> None:
+    """Let interrupts and exits through; everything else from a parser is the file's fault."""
+    if isinstance(exc, KeyboardInterrupt | SystemExit | GeneratorExit | MemoryError):
+        raise exc
+
+
 def _describe(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     msg = text[0] if text else type(exc).__name__
@@ -70,6 +76,9 @@ def _check_header(path: Path, header: laspy.LasHeader) -> None:
         raise InputError(
             path, "header has NaN or infinite scale/offset: coordinates are not finite"
         )
+    bounds = np.concatenate([np.asarray(header.mins), np.asarray(header.maxs)])
+    if not np.all(np.isfinite(bounds)):
+        raise InputError(path, "header has NaN or infinite bounds")
     if np.any(scales <= 0):
         raise InputError(path, f"header has a non-positive coordinate scale {scales.tolist()}")
     if header.point_count == 0:
@@ -94,11 +103,46 @@ def _check_header(path: Path, header: laspy.LasHeader) -> None:
             )
 
 
+_VLR_HEADER, _EVLR_HEADER = 54, 60
+
+
+def _precheck(path: Path) -> None:
+    """Check the header's own layout fields against the file size before laspy parses them.
+
+    A corrupt count of VLRs or EVLRs would otherwise make the parser loop for a very long time.
+    """
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        head = f.read(375)
+    if len(head) < 4 or head[:4] != b"LASF":
+        raise InputError(path, "not a LAS/LAZ file (no LASF signature)")
+    if len(head) < 227:
+        raise InputError(path, "file is truncated inside the header")
+    major, minor = head[24], head[25]
+    if major != 1 or minor > 4:
+        raise InputError(path, f"unsupported LAS version {major}.{minor}")
+    header_size = int(np.frombuffer(head, "<u2", 1, 94)[0])
+    to_points = int(np.frombuffer(head, "<u4", 1, 96)[0])
+    n_vlrs = int(np.frombuffer(head, "<u4", 1, 100)[0])
+    if not 227 <= header_size <= to_points <= size:
+        raise InputError(
+            path, f"header layout is corrupt (header {header_size} B, points at {to_points} B)"
+        )
+    if n_vlrs * _VLR_HEADER > to_points - header_size:
+        raise InputError(path, f"header claims {n_vlrs} VLRs, more than fit before the points")
+    if minor >= 4 and len(head) >= 247:
+        start = int(np.frombuffer(head, "<u8", 1, 235)[0])
+        n_evlrs = int(np.frombuffer(head, "<u4", 1, 243)[0])
+        if n_evlrs and (start < to_points or start + n_evlrs * _EVLR_HEADER > size):
+            raise InputError(path, f"header claims {n_evlrs} EVLRs that do not fit in the file")
+
+
 def _open(path: Path) -> laspy.LasReader:
     if not path.exists():
         raise InputError(path, "no such file")
     if not path.is_file():
         raise InputError(path, "not a file")
+    _precheck(path)
     try:
         reader = laspy.open(path)
     except laspy.errors.LaspyException as exc:
@@ -107,7 +151,8 @@ def _open(path: Path) -> laspy.LasReader:
                 path, "LAZ file but no LAZ backend: pip install 'laspy[lazrs]'"
             ) from None
         raise InputError(path, _describe(exc)) from None
-    except Exception as exc:  # noqa: BLE001 - any parse failure is the file's fault
+    except BaseException as exc:  # noqa: BLE001 - any parse failure is the file's fault
+        _reraise_fatal(exc)
         raise InputError(path, _describe(exc)) from None
     try:
         _check_header(path, reader.header)
@@ -156,7 +201,8 @@ def iter_chunks(
                 chunk = next(it)
             except StopIteration:
                 break
-            except Exception as exc:  # noqa: BLE001
+            except BaseException as exc:  # noqa: BLE001 - lazrs panics are BaseExceptions
+                _reraise_fatal(exc)
                 raise InputError(path, _describe(exc)) from None
             if len(chunk) == 0:
                 break

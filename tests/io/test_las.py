@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import laspy
 import numpy as np
 import pytest
@@ -139,7 +141,7 @@ def _truncate(path, keep):
     [
         ("missing", "no such file"),
         ("directory", "not a file"),
-        ("text", "not a readable"),
+        ("text", "not a LAS"),
         ("truncated_las", "truncated"),
         ("truncated_laz", "truncated|not a readable"),
         ("empty", "zero points"),
@@ -199,11 +201,17 @@ def good_bytes(tmp_path_factory):
 
 
 @settings(
-    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=int(os.environ.get("RAILSEG_FUZZ_EXAMPLES", "60")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(
     suffix=st.sampled_from([".las", ".laz"]),
-    edits=st.lists(st.tuples(st.integers(0, 20000), st.integers(0, 255)), min_size=1, max_size=8),
+    edits=st.lists(
+        st.tuples(st.one_of(st.integers(0, 400), st.integers(0, 20000)), st.integers(0, 255)),
+        min_size=1,
+        max_size=8,
+    ),
     cut=st.one_of(st.none(), st.integers(0, 20000)),
 )
 def test_random_corruption_reads_cleanly_or_errors(good_bytes, tmp_path, suffix, edits, cut):
@@ -239,3 +247,11 @@ def test_prediction_refuses_header_that_disagrees(tmp_path):
     with pytest.raises(InputError, match="bounds"):
         L.write_prediction(src, dst, np.zeros(200, np.uint8))
     assert not dst.exists()
+
+
+def test_garbage_after_signature_fails_fast(tmp_path):
+    """LASF followed by random bytes once made the parser loop on a huge VLR count."""
+    path = tmp_path / "g.las"
+    path.write_bytes(b"LASF" + np.random.default_rng(0).bytes(4000))
+    with pytest.raises(InputError):
+        L.read_tile(path)
