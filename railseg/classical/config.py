@@ -60,6 +60,9 @@ class RailsConfig(Section):
 class SeedConfig(Section):
     """Seed 000's constants, as published (the eigenvalue is normalised by the trace)."""
 
+    corridor_crop_m: float = Field(
+        5.0, gt=0, description="half width of the hand crop around a supplied corridor (m)"
+    )
     bed_half: float = Field(0.5, description="track bed window around the median height (m)")
     contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
     radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")

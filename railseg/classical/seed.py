@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from railseg import classes
@@ -22,11 +24,33 @@ from railseg.features import knn_neighbourhoods, padded_covariance
 CONFIDENCE = 0.6  # the seed has no fit-quality measure; a flat score for its labels
 
 
-def coarse_seed(xyz: np.ndarray, classification: np.ndarray, sc: SeedConfig):
-    """Masks (bed, contact band, catenary band), from the median height."""
-    pool = np.asarray(classification) != 2  # ground filtered out, as in the seed
+def corridor_crop(xy: np.ndarray, corridor: Sequence[np.ndarray], half: float) -> np.ndarray:
+    """Mask of the points within ``half`` m (in plan) of any corridor polyline (the hand crop)."""
+    from scipy.spatial import cKDTree
+
+    dense = []
+    for line in corridor:
+        v = np.asarray(line, np.float64)[:, :2]
+        for a, b in zip(v[:-1], v[1:], strict=True):
+            k = max(int(np.ceil(np.linalg.norm(b - a) / 0.1)), 1)
+            dense.append(a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a))
+        dense.append(v[-1:])
+    d, _ = cKDTree(np.concatenate(dense)).query(
+        np.asarray(xy, np.float64), distance_upper_bound=half, workers=2
+    )
+    return np.isfinite(d)
+
+
+def coarse_seed(
+    xyz: np.ndarray, classification: np.ndarray, sc: SeedConfig, keep: np.ndarray | None = None
+):
+    """Masks (bed, contact band, catenary band) of the kept points, from the median height."""
+    keep = np.ones(len(xyz), bool) if keep is None else np.asarray(keep, bool)
+    pool = keep & (np.asarray(classification) != 2)  # ground filtered out, as in the seed
     if not pool.any():
-        pool = np.ones(len(xyz), bool)
+        pool = keep
+    if not pool.any():
+        return pool, pool, pool
     med = float(np.median(xyz[pool, 2]))
     top = med + sc.bed_half
     z = xyz[:, 2]
@@ -80,17 +104,27 @@ def ransac_lines(p: np.ndarray, sc: SeedConfig, rng: np.random.Generator) -> lis
     return lines
 
 
+def x_axis_frame(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, 2x2 rotation) that fits the points' major axis to x (the seed's alignment)."""
+    centre = xy.mean(axis=0)
+    _, vec = np.linalg.eigh(np.cov((xy - centre).T))
+    rot = vec[:, ::-1]
+    return centre, rot * np.sign(np.linalg.det(rot))  # a rotation, never a mirror
+
+
 def seed_rails(xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig, seed: int) -> np.ndarray:
-    """Rail mask: inliers of RANSAC lines paired at the 1.435 m gauge (x-axis frame)."""
+    """Rail mask: inliers of RANSAC lines whose mean y differ by 1.435 m ± tol (x-axis frame).
+
+    The candidates are rotated into the frame whose x is the bed's major axis, the lines found
+    and paired there; the labels go back by point index (rotating back is the identity on them).
+    """
     mask = np.zeros(len(xyz), bool)
     cand = rail_candidates_seed(xyz, bed, sc)
     if len(cand) < sc.min_line_points:
         return mask
-    xy = xyz[bed, :2] - xyz[bed, :2].mean(axis=0)
-    _, vec = np.linalg.eigh(np.cov(xy.T))  # fit the segment to the x axis, as the seed did
-    rot = vec[:, ::-1]
+    centre, rot = x_axis_frame(np.asarray(xyz[bed, :2], np.float64))
     p = np.asarray(xyz[cand], np.float64)
-    p[:, :2] = (p[:, :2] - xyz[bed, :2].mean(axis=0)) @ rot
+    p[:, :2] = (p[:, :2] - centre) @ rot
     lines = ransac_lines(p, sc, np.random.default_rng(seed))
     ys = [float(p[ln, 1].mean()) for ln in lines]
     for i in range(len(lines)):
@@ -125,12 +159,22 @@ def seed_contact(xyz: np.ndarray, band: np.ndarray, sc: SeedConfig) -> np.ndarra
 
 
 def classify_seed(
-    xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig
+    xyz: np.ndarray,
+    classification: np.ndarray,
+    cfg: ClassicalConfig,
+    corridor: Sequence[np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Seed 000's labels (rail, contact wire) and flat-confidence probabilities."""
+    """Seed 000's labels (rail, contact wire) and flat-confidence probabilities.
+
+    ``corridor``: track axis polylines ((M, 2|3) local coordinates) that a person (or an
+    evaluation holding the truth) supplies; the seed then runs on the points within
+    ``cfg.seed_method.corridor_crop_m`` of them, as the paper's hand crop, and every point
+    outside is "other". Without it the seed runs on the whole tile.
+    """
     sc = cfg.seed_method
     xyz = np.asarray(xyz)
-    bed, contact, _ = coarse_seed(xyz, classification, sc)
+    keep = None if corridor is None else corridor_crop(xyz[:, :2], corridor, sc.corridor_crop_m)
+    bed, contact, _ = coarse_seed(xyz, classification, sc, keep)
     indices = np.zeros(len(xyz), np.uint8)
     indices[seed_rails(xyz, bed, sc, cfg.seed)] = classes.RAIL
     indices[seed_contact(xyz, contact, sc) & (indices == 0)] = classes.CONTACT_WIRE
