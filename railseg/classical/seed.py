@@ -1,13 +1,32 @@
 """Seed 000's method, as published, so that its limits can be measured (``--variant seed``).
 
+0. Hand crop (paper 5.1, optional): given track axis polylines (``corridor``, supplied by the
+   caller: the paper's crop was cut by a person who knew where the track was; the evaluation
+   passes the truth axes), only points within ``corridor_crop_m`` (5 m: the paper's 10 m wide
+   corridor) of them are used and the rest are "other"; with several tracks, the union of the
+   bands. Ground (class 2) is removed as in the paper. The 9 m height of the paper's box is not
+   applied (nothing above the wires is in these corridors). Without a corridor: the whole tile.
 1. Coarse: median height of the non-ground points; track bed = median ± 0.5 m; contact band
    6.0-6.7 m and catenary band > 6.7 m above the bed top (catenary is not segmented).
-2. Rails: spherical neighbourhoods in the bed; where λ3 / (λ1+λ2+λ3) ≥ a threshold, the
-   points above the neighbourhood's 90th height percentile are candidates. (The published
-   0.07 was tuned by eye on other data; at a rail step in ALS the ratio peaks near 0.04, so
-   the default is 0.02.) The candidates are rotated to the x axis, RANSAC lines are extracted
-   one by one, and lines whose mean y differ by 1.435 m ± tolerance are rails.
+2. Rails: spherical neighbourhoods (r 0.5 m, nearest 48) of the bed; where λ3 / (λ1+λ2+λ3) ≥
+   ``lambda3``, the points above the neighbourhood's 90th height percentile (as published) are
+   candidates. The bed is "fitted to the X axis" (rotation onto its major axis), RANSAC lines
+   are extracted one by one, and lines whose mean y differ by 1.435 m ± ``gauge_tol`` are rails;
+   labels return by point index (the inverse rotation).
 3. Contact wires: DBSCAN clusters of the contact band whose points fit a parabola.
+
+Numbers the paper gives: 0.5 m bed window, 6.0/6.7 m bands, λ3 0.07, the 90th percentile,
+1.435 m. It gives none for r, the RANSAC inlier threshold, minimum line points, tolerance or
+DBSCAN; those are chosen from the geometry, not tuned: r 0.5 m spans a rail and the ballast
+beside it; inlier 0.05 m ≈ a 72 mm head ± noise; 60 points per line; tol 0.1 m (rail centre
+lines are 1.507 m apart, so 0.1 leaves 0.03 m of slack); DBSCAN eps 1 m, 5 samples.
+
+λ3: 0.07, normalised by the trace or raw (m², ≤ 0.003 here), selects nothing in these ALS tiles.
+On the cropped dev corridors (seed 100, ground removed) the bed is ~98 % rail points and the
+normalised λ3 of rail neighbourhoods has median 0.009 and 99th percentile 0.046, so 0.07 still
+selects nothing; the default stays 0.02 (set before the crop existed, not re-tuned). There, rail
+IoU was 0.000 at 0.02-0.07 and 0.019 at 0 (pooled, 6 tiles): the bed window misses graded
+rails, 200 m lines do not fit curves, and the sparse candidates rarely make 60-point lines.
 """
 
 from __future__ import annotations
