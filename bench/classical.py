@@ -24,16 +24,17 @@ sys.path.insert(0, str(_HERE.parent))
 import laspy  # noqa: E402
 import numpy as np  # noqa: E402
 
-DATA = _HERE / "data" / "bench_classical"
+DATA = _HERE / "data" / "bench_classical_2m"
+SIZE_M, DENSITY = 260.0, 33.0  # about 2.2 M points
 
 
 def bench_tile() -> Path:
-    """A ~2M-point LAS tile (240 m at 30 pts/m2, two tracks), generated once."""
+    """A ~2.2M-point LAS tile (260 m at 33 pts/m2, two tracks), generated once."""
     from synthetic.als import generate_tiles
 
     las = DATA / "tile_000_input.las"
     if not las.exists():
-        generate_tiles(DATA, tiles=1, seed=1, size=240, density=30, n_tracks=2, laz=False)
+        generate_tiles(DATA, tiles=1, seed=1, size=SIZE_M, density=DENSITY, n_tracks=2, laz=False)
     laz = DATA / "tile_000_input.laz"
     if not laz.exists():
         laspy.read(las).write(laz)
@@ -63,14 +64,16 @@ def railseg_run(src: Path, dst: Path, variant: str) -> tuple[float, float]:
     return time.perf_counter() - t0, t2 - t1
 
 
-def big_tile(src: Path, copies: int = 6) -> Path:
+def big_tile(src: Path, points: int = 10_000_000) -> Path:
+    """Shifted copies of ``src`` side by side, at least ``points`` points."""
     out = DATA / "tile_10m.las"
     if not out.exists():
         las = laspy.read(src)
+        copies = -(-points // len(las.points))
         pts = []
         for k in range(copies):
             p = las.points.copy()
-            p.x = np.asarray(las.x) + k * 250.0
+            p.x = np.asarray(las.x) + k * (SIZE_M + 10.0)
             pts.append(p.array)
         las.points = laspy.PackedPointRecord(np.concatenate(pts), las.header.point_format)
         las.update_header()

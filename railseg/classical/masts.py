@@ -15,7 +15,7 @@ import numpy as np
 from scipy import ndimage
 
 from railseg.classes import CONTACT_WIRE
-from railseg.classical.tracks import Track, nearest_track
+from railseg.classical.tracks import Corridor, Track, nearest_track
 from railseg.classical.wire_config import MastConfig
 from railseg.classical.wires import corridor_candidates, section
 from railseg.features import axis_frame
@@ -76,14 +76,19 @@ def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.nda
 
 
 def segment_masts(
-    xyz: np.ndarray, tracks: list[Track], labels_so_far: np.ndarray, cfg=None
+    xyz: np.ndarray,
+    tracks: list[Track],
+    labels_so_far: np.ndarray,
+    cfg=None,
+    corridor: Corridor | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mast and portal points.
 
     ``xyz`` (N, 3) local; ``labels_so_far`` uint8 (N,) training indices of the earlier stages
     (contact wire points give the wire height). ``cfg`` a ClassicalConfig (``mast`` section),
     a MastConfig or None. Returns mask (N,) bool, confidence (N,) float32 and instance (N,)
-    uint32 (one id per mast, one per portal, 0 elsewhere).
+    uint32 (one id per mast, one per portal, 0 elsewhere). ``corridor`` is the tile's
+    :class:`~railseg.classical.tracks.Corridor` when the caller has it already.
     """
     mc = section(cfg, "mast", MastConfig)
     n = len(xyz)
@@ -92,7 +97,8 @@ def segment_masts(
         return mask, conf, inst
     hc = contact_heights(xyz, tracks, labels_so_far, mc.default_contact)
     hi = float(hc.max()) + mc.max_top_above + 1.0
-    cand = corridor_candidates(xyz, tracks, mc.min_height, hi, mc.max_lateral)
+    corridor = Corridor.of(xyz, tracks) if corridor is None else corridor
+    cand = corridor_candidates(xyz, tracks, mc.min_height, hi, mc.max_lateral, corridor)
     cand = cand[labels_so_far[cand] == 0]
     tid, _, d, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[cand], np.float64))
     ok = (h >= mc.min_height) & (h <= hi)
@@ -100,7 +106,7 @@ def segment_masts(
     col = (np.abs(d) >= mc.min_lateral) & (np.abs(d) <= mc.max_lateral)
     if col.sum() == 0:
         return mask, conf, inst
-    lo = np.floor(xyz[:, :2].min(0) / mc.cell) * mc.cell
+    lo = np.floor(corridor.mins / mc.cell) * mc.cell
     ij = np.floor((xyz[cand[col], :2] - lo) / mc.cell).astype(np.int64)
     shaft = h[col] < mc.shaft_frac * hc[tid[col]]  # below the cantilevers and portal beams
     occ = np.zeros(tuple(ij.max(0) + 1), bool)
@@ -135,10 +141,12 @@ def segment_masts(
         core = ndimage.binary_dilation(comp[slices[c]] == c + 1, iterations=1)
         sub = table[slices[c]]
         sub[core & (sub <= 0)] = m + 1
-    ij_all = np.floor((xyz[:, :2] - lo) / mc.cell).astype(np.int64)
+    # only points this close to an axis can fall in a mast's cells or ring (see Corridor)
+    pool = corridor.near(mc.max_lateral + 3.0 + 1.5 * (mc.max_footprint + (pad + 1) * mc.cell))
+    ij_all = np.floor((xyz[pool, :2] - lo) / mc.cell).astype(np.int64)
     inside = (ij_all >= 0).all(1) & (ij_all[:, 0] < occ.shape[0]) & (ij_all[:, 1] < occ.shape[1])
-    near = np.flatnonzero(inside)
-    v = table[ij_all[near, 0], ij_all[near, 1]]
+    near = pool[inside]
+    v = table[ij_all[inside, 0], ij_all[inside, 1]]
     near, v = near[v != 0], v[v != 0]
     top_abs = np.zeros(len(ids))
     for m in range(len(ids)):

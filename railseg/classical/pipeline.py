@@ -16,7 +16,7 @@ from railseg import classes
 from railseg.classical.coarse import ground_level
 from railseg.classical.config import ClassicalConfig
 from railseg.classical.rails import detect_tracks, label_rails
-from railseg.classical.tracks import Track
+from railseg.classical.tracks import Corridor, Track
 
 log = logging.getLogger(__name__)
 
@@ -39,6 +39,22 @@ def to_probs(indices: np.ndarray, confidence: np.ndarray) -> np.ndarray:
     return probs
 
 
+class LazyGround:
+    """The coarse ground level as the wire stage's ``ground_z``, computed on its first call."""
+
+    def __init__(self, xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig):
+        self._args, self._grid = (xyz, classification, cfg.coarse), None
+
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        if self._grid is None:
+            self._grid = ground_level(*self._args)
+        return self._grid(xy)
+
+
+#: Height band (m above rail top) and reach (m from the axis) that can hold rail points.
+RAIL_BAND, RAIL_REACH = 3.0, 3.5
+
+
 def run_stages(
     xyz: np.ndarray, classification: np.ndarray, cfg: ClassicalConfig
 ) -> tuple[np.ndarray, np.ndarray, list[Track]]:
@@ -49,18 +65,21 @@ def run_stages(
     tracks = detect_tracks(xyz, cfg.rails)
     if not tracks:
         return indices, conf, tracks
-    rail, rail_conf = label_rails(xyz, tracks, cfg.rails)
+    corridor = Corridor.of(xyz, tracks)  # shared by the rail, wire and mast stages
+    pool = corridor.near(RAIL_REACH, -RAIL_BAND, RAIL_BAND)
+    rail, rail_conf = label_rails(xyz, tracks, cfg.rails, pool)
     indices[rail], conf[rail] = classes.RAIL, rail_conf[rail]
     segment_wires = _stage("wires", "segment_wires")
     if segment_wires is not None:
-        ground = ground_level(xyz, classification, cfg.coarse)
-        contact, catenary, wconf = segment_wires(xyz, tracks, ground, cfg)
+        ground = LazyGround(xyz, classification, cfg)
+        contact, catenary, wconf = segment_wires(xyz, tracks, ground, cfg, corridor=corridor)
         for mask, k in ((contact, classes.CONTACT_WIRE), (catenary, classes.CATENARY_WIRE)):
             m = np.asarray(mask, bool) & (indices == classes.OTHER)
             indices[m], conf[m] = k, np.asarray(wconf)[m]
     segment_masts = _stage("masts", "segment_masts")
     if segment_masts is not None:
-        mast, mconf = segment_masts(xyz, tracks, indices.copy(), cfg)[:2]  # may add instances
+        # may add instances
+        mast, mconf = segment_masts(xyz, tracks, indices.copy(), cfg, corridor=corridor)[:2]
         m = np.asarray(mast, bool) & (indices == classes.OTHER)
         indices[m], conf[m] = classes.MAST, np.asarray(mconf)[m]
     return indices, conf, tracks

@@ -151,9 +151,13 @@ def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
 
 
 def label_rails(
-    xyz: np.ndarray, tracks: list[Track], cfg: RailsConfig
+    xyz: np.ndarray, tracks: list[Track], cfg: RailsConfig, pool: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Rail mask and confidence: points inside a fitted rail's cross-section (head to foot)."""
+    """Rail mask and confidence: points inside a fitted rail's cross-section (head to foot).
+
+    ``pool`` (sorted indices) restricts the search to points that may be rail, e.g. those
+    near a track axis and its height; the result is the same if it holds every rail point.
+    """
     n = len(xyz)
     mask, conf = np.zeros(n, bool), np.zeros(n, np.float32)
     if not tracks or n == 0:
@@ -165,11 +169,14 @@ def label_rails(
     )
     tang = np.concatenate([np.gradient(ln, axis=0) for ln in lines])
     tang /= np.maximum(np.linalg.norm(tang[:, :2], axis=1, keepdims=True), 1e-9)
-    # cheap preselection: points in 1 m cells that a rail passes through
-    lo = np.floor(xyz[:, :2].min(axis=0))
+    # cheap preselection: points in 1 m cells that a rail passes through (whole metres from
+    # an integer origin, so the cells do not depend on which points are in the pool)
+    pool = np.arange(n) if pool is None else np.asarray(pool)
+    if len(pool) == 0:
+        return mask, conf
+    lo = np.floor(xyz[pool, :2].min(axis=0))
     key = lambda xy: np.floor(xy - lo).astype(np.int64) @ np.array([1 << 20, 1])  # noqa: E731
-    near = np.isin(key(xyz[:, :2]), np.unique(key(resample(verts, 0.25)[:, :2])))
-    sub = np.flatnonzero(near)
+    sub = pool[np.isin(key(xyz[pool, :2]), np.unique(key(resample(verts, 0.25)[:, :2])))]
     p = np.asarray(xyz[sub], np.float64)
     d, j = cKDTree(verts[:, :2]).query(p[:, :2])
     rel = p - verts[j]

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from railseg.features import corridor_grid
+
 #: Rail head centre to track centre: (gauge 1.435 m + head width 0.072 m) / 2.
 HALF_SPAN = 0.5 * (1.435 + 0.072)
 
@@ -116,3 +118,32 @@ def nearest_track(
     d = xy - verts[j, :2]
     lateral = tan[j, 0] * d[:, 1] - tan[j, 1] * d[:, 0]
     return owner[j], j - start[owner[j]], lateral, verts[j, 2]
+
+
+@dataclass
+class Corridor:
+    """Per point, the approximate height above and distance to the nearest track axis.
+
+    Sampled once per tile from a 2 m :func:`~railseg.features.corridor_grid` over the tile's
+    bounds, and shared by the rail labels and the wire and mast stages. A 2 m cell adds at most
+    1.42 m of distance and ~0.05 m of height (2.5 % grade).
+    """
+
+    mins: np.ndarray  # (2,) xy minimum of all points
+    h: np.ndarray  # float32 (N,)
+    dist: np.ndarray  # float32 (N,)
+
+    @classmethod
+    def of(cls, xyz: np.ndarray, tracks: list[Track]) -> Corridor:
+        mins, maxs = xyz[:, :2].min(0), xyz[:, :2].max(0)
+        grid = corridor_grid([t.axis for t in tracks], (*mins, *(maxs + 1e-6)), cell=2.0)
+        return cls(mins, *grid.sample(xyz))
+
+    def near(self, reach: float, lo: float = -np.inf, hi: float = np.inf) -> np.ndarray:
+        """Indices of points maybe within ``reach`` m of an axis and ``lo``..``hi`` m above."""
+        ok = self.dist < reach + 1.5
+        if np.isfinite(lo):
+            ok &= self.h > lo - 0.1
+        if np.isfinite(hi):
+            ok &= self.h < hi + 0.1
+        return np.flatnonzero(ok)

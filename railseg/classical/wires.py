@@ -10,17 +10,13 @@ so no national height is assumed. The contact wire is then found by
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from railseg.classical.catenary import grow_catenary
 from railseg.classical.contact import detect_contact
+from railseg.classical.tracks import Corridor, Track
 from railseg.classical.wire_config import CatenaryConfig, ContactConfig
-from railseg.features import axis_frame, corridor_grid
-
-if TYPE_CHECKING:
-    from railseg.classical.tracks import Track
+from railseg.features import axis_frame
 
 
 def section(cfg, name: str, default):
@@ -33,17 +29,18 @@ def section(cfg, name: str, default):
 
 
 def corridor_candidates(
-    xyz: np.ndarray, tracks: list[Track], lo: float, hi: float, reach: float
+    xyz: np.ndarray,
+    tracks: list[Track],
+    lo: float,
+    hi: float,
+    reach: float,
+    corridor: Corridor | None = None,
 ) -> np.ndarray:
     """Indices of points ``lo``..``hi`` m above and within ``reach`` m of a track axis."""
     if not tracks or len(xyz) == 0:
         return np.zeros(0, np.int64)
-    mins, maxs = xyz[:, :2].min(0), xyz[:, :2].max(0)
-    grid = corridor_grid([t.axis for t in tracks], (*mins, *(maxs + 1e-6)), cell=2.0)
-    h, dist = grid.sample(xyz)
-    # a 2 m cell adds at most 1.42 m of distance and ~0.05 m of height (2.5 % grade)
-    ok = (dist < reach + 1.5) & (h > lo - 0.1) & (h < hi + 0.1)
-    return np.flatnonzero(ok)
+    corridor = Corridor.of(xyz, tracks) if corridor is None else corridor
+    return corridor.near(reach, lo, hi)
 
 
 def contact_band(s: np.ndarray, d: np.ndarray, h: np.ndarray, cfg: ContactConfig) -> float | None:
@@ -79,7 +76,7 @@ def contact_band(s: np.ndarray, d: np.ndarray, h: np.ndarray, cfg: ContactConfig
 
 
 def segment_wires(
-    xyz: np.ndarray, tracks: list[Track], ground_z=None, cfg=None
+    xyz: np.ndarray, tracks: list[Track], ground_z=None, cfg=None, corridor: Corridor | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact and catenary wires of each track.
 
@@ -88,6 +85,7 @@ def segment_wires(
     axis (rail top), the better reference for wires. ``cfg`` is a ClassicalConfig (its
     ``contact`` and ``catenary`` sections) or None for defaults. Returns the contact mask,
     the catenary mask (bool (N,)) and a float32 (N,) confidence (0 outside both masks).
+    ``corridor`` is the tile's :class:`Corridor` when the caller has it already.
     """
     cc = section(cfg, "contact", ContactConfig)
     kc = section(cfg, "catenary", CatenaryConfig)
@@ -95,7 +93,8 @@ def segment_wires(
     contact, catenary = np.zeros(n, bool), np.zeros(n, bool)
     conf = np.zeros(n, np.float32)
     reach = cc.max_lateral + kc.cross_reach
-    cand = corridor_candidates(xyz, tracks, cc.min_height, cc.max_height + kc.max_above, reach)
+    hi = cc.max_height + kc.max_above
+    cand = corridor_candidates(xyz, tracks, cc.min_height, hi, reach, corridor)
     if len(cand) == 0:
         return contact, catenary, conf
     tid, s, d, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[cand], np.float64))
