@@ -13,34 +13,53 @@ import numpy as np
 from scipy import ndimage
 
 
+def xy_bounds(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(2,) minimum and maximum of x and y (column by column: an axis-0 reduction of an
+    (N, 3) array is ten times slower)."""
+    cols = [np.asarray(xyz)[:, k] for k in range(2)]
+    return np.array([c.min() for c in cols]), np.array([c.max() for c in cols])
+
+
 def cell_ids(xy: np.ndarray, cell: float, lo: np.ndarray | None = None) -> tuple[np.ndarray, tuple]:
     """Flat 2D cell id per point and the grid (lo, shape) it indexes."""
-    xy = np.asarray(xy)[:, :2]
-    lo = np.floor(xy.min(axis=0) / cell) * cell if lo is None else np.asarray(lo, float)
-    ij = np.floor((xy - lo) / cell).astype(np.int64)
-    shape = (int(ij[:, 0].max()) + 1, int(ij[:, 1].max()) + 1) if len(ij) else (0, 0)
-    return ij[:, 0] * shape[1] + ij[:, 1], (lo, shape)
+    xy = np.asarray(xy)
+    if len(xy) == 0:
+        lo = np.full(2, np.nan) if lo is None else np.asarray(lo, float)
+        return np.zeros(0, np.int64), (lo, (0, 0))
+    lo = np.floor(xy_bounds(xy)[0] / cell) * cell if lo is None else np.asarray(lo, float)
+    i, j = (np.floor((xy[:, k] - lo[k]) / cell).astype(np.int64) for k in range(2))
+    shape = (int(i.max()) + 1, int(j.max()) + 1)
+    i *= shape[1]
+    i += j
+    return i, (lo, shape)
 
 
 def group_quantiles(ids: np.ndarray, values: np.ndarray, qs: list[float]) -> np.ndarray:
     """Quantiles of ``values`` per group id (ids in 0..G-1), shape (G, len(qs)); NaN if empty.
 
-    One sort of int64 (id, value in mm) keys; the q-quantile is the element at
-    floor(q * (count - 1)).
+    One sort of int64 (id, value in mm, index) keys (an argsort of (id, value) where they do
+    not fit in 63 bits); the q-quantile is the element at floor(q * (count - 1)).
     """
     ids = np.asarray(ids, dtype=np.int64)
-    n_groups = int(ids.max()) + 1 if len(ids) else 0
+    n, n_groups = len(ids), int(ids.max()) + 1 if len(ids) else 0
     v = np.asarray(values, dtype=np.float64)
-    vq = np.round((v - (v.min() if len(v) else 0.0)) * 1000.0).astype(np.int64)
-    order = np.argsort((ids << 32) | np.minimum(vq, (1 << 32) - 1))
+    vq = np.round((v - (v.min() if n else 0.0)) * 1000.0).astype(np.int64)
+    np.minimum(vq, (1 << 32) - 1, out=vq)
+    ib, vb, gb = (int(b).bit_length() for b in (max(n - 1, 0), vq.max() if n else 0, n_groups))
+    if ib + vb + gb <= 63:  # sorting keys is ~3x faster than an argsort
+        key = (ids << (vb + ib)) | (vq << ib) | np.arange(n)
+        key.sort()
+        order = key & ((1 << ib) - 1)
+    else:
+        order = np.argsort((ids << 32) | vq)
     counts = np.bincount(ids, minlength=n_groups)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     out = np.full((n_groups, len(qs)), np.nan)
     has = counts > 0
-    sorted_v = np.asarray(values)[order]
+    values = np.asarray(values)
     for k, q in enumerate(qs):
         pos = starts[has] + np.floor(q * (counts[has] - 1)).astype(np.int64)
-        out[has, k] = sorted_v[pos]
+        out[has, k] = values[order[pos]]
     return out
 
 

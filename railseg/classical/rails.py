@@ -28,6 +28,11 @@ def rail_candidates(xyz: np.ndarray, cfg: RailsConfig) -> np.ndarray:
     return np.flatnonzero((h > cfg.head_min) & (h < cfg.head_max) & flat)
 
 
+def _wrapped(a: np.ndarray, pad: int) -> np.ndarray:
+    """``a`` with ``pad`` columns wrapped around on each side (as :func:`numpy.roll` would)."""
+    return np.concatenate([a[:, a.shape[1] - pad :], a, a[:, :pad]], axis=1)
+
+
 def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tuple]:
     """(score, centre xy, unit direction) of gauge-paired line pairs, best first."""
     half = 0.5 * (cfg.gauge + cfg.head_width)
@@ -45,12 +50,15 @@ def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tup
         q = p[sel, :2] - p[sel, :2].mean(axis=0)
         rho = q @ normals.T  # (n, T)
         nb = int(np.ceil(2 * np.abs(rho).max() / bin_m)) + 2 * shift + 4
-        k = np.floor(rho / bin_m).astype(np.int64) + nb // 2
-        hist = np.bincount((np.arange(len(theta)) * nb + k).ravel(), minlength=len(theta) * nb)
-        hist = hist.reshape(len(theta), nb).astype(float)
-        hist = hist + np.roll(hist, 1, 1) + np.roll(hist, -1, 1)
-        hist = np.maximum(hist - uniform_filter1d(hist, 15, axis=1, mode="constant"), 0.0)
-        pair = np.minimum(np.roll(hist, shift, 1), np.roll(hist, -shift, 1))
+        k = np.floor(rho / bin_m)
+        k += np.arange(len(theta)) * float(nb) + nb // 2  # flat (theta, bin) index
+        hist = np.bincount(k.astype(np.int64).ravel(), minlength=len(theta) * nb)
+        hist = _wrapped(hist.reshape(len(theta), nb), 1)
+        hist = (hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]).astype(float)  # bins j-1, j, j+1
+        hist -= uniform_filter1d(hist, 15, axis=1, mode="constant")
+        np.maximum(hist, 0.0, out=hist)
+        pair = _wrapped(hist, shift)
+        pair = np.minimum(pair[:, :nb], pair[:, 2 * shift :])  # bins j - shift and j + shift
         for _ in range(4):  # a few tracks per block
             ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
             score = pair[ti, bi]

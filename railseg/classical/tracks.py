@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from railseg.features import corridor_grid
+from railseg.features import corridor_grid, xy_bounds
 
 #: Rail head centre to track centre: (gauge 1.435 m + head width 0.072 m) / 2.
 HALF_SPAN = 0.5 * (1.435 + 0.072)
@@ -135,7 +135,7 @@ class Corridor:
 
     @classmethod
     def of(cls, xyz: np.ndarray, tracks: list[Track]) -> Corridor:
-        mins, maxs = xyz[:, :2].min(0), xyz[:, :2].max(0)
+        mins, maxs = xy_bounds(xyz)
         grid = corridor_grid([t.axis for t in tracks], (*mins, *(maxs + 1e-6)), cell=2.0)
         return cls(mins, *grid.sample(xyz))
 
