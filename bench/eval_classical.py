@@ -10,10 +10,20 @@ used for tuning; development used seed 100) and runs
   ground (class 2, pre-classified in these tiles) removed. The crop stands in for the person
   who cut the corridor by hand; points outside it are predicted "other".
 
+Paper conditions (``--paper-conditions``, on by default): ``--tiles`` tiles from seed + 1,
+straight and flat (``corridor_overrides`` curve_prob 0, max_grade 0), 1 track on even and 2
+on odd indices, cached under ``bench/data/paper_<seed+1>``, with four rows: ``paper-robust``,
+``paper-seed``, ``paper-seed-crop`` (as above) and ``paper-seed-crop-ground``: the hand crop
+with ground kept (``seed_method.remove_ground = False``; the paper's track bed survived its
+ground filter, its figures show the bed among the unclassified points).
+
 IoU is always over every point of the tile. With all rows (the default) the markdown goes to
-``bench/results/classical.md``; ``--rows`` runs a subset and only prints it.
+``bench/results/classical.md``; ``--rows`` runs a subset and only prints it (``--rows none``
+skips the main rows). The paper section, when run, replaces (or is appended as) the last
+section of that file, the rest of which is kept.
 
     python bench/eval_classical.py --seed 2026 --tiles 10
+    python bench/eval_classical.py --seed 2026 --tiles 10 --rows none  # paper section only
 """
 
 from __future__ import annotations
@@ -48,10 +58,40 @@ def test_set(seed: int, tiles: int, preclassified: bool) -> Path:
     return out
 
 
+PAPER_CORRIDOR = {"curve_prob": 0.0, "max_grade": 0.0}  # straight and flat
+PAPER_HEAD = "# Paper conditions"
+
+
+def paper_set(seed: int, tiles: int, preclassified: bool) -> Path:
+    """Straight, flat tiles of 1-2 tracks from ``seed`` (the paper's setting)."""
+    from synthetic.als import generate_tiles
+
+    out = _HERE / "data" / f"paper_{seed}"
+    for i in range(tiles):
+        if not (out / f"tile_{i:03d}.json").exists():
+            generate_tiles(
+                out,
+                tiles=1,
+                seed=seed,
+                start=i,
+                n_tracks=1 + i % 2,
+                ground_preclassified=preclassified,
+                corridor_overrides=PAPER_CORRIDOR,
+                progress=False,
+            )
+    return out
+
+
 ROWS = {
     "robust": "robust",
     "seed": "seed as published, whole tile",
     "seed-crop": "seed, paper's hand-cropped corridor (truth axes ± 5 m, ground removed)",
+}
+PAPER_ROWS = {
+    "paper-robust": "paper conditions: robust",
+    "paper-seed": "paper conditions: seed as published, whole tile",
+    "paper-seed-crop": "paper conditions: seed, hand crop (truth axes ± 5 m), ground removed",
+    "paper-seed-crop-ground": "paper conditions: seed, hand crop (truth axes ± 5 m), ground kept",
 }
 
 
@@ -95,12 +135,14 @@ def spread(ev) -> str:
 def run_row(row: str, data: Path, seed: int) -> tuple:
     """Segment every tile for one row; (evaluation, seconds)."""
     out = _HERE / "data" / f"pred_{seed}_{row}"
+    base = row.removeprefix("paper-")
     settings = Settings()
-    settings.classical.variant = "robust" if row == "robust" else "seed"
+    settings.classical.variant = "robust" if base == "robust" else "seed"
+    settings.classical.seed_method.remove_ground = base != "seed-crop-ground"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     for src in track(sorted(data.glob("tile_*_input.laz")), description=row):
-        if row == "seed-crop":
+        if base.startswith("seed-crop"):
             segment_cropped(src, out / src.name, settings)
         else:
             segment_file(src, out / src.name, settings)
@@ -109,32 +151,59 @@ def run_row(row: str, data: Path, seed: int) -> tuple:
     return evaluate_pairs([p for p in pair_files(out, data) if p[1] in truth]), dt
 
 
+def section(title: str, data: Path, rows: dict, tag: int, notes: str) -> str:
+    """Markdown of one row set: tile list, pooled table, notes, per-tile tables."""
+    parts = [f"{title}\n", describe(data), ""]
+    summary = []
+    for row, name in rows.items():
+        ev, dt = run_row(row, data, tag)
+        parts += [markdown(ev, f"## {name} (segmentation {dt:.0f} s)"), spread(ev), ""]
+        summary.append(f"| {row} | " + " | ".join(f"{ev.pooled[k]:.3f}" for k in REPORTED) + " |")
+    head = "| variant | " + " | ".join(classes.NAMES[k] for k in REPORTED) + " |"
+    table = "\n".join([head, "|" + "---|" * (len(REPORTED) + 1), *summary])
+    parts.insert(2, f"\n## Pooled IoU\n\n{table}\n\n{notes}\n")
+    return "\n".join(parts)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--tiles", type=int, default=10)
     ap.add_argument("--plain-ground", action="store_true", help="input without ground class 2")
-    ap.add_argument("--rows", default=",".join(ROWS), help="comma-separated subset of rows")
+    ap.add_argument(
+        "--rows", default=",".join(ROWS), help="comma-separated subset of rows, or none"
+    )
+    ap.add_argument(
+        "--paper-conditions",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also the straight, flat, 1-2 track section from seed + 1",
+    )
     args = ap.parse_args()
-    rows = args.rows.split(",")
+    rows = [] if args.rows == "none" else args.rows.split(",")
     if unknown := set(rows) - set(ROWS):
         ap.error(f"unknown rows {sorted(unknown)}; choose from {list(ROWS)}")
-    data = test_set(args.seed, args.tiles, not args.plain_ground)
-    parts = [f"# Classical segmentation, held-out seed {args.seed}\n", describe(data), ""]
-    summary = []
-    for row in rows:
-        ev, dt = run_row(row, data, args.seed)
-        parts += [markdown(ev, f"## {ROWS[row]} (segmentation {dt:.0f} s)"), spread(ev), ""]
-        summary.append(f"| {row} | " + " | ".join(f"{ev.pooled[k]:.3f}" for k in REPORTED) + " |")
-    head = "| variant | " + " | ".join(classes.NAMES[k] for k in REPORTED) + " |"
-    table = "\n".join([head, "|" + "---|" * (len(REPORTED) + 1), *summary])
-    parts.insert(2, f"\n## Pooled IoU\n\n{table}\n\n{NOTES}\n")
-    text = "\n".join(parts)
-    if rows == list(ROWS):
-        res = _HERE / "results"
-        res.mkdir(exist_ok=True)
-        (res / "classical.md").write_text(text)
-    print(text)
+    res = _HERE / "results" / "classical.md"
+    old = res.read_text() if res.exists() else ""
+    main_text, _, paper_text = old.partition(f"\n{PAPER_HEAD}")
+    paper_text = f"\n{PAPER_HEAD}{paper_text}" if paper_text else ""
+    if rows:
+        data = test_set(args.seed, args.tiles, not args.plain_ground)
+        title = f"# Classical segmentation, held-out seed {args.seed}"
+        text = section(title, data, {r: ROWS[r] for r in rows}, args.seed, NOTES)
+        print(text)
+        if rows == list(ROWS):
+            main_text = text
+    if args.paper_conditions:
+        ps = args.seed + 1
+        data = paper_set(ps, args.tiles, not args.plain_ground)
+        title = f"{PAPER_HEAD}: straight, flat, 1-2 tracks, held-out seed {ps}"
+        text = section(title, data, PAPER_ROWS, ps, PAPER_NOTES)
+        print(text)
+        paper_text = "\n" + text
+    if main_text + paper_text != old:
+        res.parent.mkdir(exist_ok=True)
+        res.write_text((main_text.rstrip("\n") + "\n" if main_text else "") + paper_text)
 
 
 NOTES = (
@@ -142,6 +211,16 @@ NOTES = (
     "(the paper's hand-cut 10 m corridor) with ground (class 2: terrain, ballast, sleepers) "
     "removed, points outside the crop predicted other. Seed 000 published rail 0.45-0.52 and "
     "contact 0.63-0.81 on two hand-cut straight Dutch corridors, and no catenary rule."
+)
+
+PAPER_NOTES = (
+    "The paper's setting: straight (no curves) and flat (grade 0) corridors, 1 track on even and "
+    "2 on odd tile indices, everything else (scene, ALS) drawn as in the main set. IoU over every "
+    "point of every tile. seed-crop: hand crop (truth axes ± 5 m), ground (class 2: terrain, "
+    "ballast, sleepers) removed; seed-crop-ground: the same crop with ground kept "
+    "(`seed_method.remove_ground = False`), as the paper's track bed survived its ground filter "
+    "(its figures show the bed among the unclassified points). Published: rail 0.45-0.52, "
+    "contact 0.63-0.81, no catenary or mast rule."
 )
 
 

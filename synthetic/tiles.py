@@ -27,15 +27,26 @@ def make_tile(
     n_tracks: int | None = None,
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
+    corridor_overrides: dict | None = None,
 ) -> tuple[dict, Scene, dict]:
-    """Draw and scan one tile. Returns (points in world coordinates, scene, metadata)."""
+    """Draw and scan one tile. Returns (points in world coordinates, scene, metadata).
+
+    ``corridor_overrides``: keywords of ``draw_corridor`` / ``draw_alignment`` (e.g.
+    ``{"curve_prob": 0.0, "max_grade": 0.0}``: straight and flat), recorded in the json.
+    """
     ss = np.random.SeedSequence([int(seed), int(index)])
     r_cor, r_scene, r_als = (np.random.default_rng(s) for s in ss.spawn(3))
     origin = np.array(
         [float(r_cor.integers(20, 270) * 1000), float(r_cor.integers(310, 610) * 1000), 0.0]
     )
     centre = np.array([*(size / 2 + r_cor.uniform(-0.2, 0.2, 2) * size), r_cor.uniform(-2, 25)])
-    cor = draw_corridor(r_cor, size * np.sqrt(2) + 120.0, centre=centre, n_tracks=n_tracks)
+    cor = draw_corridor(
+        r_cor,
+        size * np.sqrt(2) + 120.0,
+        centre=centre,
+        n_tracks=n_tracks,
+        **(corridor_overrides or {}),
+    )
     params = SceneParams.draw(r_scene, **(scene_overrides or {}))
     ext = (-MARGIN, -MARGIN, size + MARGIN, size + MARGIN)
     scene = build_scene(cor.axes, params, r_scene, extent=ext)
@@ -63,6 +74,8 @@ def make_tile(
             for c, n in zip(*np.unique(pts["classification"], return_counts=True), strict=False)
         },
     }
+    if corridor_overrides:  # only when given: tiles without overrides keep their exact bytes
+        meta["corridor_overrides"] = dict(corridor_overrides)
     return pts, scene, meta
 
 
@@ -147,6 +160,7 @@ def generate_tiles(
     progress: bool = True,
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
+    corridor_overrides: dict | None = None,
 ) -> list[Path]:
     """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index)."""
     from rich.progress import Progress
@@ -160,6 +174,7 @@ def generate_tiles(
         ground_preclassified=ground_preclassified,
         scene_overrides=scene_overrides,
         als_overrides=als_overrides,
+        corridor_overrides=corridor_overrides,
     )
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("ALS tiles", total=tiles)

@@ -63,6 +63,11 @@ class SeedConfig(Section):
     corridor_crop_m: float = Field(
         5.0, gt=0, description="half width of the hand crop around a supplied corridor (m)"
     )
+    remove_ground: bool = Field(
+        True,
+        description="drop class 2 before the median height (the paper's ground filter); False: "
+        "keep it (the paper's track bed survived its filter)",
+    )
     bed_half: float = Field(0.5, description="track bed window around the median height (m)")
     contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
     radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")

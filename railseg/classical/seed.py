@@ -4,8 +4,11 @@
    caller: the paper's crop was cut by a person who knew where the track was; the evaluation
    passes the truth axes), only points within ``corridor_crop_m`` (5 m: the paper's 10 m wide
    corridor) of them are used and the rest are "other"; with several tracks, the union of the
-   bands. Ground (class 2) is removed as in the paper. The 9 m height of the paper's box is not
-   applied (nothing above the wires is in these corridors). Without a corridor: the whole tile.
+   bands. Ground (class 2) is removed as in the paper (``remove_ground``; False keeps it: the
+   paper's track bed survived its ground filter, its figures show the bed among the
+   unclassified points, whereas class 2 in these tiles holds ballast and sleepers). The 9 m
+   height of the paper's box is not applied (nothing above the wires is in these corridors).
+   Without a corridor: the whole tile.
 1. Coarse: median height of the non-ground points; track bed = median ± 0.5 m; contact band
    6.0-6.7 m and catenary band > 6.7 m above the bed top (catenary is not segmented).
 2. Rails: spherical neighbourhoods (r 0.5 m, nearest 48) of the bed; where λ3 / (λ1+λ2+λ3) ≥
@@ -65,7 +68,9 @@ def coarse_seed(
 ):
     """Masks (bed, contact band, catenary band) of the kept points, from the median height."""
     keep = np.ones(len(xyz), bool) if keep is None else np.asarray(keep, bool)
-    pool = keep & (np.asarray(classification) != 2)  # ground filtered out, as in the seed
+    pool = keep.copy()
+    if sc.remove_ground:
+        pool &= np.asarray(classification) != 2  # ground filtered out, as in the seed
     if not pool.any():
         pool = keep
     if not pool.any():
