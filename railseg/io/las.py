@@ -382,10 +382,30 @@ def _convert(chunk, fmt: PointFormat, legacy: bool) -> PackedPointRecord:
     return rec
 
 
-def entropy(probs: np.ndarray) -> np.ndarray:
-    """Shannon entropy (nats) of per-point class probabilities."""
+def _entropy(probs: np.ndarray) -> np.ndarray:
     p = np.clip(np.asarray(probs, dtype=np.float64), 1e-12, 1.0)
     return (-(p * np.log(p)).sum(axis=1)).astype(np.float32)
+
+
+def entropy(probs: np.ndarray) -> np.ndarray:
+    """Shannon entropy (nats) of per-point class probabilities (N, K).
+
+    Rows made of 0s and 1s only (most points of a rule-based prediction) look their value up in
+    a table of the 2^K such rows, computed the same way; the other rows are computed in full.
+    """
+    p = np.asarray(probs)
+    if p.ndim != 2 or p.shape[1] > 12:
+        return _entropy(p)
+    code, pure = np.zeros(len(p), np.intp), np.ones(len(p), bool)
+    for k in range(p.shape[1]):
+        zero = p[:, k] <= 0
+        pure &= zero | (p[:, k] >= 1)
+        code |= zero.astype(np.intp) << k
+    bits = (np.arange(1 << p.shape[1])[:, None] >> np.arange(p.shape[1])) & 1
+    out = _entropy(bits == 0)[code]
+    mixed = np.flatnonzero(~pure)
+    out[mixed] = _entropy(p[mixed])
+    return out
 
 
 def write_prediction(
@@ -426,7 +446,7 @@ def write_prediction(
             if probs is not None:
                 p = probs[i : i + m]
                 for k, name in enumerate(PRED_DIMS[:-1]):
-                    rec[name] = p[:, k].astype(np.float32)
+                    rec[name] = p[:, k]  # cast to the float32 dimension on assignment
                 rec["entropy"] = entropy(p)
             writer.write_points(rec)
             i += m
