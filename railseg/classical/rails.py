@@ -33,6 +33,12 @@ def _wrapped(a: np.ndarray, pad: int) -> np.ndarray:
     return np.concatenate([a[:, a.shape[1] - pad :], a, a[:, :pad]], axis=1)
 
 
+def _paired(hist: np.ndarray, shift: int) -> np.ndarray:
+    """min(hist[:, j - shift], hist[:, j + shift]) for every bin j (wrapped around)."""
+    w = _wrapped(hist, shift)
+    return np.minimum(w[:, : hist.shape[1]], w[:, 2 * shift :])
+
+
 def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tuple]:
     """(score, centre xy, unit direction) of gauge-paired line pairs, best first."""
     half = 0.5 * (cfg.gauge + cfg.head_width)
@@ -45,8 +51,8 @@ def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tup
     bounds = np.searchsorted(ids[order], np.arange(shape[0] * shape[1] + 1))
     for b in range(shape[0] * shape[1]):
         sel = order[bounds[b] : bounds[b + 1]]
-        if len(sel) < 4 * cfg.min_support:
-            continue
+        if len(sel) < max(4 * cfg.min_support, 2 * cfg.seed_min_score):
+            continue  # each rail of a pair needs seed_min_score points
         q = p[sel, :2] - p[sel, :2].mean(axis=0)
         rho = q @ normals.T  # (n, T)
         nb = int(np.ceil(2 * np.abs(rho).max() / bin_m)) + 2 * shift + 4
@@ -54,11 +60,13 @@ def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tup
         k += np.arange(len(theta)) * float(nb) + nb // 2  # flat (theta, bin) index
         hist = np.bincount(k.astype(np.int64).ravel(), minlength=len(theta) * nb)
         hist = _wrapped(hist.reshape(len(theta), nb), 1)
-        hist = (hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]).astype(float)  # bins j-1, j, j+1
+        hist = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # bins j-1, j, j+1
+        if _paired(hist, shift).max() + 1e-6 < cfg.seed_min_score:
+            continue  # the background subtraction only lowers the scores
+        hist = hist.astype(float)
         hist -= uniform_filter1d(hist, 15, axis=1, mode="constant")
         np.maximum(hist, 0.0, out=hist)
-        pair = _wrapped(hist, shift)
-        pair = np.minimum(pair[:, :nb], pair[:, 2 * shift :])  # bins j - shift and j + shift
+        pair = _paired(hist, shift)
         for _ in range(4):  # a few tracks per block
             ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
             score = pair[ti, bi]
