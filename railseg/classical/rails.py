@@ -23,7 +23,7 @@ def rail_candidates(xyz: np.ndarray, cfg: RailsConfig) -> np.ndarray:
     """Indices of possible rail-head points."""
     ids, _ = cell_ids(xyz, cfg.cell)
     q = group_quantiles(ids, xyz[:, 2], [0.1, cfg.bed_quantile, 0.5])
-    h = xyz[:, 2] - q[ids, 1]
+    h = xyz[:, 2] - q[:, 1][ids]
     flat = (q[:, 2] - q[:, 0] < cfg.max_cell_spread)[ids]
     return np.flatnonzero((h > cfg.head_min) & (h < cfg.head_max) & flat)
 
