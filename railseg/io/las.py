@@ -45,7 +45,10 @@ class Tile:
 
     def local_xyz(self) -> np.ndarray:
         """float32 coordinates relative to :attr:`origin`, safe for float32 maths."""
-        return (self.xyz - self.origin).astype(np.float32)
+        out, origin = np.empty(self.xyz.shape, np.float32), self.origin
+        for k in range(3):  # subtracted in float64, rounded once; no (N, 3) float64 temporary
+            np.subtract(self.xyz[:, k], origin[k], out=out[:, k], casting="same_kind")
+        return out
 
     def __len__(self) -> int:
         return len(self.xyz)
