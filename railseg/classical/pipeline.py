@@ -31,12 +31,11 @@ def _stage(module: str, name: str):
 
 def to_probs(indices: np.ndarray, confidence: np.ndarray) -> np.ndarray:
     """(N, K) soft scores: the assigned class gets its confidence, the rest goes to "other"."""
-    probs = np.empty((len(indices), classes.NUM_CLASSES), np.float32)
-    other = indices == classes.OTHER
-    conf = np.where(other, 1.0, np.clip(confidence, 0.0, 1.0))
-    for k in range(classes.NUM_CLASSES):  # column by column: no (N, K) fancy indexing
-        probs[:, k] = np.where(indices == k, conf, 0.0) if k != classes.OTHER else 0.0
-    probs[:, classes.OTHER] = np.where(other, 1.0, 1.0 - conf)
+    n = len(indices)
+    probs = np.zeros((n, classes.NUM_CLASSES), np.float32)
+    conf = np.where(indices == classes.OTHER, 1.0, np.clip(confidence, 0.0, 1.0))
+    probs[np.arange(n), indices] = conf
+    probs[:, classes.OTHER] += np.where(indices == classes.OTHER, 0.0, 1.0 - conf)
     return probs
 
 
