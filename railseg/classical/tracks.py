@@ -12,6 +12,9 @@ coordinates (tile origin subtracted, never rotated):
 ``segment_masts(xyz, tracks, labels_so_far, cfg) -> (mast_mask, confidence)``
     ``labels_so_far`` uint8 (N,) training indices assigned so far (rail, wires); returns a bool
     (N,) mask and a float32 (N,) confidence.
+
+Both take an optional ``corridor=`` :class:`Corridor`, which the pipeline samples once per tile
+(heights above and distances to the axes) so that no stage passes over every point again.
 """
 
 from __future__ import annotations
