@@ -3,7 +3,7 @@
     python bench/classical.py [--variant robust] [--memory]
 
 Uses a synthetic tile cached under ``bench/data/`` (LAS and LAZ copies). ``--memory`` also
-builds a 10M-point tile (six shifted copies) and reports the peak RSS of ``infer.py`` on it
+builds a >= 10M-point tile (shifted copies) and reports the peak RSS of ``infer.py`` on it
 (``/usr/bin/time -v``, or ``resource`` as a fallback). Appends to ``bench/results/classical.txt``.
 """
 
