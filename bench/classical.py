@@ -48,20 +48,20 @@ def raw_io(src: Path, dst: Path) -> float:
 
 
 def railseg_run(src: Path, dst: Path, variant: str) -> tuple[float, float]:
-    """Seconds end to end, and seconds of classification alone."""
-    from railseg.classical import classify
+    """Seconds end to end (what ``railseg segment`` runs per tile), and of classification."""
     from railseg.config import Settings
-    from railseg.io.las import read_tile, write_prediction
+    from railseg.io.las import read_tile
+    from railseg.segment import classify_tile, segment_file
 
-    cfg = Settings().classical
-    cfg.variant = variant
+    settings = Settings()
+    settings.classical.variant = variant
     t0 = time.perf_counter()
+    segment_file(src, dst, settings)
+    total = time.perf_counter() - t0
     tile = read_tile(src)
     t1 = time.perf_counter()
-    idx, probs = classify(tile.local_xyz(), tile.classification, cfg)
-    t2 = time.perf_counter()
-    write_prediction(src, dst, idx, probs)
-    return time.perf_counter() - t0, t2 - t1
+    classify_tile(tile, settings)
+    return total, time.perf_counter() - t1
 
 
 def big_tile(src: Path, points: int = 10_000_000) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 from railseg import classes
 from railseg.config import Settings
 from railseg.errors import InputError, RailsegError
-from railseg.io.las import read_tile, write_prediction
+from railseg.io.las import Tile, read_tile, write_prediction
 
 log = logging.getLogger(__name__)
 SUFFIXES = (".las", ".laz")
@@ -37,25 +37,30 @@ def list_tiles(path: Path) -> list[Path]:
     return sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in SUFFIXES)
 
 
-def classify_tile(path: Path, settings: Settings, method: str = "classical") -> tuple:
-    """Read a tile and return (indices, probs, n_points)."""
+def classify_tile(
+    tile: Tile, settings: Settings, method: str = "classical"
+) -> tuple[np.ndarray, np.ndarray]:
+    """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read."""
     if method != "classical":
         raise InputError(method, "unknown method; available: classical")
     from railseg.classical import classify
 
-    tile = read_tile(path, settings.io.chunk_size)
-    indices, probs = classify(tile.local_xyz(), tile.classification, settings.classical)
-    return indices, probs, len(tile)
+    return classify(tile.local_xyz(), tile.classification, settings.classical)
 
 
 def segment_file(
     src: Path, dst: Path, settings: Settings, method: str = "classical"
 ) -> tuple[bool, int]:
-    """Segment one tile into ``dst``; returns (any railway class found, points)."""
-    indices, probs, n = classify_tile(src, settings, method)
+    """Segment one tile into ``dst``; returns (any railway class found, points).
+
+    A LAZ tile keeps its raw records from the read, so it is decompressed only once.
+    """
+    tile = read_tile(src, settings.io.chunk_size, keep_records=src.suffix.lower() == ".laz")
+    indices, probs = classify_tile(tile, settings, method)
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
-    write_prediction(src, dst, indices, probs if settings.io.write_probabilities else None)
-    return found, n
+    probs = probs if settings.io.write_probabilities else None
+    write_prediction(src, dst, indices, probs, settings.io.chunk_size, tile.records)
+    return found, len(tile)
 
 
 def _pairs(inp: Path, out: Path) -> list[tuple[Path, Path]]:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import laspy
 import numpy as np
+from laspy.point.record import PackedPointRecord
 
 from railseg.errors import InputError
 from railseg.io.las_checks import (
@@ -29,6 +30,9 @@ class Tile:
     xyz: np.ndarray  # float64 (N, 3), projected coordinates
     classification: np.ndarray  # uint8 (N,), input codes
     header: laspy.LasHeader
+    #: the raw point records, chunk by chunk, when read with ``keep_records`` (so that writing
+    #: the prediction need not decompress a LAZ file a second time)
+    records: list[PackedPointRecord] | None = None
 
     @property
     def origin(self) -> np.ndarray:
@@ -95,8 +99,14 @@ def read_header(path: Path | str) -> laspy.LasHeader:
         return reader.header
 
 
-def read_tile(path: Path | str, chunk_size: int = DEFAULT_CHUNK) -> Tile:
-    """Read xyz (float64) and classification of a whole tile, validated, in chunks."""
+def read_tile(
+    path: Path | str, chunk_size: int = DEFAULT_CHUNK, keep_records: bool = False
+) -> Tile:
+    """Read xyz (float64) and classification of a whole tile, validated, in chunks.
+
+    ``keep_records`` also keeps the raw records (about 30-40 bytes a point) for
+    :func:`railseg.io.las_write.write_prediction`.
+    """
     path = Path(path)
     header = read_header(path)
     n = header.point_count
@@ -107,8 +117,11 @@ def read_tile(path: Path | str, chunk_size: int = DEFAULT_CHUNK) -> Tile:
     cls = np.empty(cap, dtype=np.uint8)
     i = 0
     scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
+    records = [] if keep_records else None
     for chunk in iter_chunks(path, chunk_size, check_bounds=False):
         m = len(chunk)
+        if records is not None:
+            records.append(PackedPointRecord(chunk.array, header.point_format))
         if i + m > len(xyz):
             cap = min(n, max(2 * len(xyz), i + m))
             xyz = _grow(xyz, cap)
@@ -121,7 +134,7 @@ def read_tile(path: Path | str, chunk_size: int = DEFAULT_CHUNK) -> Tile:
     cols = [xyz[:, k] for k in range(3)]
     lo, hi = np.array([c.min() for c in cols]), np.array([c.max() for c in cols])
     check_bounds(path, header, lo, hi)
-    return Tile(path=path, xyz=xyz, classification=cls, header=header)
+    return Tile(path=path, xyz=xyz, classification=cls, header=header, records=records)
 
 
 def _grow(a: np.ndarray, rows: int) -> np.ndarray:

@@ -178,12 +178,14 @@ def write_prediction(
     indices: np.ndarray,
     probs: np.ndarray | None = None,
     chunk_size: int = DEFAULT_CHUNK,
+    records: list[PackedPointRecord] | None = None,
 ) -> None:
     """Copy ``src`` to ``dst`` with predicted classes, streaming, atomically.
 
     Every point stays, in order, with every dimension of the input. Railway classes get their
     LAS code; "other" keeps its input code (a stale railway code becomes 1). ``probs`` (N, K)
-    adds float32 ``prob_<class>`` and ``entropy`` extra dimensions.
+    adds float32 ``prob_<class>`` and ``entropy`` extra dimensions. ``records`` (from
+    ``read_tile(..., keep_records=True)``) are ``src``'s points already read and checked.
     """
     src, dst = Path(src), Path(dst)
     check_not_same(src, dst)
@@ -197,8 +199,11 @@ def write_prediction(
     header = _output_header(in_header, probs is not None)
     legacy = in_header.point_format.id < 6
     i = 0
+    if records is not None and sum(len(r) for r in records) != n:
+        raise ValueError(f"{src}: the records given do not hold the file's {n} points")
+    chunks = records if records is not None else iter_chunks(src, chunk_size, check_bounds=False)
     with atomic_path(dst) as tmp, _writer(tmp, header, dst) as writer:
-        for chunk in iter_chunks(src, chunk_size, check_bounds=False):
+        for chunk in chunks:
             m = len(chunk)
             rec = _convert(chunk, header.point_format, legacy)
             if legacy:

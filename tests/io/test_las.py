@@ -255,3 +255,18 @@ def test_garbage_after_signature_fails_fast(tmp_path):
     path.write_bytes(b"LASF" + np.random.default_rng(0).bytes(4000))
     with pytest.raises(InputError):
         L.read_tile(path)
+
+
+@pytest.mark.parametrize("suffix", [".las", ".laz"])
+def test_prediction_from_kept_records_matches_rereading(tmp_path, suffix):
+    src = tmp_path / f"k{suffix}"
+    make_las(src, n=2500, point_format=1, extra=True)
+    tile = L.read_tile(src, chunk_size=700, keep_records=True)
+    assert [len(r) for r in tile.records] == [700, 700, 700, 400]
+    idx = np.random.default_rng(0).integers(0, 5, 2500).astype(np.uint8)
+    L.write_prediction(src, tmp_path / f"a{suffix}", idx)
+    L.write_prediction(src, tmp_path / f"b{suffix}", idx, records=tile.records)
+    a, b = laspy.read(tmp_path / f"a{suffix}"), laspy.read(tmp_path / f"b{suffix}")
+    assert a.points.array.tobytes() == b.points.array.tobytes()
+    with pytest.raises(ValueError, match="records"):
+        L.write_prediction(src, tmp_path / f"c{suffix}", idx, records=tile.records[:2])
