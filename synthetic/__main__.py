@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from synthetic.cliutil import non_negative_int, positive_float, positive_int, run_clean
+
 
 def _als(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(
@@ -14,11 +16,15 @@ def _als(argv: list[str]) -> int:
         epilog="example: python -m synthetic als out/als --tiles 4 --seed 0 --density 30",
     )
     ap.add_argument("outdir", type=Path)
-    ap.add_argument("--tiles", type=int, default=1, help="number of tiles (default 1)")
+    ap.add_argument("--tiles", type=positive_int, default=1, help="number of tiles (default 1)")
     ap.add_argument("--seed", type=int, default=0, help="same seed, same bytes")
-    ap.add_argument("--start", type=int, default=0, help="index of the first tile")
-    ap.add_argument("--size", type=float, default=200.0, help="tile edge in m (default 200)")
-    ap.add_argument("--density", type=float, default=None, help="pts/m2; drawn 15-37 if unset")
+    ap.add_argument("--start", type=non_negative_int, default=0, help="index of the first tile")
+    ap.add_argument(
+        "--size", type=positive_float, default=200.0, help="tile edge in m (default 200)"
+    )
+    ap.add_argument(
+        "--density", type=positive_float, default=None, help="pts/m2; drawn 15-37 if unset"
+    )
     ap.add_argument("--tracks", type=int, default=None, choices=[1, 2, 3, 4])
     ap.add_argument("--ground-preclassified", action="store_true",
                     help="input copy has ground as 2 and the rest as 1")  # fmt: skip
@@ -44,7 +50,7 @@ def _preview(argv: list[str]) -> int:
     )
     ap.add_argument("tile", type=Path, help="a truth tile (tile_XXX.laz)")
     ap.add_argument("-o", "--out", type=Path, default=None, help="PNG (default: beside the tile)")
-    ap.add_argument("--slab", type=float, default=2.0, help="cross-section thickness in m")
+    ap.add_argument("--slab", type=positive_float, default=2.0, help="cross-section thickness in m")
     a = ap.parse_args(argv)
     from synthetic.preview import render
 
@@ -73,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         print("usage: python -m synthetic {als,preview,trip} ... (add --help to a command)")
         print("example: python -m synthetic als out/als --tiles 2 --seed 0")
         return 0 if argv and argv[0] in ("-h", "--help") else 2
-    return COMMANDS[argv[0]](argv[1:])
+    return run_clean(COMMANDS[argv[0]], argv[1:])
 
 
 if __name__ == "__main__":

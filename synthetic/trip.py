@@ -227,21 +227,25 @@ def _plain(x):
 
 def cli_trip(argv: list[str]) -> int:
     """``python -m synthetic trip OUTDIR --seed S --duration SECONDS --poles many|few``."""
+    from synthetic.cliutil import positive_float, positive_int
+
     ap = argparse.ArgumentParser(
         prog="python -m synthetic trip", description="Write a synthetic train-LiDAR trip.",
         epilog="example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --poles few",
     )  # fmt: skip
     ap.add_argument("outdir", type=Path)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--duration", type=float, default=60.0, help="seconds of driving")
+    ap.add_argument("--duration", type=positive_float, default=60.0, help="seconds of driving")
     ap.add_argument("--poles", choices=["many", "few"], default="many")
-    ap.add_argument("--channels", type=int, default=64)
-    ap.add_argument("--columns", type=int, default=1024)
-    ap.add_argument("--hfov-deg", type=float, default=120.0)
-    ap.add_argument("--rate-hz", type=float, default=10.0)
-    ap.add_argument("--max-range-m", type=float, default=200.0)
+    ap.add_argument("--channels", type=positive_int, default=64)
+    ap.add_argument("--columns", type=positive_int, default=1024)
+    ap.add_argument("--hfov-deg", type=positive_float, default=120.0)
+    ap.add_argument("--rate-hz", type=positive_float, default=10.0)
+    ap.add_argument("--max-range-m", type=positive_float, default=200.0)
     ap.add_argument("--motion-distortion", action="store_true")
-    ap.add_argument("--gnss-rate-hz", type=float, default=None, help="1-10; drawn if not set")
+    ap.add_argument(
+        "--gnss-rate-hz", type=positive_float, default=None, help="1-10; drawn if not set"
+    )
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     gnss = None
