@@ -40,6 +40,13 @@ class RailsConfig(Section):
     max_cant: float = Field(0.17, gt=0, description="largest rail-top height difference (m)")
     min_spacing: float = Field(2.5, gt=0, description="closest two track axes may come (m)")
     seed_min_score: float = Field(15.0, gt=0, description="points a seed's weaker rail needs")
+    ref_density: float = Field(
+        25.0,
+        gt=0,
+        description="tile density (points per m2 of occupied cells) that seed_min_score and "
+        "min_support are set for; sparser tiles scale both down (never up)",
+    )
+    min_density_scale: float = Field(0.4, gt=0, le=1, description="floor of that scaling")
     block: float = Field(24.0, gt=0, description="seed search block edge (m)")
     step: float = Field(2.0, gt=0, description="tracker step along track (m)")
     window: float = Field(8.0, gt=0, description="tracker fit window ahead (m)")

@@ -19,9 +19,9 @@ from railseg.classical.tracks import Track, resample
 from railseg.features import cell_ids, group_quantiles
 
 
-def rail_candidates(xyz: np.ndarray, cfg: RailsConfig) -> np.ndarray:
-    """Indices of possible rail-head points."""
-    ids, _ = cell_ids(xyz, cfg.cell)
+def rail_candidates(xyz: np.ndarray, cfg: RailsConfig, ids: np.ndarray | None = None) -> np.ndarray:
+    """Indices of possible rail-head points (``ids``: the points' ``cfg.cell`` cells)."""
+    ids = cell_ids(xyz, cfg.cell)[0] if ids is None else ids
     q = group_quantiles(ids, xyz[:, 2], [0.1, cfg.bed_quantile, 0.5])
     h = xyz[:, 2] - q[:, 1][ids]
     flat = (q[:, 2] - q[:, 0] < cfg.max_cell_spread)[ids]
@@ -148,9 +148,28 @@ def _resolve(traced: list[np.ndarray], cfg: RailsConfig) -> list[Track]:
     return tracks
 
 
+def density_scaled(ids: np.ndarray, cfg: RailsConfig) -> RailsConfig:
+    """``cfg`` with its point-count thresholds scaled to the tile's density (``ids``: cells).
+
+    The density is points per m2 of occupied ``cfg.cell`` cells, so that empty parts of a tile
+    (water, outside the flight strips) do not count; a tile sparser than ``ref_density`` gets
+    proportionally lower seed scores and support counts (down to ``min_density_scale``).
+    """
+    occupied = np.count_nonzero(np.bincount(ids)) if len(ids) else 0
+    rho = len(ids) / max(occupied * cfg.cell**2, 1e-9)
+    s = max(min(rho / cfg.ref_density, 1.0), cfg.min_density_scale)
+    if s >= 1.0:
+        return cfg
+    update = {"seed_min_score": cfg.seed_min_score * s}
+    update["min_support"] = max(2, int(round(cfg.min_support * s)))
+    return cfg.model_copy(update=update)
+
+
 def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
     """Tracks (any number, any heading, curved, graded) in a local-coordinate tile."""
-    cand = rail_candidates(xyz, cfg)
+    ids = cell_ids(xyz, cfg.cell)[0]
+    cfg = density_scaled(ids, cfg)
+    cand = rail_candidates(xyz, cfg, ids)
     if len(cand) < 4 * cfg.min_support:
         return []
     pts = np.asarray(xyz[cand], dtype=np.float64)

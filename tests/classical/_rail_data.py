@@ -37,6 +37,19 @@ def make_small_tile(out: Path) -> dict:
     }
 
 
+def make_sparse_tile(out: Path, density: float = 11.0, seed: int = 401) -> dict:
+    """A 100 m straight, flat, one-track tile at a low ALS density (local xyz, json, origin)."""
+    from synthetic.als import generate_tiles
+
+    flat = {"curve_prob": 0.0, "max_grade": 0.0}
+    truth, _, js = generate_tiles(
+        out, tiles=1, seed=seed, size=100, n_tracks=1, density=density, progress=False,
+        ground_preclassified=True, corridor_overrides=flat,
+    )  # fmt: skip
+    t = read_tile(truth)
+    return {"xyz": t.local_xyz(), "meta": json.loads(Path(js).read_text()), "origin": t.origin}
+
+
 def flat_ground(n: int = 40_000, seed: int = 0) -> np.ndarray:
     """Rough flat terrain with a few shrubs: no railway (world coordinates)."""
     rng = np.random.default_rng(seed)
@@ -65,6 +78,13 @@ def small_tile_data() -> dict:
     """The small tile, generated once per session."""
     (_workdir() / "als").mkdir(exist_ok=True)
     return make_small_tile(_workdir() / "als")
+
+
+@functools.cache
+def sparse_tile_data() -> dict:
+    """The low-density tile, generated once per session."""
+    (_workdir() / "sparse").mkdir(exist_ok=True)
+    return make_sparse_tile(_workdir() / "sparse")
 
 
 @functools.cache

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _rail_data import flat_ground, small_tile_data
+from _rail_data import flat_ground, small_tile_data, sparse_tile_data
 from scipy.spatial import cKDTree
 
 from railseg.classical.config import RailsConfig
@@ -58,6 +58,17 @@ def test_detects_every_track_of_a_tile(small_tile):
     truth = tracks_from_truth(small_tile["meta"], small_tile["origin"])
     assert len(found) == len(truth)
     assert _axis_error(found, truth, small_tile["xyz"]) < 0.03
+
+
+def test_finds_rails_at_low_density():
+    """~11 pts/m2 (the low end of ALS): the count thresholds scale with the tile's density."""
+    tile = sparse_tile_data()
+    xyz = tile["xyz"].astype(np.float64)
+    found = detect_tracks(xyz, RailsConfig())
+    truth = tracks_from_truth(tile["meta"], tile["origin"])
+    assert len(found) == len(truth) == 1
+    assert found[0].length > 60
+    assert _axis_error(found, truth, xyz) < 0.03
 
 
 def test_any_heading_without_rotation(small_tile):
