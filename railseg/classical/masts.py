@@ -6,15 +6,18 @@ a candidate with a small footprint whose top reaches the wire height of its trac
 from the contact wire points found before, else ``default_contact``) without towering far
 above it. All points of a mast's columns above its local ground (a low quantile of a ring
 around it) are labelled, and two legs joined by points along the line between them at their
-top height form a portal, whose cross beam is labelled too.
+top height form a portal, whose cross beam is labelled too. A candidate needs contact or
+catenary wire points of the wire stage nearby (``wire_radius``): poles beside track without an
+overhead line (signal and lamp posts on unelectrified lines) are no masts.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
-from railseg.classes import CONTACT_WIRE
+from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
 from railseg.classical.tracks import Corridor, Track, nearest_track
 from railseg.classical.wire_config import MastConfig
 from railseg.classical.wires import corridor_candidates, section
@@ -31,6 +34,22 @@ def contact_heights(xyz, tracks, labels, default: float) -> np.ndarray:
             if (tid == k).sum() >= 5:
                 out[k] = np.median(h[tid == k])
     return out
+
+
+def wire_support(xyz, labels, centre: np.ndarray, mc: MastConfig) -> np.ndarray:
+    """Whether contact or catenary wire runs past each candidate (``centre`` (M, 2) xy).
+
+    A mast carries the overhead line: without ``min_wire_points`` wire points within
+    ``wire_radius`` m (horizontally) a pole beside unelectrified track is a signal or lamp post.
+    """
+    if mc.min_wire_points <= 0 or len(centre) == 0:
+        return np.ones(len(centre), bool)
+    w = np.flatnonzero((labels == CONTACT_WIRE) | (labels == CATENARY_WIRE))
+    if len(w) < mc.min_wire_points:
+        return np.zeros(len(centre), bool)
+    tree = cKDTree(np.asarray(xyz[w, :2], np.float64))
+    n = tree.query_ball_point(centre, mc.wire_radius, return_length=True)
+    return np.asarray(n) >= mc.min_wire_points
 
 
 def _top(p: np.ndarray, track: Track) -> float:
@@ -128,6 +147,8 @@ def segment_masts(
     hct = hc[track_of]
     good = (foot * mc.cell <= mc.max_footprint) & (levels.sum(1) >= mc.min_levels)
     good &= (top >= mc.min_top_frac * hct) & (top <= hct + mc.max_top_above)
+    centre = lo + mc.cell * np.array([[(s.start + s.stop) / 2 for s in sl] for sl in slices])
+    good &= wire_support(xyz, labels_so_far, centre, mc)
     ids = np.flatnonzero(good)
     if len(ids) == 0:
         return mask, conf, inst

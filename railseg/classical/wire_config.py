@@ -63,6 +63,10 @@ class MastConfig(Section):
     beam_above: float = Field(0.3, ge=0, description="portal beam band above the leg top (m)")
     beam_halfwidth: float = Field(0.5, gt=0, description="portal beam half width (m)")
     min_beam_points: int = Field(4, ge=1, description="points between two legs for a portal")
+    wire_radius: float = Field(15.0, gt=0, description="wire points searched around a mast (m)")
+    min_wire_points: int = Field(
+        5, ge=0, description="contact/catenary points within wire_radius a mast needs (0: off)"
+    )
 
 
 class PoleConfig(Section):

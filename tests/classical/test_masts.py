@@ -8,6 +8,7 @@ from _wire_data import iou, wire_tile
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
 from railseg.classical.masts import segment_masts
+from railseg.classical.wire_config import MastConfig
 from railseg.classical.wires import segment_wires
 
 
@@ -42,3 +43,31 @@ def test_no_masts_without_tracks():
     w = wire_tile(5, 2)
     mask, conf, inst = segment_masts(w.xyz, [], np.zeros(len(w.xyz), np.uint8), None)
     assert not mask.any() and not inst.any() and not conf.any()
+
+
+def _post(track, at: float, lateral: float, height: float, n: int = 40) -> np.ndarray:
+    """Points of a slim pole ``lateral`` m beside ``track`` vertex ``at``, up to ``height``."""
+    v = int(at * (len(track.axis) - 1))
+    t = track.tangent[v]
+    xy = track.axis[v, :2] + lateral * np.array([-t[1], t[0]])
+    rng = np.random.default_rng(0)
+    z = track.axis[v, 2] - 0.8 + np.linspace(0.0, height + 0.8, n)
+    return np.column_stack([xy + rng.normal(0, 0.05, (n, 2)), z])
+
+
+def test_no_masts_on_unelectrified_track():
+    """Signal and lamp posts beside track without an overhead line are not masts."""
+    w = wire_tile(2, 1, electrified=False, n_signals=6)
+    assert ((w.codes == 1) & (w.instance > 0)).any()  # the tile has signal posts
+    assert not (w.codes == 15).any()
+    # a tall signal post reaching wire height (what a mast looks like without its wire)
+    post = _post(w.tracks[0], 0.5, 3.2, 7.0)
+    xyz = np.vstack([w.xyz, post])
+    labels = np.zeros(len(xyz), np.uint8)
+    contact, catenary, _ = segment_wires(xyz, w.tracks, None, None)
+    labels[contact], labels[catenary] = CONTACT_WIRE, CATENARY_WIRE
+    mask, conf, inst = segment_masts(xyz, w.tracks, labels, None)
+    assert not mask.any() and not inst.any()
+    # the post itself passes every shape test: only the missing wire rules it out
+    ungated = segment_masts(xyz, w.tracks, labels, MastConfig(min_wire_points=0))[0]
+    assert ungated[len(w.xyz) :].mean() > 0.5
