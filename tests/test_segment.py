@@ -8,10 +8,10 @@ import laspy
 import numpy as np
 import pytest
 from classical._rail_data import no_railway_path, small_tile_data
+from conftest import make_las
 
 from railseg import classes
 from railseg.cli import main
-from tests.conftest import make_las
 
 
 @pytest.fixture
