@@ -11,8 +11,8 @@ import numpy as np
 from laspy.point.record import PackedPointRecord
 
 from railseg.errors import InputError
+from railseg.io import las_checks
 from railseg.io.las_checks import (
-    check_bounds,
     describe,
     open_checked,
     raw_bounds,
@@ -90,7 +90,7 @@ def iter_chunks(
             path, f"file is truncated: header says {header.point_count} points, read {n_seen}"
         )
     if check_bounds:
-        check_bounds(path, header, lo, hi)
+        las_checks.check_bounds(path, header, lo, hi)
 
 
 def read_header(path: Path | str) -> laspy.LasHeader:
@@ -133,7 +133,7 @@ def read_tile(
         i += m
     cols = [xyz[:, k] for k in range(3)]
     lo, hi = np.array([c.min() for c in cols]), np.array([c.max() for c in cols])
-    check_bounds(path, header, lo, hi)
+    las_checks.check_bounds(path, header, lo, hi)
     return Tile(path=path, xyz=xyz, classification=cls, header=header, records=records)
 
 

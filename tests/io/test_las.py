@@ -270,3 +270,16 @@ def test_prediction_from_kept_records_matches_rereading(tmp_path, suffix):
     assert a.points.array.tobytes() == b.points.array.tobytes()
     with pytest.raises(ValueError, match="records"):
         L.write_prediction(src, tmp_path / f"c{suffix}", idx, records=tile.records[:2])
+
+
+def test_iter_chunks_checks_count_and_bounds(tmp_path):
+    src = tmp_path / "c.las"
+    ref = make_las(src, n=1000)
+    chunks = list(L.iter_chunks(src, chunk_size=300))
+    assert [len(c) for c in chunks] == [300, 300, 300, 100]
+    np.testing.assert_allclose(np.concatenate([c.x for c in chunks]), ref.x)
+    raw = bytearray(src.read_bytes())
+    raw[179:187] = np.float64(85001.0).tobytes()  # max x below the data
+    src.write_bytes(bytes(raw))
+    with pytest.raises(InputError, match="bounds"):
+        list(L.iter_chunks(src))
