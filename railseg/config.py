@@ -9,23 +9,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 
+from railseg.classical.config import ClassicalConfig
 from railseg.errors import InputError
-
-
-class Section(BaseModel):
-    """Base for config sections: unknown keys are errors, so typos do not pass silently."""
-
-    model_config = ConfigDict(extra="forbid")
+from railseg.section import Section
 
 
 class IOConfig(Section):
     chunk_size: int = Field(1_000_000, gt=0, description="points per chunk when streaming")
     write_probabilities: bool = Field(True, description="write prob_<class> and entropy dims")
-
-
-from railseg.classical.config import ClassicalConfig  # noqa: E402  (after Section)
 
 
 class Settings(Section):

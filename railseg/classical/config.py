@@ -1,23 +1,17 @@
 """Typed settings of the classical segmenter (the ``classical`` section of railseg's Settings).
 
-The wire/mast engineer adds ``contact``, ``catenary``, ``mast`` and ``poles`` sections to
-:class:`ClassicalConfig` below (marked "wires/masts sections"); each stage reads its own.
+The wire, mast and pole sections live in :mod:`railseg.classical.wire_config`; each stage
+reads its own section.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastConfig, PoleConfig
-
-
-class Section(BaseModel):
-    """Like :class:`railseg.config.Section` (unknown keys are errors); kept here so that
-    ``railseg.config`` can import this module without a cycle."""
-
-    model_config = ConfigDict(extra="forbid")
+from railseg.section import Section
 
 
 class CoarseConfig(Section):

@@ -6,13 +6,9 @@ so no national standard height appears here.
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-
-class Section(BaseModel):
-    """Unknown keys are errors (as in :mod:`railseg.config`); local so no import cycle forms."""
-
-    model_config = ConfigDict(extra="forbid")
+from railseg.section import Section
 
 
 class ContactConfig(Section):
