@@ -83,9 +83,10 @@ class Evaluation:
 
 
 def read_codes(path: Path) -> np.ndarray:
-    from railseg.io.las import read_tile
+    """The classification codes of a file (validated, chunked; no coordinates kept)."""
+    from railseg.io.las import iter_chunks
 
-    return read_tile(path).classification
+    return np.concatenate([np.asarray(c.classification, np.uint8) for c in iter_chunks(path)])
 
 
 def evaluate_pairs(pairs: list[tuple[Path, Path]]) -> Evaluation:
