@@ -1,32 +1,20 @@
 """The robust classical pipeline: ground → tracks and rails → wires → masts → labels + confidence.
 
 The wire and mast stages live in :mod:`railseg.classical.wires` and
-:mod:`railseg.classical.masts` (signatures in :mod:`railseg.classical.tracks`); while a stage's
-module is missing it is skipped.
+:mod:`railseg.classical.masts` (signatures in :mod:`railseg.classical.tracks`).
 """
 
 from __future__ import annotations
-
-import importlib
-import logging
 
 import numpy as np
 
 from railseg import classes
 from railseg.classical.coarse import ground_level
 from railseg.classical.config import ClassicalConfig
+from railseg.classical.masts import segment_masts
 from railseg.classical.rails import detect_tracks, label_rails
 from railseg.classical.tracks import Corridor, Track
-
-log = logging.getLogger(__name__)
-
-
-def _stage(module: str, name: str):
-    try:
-        return getattr(importlib.import_module(f"railseg.classical.{module}"), name)
-    except (ImportError, AttributeError):
-        log.debug("stage %s.%s not available; skipped", module, name)
-        return None
+from railseg.classical.wires import segment_wires
 
 
 def to_probs(indices: np.ndarray, confidence: np.ndarray) -> np.ndarray:
@@ -69,19 +57,14 @@ def run_stages(
     pool = corridor.near(RAIL_REACH, -RAIL_BAND, RAIL_BAND)
     rail, rail_conf = label_rails(xyz, tracks, cfg.rails, pool)
     indices[rail], conf[rail] = classes.RAIL, rail_conf[rail]
-    segment_wires = _stage("wires", "segment_wires")
-    if segment_wires is not None:
-        ground = LazyGround(xyz, classification, cfg)
-        contact, catenary, wconf = segment_wires(xyz, tracks, ground, cfg, corridor=corridor)
-        for mask, k in ((contact, classes.CONTACT_WIRE), (catenary, classes.CATENARY_WIRE)):
-            m = np.asarray(mask, bool) & (indices == classes.OTHER)
-            indices[m], conf[m] = k, np.asarray(wconf)[m]
-    segment_masts = _stage("masts", "segment_masts")
-    if segment_masts is not None:
-        # may add instances
-        mast, mconf = segment_masts(xyz, tracks, indices.copy(), cfg, corridor=corridor)[:2]
-        m = np.asarray(mast, bool) & (indices == classes.OTHER)
-        indices[m], conf[m] = classes.MAST, np.asarray(mconf)[m]
+    ground = LazyGround(xyz, classification, cfg)
+    contact, catenary, wconf = segment_wires(xyz, tracks, ground, cfg, corridor=corridor)
+    for mask, k in ((contact, classes.CONTACT_WIRE), (catenary, classes.CATENARY_WIRE)):
+        m = np.asarray(mask, bool) & (indices == classes.OTHER)
+        indices[m], conf[m] = k, np.asarray(wconf)[m]
+    mast, mconf, _ = segment_masts(xyz, tracks, indices.copy(), cfg, corridor=corridor)
+    m = np.asarray(mast, bool) & (indices == classes.OTHER)
+    indices[m], conf[m] = classes.MAST, np.asarray(mconf)[m]
     return indices, conf, tracks
 
 
