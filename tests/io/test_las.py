@@ -283,3 +283,11 @@ def test_iter_chunks_checks_count_and_bounds(tmp_path):
     src.write_bytes(bytes(raw))
     with pytest.raises(InputError, match="bounds"):
         list(L.iter_chunks(src))
+
+
+def test_laz_without_backend_is_a_clean_error(tmp_path, monkeypatch):
+    path = tmp_path / "t.laz"
+    make_las(path, n=100)
+    monkeypatch.setattr(laspy.LazBackend, "detect_available", staticmethod(lambda: ()))
+    with pytest.raises(InputError, match="no LAZ backend"):
+        L.read_tile(path)
