@@ -4,7 +4,9 @@ Seed 000 (section 8.3) proposes region growing from the detected tracks. Seeds a
 straight above the contact wire, between ``min_above`` and ``max_above`` over it; regions grow
 along the track in an anisotropic neighbourhood (``grow_ds`` along, ``grow_dh`` up,
 ``grow_dl`` across), which follows the parabolic sag between masts but not a jump onto a
-portal beam. Points with many neighbours beside the wire at the same height belong to a
+portal beam. On sparse ALS the along and up steps widen with the mean seed gap
+(:func:`grow_step`), so the few messenger returns of a span still connect.
+Points with many neighbours beside the wire at the same height belong to a
 cross-track structure (portal beam, bridge) and are no seeds. A region must run along the
 track for ``min_length`` m, so feeders and crossing lines, which are never long and straight
 above the wire, drop out; the kept points must lie near a robust local sag curve.
@@ -40,6 +42,20 @@ def _cross_beam(s, dd, h, seeds, cfg: CatenaryConfig) -> np.ndarray:
     return tree.query_ball_point(q, 1.0, return_length=True) >= cfg.cross_min
 
 
+def grow_step(s: np.ndarray, cfg: CatenaryConfig) -> float:
+    """Along-track region growing step for seeds at ``s``: ``grow_ds`` unless the data is sparse.
+
+    A thin messenger returns few ALS points; their along-track gaps are roughly exponential,
+    so a 60 m span at half a point per metre has gaps of 8 m or more that a fixed step cannot
+    bridge. The step is therefore at least ``grow_gaps`` mean seed gaps (capped at
+    ``max_grow_ds``); at normal density that is below ``grow_ds`` and nothing changes.
+    """
+    if cfg.grow_gaps <= 0 or len(s) < 2:
+        return cfg.grow_ds
+    gap = float(np.ptp(s)) / (len(s) - 1)  # mean gap (the median is small: scan-line pairs)
+    return float(np.clip(cfg.grow_gaps * gap, cfg.grow_ds, max(cfg.grow_ds, cfg.max_grow_ds)))
+
+
 def grow_catenary(
     s: np.ndarray,
     d: np.ndarray,
@@ -64,7 +80,9 @@ def grow_catenary(
     seeds = seeds[~_cross_beam(s, dd, h, seeds, cfg)]
     if len(seeds) < cfg.min_points:
         return none
-    p = np.column_stack([s[seeds] / cfg.grow_ds, h[seeds] / cfg.grow_dh, dd[seeds] / cfg.grow_dl])
+    ds = grow_step(s[seeds], cfg)
+    dh = cfg.grow_dh * ds / cfg.grow_ds  # the same slope allowance along the sag
+    p = np.column_stack([s[seeds] / ds, h[seeds] / dh, dd[seeds] / cfg.grow_dl])
     lab = _regions(p)
     cnt = np.bincount(lab)
     lo = np.full(len(cnt), np.inf)

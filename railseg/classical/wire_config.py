@@ -34,6 +34,10 @@ class CatenaryConfig(Section):
     grow_ds: float = Field(3.0, gt=0, description="region growing step along the track (m)")
     grow_dh: float = Field(0.15, gt=0, description="region growing height step (m)")
     grow_dl: float = Field(0.25, gt=0, description="region growing lateral step (m)")
+    grow_gaps: float = Field(
+        7.0, ge=0, description="min along-track step in mean seed gaps (sparse data; 0: off)"
+    )
+    max_grow_ds: float = Field(12.0, gt=0, description="cap of the density-scaled step (m)")
     min_points: int = Field(6, ge=1, description="min points of a grown region")
     min_length: float = Field(10.0, gt=0, description="min along-track length of a region (m)")
     window: float = Field(3.0, gt=0, description="along-track bin of the sag check (m)")

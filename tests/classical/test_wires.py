@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from _wire_data import iou, wire_tile
 
-from railseg.classical.wire_config import ContactConfig
+from railseg.classical.catenary import grow_step
+from railseg.classical.wire_config import CatenaryConfig, ContactConfig
 from railseg.classical.wires import contact_band, segment_wires
 from railseg.features import axis_frame
 
@@ -19,6 +20,24 @@ def test_wires_match_truth_with_distractors():
     assert not ((contact | catenary) & (w.codes == 13)).any()  # feeders, HV line rejected
     assert conf.dtype == np.float32 and (conf[contact | catenary] > 0).all()
     assert (conf[~(contact | catenary)] == 0).all()
+
+
+def test_sparse_messenger_is_grown_across_gaps():
+    w = wire_tile(6, 2)
+    k = np.random.default_rng(0).random(len(w.xyz)) < 0.2  # about 6 pts/m2: a sparse ALS
+    xyz, codes = w.xyz[k], w.codes[k]
+    _, catenary, _ = segment_wires(xyz, w.tracks, None, None)
+    assert iou(catenary, codes, 64) > 0.9
+    _, fixed, _ = segment_wires(xyz, w.tracks, None, CatenaryConfig(grow_gaps=0))
+    assert iou(fixed, codes, 64) < 0.5  # a fixed 3 m step breaks the messenger up
+
+
+def test_grow_step_scales_only_at_low_density():
+    cfg = CatenaryConfig()
+    assert grow_step(np.linspace(0, 100, 1001), cfg) == cfg.grow_ds  # dense: unchanged
+    assert np.isclose(grow_step(np.linspace(0, 100, 101), cfg), cfg.grow_gaps * 1.0)
+    assert grow_step(np.linspace(0, 100, 21), cfg) == cfg.max_grow_ds  # 5 m gaps: capped
+    assert grow_step(np.zeros(1), cfg) == cfg.grow_ds
 
 
 def test_contact_band_is_estimated_from_the_data():
