@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import make_las
+from lasfiles import make_las
 
 
 def run(*args):

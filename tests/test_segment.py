@@ -7,21 +7,10 @@ import shutil
 import laspy
 import numpy as np
 import pytest
-from classical._rail_data import no_railway_path, small_tile_data
-from conftest import make_las
+from lasfiles import make_las
 
 from railseg import classes
 from railseg.cli import main
-
-
-@pytest.fixture
-def small_tile() -> dict:
-    return small_tile_data()
-
-
-@pytest.fixture
-def no_railway_tile():
-    return no_railway_path()
 
 
 def _run(args: list[str]) -> int:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-from _rail_data import small_tile_data
 
 from railseg.classical.coarse import (
     BED,
@@ -16,11 +14,6 @@ from railseg.classical.coarse import (
 )
 from railseg.classical.config import CoarseConfig
 from railseg.classical.tracks import tracks_from_truth
-
-
-@pytest.fixture
-def small_tile() -> dict:
-    return small_tile_data()
 
 
 def test_ground_level_same_with_or_without_ground_class(small_tile):

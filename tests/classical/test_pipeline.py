@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-from _rail_data import flat_ground, small_tile_data
+from tiledata import flat_ground
 
 from railseg import classes
 from railseg.classical import classify
 from railseg.classical.config import ClassicalConfig
 from railseg.classical.pipeline import to_probs
-
-
-@pytest.fixture
-def small_tile() -> dict:
-    return small_tile_data()
 
 
 def test_robust_labels_rails_and_probs(small_tile):

@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-from _rail_data import flat_ground, small_tile_data, sparse_tile_data
 from scipy.spatial import cKDTree
+from tiledata import flat_ground, sparse_tile_data
 
 from railseg.classical.config import RailsConfig
 from railseg.classical.rails import detect_tracks, label_rails
 from railseg.classical.tracks import HALF_SPAN, Track, resample, tracks_from_truth
-
-
-@pytest.fixture
-def small_tile() -> dict:
-    return small_tile_data()
 
 
 def _axis_error(found: list[Track], truth: list[Track], xyz: np.ndarray) -> float:

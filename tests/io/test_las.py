@@ -7,9 +7,9 @@ import os
 import laspy
 import numpy as np
 import pytest
-from conftest import RD, UTM, make_las
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from lasfiles import RD, UTM, make_las
 
 from railseg import classes
 from railseg.errors import InputError, OutputError

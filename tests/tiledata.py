@@ -1,7 +1,6 @@
-"""Small tiles for the rail/pipeline tests: a 60 m synthetic tile and a railway-free one.
+"""Small synthetic tiles for the tests: a 60 m synthetic tile and a railway-free one.
 
-Generated once per test session (cached); a plain module, not a conftest, so that the
-module name ``conftest`` stays the top-level one that other tests import from.
+Generated once per test session (cached); ``tests/conftest.py`` exposes them as fixtures.
 """
 
 from __future__ import annotations
@@ -15,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-import railseg.config  # noqa: F401  (settings before the classical package)
 from railseg.io.las import read_tile, write_points
 
 
