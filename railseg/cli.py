@@ -1,4 +1,9 @@
-"""The ``railseg`` command line (typer + rich)."""
+"""The ``railseg`` command line (typer + rich).
+
+Every command reports bad input as one line on stderr and exit code 2; SIGINT and SIGTERM
+stop it with exit 130 and 143 and a line saying what was finished. Paths are printed
+literally (never read as rich markup).
+"""
 
 from __future__ import annotations
 
@@ -9,9 +14,11 @@ from typing import Annotated
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from railseg import __version__
-from railseg.errors import RailsegError
+from railseg.errors import Interrupted, RailsegError, install_signal_handlers, os_problem
+from railseg.segment import Method, Variant
 
 app = typer.Typer(
     name="railseg",
@@ -19,8 +26,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
-console = Console(stderr=True)
+console = Console(stderr=True, highlight=False)
 
 
 def _version(value: bool) -> None:
@@ -38,6 +46,10 @@ def _root(
     """railseg command line. Example: railseg info tile.laz"""
 
 
+def _metres(values: object) -> str:
+    return "  ".join(f"{float(v):.3f}" for v in values)
+
+
 @app.command()
 def info(
     path: Annotated[Path, typer.Argument(help="LAS/LAZ file to describe.")],
@@ -49,38 +61,39 @@ def info(
 
     tile = read_tile(path)
     h = tile.header
-    table = Table(title=str(path), show_header=False)
+    table = Table(title=Text(str(path)), show_header=False)
     table.add_row("points", f"{len(tile):,}")
     table.add_row("version / format", f"{h.version} / {h.point_format.id}")
-    table.add_row("bounds min", np.array2string(np.asarray(h.mins), precision=3))
-    table.add_row("bounds max", np.array2string(np.asarray(h.maxs), precision=3))
+    table.add_row("bounds min (m)", _metres(h.mins))
+    table.add_row("bounds max (m)", _metres(h.maxs))
     codes, counts = np.unique(tile.classification, return_counts=True)
     table.add_row("classes", ", ".join(f"{c}:{n}" for c, n in zip(codes, counts, strict=True)))
-    Console().print(table)
+    Console(highlight=False).print(table)
+
+
+_CONFIG = typer.Option(
+    "--config", "-c", help="YAML overriding the defaults. Example: -c configs/classical.yaml"
+)
 
 
 @app.command("dump-config")
-def dump_config(
-    config: Annotated[
-        Path | None, typer.Option("--config", "-c", help="YAML file overriding the defaults.")
-    ] = None,
-) -> None:
-    """Print the effective settings as YAML. Example: railseg dump-config -c configs/railseg.yaml"""
+def dump_config(config: Annotated[Path | None, _CONFIG] = None) -> None:
+    """Print the effective settings as YAML. Example: railseg dump-config -c my.yaml"""
     from railseg.config import dump_settings, load_settings
 
     print(dump_settings(load_settings(config)), end="")
 
 
-_CONFIG = typer.Option("--config", "-c", help="YAML overriding the defaults (configs/*.yaml).")
-
-
 @app.command()
 def segment(
     input: Annotated[Path, typer.Argument(help="LAS/LAZ tile, or a directory of tiles.")],
-    output: Annotated[Path, typer.Argument(help="Output file, or directory for a directory run.")],
-    method: Annotated[str, typer.Option(help="Segmenter: classical.")] = "classical",
+    output: Annotated[
+        Path,
+        typer.Argument(help="Output file, or directory (a directory run, or a path ending in /)."),
+    ],
+    method: Annotated[Method, typer.Option(help="Segmenter.")] = Method.classical,
     variant: Annotated[
-        str | None, typer.Option(help="Classical variant: robust (default) or seed.")
+        Variant | None, typer.Option(help="Classical variant (default from the config: robust).")
     ] = None,
     config: Annotated[Path | None, _CONFIG] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar over tiles.")] = True,
@@ -105,29 +118,21 @@ def evaluate(
     from railseg.metrics import markdown as to_md
 
     ev = evaluate_pairs(pair_files(pred, truth))
-    table = Table(title=f"IoU: {pred} vs {truth}")
+    table = Table(title=Text(f"IoU: {pred} vs {truth}"))
     table.add_column("tile")
     for k in REPORTED:
         table.add_column(classes.NAMES[k], justify="right")
     fmt = lambda v: "-" if v != v else f"{v:.3f}"  # noqa: E731
     for name, iou in ev.tiles:
-        table.add_row(name, *(fmt(iou[k]) for k in REPORTED))
-    table.add_row("[bold]pooled[/bold]", *(fmt(ev.pooled[k]) for k in REPORTED))
-    Console().print(table)
+        table.add_row(Text(name), *(fmt(iou[k]) for k in REPORTED))
+    table.add_row(Text("pooled", "bold"), *(fmt(ev.pooled[k]) for k in REPORTED))
+    Console(highlight=False).print(table)
     if markdown is not None:
         markdown.write_text(to_md(ev, f"IoU: {pred} vs {truth}"))
 
 
-@app.command()
-def demo(
-    out: Annotated[Path, typer.Option(help="Folder for every demo output.")] = Path("demo_out"),
-    seed: Annotated[int, typer.Option(help="Seed of the synthetic data.")] = 7,
-    tiles: Annotated[int, typer.Option(help="Number of synthetic ALS tiles.")] = 2,
-) -> None:
-    """Run the end-to-end demo on synthetic data. Example: railseg demo --out demo_out"""
-    from railseg.demo import run
-
-    run(out, seed=seed, tiles=tiles)
+def _say(label: str, style: str, message: object) -> None:
+    console.print(Text(f"{label}: ", style) + Text(str(message)), soft_wrap=True)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -135,18 +140,31 @@ def main(argv: list[str] | None = None) -> None:
     import os
 
     os.environ["RUST_BACKTRACE"] = "0"  # a LAZ decoder panic on a corrupt file: no Rust trace
+    install_signal_handlers()
     try:
-        app(args=argv, standalone_mode=False)
+        code = app(args=argv, standalone_mode=False)
     except RailsegError as exc:
-        console.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
+        _say("error", "red", exc)
         sys.exit(exc.exit_code)
-    except (typer.Abort, KeyboardInterrupt):
-        console.print("aborted")
-        sys.exit(130)
+    except Interrupted as exc:
+        _say("interrupted", "yellow", exc)
+        sys.exit(exc.exit_code)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
+    except typer.Abort:
+        _say("interrupted", "yellow", "aborted")
+        sys.exit(130)
+    except MemoryError:
+        _say("error", "red", "out of memory")
+        sys.exit(2)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        _say("error", "red", f"{where}{os_problem(exc)}")
+        sys.exit(2)
     except Exception as exc:  # click usage errors arrive here in non-standalone mode
         if hasattr(exc, "show") and hasattr(exc, "exit_code"):
             exc.show()
             sys.exit(exc.exit_code or 2)
         raise
+    if code:  # typer returns an exit code instead of raising (e.g. a command's typer.Exit)
+        sys.exit(code)
