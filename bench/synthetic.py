@@ -26,7 +26,7 @@ def bench_als(size: float = 200.0, density: float = 30.0, seed: int = 0, index: 
 
     from synthetic import tiles
     from synthetic.alignment import draw_corridor
-    from synthetic.als import ALSParams, sample_als
+    from synthetic.als_scan import ALSParams, sample_als
     from synthetic.scene import SceneParams, build_scene
 
     ss = np.random.SeedSequence([seed, index]).spawn(3)
@@ -59,6 +59,23 @@ def bench_trip(duration: float, seed: int = 9) -> float:
         return time.perf_counter() - t0
 
 
+def bench_scan(n: int = 10, channels: int = 64, columns: int = 1024, seed: int = 0) -> float:
+    """Seconds per ``channels`` x ``columns`` scan, cast along a synthetic trip's route."""
+    from synthetic.lidar import LidarConfig
+    from synthetic.trip import prepare_world
+
+    cfg = LidarConfig(channels=channels, columns=columns)
+    world = prepare_world(np.random.default_rng(seed), duration=max(n / cfg.rate_hz, 5.0),
+                          poles="many", lidar=cfg)  # fmt: skip
+    rng = np.random.default_rng(seed)
+    times = np.arange(n + 1) / cfg.rate_hz
+    world.lidar.scan(world.traj.poses(times[0]), rng)  # builds the BVH
+    t0 = time.perf_counter()
+    for t in times[1:]:
+        world.lidar.scan(world.traj.poses(t), rng)
+    return (time.perf_counter() - t0) / n
+
+
 def main() -> None:
     import argparse
 
@@ -72,8 +89,6 @@ def main() -> None:
         f"ALS full tile incl. 2 LAZ + json ({r['files']} files): {r['tile_total_s']:.2f} s"
         f" (target <= 5 s)",
     ]
-    from synthetic.lidar import bench_scan
-
     lines.append(f"train-LiDAR 64x1024 scan: {bench_scan():.3f} s (target <= 0.2 s)")
     if args.trip:
         t = bench_trip(args.trip)

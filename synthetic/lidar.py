@@ -9,14 +9,12 @@ optional motion distortion (one time offset per column of the sweep) are applied
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
-
 import numpy as np
 import open3d as o3d
 from pydantic import BaseModel
 
 from railseg.classes import semantic_kitti_join
+from synthetic.wire import Wire
 
 #: Diffuse reflectivity per LAS code (1 = bright); codes not listed use ``_DEFAULT_REFL``.
 _REFL = {1: 0.3, 2: 0.2, 3: 0.4, 4: 0.45, 5: 0.5, 6: 0.3, 10: 0.6, 13: 0.35, 14: 0.45,
@@ -40,16 +38,6 @@ class LidarConfig(BaseModel):
     wire_radius_m: float = 0.1
     motion_distortion: bool = False
     height_m: float = 3.8
-
-
-@dataclass
-class Wire:
-    """A wire to cast: polyline (M, 3), LAS code, diameter (m) and instance id."""
-
-    points: np.ndarray
-    code: int
-    diameter: float
-    instance: int = 0
 
 
 def ray_directions(cfg: LidarConfig) -> np.ndarray:
@@ -142,9 +130,8 @@ class LidarScene:
         from synthetic.mesh import POROSITY, REFLECTANCE
 
         m = scene.meshes
-        wires = [Wire(w.points, w.code, w.diameter) for w in scene.wires]
         mat = np.asarray(m.tri_material, np.intp)
-        return cls(m.vertices, m.triangles, m.tri_code, m.tri_instance, wires, cfg,
+        return cls(m.vertices, m.triangles, m.tri_code, m.tri_instance, scene.wires, cfg,
                    REFLECTANCE[mat], POROSITY[mat])  # fmt: skip
 
     def _cast(self, o: np.ndarray, d: np.ndarray, rng: np.random.Generator):
@@ -217,19 +204,3 @@ class LidarScene:
         inten = np.clip(signal[idx] * rng.normal(1.0, 0.05, len(idx)), 0.0, 1.0)
         pts = np.hstack([local, inten[:, None]]).astype(np.float32)
         return pts, semantic_kitti_join(code[idx], inst[idx] & 0xFFFF)
-
-
-def bench_scan(n: int = 10, channels: int = 64, columns: int = 1024, seed: int = 0) -> float:
-    """Seconds per ``channels`` x ``columns`` scan, cast along a synthetic trip's route."""
-    from synthetic.trip import prepare_world  # late import: trip pulls in the scene builder
-
-    cfg = LidarConfig(channels=channels, columns=columns)
-    world = prepare_world(np.random.default_rng(seed), duration=max(n / cfg.rate_hz, 5.0),
-                          poles="many", lidar=cfg)  # fmt: skip
-    rng = np.random.default_rng(seed)
-    times = np.arange(n + 1) / cfg.rate_hz
-    world.lidar.scan(world.traj.poses(times[0]), rng)  # builds the BVH
-    t0 = time.perf_counter()
-    for t in times[1:]:
-        world.lidar.scan(world.traj.poses(t), rng)
-    return (time.perf_counter() - t0) / n

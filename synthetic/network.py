@@ -2,7 +2,7 @@
 
 Tracks are 3D axis polylines (E, N, U at rail-top level, local metres, ~1 m spacing). The
 topology is a networkx graph whose nodes are track ends and switches; which moves a train may
-make at a switch is decided from geometry (small heading change), as DESIGN.md asks.
+make at a switch is decided from geometry (small heading change); see docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from synthetic import structures as st
-from synthetic.scene import Wire
+from synthetic.wire import Wire
 
 CONTACT, MESSENGER, IGNORE, OTHER_WIRE = 14, 64, 0, 13
 CLEARANCE = 2.2  # no mast closer than this to a track centre line

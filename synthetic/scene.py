@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 
 from synthetic.alignment import TrackAxis
 from synthetic.mesh import MeshBuilder, TriMesh
+from synthetic.wire import Wire
 
 
 @dataclass
@@ -119,17 +120,6 @@ class SceneParams:
         d["tunnel_prob"] = prob
         d["tunnel"] = bool(side_rng(rng, 1).random() < prob)
         return cls(**{**d, **overrides})
-
-
-@dataclass
-class Wire:
-    """A thin wire polyline (K, 3) with its LAS code and diameter (m)."""
-
-    points: np.ndarray
-    code: int
-    diameter: float
-    kind: str  # contact | messenger | dropper | feeder | hv
-    axis: int = -1
 
 
 @dataclass

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from synthetic.alignment import draw_corridor
-from synthetic.als import ALSParams, sample_als
+from synthetic.als_scan import ALSParams, sample_als
 from synthetic.scene import Scene, SceneParams, build_scene
 
 CRS_EPSG = 7415  # Amersfoort / RD New + NAP height

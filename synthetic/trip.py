@@ -1,6 +1,6 @@
 """A synthetic trip: network, route, scene, train-LiDAR scans, GNSS and an OSM map.
 
-``generate_trip`` writes a KITTI / SemanticKITTI trip folder (see DESIGN.md). The scene is
+``generate_trip`` writes a KITTI / SemanticKITTI trip folder (see synthetic/README.md). The scene is
 built once per trip and each scan is ray-cast against it. Every random draw comes from
 generators seeded from ``seed``, so the same seed and options give byte-identical files.
 """
