@@ -6,7 +6,10 @@ corrupt count cannot make the parser loop or allocate without bound.
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
+from typing import BinaryIO
 
 import laspy
 import numpy as np
@@ -21,6 +24,7 @@ def reraise_fatal(exc: BaseException) -> None:
 
 
 def describe(exc: BaseException) -> str:
+    """One line on why a parser failed."""
     text = str(exc).strip().splitlines()
     msg = text[0] if text else type(exc).__name__
     if "multiple of element size" in msg or "buffer is smaller" in msg:
@@ -28,7 +32,7 @@ def describe(exc: BaseException) -> str:
     return f"not a readable LAS/LAZ file ({msg})"
 
 
-def _check_header(path: Path, header: laspy.LasHeader) -> None:
+def _check_header(path: Path, header: laspy.LasHeader, size: int) -> None:
     scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
     if not (np.all(np.isfinite(scales)) and np.all(np.isfinite(offsets))):
         raise InputError(
@@ -44,7 +48,6 @@ def _check_header(path: Path, header: laspy.LasHeader) -> None:
     if header.point_format.id > 10:
         raise InputError(path, f"unsupported point format {header.point_format.id}")
     if not header.are_points_compressed:
-        size = path.stat().st_size
         need = header.offset_to_point_data + header.point_count * header.point_format.size
         if size < need:
             raise InputError(
@@ -64,14 +67,13 @@ def _check_header(path: Path, header: laspy.LasHeader) -> None:
 _VLR_HEADER, _EVLR_HEADER = 54, 60
 
 
-def _precheck(path: Path) -> None:
+def _precheck(path: Path, f: BinaryIO, size: int) -> None:
     """Check the header's own layout fields against the file size before laspy parses them.
 
     A corrupt count of VLRs or EVLRs would otherwise make the parser loop for a very long time.
     """
-    size = path.stat().st_size
-    with path.open("rb") as f:
-        head = f.read(375)
+    head = f.read(375)
+    f.seek(0)
     if len(head) < 4 or head[:4] != b"LASF":
         raise InputError(path, "not a LAS/LAZ file (no LASF signature)")
     if len(head) < 227:
@@ -95,25 +97,54 @@ def _precheck(path: Path) -> None:
             raise InputError(path, f"header claims {n_evlrs} EVLRs that do not fit in the file")
 
 
-def open_checked(path: Path) -> laspy.LasReader:
-    if not path.exists():
-        raise InputError(path, "no such file")
-    if not path.is_file():
-        raise InputError(path, "not a file")
-    _precheck(path)
+def open_input(path: Path) -> BinaryIO:
+    """Open an input file for reading; a missing, unreadable or non-regular file is an
+    :class:`InputError`."""
     try:
-        reader = laspy.open(path)
+        f = open(path, "rb")  # noqa: SIM115 - handed to the caller
+    except FileNotFoundError:
+        raise InputError(path, "no such file") from None
+    except IsADirectoryError:
+        raise InputError(path, "not a file (a directory)") from None
+    except PermissionError:
+        raise InputError(path, "not readable (permission denied)") from None
+    except OSError as exc:
+        raise InputError(path, f"cannot open ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+        f.close()
+        raise InputError(path, "not a file")
+    return f
+
+
+def open_checked(path: Path) -> laspy.LasReader:
+    """Open, check and parse the header of a LAS/LAZ file: one open of the file."""
+    f = open_input(path)
+    try:
+        size = os.fstat(f.fileno()).st_size
+        _precheck(path, f, size)
+    except OSError as exc:
+        f.close()
+        raise InputError(path, f"read failed ({exc.strerror or exc})") from None
+    except BaseException:
+        f.close()
+        raise
+    try:
+        reader = laspy.open(f, closefd=True)
     except laspy.errors.LaspyException as exc:
+        f.close()
         if "backend" in str(exc).lower():
             raise InputError(
                 path, "LAZ file but no LAZ backend: pip install 'laspy[lazrs]'"
             ) from None
         raise InputError(path, describe(exc)) from None
     except BaseException as exc:  # noqa: BLE001 - any parse failure is the file's fault
+        f.close()
         reraise_fatal(exc)
+        if isinstance(exc, OSError):
+            raise InputError(path, f"read failed ({exc.strerror or exc})") from None
         raise InputError(path, describe(exc)) from None
     try:
-        _check_header(path, reader.header)
+        _check_header(path, reader.header, size)
         if reader.header.are_points_compressed and not laspy.LazBackend.detect_available():
             raise InputError(path, "LAZ file but no LAZ backend: pip install 'laspy[lazrs]'")
     except BaseException:
@@ -123,6 +154,7 @@ def open_checked(path: Path) -> laspy.LasReader:
 
 
 def check_bounds(path: Path, header: laspy.LasHeader, lo: np.ndarray, hi: np.ndarray) -> None:
+    """Refuse data outside the header's bounds (beyond two scale steps)."""
     tol = 2 * np.asarray(header.scales) + 1e-3
     if np.any(lo < np.asarray(header.mins) - tol) or np.any(hi > np.asarray(header.maxs) + tol):
         hmin, hmax = np.round(header.mins, 3).tolist(), np.round(header.maxs, 3).tolist()

@@ -24,18 +24,23 @@ DEFAULT_CHUNK = 1_000_000
 
 @dataclass
 class Tile:
-    """The parts of a tile the segmenters need, with xyz kept in float64."""
+    """A tile as read: float64 xyz and codes for the segmenters, raw records for the writer.
+
+    ``records`` are the file's point records exactly as read (chunk by chunk), so that
+    :func:`railseg.io.las_write.write_prediction` writes the output without opening or
+    decoding the input again. ``None`` when read with ``keep_records=False`` (the writer then
+    streams the input once more from :attr:`path`).
+    """
 
     path: Path
     xyz: np.ndarray  # float64 (N, 3), projected coordinates
     classification: np.ndarray  # uint8 (N,), input codes
     header: laspy.LasHeader
-    #: the raw point records, chunk by chunk, when read with ``keep_records`` (so that writing
-    #: the prediction need not decompress a LAZ file a second time)
     records: list[PackedPointRecord] | None = None
 
     @property
     def origin(self) -> np.ndarray:
+        """A round origin near the tile's minimum corner (whole metres)."""
         return tile_origin(self.header)
 
     def local_xyz(self) -> np.ndarray:
@@ -57,13 +62,19 @@ def tile_origin(header: laspy.LasHeader) -> np.ndarray:
 def iter_chunks(
     path: Path | str, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = True
 ) -> Iterator[laspy.ScaleAwarePointRecord]:
-    """Yield validated chunks of points, in file order.
+    """Yield validated chunks of points, in file order (the file opened once).
 
     Raises :class:`InputError` for any corrupt, truncated or inconsistent file, at the chunk
     where the problem shows (after a full pass, the point count and bounds are checked).
     """
     path = Path(path)
-    reader = open_checked(path)
+    yield from _chunks(path, open_checked(path), chunk_size, check_bounds)
+
+
+def _chunks(
+    path: Path, reader: laspy.LasReader, chunk_size: int, check_bounds: bool
+) -> Iterator[laspy.ScaleAwarePointRecord]:
+    """The chunks of an open reader, validated; the reader is closed at the end."""
     header = reader.header
     n_seen = 0
     lo = np.full(3, np.inf)
@@ -77,6 +88,8 @@ def iter_chunks(
                 break
             except BaseException as exc:  # noqa: BLE001 - lazrs panics are BaseExceptions
                 reraise_fatal(exc)
+                if isinstance(exc, OSError):
+                    raise InputError(path, f"read failed ({exc.strerror or exc})") from None
                 raise InputError(path, describe(exc)) from None
             if len(chunk) == 0:
                 break
@@ -99,16 +112,15 @@ def read_header(path: Path | str) -> laspy.LasHeader:
         return reader.header
 
 
-def read_tile(
-    path: Path | str, chunk_size: int = DEFAULT_CHUNK, keep_records: bool = False
-) -> Tile:
-    """Read xyz (float64) and classification of a whole tile, validated, in chunks.
+def read_tile(path: Path | str, chunk_size: int = DEFAULT_CHUNK, keep_records: bool = True) -> Tile:
+    """Read a whole tile, validated, in chunks, opening and decoding the file once.
 
-    ``keep_records`` also keeps the raw records (about 30-40 bytes a point) for
-    :func:`railseg.io.las_write.write_prediction`.
+    Keeps xyz (float64, 24 B a point), classification and, unless ``keep_records=False``,
+    the raw records (the point format's size, 30-40 B a point) for ``write_prediction``.
     """
     path = Path(path)
-    header = read_header(path)
+    reader = open_checked(path)
+    header = reader.header
     n = header.point_count
     # A LAZ header's count is not checked against the file size, so grow towards it instead
     # of trusting it with one allocation.
@@ -117,8 +129,8 @@ def read_tile(
     cls = np.empty(cap, dtype=np.uint8)
     i = 0
     scales, offsets = np.asarray(header.scales), np.asarray(header.offsets)
-    records = [] if keep_records else None
-    for chunk in iter_chunks(path, chunk_size, check_bounds=False):
+    records: list[PackedPointRecord] | None = [] if keep_records else None
+    for chunk in _chunks(path, reader, chunk_size, check_bounds=False):
         m = len(chunk)
         if records is not None:
             records.append(PackedPointRecord(chunk.array, header.point_format))

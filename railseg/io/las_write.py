@@ -11,12 +11,14 @@ import numpy as np
 from laspy.point.format import PointFormat
 from laspy.point.record import PackedPointRecord
 from laspy.vlrs.known import ClassificationLookupVlr
+from laspy.vlrs.vlrlist import VLRList
 
 from railseg import classes
 from railseg.errors import OutputError
-from railseg.io.atomic import atomic_path, check_not_same
+from railseg.io.atomic import atomic_path, check_not_same, check_output_path
 from railseg.io.las_checks import check_bounds
-from railseg.io.las_read import DEFAULT_CHUNK, iter_chunks, read_header
+from railseg.io.las_read import DEFAULT_CHUNK, Tile, iter_chunks, read_header
+from railseg.io.paths import check_output_name
 
 #: Point format written for each input format: 0/1 become 6, 2/3 become 7, 4/5 become 9/10.
 OUTPUT_FORMAT = {0: 6, 1: 6, 2: 7, 3: 7, 4: 9, 5: 10, 6: 6, 7: 7, 8: 8, 9: 9, 10: 10}
@@ -34,6 +36,12 @@ def _lookup_vlr() -> ClassificationLookupVlr:
 def _replace_lookup(header: laspy.LasHeader) -> None:
     header.vlrs[:] = [v for v in header.vlrs if not isinstance(v, ClassificationLookupVlr)]
     header.vlrs.append(_lookup_vlr())
+
+
+def _kept_vlrs(vlrs: list) -> VLRList:
+    """The (E)VLRs to copy: all but COPC's (the output is plain LAZ, and laspy cannot
+    serialise them)."""
+    return VLRList(v for v in vlrs if getattr(v, "user_id", "") != "copc")
 
 
 def _writer(tmp: Path, header: laspy.LasHeader, dst: Path) -> laspy.LasWriter:
@@ -67,6 +75,7 @@ def write_points(
     ``creation_date`` pins the header date (default: today), for byte-identical reruns.
     """
     path = Path(path)
+    check_output_name(path)
     xyz = np.asarray(xyz, dtype=np.float64)
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise ValueError(f"xyz must be (N, 3), got {xyz.shape}")
@@ -113,7 +122,7 @@ def _output_header(src: laspy.LasHeader, with_probs: bool) -> laspy.LasHeader:
     fmt.dimensions.extend(keep)
     header = copy.deepcopy(src)
     header.set_version_and_point_format(laspy.header.Version(1, 4), fmt)
-    header.vlrs[:] = [v for v in header.vlrs if type(v).__name__ != "ExtraBytesVlr"]
+    header.vlrs[:] = [v for v in _kept_vlrs(header.vlrs) if type(v).__name__ != "ExtraBytesVlr"]
     header._sync_extra_bytes_vlr()
     if with_probs:
         header.add_extra_dims([laspy.ExtraBytesParams(n, np.float32) for n in PRED_DIMS])
@@ -173,35 +182,47 @@ def entropy(probs: np.ndarray) -> np.ndarray:
 
 
 def write_prediction(
-    src: Path | str,
+    tile: Tile | Path | str,
     dst: Path | str,
     indices: np.ndarray,
     probs: np.ndarray | None = None,
     chunk_size: int = DEFAULT_CHUNK,
     records: list[PackedPointRecord] | None = None,
 ) -> None:
-    """Copy ``src`` to ``dst`` with predicted classes, streaming, atomically.
+    """Write ``tile``'s points to ``dst`` with predicted classes, atomically.
 
     Every point stays, in order, with every dimension of the input. Railway classes get their
     LAS code; "other" keeps its input code (a stale railway code becomes 1). ``probs`` (N, K)
-    adds float32 ``prob_<class>`` and ``entropy`` extra dimensions. ``records`` (from
-    ``read_tile(..., keep_records=True)``) are ``src``'s points already read and checked.
+    adds float32 ``prob_<class>`` and ``entropy`` extra dimensions.
+
+    A :class:`Tile` read with its records is written without opening its file again; one read
+    with ``keep_records=False`` is streamed from its file once more. The older form (a source
+    path, optionally with ``records`` from ``read_tile``) still works, for the transition.
     """
-    src, dst = Path(src), Path(dst)
+    dst = Path(dst)
+    if isinstance(tile, Tile):
+        src, in_header, chunks = tile.path, tile.header, tile.records
+    else:
+        src, in_header, chunks = Path(tile), None, records
+    check_output_name(dst)
     check_not_same(src, dst)
-    in_header = read_header(src)
+    check_output_path(dst)
+    if in_header is None:
+        in_header = read_header(src)
     n = in_header.point_count
     indices = np.asarray(indices)
     if indices.shape != (n,):
         raise ValueError(f"{src}: {n} points but {indices.shape} predictions")
     if probs is not None and probs.shape != (n, classes.NUM_CLASSES):
         raise ValueError(f"{src}: probabilities must be ({n}, {classes.NUM_CLASSES})")
+    if chunks is not None and sum(len(r) for r in chunks) != n:
+        raise ValueError(f"{src}: the records given do not hold the file's {n} points")
+    streamed = chunks is None
+    if streamed:
+        chunks = iter_chunks(src, chunk_size, check_bounds=False)
     header = _output_header(in_header, probs is not None)
     legacy = in_header.point_format.id < 6
     i = 0
-    if records is not None and sum(len(r) for r in records) != n:
-        raise ValueError(f"{src}: the records given do not hold the file's {n} points")
-    chunks = records if records is not None else iter_chunks(src, chunk_size, check_bounds=False)
     with atomic_path(dst) as tmp, _writer(tmp, header, dst) as writer:
         for chunk in chunks:
             m = len(chunk)
@@ -219,7 +240,9 @@ def write_prediction(
                 rec["entropy"] = entropy(p)
             writer.write_points(rec)
             i += m
-        # the writer grew its bounds over exactly the input's points: check them once here
-        check_bounds(src, in_header, np.asarray(writer.header.mins), np.asarray(writer.header.maxs))
-        if in_header.evlrs:
-            writer.write_evlrs(in_header.evlrs)
+        if streamed:  # the writer grew its bounds over exactly the input's points
+            mins, maxs = np.asarray(writer.header.mins), np.asarray(writer.header.maxs)
+            check_bounds(src, in_header, mins, maxs)
+        evlrs = _kept_vlrs(in_header.evlrs or [])
+        if evlrs:
+            writer.write_evlrs(evlrs)

@@ -28,7 +28,7 @@ def test_round_trip(tmp_path, suffix, fmt, origin):
     n = len(ref.points)
     idx = np.zeros(n, dtype=np.uint8)
     dst = tmp_path / f"out{suffix}"
-    L.write_prediction(src, dst, idx)
+    L.write_prediction(L.read_tile(src), dst, idx)
     assert src.read_bytes() == before, "input must never be modified"
     out = laspy.read(dst)
     assert str(out.header.version) == "1.4"
@@ -67,7 +67,7 @@ def test_prediction_codes_and_probabilities(las_factory, tmp_path):
     idx = rng.integers(0, classes.NUM_CLASSES, 400).astype(np.uint8)
     probs = rng.dirichlet(np.ones(classes.NUM_CLASSES), 400)
     dst = tmp_path / "pred.laz"
-    L.write_prediction(src, dst, idx, probs)
+    L.write_prediction(L.read_tile(src), dst, idx, probs)
     out = laspy.read(dst)
     for c in classes.CLASSES[1:]:
         assert np.all(out.classification[idx == c.index] == c.las_code)
@@ -81,7 +81,7 @@ def test_prediction_codes_and_probabilities(las_factory, tmp_path):
     np.testing.assert_allclose(out.entropy, ent, rtol=1e-5)
     # running again on our own output replaces, not duplicates, the prediction dims
     dst2 = tmp_path / "pred2.laz"
-    L.write_prediction(dst, dst2, idx, probs)
+    L.write_prediction(L.read_tile(dst), dst2, idx, probs)
     names = list(laspy.read(dst2).point_format.extra_dimension_names)
     assert names.count("prob_rail") == 1
 
@@ -117,6 +117,8 @@ def test_write_points_round_trip(tmp_path):
 def test_output_refuses_input_path(las_factory):
     src, _ = las_factory()
     before = src.read_bytes()
+    with pytest.raises(OutputError, match="input"):
+        L.write_prediction(L.read_tile(src), src, np.zeros(500, np.uint8))
     with pytest.raises(OutputError, match="input"):
         L.write_prediction(src, src, np.zeros(500, np.uint8))
     assert src.read_bytes() == before
