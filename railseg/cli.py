@@ -17,7 +17,7 @@ from rich.table import Table
 from rich.text import Text
 
 from railseg import __version__
-from railseg.errors import Interrupted, RailsegError, install_signal_handlers, os_problem
+from railseg.errors import RailsegError, Stopped, last_signal, os_problem, signals_interrupt
 from railseg.segment import Method, Variant
 
 app = typer.Typer(
@@ -140,14 +140,14 @@ def main(argv: list[str] | None = None) -> None:
     import os
 
     os.environ["RUST_BACKTRACE"] = "0"  # a LAZ decoder panic on a corrupt file: no Rust trace
-    install_signal_handlers()
     try:
-        code = app(args=argv, standalone_mode=False)
+        with signals_interrupt():
+            code = app(args=argv, standalone_mode=False)
+    except Stopped as exc:
+        _say("interrupted", "yellow", exc)
+        sys.exit(exc.exit_code)
     except RailsegError as exc:
         _say("error", "red", exc)
-        sys.exit(exc.exit_code)
-    except Interrupted as exc:
-        _say("interrupted", "yellow", exc)
         sys.exit(exc.exit_code)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
@@ -166,5 +166,9 @@ def main(argv: list[str] | None = None) -> None:
             exc.show()
             sys.exit(exc.exit_code or 2)
         raise
+    if code == 130:  # typer turns an interrupt outside a run into a returned 130
+        signum = last_signal[0] if last_signal else 2
+        _say("interrupted", "yellow", "stopped before anything was written")
+        sys.exit(128 + signum)
     if code:  # typer returns an exit code instead of raising (e.g. a command's typer.Exit)
         sys.exit(code)

@@ -12,7 +12,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from railseg.classical.config import ClassicalConfig
-from railseg.errors import InputError
+from railseg.errors import InputError, os_problem
 from railseg.section import Section
 
 
@@ -34,9 +34,13 @@ def load_yaml(path: Path | str | None) -> dict:
     if not path.is_file():
         raise InputError(path, "config file not found")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
         raise InputError(path, f"invalid YAML ({str(exc).splitlines()[0]})") from None
+    except UnicodeDecodeError:
+        raise InputError(path, "config is not a UTF-8 text (YAML) file") from None
+    except OSError as exc:
+        raise InputError(path, f"cannot read the config ({os_problem(exc)})") from None
     if not isinstance(data, dict):
         raise InputError(path, "config must be a YAML mapping")
     return data

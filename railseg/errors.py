@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
+from collections.abc import Iterator
 
 
 class RailsegError(Exception):
@@ -32,23 +34,46 @@ def os_problem(exc: OSError) -> str:
     return str(exc) or type(exc).__name__
 
 
-class Interrupted(BaseException):  # noqa: N818 - not an error: the user stopped the run
-    """SIGINT or SIGTERM arrived. A BaseException, so that ``except Exception`` (and typer,
-    which turns a KeyboardInterrupt into a silent exit code) lets it through to the CLI, and
-    every ``atomic_path`` on the way removes its temporary file."""
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived (raised by the handlers of :func:`signals_interrupt`).
 
-    def __init__(self, signum: int, message: str = "") -> None:
+    A KeyboardInterrupt, so that every parser and ``atomic_path`` on the way treats it as an
+    interrupt and removes its temporary file.
+    """
+
+    def __init__(self, signum: int) -> None:
         self.signum = signum
         self.exit_code = 128 + signum
-        name = signal.Signals(signum).name
-        super().__init__(message or f"interrupted by {name}")
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+
+
+class Stopped(RailsegError):
+    """A run stopped by a signal, with a summary of what was finished (exit 130 or 143)."""
+
+    def __init__(self, interrupt: Interrupted, summary: str) -> None:
+        self.exit_code = interrupt.exit_code
+        super().__init__(f"{interrupt}: {summary}")
+
+
+#: The last signal that :func:`signals_interrupt` turned into an :class:`Interrupted`.
+last_signal: list[int] = []
 
 
 def _raise_interrupted(signum: int, frame: object) -> None:
+    last_signal[:] = [signum]
     raise Interrupted(signum)
 
 
-def install_signal_handlers() -> None:
-    """SIGINT (exit 130) and SIGTERM (exit 143) raise :class:`Interrupted` in the main thread."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _raise_interrupted)
+@contextlib.contextmanager
+def signals_interrupt() -> Iterator[None]:
+    """While inside, SIGINT (exit 130) and SIGTERM (exit 143) raise :class:`Interrupted`.
+
+    The previous handlers come back on the way out (the CLI also runs inside test processes).
+    """
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    old = [signal.signal(s, _raise_interrupted) for s in sigs]
+    try:
+        yield
+    finally:
+        for s, h in zip(sigs, old, strict=True):
+            signal.signal(s, h)

@@ -20,7 +20,7 @@ import numpy as np
 
 from railseg import classes
 from railseg.config import Settings
-from railseg.errors import InputError, Interrupted, OutputError, RailsegError, os_problem
+from railseg.errors import InputError, Interrupted, OutputError, RailsegError, Stopped, os_problem
 from railseg.io.las import Tile, read_tile, write_prediction
 
 log = logging.getLogger(__name__)
@@ -139,15 +139,14 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
     return Plan([(inp, dst)])
 
 
-def _interrupted(exc: Interrupted, report: RunReport, plan_: Plan, current: Path) -> Interrupted:
-    done = len(report.written) + len(report.failed)
-    left = len(plan_.pairs) - done
-    msg = (
-        f"{exc}: finished {len(report.written)} of {len(plan_.pairs)} tile(s)"
-        f"{f' ({len(report.failed)} failed)' if report.failed else ''}; "
-        f"not written: {left} tile(s), from {current.name}; no partial output is left"
+def _stopped(exc: Interrupted, report: RunReport, plan_: Plan, current: Path) -> Stopped:
+    left = len(plan_.pairs) - len(report.written) - len(report.failed)
+    failed = f" ({len(report.failed)} failed)" if report.failed else ""
+    return Stopped(
+        exc,
+        f"finished {len(report.written)} of {len(plan_.pairs)} tile(s){failed}; not written: "
+        f"{left} tile(s), from {current.name} on; no partial output is left",
     )
-    return Interrupted(exc.signum, msg)
 
 
 def segment_path(
@@ -159,7 +158,7 @@ def segment_path(
     """Segment every pair of a :class:`Plan`, with a progress bar over tiles.
 
     Raises :class:`RailsegError` for a single bad file, or after a directory run in which some
-    tiles failed (the others are written); :class:`Interrupted` with a summary on a signal.
+    tiles failed (the others are written); on a signal, :class:`Stopped` with a summary.
     """
     from rich.console import Console
     from rich.progress import Progress
@@ -173,8 +172,9 @@ def segment_path(
         for src, dst in plan_.pairs:
             try:
                 found, n = segment_file(src, dst, settings, method)
-            except Interrupted as exc:
-                raise _interrupted(exc, report, plan_, src) from None
+            except KeyboardInterrupt as exc:
+                interrupt = exc if isinstance(exc, Interrupted) else Interrupted(2)
+                raise _stopped(interrupt, report, plan_, src) from None
             except (RailsegError, OSError, MemoryError) as exc:
                 msg = str(exc) if isinstance(exc, RailsegError) else _unexpected(src, exc)
                 if not plan_.directory:

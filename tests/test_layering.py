@@ -1,0 +1,137 @@
+"""The layering of docs/architecture.md: who may import whom, no circles, small modules."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("railseg", "synthetic", "demo")
+MAX_LINES = 300
+
+#: Modules (prefixes) each layer must never import, as the architecture table says.
+FORBIDDEN = {
+    "railseg": ("synthetic", "demo"),
+    "railseg.io": ("railseg.classical", "railseg.segment", "railseg.cli", "railseg.metrics"),
+    "railseg.features": ("railseg.io", "railseg.classical", "railseg.segment", "railseg.cli"),
+    "railseg.classical": ("railseg.io", "railseg.segment", "railseg.cli", "railseg.metrics"),
+    "railseg.metrics": ("railseg.segment", "railseg.cli", "railseg.classical"),
+    "railseg.segment": ("railseg.cli",),
+}
+#: The only parts of railseg that the synthetic generators may use.
+SYNTHETIC_MAY_USE = ("railseg.io.las", "railseg.classes", "railseg.errors")
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            out[name] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _resolve(name: str) -> str:
+    """The longest known module that ``name`` (a module or module.attribute) falls in."""
+    while name and name not in MODULES:
+        name = name.rpartition(".")[0]
+    return name
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Every railseg/synthetic/demo module imported anywhere in the file (lazy ones too)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base]) if base else ".".join(up)
+            targets = [f"{base}.{a.name}" for a in node.names]
+        else:
+            continue
+        for t in targets:
+            if t.split(".")[0] in PACKAGES and (mod := _resolve(t)) and mod != name:
+                found.add(mod)
+    return found
+
+
+GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+
+
+def test_the_graph_is_not_empty():
+    assert "railseg.cli" in GRAPH and "railseg.segment" in GRAPH["railseg.cli"]
+
+
+@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+def test_layers_import_only_downwards(layer):
+    bad = [
+        f"{m} imports {t}"
+        for m, targets in GRAPH.items()
+        if m == layer or m.startswith(layer + ".")
+        for t in targets
+        if any(t == f or t.startswith(f + ".") for f in FORBIDDEN[layer])
+    ]
+    assert not bad, bad
+
+
+def test_synthetic_uses_only_public_io_and_the_class_map():
+    bad = [
+        f"{m} imports {t}"
+        for m, targets in GRAPH.items()
+        if m.split(".")[0] == "synthetic"
+        for t in targets
+        if t.split(".")[0] == "railseg" and t not in SYNTHETIC_MAY_USE
+    ]
+    assert not bad, bad
+
+
+def test_no_import_circles():
+    """Tarjan-free check: depth-first search for a back edge, reporting the circle."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+    circles: list[str] = []
+
+    def visit(m: str) -> None:
+        state[m] = 1
+        stack.append(m)
+        for t in sorted(GRAPH.get(m, ())):
+            if state.get(t) == 1:
+                circles.append(" -> ".join([*stack[stack.index(t) :], t]))
+            elif t not in state:
+                visit(t)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(GRAPH):
+        if m not in state:
+            visit(m)
+    # a package's __init__ re-exporting its submodules is not a circle of code
+    circles = [c for c in circles if not _is_reexport(c)]
+    assert not circles, circles
+
+
+def _is_reexport(circle: str) -> bool:
+    names = circle.split(" -> ")
+    return any(
+        a in MODULES and MODULES[a].name == "__init__.py" and b.startswith(a + ".")
+        for a, b in zip(names, names[1:], strict=False)
+    )
+
+
+def test_no_module_is_over_the_limit():
+    long = {
+        str(p.relative_to(ROOT)): n
+        for p in [*MODULES.values(), ROOT / "infer.py", ROOT / "train.py"]
+        if p.exists() and (n := len(p.read_text().splitlines())) > MAX_LINES
+    }
+    assert not long, long
