@@ -23,7 +23,7 @@ class RailClass:
 
 CLASSES: tuple[RailClass, ...] = (
     RailClass(0, "other", 1, (160, 160, 160), "everything else; keeps its input code on write"),
-    RailClass(1, "rail", 10, (220, 40, 40), "rail head and web"),
+    RailClass(1, "rail", 10, (220, 40, 40), "rail head, web and foot"),
     RailClass(2, "contact_wire", 14, (250, 190, 20), "the wire the pantograph touches"),
     RailClass(3, "catenary_wire", 64, (40, 120, 240), "messenger wire carrying the droppers"),
     RailClass(4, "mast", 15, (30, 170, 80), "catenary masts, poles and portals"),
@@ -40,19 +40,6 @@ IGNORE_INDEX = 255
 IGNORE_CODE = 0
 #: LAS codes the railway classes are written with.
 RAILWAY_CODES: tuple[int, ...] = tuple(CLASSES[i].las_code for i in RAILWAY_INDICES)
-
-#: Codes used for surfaces that are "other" in synthetic truth (standard ASPRS meanings).
-SURFACE_CODES: dict[str, int] = {
-    "unclassified": 1,  # fences, barriers, signal and lamp posts, platforms edges, misc.
-    "ground": 2,
-    "low_vegetation": 3,
-    "medium_vegetation": 4,
-    "high_vegetation": 5,
-    "building": 6,
-    "noise": 7,
-    "other_wire": 13,  # feeder, return and crossing power lines (ASPRS "wire - guard")
-    "bridge_deck": 17,
-}
 
 _CODE_TO_INDEX = np.zeros(256, dtype=np.uint8)  # every code not listed is "other"
 for _c in CLASSES[1:]:
@@ -80,7 +67,7 @@ def codes_to_indices(codes: np.ndarray, truth: bool = False) -> np.ndarray:
 
 
 def indices_to_codes(indices: np.ndarray, original: np.ndarray | None = None) -> np.ndarray:
-    """Map training indices to LAS codes following the rule in DESIGN.md.
+    """Map training indices to LAS codes (the write rule of docs/architecture.md).
 
     Railway classes get their code. "other" points keep ``original`` except that an original
     railway code (which the prediction no longer supports) becomes 1. Without ``original``,
@@ -109,11 +96,3 @@ def semantic_kitti_join(semantic: np.ndarray, instance: np.ndarray | None = None
     if instance is None:
         return sem
     return sem | (np.asarray(instance).astype(np.uint32) << 16)
-
-
-def colours_for(indices: np.ndarray) -> np.ndarray:
-    """RGB colours (uint8, N x 3) for training indices; ignore is black."""
-    pal = np.zeros((256, 3), dtype=np.uint8)
-    for c in CLASSES:
-        pal[c.index] = c.colour
-    return pal[np.asarray(indices).astype(np.intp)]

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
+from scipy.spatial import cKDTree
 
 
 def xy_bounds(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -20,18 +20,37 @@ def xy_bounds(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array([c.min() for c in cols]), np.array([c.max() for c in cols])
 
 
-def cell_ids(xy: np.ndarray, cell: float, lo: np.ndarray | None = None) -> tuple[np.ndarray, tuple]:
-    """Flat 2D cell id per point and the grid (lo, shape) it indexes."""
+def occupied_cells(
+    xy: np.ndarray, cell: float, lo: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Compact 2D cell id per point (0..G-1), the (G, 2) integer cell indices, and ``lo``.
+
+    Only occupied cells get an id, so memory follows the number of points, not the area: a
+    thousand points spread over 100 km need a thousand cells, not 10^10. Ids are in row-major
+    order of the cells (the order a dense grid would have); ``lo`` defaults to the lower corner
+    of the points on a multiple of ``cell``.
+    """
     xy = np.asarray(xy)
     if len(xy) == 0:
         lo = np.full(2, np.nan) if lo is None else np.asarray(lo, float)
-        return np.zeros(0, np.int64), (lo, (0, 0))
+        return np.zeros(0, np.int64), np.zeros((0, 2), np.int64), lo
     lo = np.floor(xy_bounds(xy)[0] / cell) * cell if lo is None else np.asarray(lo, float)
     i, j = (np.floor((xy[:, k] - lo[k]) / cell).astype(np.int64) for k in range(2))
-    shape = (int(i.max()) + 1, int(j.max()) + 1)
-    i *= shape[1]
-    i += j
-    return i, (lo, shape)
+    return compact_cells(i, j) + (lo,)
+
+
+def compact_cells(i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Compact ids and (G, 2) keys of non-negative integer cells (i, j)."""
+    ny = int(j.max()) + 1
+    flat = i * ny + j
+    n_cells = (int(i.max()) + 1) * ny
+    if n_cells <= 4 * len(flat) + 4096:  # a small dense grid: bincount beats a sort
+        used = np.bincount(flat, minlength=n_cells) > 0
+        keys = np.flatnonzero(used)
+        ids = (np.cumsum(used) - 1)[flat]
+    else:
+        keys, ids = np.unique(flat, return_inverse=True)
+    return ids.ravel(), np.column_stack([keys // ny, keys % ny])
 
 
 def group_quantiles(ids: np.ndarray, values: np.ndarray, qs: list[float]) -> np.ndarray:
@@ -61,13 +80,6 @@ def group_quantiles(ids: np.ndarray, values: np.ndarray, qs: list[float]) -> np.
         pos = starts[has] + np.floor(q * (counts[has] - 1)).astype(np.int64)
         out[has, k] = values[order[pos]]
     return out
-
-
-def voxel_ids(xyz: np.ndarray, voxel: float) -> tuple[np.ndarray, np.ndarray]:
-    """Dense voxel index per point (0..V-1) and the integer voxel keys (V, 3)."""
-    ijk = np.floor(np.asarray(xyz) / voxel).astype(np.int64)
-    keys, inv = np.unique(ijk, axis=0, return_inverse=True)
-    return inv.ravel(), keys
 
 
 def group_covariance(ids: np.ndarray, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -111,8 +123,6 @@ def knn_neighbourhoods(
     xyz: np.ndarray, centres: np.ndarray, radius: float, k: int, workers: int = 2
 ) -> tuple[np.ndarray, np.ndarray]:
     """Up to ``k`` neighbours of each centre within ``radius``: indices (M, k), valid mask."""
-    from scipy.spatial import cKDTree
-
     tree = cKDTree(xyz)
     d, idx = tree.query(centres, k=k, distance_upper_bound=radius, workers=workers)
     valid = np.isfinite(d)
@@ -129,110 +139,30 @@ def padded_covariance(xyz: np.ndarray, idx: np.ndarray, valid: np.ndarray) -> np
     return np.einsum("mki,mkj->mij", d, d) / n[:, :, None]
 
 
-@dataclass
-class GroundGrid:
-    """A local ground level on a 2D grid; call it with (K, 2) local xy to get (K,) z."""
-
-    lo: np.ndarray
-    cell: float
-    z: np.ndarray  # (nx, ny), holes filled
-
-    def __call__(self, xy: np.ndarray) -> np.ndarray:
-        ij = np.floor((np.asarray(xy)[:, :2] - self.lo) / self.cell).astype(np.int64)
-        i = np.clip(ij[:, 0], 0, self.z.shape[0] - 1)
-        j = np.clip(ij[:, 1], 0, self.z.shape[1] - 1)
-        return self.z[i, j]
-
-
-def ground_grid(
-    xyz: np.ndarray,
-    cell: float = 1.0,
-    quantile: float = 0.1,
-    max_step: float = 0.6,
-    mask: np.ndarray | None = None,
-) -> GroundGrid:
-    """Low-quantile ground level per cell, with raised cells (roofs, canopies) removed.
-
-    ``mask`` selects the points to use (e.g. pre-classified ground). A cell more than
-    ``max_step`` per cell of distance (at most 4 m) above the lowest cell within 1, 3 and 7
-    cells is treated as off-ground, and holes take the nearest valid cell.
-    """
-    pts = xyz if mask is None else xyz[mask]
-    ids, (lo, shape) = cell_ids(pts, cell)
-    q = group_quantiles(ids, pts[:, 2], [quantile])[:, 0]
-    z = np.full(shape[0] * shape[1], np.nan)
-    z[: len(q)] = q
-    z = z.reshape(shape)
-    for size in (3, 7, 15):  # growing windows reach the middle of wide roofs
-        zmin = ndimage.minimum_filter(np.where(np.isnan(z), np.inf, z), size=size)
-        z = np.where(z - zmin > min(max_step * (size // 2), 4.0) + 0.5, np.nan, z)
-    bad = np.isnan(z)
-    if bad.all():
-        z = np.zeros_like(z)
-    elif bad.any():
-        _, (ii, jj) = ndimage.distance_transform_edt(bad, return_indices=True)
-        z = z[ii, jj]
-    return GroundGrid(lo, cell, z)
-
-
-# --- Corridor geometry (wire/mast stages): heights and (s, d, h) frames of track axes -------
+# --- Axis frames of track polylines: station s, lateral d, height h ---------------------------
 
 
 @dataclass
-class CorridorGrid:
-    """A 2D grid holding, per cell, the nearest track axis z and the distance to it."""
+class AxisFrame:
+    """Per point: nearest axis id (-1: none), station s, lateral d (left +), height h above it."""
 
-    x0: float
-    y0: float
-    cell: float
-    nx: int
-    ny: int
-    ref_z: np.ndarray  # float32 (ny * nx,), axis z of the nearest vertex
-    dist: np.ndarray  # float32 (ny * nx,), cell centre to the nearest axis vertex (m)
-
-    def cells(self, xy: np.ndarray) -> np.ndarray:
-        """Flat cell index of each (K, 2) point (clipped to the grid)."""
-        inv = 1.0 / self.cell
-        ix = np.clip(((xy[:, 0] - self.x0) * inv).astype(np.int32), 0, self.nx - 1)
-        iy = np.clip(((xy[:, 1] - self.y0) * inv).astype(np.int32), 0, self.ny - 1)
-        return iy * self.nx + ix
-
-    def sample(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Approximate height above the nearest axis and distance to it, per point (cheap)."""
-        c = self.cells(xyz)
-        return xyz[:, 2] - self.ref_z[c], self.dist[c]
+    track: np.ndarray  # int (K,)
+    s: np.ndarray  # float64 (K,) m along the axis from its first vertex
+    d: np.ndarray  # float64 (K,) signed lateral offset, left of the direction of travel +
+    h: np.ndarray  # float64 (K,) height above the axis (rail top for track axes)
+    tangent: np.ndarray  # float64 (K, 3) d(x, y, z)/ds of the axis at the point
 
 
-def corridor_grid(
-    axes: list[np.ndarray], bounds: tuple[float, float, float, float], cell: float = 2.0
-) -> CorridorGrid:
-    """Grid over ``bounds`` (xmin, ymin, xmax, ymax) with the nearest-axis z and distance."""
-    from scipy.spatial import cKDTree
-
-    x0, y0, x1, y1 = (float(b) for b in bounds)
-    nx, ny = max(int(np.ceil((x1 - x0) / cell)), 1), max(int(np.ceil((y1 - y0) / cell)), 1)
-    if not axes or sum(len(a) for a in axes) == 0:
-        inf = np.full(nx * ny, np.inf, np.float32)
-        return CorridorGrid(x0, y0, cell, nx, ny, np.zeros(nx * ny, np.float32), inf)
-    verts = np.concatenate(axes)
-    gx, gy = np.meshgrid(x0 + (np.arange(nx) + 0.5) * cell, y0 + (np.arange(ny) + 0.5) * cell)
-    d, j = cKDTree(verts[:, :2]).query(np.column_stack([gx.ravel(), gy.ravel()]))
-    return CorridorGrid(x0, y0, cell, nx, ny, verts[j, 2].astype(np.float32), d.astype(np.float32))
-
-
-def axis_frame(
-    axes: list[np.ndarray], xyz: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(axis id, s along, d lateral (left +), h above axis) per point; the nearest axis wins.
+def axis_frame(axes: list[np.ndarray], xyz: np.ndarray) -> AxisFrame:
+    """The :class:`AxisFrame` of each (K, 3) point; the nearest axis (in plan) wins.
 
     ``axes`` are (M, 3) polylines with ~1 m vertices; s, d and h are taken on the segment after
     the nearest vertex, so grades and curves do not bias the heights.
     """
-    from scipy.spatial import cKDTree
-
     k = len(xyz)
     if not axes or k == 0:
-        return np.full(k, -1), np.full(k, np.nan), np.full(k, np.nan), np.full(k, np.nan)
+        nan = np.full(k, np.nan)
+        return AxisFrame(np.full(k, -1), nan, nan.copy(), nan.copy(), np.full((k, 3), np.nan))
     verts = np.concatenate(axes)
     owner = np.concatenate([np.full(len(a), i) for i, a in enumerate(axes)])
     tan, s0 = [], []
@@ -248,7 +178,7 @@ def axis_frame(
     along = t[:, 0] * dxy[:, 0] + t[:, 1] * dxy[:, 1]
     lateral = t[:, 0] * dxy[:, 1] - t[:, 1] * dxy[:, 0]
     h = xyz[:, 2] - (verts[j, 2] + along * t[:, 2])
-    return owner[j], s0[j] + along, lateral, h
+    return AxisFrame(owner[j], s0[j] + along, lateral, h, t)
 
 
 def binned_trend(s: np.ndarray, v: np.ndarray, width: float) -> np.ndarray:

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from railseg.features import (
-    cell_ids,
+    axis_frame,
     eigen_features,
-    ground_grid,
     group_covariance,
     group_quantiles,
     knn_neighbourhoods,
+    occupied_cells,
     padded_covariance,
 )
 
@@ -47,13 +47,27 @@ def test_padded_neighbourhood_covariance():
     np.testing.assert_allclose(padded_covariance(p, idx, valid)[0], np.cov(p.T, bias=True))
 
 
-def test_ground_grid_ignores_a_roof():
+def test_occupied_cells_dense_and_sparse_agree():
     rng = np.random.default_rng(3)
-    xy = rng.uniform(0, 40, (20000, 2))
-    z = 0.05 * xy[:, 0] + rng.normal(0, 0.02, len(xy))
-    roof = (np.abs(xy - 20) < 5).all(axis=1)
-    z[roof] += 8.0
-    g = ground_grid(np.column_stack([xy, z]), cell=1.0)
-    assert np.abs(g(xy) - 0.05 * xy[:, 0]).max() < 1.0
-    ids, (lo, shape) = cell_ids(xy, 1.0)
-    assert ids.max() < shape[0] * shape[1]
+    xy = rng.uniform(0, 40, (2000, 2))
+    ids, keys, lo = occupied_cells(xy, 1.0)
+    flat = np.floor(xy - lo).astype(np.int64)
+    np.testing.assert_array_equal(keys[ids], flat)  # each point maps to its own cell
+    assert len(keys) == len(np.unique(flat, axis=0)) and ids.max() == len(keys) - 1
+    # far outliers: the sparse path, the same ids for the points both runs share
+    far = np.vstack([xy, [[1e5, 5e4], [-2e4, 9e4]]])
+    ids2, keys2, lo2 = occupied_cells(far, 1.0)
+    assert len(keys2) == len(keys) + 2
+    np.testing.assert_array_equal(keys2[ids2[:2000]] + np.floor(lo2).astype(int), flat + lo)
+    assert np.all(np.diff(keys2[:, 0] * 10**9 + keys2[:, 1]) > 0)  # row-major order
+
+
+def test_axis_frame_of_a_graded_line():
+    axis = np.column_stack([np.arange(50.0), np.zeros(50), 0.02 * np.arange(50.0)])
+    pts = np.array([[10.5, 2.0, 5.0], [30.0, -1.0, 0.6]])
+    f = axis_frame([axis], pts)
+    np.testing.assert_allclose(f.s, [10.5, 30.0])
+    np.testing.assert_allclose(f.d, [2.0, -1.0])
+    np.testing.assert_allclose(f.h, [5.0 - 0.21, 0.0], atol=1e-9)
+    assert list(f.track) == [0, 0]
+    assert axis_frame([], pts).track.tolist() == [-1, -1]

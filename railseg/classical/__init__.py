@@ -1,9 +1,10 @@
 """Rule-based segmentation of ALS railway tiles: seed 000's method and the robust pipeline.
 
 ``classify(xyz_local, classification, cfg) -> (indices, probs)`` picks the variant from
-``cfg.variant``; :mod:`railseg.classical.tracks` defines the stage interface. ``corridor``
-(track axis polylines, local coordinates) is the seed variant's hand crop; the robust pipeline
-finds its tracks itself and ignores it.
+``cfg.variant``. The robust pipeline (:mod:`railseg.classical.pipeline`) detects the tracks,
+builds their :class:`~railseg.classical.corridor.Corridor` once and hands it to each stage
+with that stage's config section. ``corridor`` here (track axis polylines, local coordinates)
+is the seed variant's hand crop; the robust pipeline finds its tracks itself and ignores it.
 """
 
 from __future__ import annotations
@@ -18,15 +19,14 @@ from railseg.classical.config import ClassicalConfig
 def classify(
     xyz: np.ndarray,
     classification: np.ndarray,
-    cfg: ClassicalConfig | None = None,
+    cfg: ClassicalConfig,
     corridor: Sequence[np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-point training indices (N,) uint8 and probabilities (N, K) float32."""
-    cfg = cfg or ClassicalConfig()
     if cfg.variant == "seed":
         from railseg.classical.seed import classify_seed
 
         return classify_seed(xyz, classification, cfg, corridor)
     from railseg.classical.pipeline import classify_robust
 
-    return classify_robust(xyz, classification, cfg)
+    return classify_robust(xyz, cfg)

@@ -14,23 +14,19 @@ from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastCon
 from railseg.section import Section
 
 
-class CoarseConfig(Section):
-    cell: float = Field(1.0, gt=0, description="2D grid cell (m) of the ground / bed level")
-    ground_quantile: float = Field(0.1, ge=0, le=1, description="low quantile per cell")
-    max_ground_step: float = Field(0.6, gt=0, description="m a cell may rise above its min ring")
-    band_min: float = Field(3.5, description="lowest wire height above rail top searched (m)")
-    band_max: float = Field(10.0, description="highest wire height above rail top searched (m)")
-    corridor: float = Field(2.5, gt=0, description="lateral half width for wire histograms (m)")
-
-
 class RailsConfig(Section):
     cell: float = Field(1.0, gt=0, description="2D cell (m) for the local bed level")
     bed_quantile: float = Field(0.25, ge=0, le=1, description="bed level quantile per cell")
     head_min: float = Field(0.10, description="min rail-head height above the bed level (m)")
     head_max: float = Field(0.32, description="max rail-head height above the bed level (m)")
     max_cell_spread: float = Field(0.55, gt=0, description="cells steeper than this are skipped")
-    gauge: float = Field(1.435, gt=0, description="track gauge, inner faces (m)")
+    gauge: float = Field(
+        1.435, gt=0, description="track gauge, inner faces (m), used by every stage and variant"
+    )
     head_width: float = Field(0.072, gt=0, description="rail head width (m)")
+    gauge_warn: float = Field(
+        0.03, gt=0, description="warn when the measured gauge is off by more than this (m)"
+    )
     max_cant: float = Field(0.17, gt=0, description="largest rail-top height difference (m)")
     min_spacing: float = Field(2.5, gt=0, description="closest two track axes may come (m)")
     seed_min_score: float = Field(15.0, gt=0, description="points a seed's weaker rail needs")
@@ -57,6 +53,11 @@ class RailsConfig(Section):
     )
     label_above: float = Field(0.06, gt=0, description="labelled height above rail top (m)")
 
+    @property
+    def half_span(self) -> float:
+        """Rail head centre to track axis (m): (gauge + head width) / 2."""
+        return 0.5 * (self.gauge + self.head_width)
+
 
 class SeedConfig(Section):
     """Seed 000's constants, as published (the eigenvalue is normalised by the trace)."""
@@ -81,7 +82,7 @@ class SeedConfig(Section):
     min_line_points: int = Field(60, ge=2, description="minimum points per RANSAC line")
     ransac_iters: int = Field(400, ge=1, description="RANSAC hypotheses per line")
     max_lines: int = Field(16, ge=1, description="lines extracted before stopping")
-    gauge_tol: float = Field(0.1, gt=0, description="tolerance on the 1.435 m pairing")
+    gauge_tol: float = Field(0.1, gt=0, description="tolerance on the rails.gauge pairing (m)")
     dbscan_eps: float = Field(1.0, gt=0, description="DBSCAN epsilon for contact wires (m)")
     dbscan_min: int = Field(5, ge=1, description="DBSCAN minimum samples")
     min_wire_points: int = Field(20, ge=1, description="minimum points of a contact cluster")
@@ -91,10 +92,8 @@ class SeedConfig(Section):
 class ClassicalConfig(Section):
     variant: Literal["robust", "seed"] = Field("robust", description="robust pipeline or seed 000")
     seed: int = Field(0, description="random seed of every RANSAC step")
-    coarse: CoarseConfig = CoarseConfig()
     rails: RailsConfig = RailsConfig()
     seed_method: SeedConfig = SeedConfig()
-    # wires/masts sections (contact, catenary, mast, poles)
     contact: ContactConfig = ContactConfig()
     catenary: CatenaryConfig = CatenaryConfig()
     mast: MastConfig = MastConfig()

@@ -18,25 +18,31 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
-from railseg.classical.tracks import Corridor, Track, nearest_track
+from railseg.classical.corridor import Corridor
+from railseg.classical.tracks import Track
 from railseg.classical.wire_config import MastConfig
-from railseg.classical.wires import corridor_candidates, section
-from railseg.features import axis_frame
+
+#: Cells of the ring around a mast's columns whose points give its foot level.
+PAD = 3
 
 
-def contact_heights(xyz, tracks, labels, default: float) -> np.ndarray:
+def contact_heights(
+    xyz: np.ndarray, corridor: Corridor, labels: np.ndarray, default: float
+) -> np.ndarray:
     """Median contact wire height above rail top per track (``default`` where none)."""
-    out = np.full(len(tracks), default)
+    out = np.full(len(corridor.tracks), default)
     idx = np.flatnonzero(labels == CONTACT_WIRE)
-    if len(idx) and tracks:
-        tid, _, _, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[idx], np.float64))
-        for k in range(len(tracks)):
-            if (tid == k).sum() >= 5:
-                out[k] = np.median(h[tid == k])
+    if len(idx) and corridor.tracks:
+        f = corridor.frame(xyz[idx])
+        for k in range(len(corridor.tracks)):
+            if (f.track == k).sum() >= 5:
+                out[k] = np.median(f.h[f.track == k])
     return out
 
 
-def wire_support(xyz, labels, centre: np.ndarray, mc: MastConfig) -> np.ndarray:
+def wire_support(
+    xyz: np.ndarray, labels: np.ndarray, centre: np.ndarray, mc: MastConfig
+) -> np.ndarray:
     """Whether contact or catenary wire runs past each candidate (``centre`` (M, 2) xy).
 
     A mast carries the overhead line: without ``min_wire_points`` wire points within
@@ -66,7 +72,15 @@ def _top(p: np.ndarray, track: Track) -> float:
     return float(z.max())
 
 
-def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.ndarray:
+def _beam(
+    xyz: np.ndarray,
+    cand: np.ndarray,
+    foot: np.ndarray,
+    toward: np.ndarray,
+    top: float,
+    cfg: MastConfig,
+    reach: float,
+) -> np.ndarray:
     """Points of a portal beam leaving a leg at ``foot`` (xy) along ``toward`` at its top.
 
     The beam is the run of points from the leg (gaps < 2.5 m) along the line; it counts only
@@ -95,38 +109,36 @@ def _beam(xyz, cand, foot, toward, top, cfg: MastConfig, reach: float) -> np.nda
 
 
 def segment_masts(
-    xyz: np.ndarray,
-    tracks: list[Track],
-    labels_so_far: np.ndarray,
-    cfg=None,
-    corridor: Corridor | None = None,
+    xyz: np.ndarray, corridor: Corridor, labels_so_far: np.ndarray, mast_cfg: MastConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mast and portal points.
+    """Mast and portal points beside the ``corridor``'s tracks.
 
     ``xyz`` (N, 3) local; ``labels_so_far`` uint8 (N,) training indices of the earlier stages
-    (contact wire points give the wire height). ``cfg`` a ClassicalConfig (``mast`` section),
-    a MastConfig or None. Returns mask (N,) bool, confidence (N,) float32 and instance (N,)
-    uint32 (one id per mast, one per portal, 0 elsewhere). ``corridor`` is the tile's
-    :class:`~railseg.classical.tracks.Corridor` when the caller has it already.
+    (contact wire points give the wire height). Returns mask (N,) bool, confidence (N,)
+    float32 and instance (N,) uint32 (one id per mast, one per portal, 0 elsewhere).
     """
-    mc = section(cfg, "mast", MastConfig)
+    mc, tracks = mast_cfg, corridor.tracks
     n = len(xyz)
     mask, conf, inst = np.zeros(n, bool), np.zeros(n, np.float32), np.zeros(n, np.uint32)
     if not tracks or n == 0:
         return mask, conf, inst
-    hc = contact_heights(xyz, tracks, labels_so_far, mc.default_contact)
+    hc = contact_heights(xyz, corridor, labels_so_far, mc.default_contact)
     hi = float(hc.max()) + mc.max_top_above + 1.0
-    corridor = Corridor.of(xyz, tracks) if corridor is None else corridor
-    cand = corridor_candidates(xyz, tracks, mc.min_height, hi, mc.max_lateral, corridor)
+    cand = corridor.near(mc.max_lateral, mc.min_height, hi)
     cand = cand[labels_so_far[cand] == 0]
-    tid, _, d, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[cand], np.float64))
+    f = corridor.frame(xyz[cand])
+    tid, d, h = f.track, f.d, f.h
     ok = (h >= mc.min_height) & (h <= hi)
     cand, tid, d, h = cand[ok], tid[ok], d[ok], h[ok]
     col = (np.abs(d) >= mc.min_lateral) & (np.abs(d) <= mc.max_lateral)
     if col.sum() == 0:
         return mask, conf, inst
-    lo = np.floor(corridor.mins / mc.cell) * mc.cell
+    # column cells on the corridor's lattice; the grid covers the candidates (and the rings
+    # of PAD cells around them), not the whole tile
+    lo = np.floor(corridor.origin / mc.cell) * mc.cell
     ij = np.floor((xyz[cand[col], :2] - lo) / mc.cell).astype(np.int64)
+    ij0 = np.maximum(ij.min(0) - PAD, 0)
+    ij -= ij0
     shaft = h[col] < mc.shaft_frac * hc[tid[col]]  # below the cantilevers and portal beams
     occ = np.zeros(tuple(ij.max(0) + 1), bool)
     occ[ij[shaft, 0], ij[shaft, 1]] = True
@@ -147,13 +159,14 @@ def segment_masts(
     hct = hc[track_of]
     good = (foot * mc.cell <= mc.max_footprint) & (levels.sum(1) >= mc.min_levels)
     good &= (top >= mc.min_top_frac * hct) & (top <= hct + mc.max_top_above)
-    centre = lo + mc.cell * np.array([[(s.start + s.stop) / 2 for s in sl] for sl in slices])
+    mid = np.array([[(s.start + s.stop) / 2 for s in sl] for sl in slices])
+    centre = lo + mc.cell * (ij0 + mid)
     good &= wire_support(xyz, labels_so_far, centre, mc)
     ids = np.flatnonzero(good)
     if len(ids) == 0:
         return mask, conf, inst
     # every point of the mast columns (one cell of margin) above the local ground
-    pad = 3
+    pad = PAD
     table = np.zeros(occ.shape, np.int64)  # > 0: mast id; < 0: ring of that mast
     for m, c in enumerate(ids):
         sl = tuple(slice(max(s.start - pad, 0), s.stop + pad) for s in slices[c])
@@ -164,7 +177,7 @@ def segment_masts(
         sub[core & (sub <= 0)] = m + 1
     # only points this close to an axis can fall in a mast's cells or ring (see Corridor)
     pool = corridor.near(mc.max_lateral + 3.0 + 1.5 * (mc.max_footprint + (pad + 1) * mc.cell))
-    ij_all = np.floor((xyz[pool, :2] - lo) / mc.cell).astype(np.int64)
+    ij_all = np.floor((xyz[pool, :2] - lo) / mc.cell).astype(np.int64) - ij0
     inside = (ij_all >= 0).all(1) & (ij_all[:, 0] < occ.shape[0]) & (ij_all[:, 1] < occ.shape[1])
     near = pool[inside]
     v = table[ij_all[inside, 0], ij_all[inside, 1]]
@@ -181,10 +194,10 @@ def segment_masts(
         if len(sel) == 0:
             continue
         foot = xyz[sel, :2].mean(0)
-        t_j, v_j, lat, _ = nearest_track(tracks, foot[None])
-        tan = tracks[int(t_j[0])].tangent[int(v_j[0])]
-        toward = -np.sign(lat[0]) * np.array([-tan[1], tan[0]])
-        beam = _beam(xyz, cand, foot, toward, top_abs[m], mc, abs(float(lat[0])))
+        ff = corridor.frame(np.r_[foot, 0.0][None])
+        tan = ff.tangent[0, :2] / np.linalg.norm(ff.tangent[0, :2])
+        toward = -np.sign(ff.d[0]) * np.array([-tan[1], tan[0]])
+        beam = _beam(xyz, cand, foot, toward, top_abs[m], mc, abs(float(ff.d[0])))
         beam = beam[~mask[beam]]
         mask[beam], conf[beam], inst[beam] = True, 0.8, m + 1
     return mask, conf, inst

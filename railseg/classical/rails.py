@@ -2,26 +2,34 @@
 
 1. Candidates: points 0.10-0.32 m above the bed level (a low quantile per 1 m cell), in cells
    that are not slopes.
-2. Seeds: per block, a Hough over headings scores pairs of candidate lines 1.507 m apart.
-3. Tracks: :func:`railseg.classical.tracker.follow_both` from the best unexplained seeds.
+2. Seeds: per block, a Hough over headings scores pairs of candidate lines ``rails.gauge`` +
+   ``head_width`` apart (1.507 m at standard gauge).
+3. Tracks: :func:`railseg.classical.tracker.follow_both` from the best unexplained seeds; each
+   track's gauge is then measured, and a warning says when it disagrees with the setting.
 4. Labels: every point within the rail's cross-section (head, web, foot) of a fitted rail.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 from scipy.spatial import cKDTree
 
 from railseg.classical.config import RailsConfig
+from railseg.classical.corridor import Corridor
 from railseg.classical.tracker import follow_both
 from railseg.classical.tracks import Track, resample
-from railseg.features import cell_ids, group_quantiles
+from railseg.features import group_quantiles, occupied_cells
+
+#: Height band (m above rail top) and reach (m from the axis) that can hold rail points.
+RAIL_BAND, RAIL_REACH = 3.0, 3.5
 
 
 def rail_candidates(xyz: np.ndarray, cfg: RailsConfig, ids: np.ndarray | None = None) -> np.ndarray:
     """Indices of possible rail-head points (``ids``: the points' ``cfg.cell`` cells)."""
-    ids = cell_ids(xyz, cfg.cell)[0] if ids is None else ids
+    ids = occupied_cells(xyz, cfg.cell)[0] if ids is None else ids
     q = group_quantiles(ids, xyz[:, 2], [0.1, cfg.bed_quantile, 0.5])
     h = xyz[:, 2] - q[:, 1][ids]
     flat = (q[:, 2] - q[:, 0] < cfg.max_cell_spread)[ids]
@@ -41,15 +49,15 @@ def _paired(hist: np.ndarray, shift: int) -> np.ndarray:
 
 def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tuple]:
     """(score, centre xy, unit direction) of gauge-paired line pairs, best first."""
-    half = 0.5 * (cfg.gauge + cfg.head_width)
+    half = cfg.half_span
     shift = int(round(half / bin_m))
     theta = np.radians(np.arange(0.0, 180.0, 1.0))
     normals = np.stack([-np.sin(theta), np.cos(theta)], 1)
-    ids, (lo, shape) = cell_ids(p, cfg.block)
+    ids, blocks, _ = occupied_cells(p, cfg.block)  # only blocks that hold candidates
     seeds = []
     order = np.argsort(ids, kind="stable")
-    bounds = np.searchsorted(ids[order], np.arange(shape[0] * shape[1] + 1))
-    for b in range(shape[0] * shape[1]):
+    bounds = np.searchsorted(ids[order], np.arange(len(blocks) + 1))
+    for b in range(len(blocks)):
         sel = order[bounds[b] : bounds[b + 1]]
         if len(sel) < max(4 * cfg.min_support, 2 * cfg.seed_min_score):
             continue  # each rail of a pair needs seed_min_score points
@@ -90,7 +98,7 @@ def _to_track(rows: np.ndarray, cfg: RailsConfig) -> Track | None:
     rows = rows.copy()
     for k in (2, 3):  # coasting rows take their neighbours' rail heights
         rows[:, k] = np.interp(np.arange(len(rows)), np.flatnonzero(ok), rows[ok, k])
-    half = 0.5 * (cfg.gauge + cfg.head_width)
+    half = cfg.half_span
     axis = resample(np.column_stack([rows[:, :2], 0.5 * (rows[:, 2] + rows[:, 3])]), 1.0)
     cant = resample(np.column_stack([rows[:, :2], rows[:, 2] - rows[:, 3]]), 1.0)[:, 2]
     track = Track.from_axis(axis, half, confidence=float(ok.mean()))
@@ -149,13 +157,15 @@ def _resolve(traced: list[np.ndarray], cfg: RailsConfig) -> list[Track]:
 
 
 def density_scaled(ids: np.ndarray, cfg: RailsConfig) -> RailsConfig:
-    """``cfg`` with its point-count thresholds scaled to the tile's density (``ids``: cells).
+    """``cfg`` with its point-count thresholds scaled to the tile's density.
+
+    ``ids`` are the points' compact ``cfg.cell`` cells (:func:`~railseg.features.occupied_cells`).
 
     The density is points per m2 of occupied ``cfg.cell`` cells, so that empty parts of a tile
     (water, outside the flight strips) do not count; a tile sparser than ``ref_density`` gets
     proportionally lower seed scores and support counts (down to ``min_density_scale``).
     """
-    occupied = np.count_nonzero(np.bincount(ids)) if len(ids) else 0
+    occupied = int(ids.max()) + 1 if len(ids) else 0
     rho = len(ids) / max(occupied * cfg.cell**2, 1e-9)
     s = max(min(rho / cfg.ref_density, 1.0), cfg.min_density_scale)
     if s >= 1.0:
@@ -167,7 +177,7 @@ def density_scaled(ids: np.ndarray, cfg: RailsConfig) -> RailsConfig:
 
 def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
     """Tracks (any number, any heading, curved, graded) in a local-coordinate tile."""
-    ids = cell_ids(xyz, cfg.cell)[0]
+    ids = occupied_cells(xyz, cfg.cell)[0]
     cfg = density_scaled(ids, cfg)
     cand = rail_candidates(xyz, cfg, ids)
     if len(cand) < 4 * cfg.min_support:
@@ -182,19 +192,65 @@ def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
         rows = follow_both(tree, pts, c, t, cfg, bounds)
         if (rows[:, 4] > 0).sum() >= 3:
             traced.append(rows)
-    return [refine(t, pts, tree, cfg) for t in _resolve(traced, cfg)]
+    tracks = [refine(t, pts, tree, cfg) for t in _resolve(traced, cfg)]
+    for t in tracks:
+        t.gauge = measure_gauge(t, pts, tree, cfg)
+    return tracks
+
+
+def measure_gauge(track: Track, pts: np.ndarray, tree: cKDTree, cfg: RailsConfig) -> float:
+    """Median inner-face gauge (m) of a fitted track over its 10 m sections; NaN if unknown.
+
+    Per section: the distance between the two rail lines minus the head width, plus how far
+    each rail's head points (within ``search_tol``) lie outside its line, so a gauge the
+    tracker was not set for is measured too.
+    """
+    vert = np.arange(len(track.axis)) // 10
+    outward = []
+    for line, side in ((track.left, 1.0), (track.right, -1.0)):
+        tang = np.gradient(line[:, :2], axis=0)
+        tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-9)
+        near = tree.query_ball_point(line[:, :2], 0.5)
+        idx = np.unique(np.concatenate([np.asarray(i, dtype=np.int64) for i in near]))
+        med = np.full(vert[-1] + 1, np.nan)
+        if len(idx):
+            _, j = cKDTree(line[:, :2]).query(pts[idx, :2])
+            rel = pts[idx] - line[j]
+            out = side * (tang[j, 0] * rel[:, 1] - tang[j, 1] * rel[:, 0])
+            ok = (np.abs(out) < cfg.search_tol) & (np.abs(rel[:, 2]) < 0.06)
+            for k in np.unique(vert[j[ok]]):
+                sel = out[ok][vert[j[ok]] == k]
+                med[k] = np.median(sel) if len(sel) >= 3 else np.nan
+        outward.append(med)
+    width = np.linalg.norm(track.left[:, :2] - track.right[:, :2], axis=1)
+    width = np.bincount(vert, width) / np.bincount(vert)
+    gauge = width - cfg.head_width + outward[0] + outward[1]
+    return float(np.nanmedian(gauge)) if np.isfinite(gauge).any() else float("nan")
+
+
+def check_gauge(tracks: list[Track], cfg: RailsConfig) -> None:
+    """Warn when the measured gauge is off the setting by > ``gauge_warn`` on most track."""
+    total = sum(t.length for t in tracks)
+    off = [t for t in tracks if abs(t.gauge - cfg.gauge) > cfg.gauge_warn]
+    if total > 0 and sum(t.length for t in off) > 0.5 * total:
+        measured = float(np.median([t.gauge for t in off]))
+        warnings.warn(
+            f"measured track gauge {measured:.3f} m differs from the setting "
+            f"rails.gauge={cfg.gauge:.3f} m on most of the track; set rails.gauge",
+            stacklevel=2,
+        )
 
 
 def label_rails(
-    xyz: np.ndarray, tracks: list[Track], cfg: RailsConfig, pool: np.ndarray | None = None
+    xyz: np.ndarray, corridor: Corridor, cfg: RailsConfig
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rail mask and confidence: points inside a fitted rail's cross-section (head to foot).
 
-    ``pool`` (sorted indices) restricts the search to points that may be rail, e.g. those
-    near a track axis and its height; the result is the same if it holds every rail point.
+    Only the corridor's points near a track axis and its height are looked at.
     """
     n = len(xyz)
     mask, conf = np.zeros(n, bool), np.zeros(n, np.float32)
+    tracks = corridor.tracks
     if not tracks or n == 0:
         return mask, conf
     lines = [resample(r, 0.5) for t in tracks for r in (t.left, t.right)]
@@ -206,7 +262,7 @@ def label_rails(
     tang /= np.maximum(np.linalg.norm(tang[:, :2], axis=1, keepdims=True), 1e-9)
     # cheap preselection: points in 1 m cells that a rail passes through (whole metres from
     # an integer origin, so the cells do not depend on which points are in the pool)
-    pool = np.arange(n) if pool is None else np.asarray(pool)
+    pool = corridor.near(RAIL_REACH, -RAIL_BAND, RAIL_BAND)
     if len(pool) == 0:
         return mask, conf
     lo = np.floor(xyz[pool, :2].min(axis=0))

@@ -14,7 +14,8 @@
 2. Rails: spherical neighbourhoods (r 0.5 m, nearest 48) of the bed; where λ3 / (λ1+λ2+λ3) ≥
    ``lambda3``, the points above the neighbourhood's 90th height percentile (as published) are
    candidates. The bed is "fitted to the X axis" (rotation onto its major axis), RANSAC lines
-   are extracted one by one, and lines whose mean y differ by 1.435 m ± ``gauge_tol`` are rails;
+   are extracted one by one, and lines whose mean y differ by the gauge (``rails.gauge``, 1.435
+   m as published) ± ``gauge_tol`` are rails;
    labels return by point index (the inverse rotation).
 3. Contact wires: DBSCAN clusters of the contact band whose points fit a parabola.
 
@@ -40,7 +41,7 @@ import numpy as np
 
 from railseg import classes
 from railseg.classical.config import ClassicalConfig, SeedConfig
-from railseg.classical.pipeline import to_probs
+from railseg.classical.labels import to_probs
 from railseg.features import knn_neighbourhoods, padded_covariance
 
 CONFIDENCE = 0.6  # the seed has no fit-quality measure; a flat score for its labels
@@ -65,7 +66,7 @@ def corridor_crop(xy: np.ndarray, corridor: Sequence[np.ndarray], half: float) -
 
 def coarse_seed(
     xyz: np.ndarray, classification: np.ndarray, sc: SeedConfig, keep: np.ndarray | None = None
-):
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Masks (bed, contact band, catenary band) of the kept points, from the median height."""
     keep = np.ones(len(xyz), bool) if keep is None else np.asarray(keep, bool)
     pool = keep.copy()
@@ -136,8 +137,10 @@ def x_axis_frame(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, rot * np.sign(np.linalg.det(rot))  # a rotation, never a mirror
 
 
-def seed_rails(xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig, seed: int) -> np.ndarray:
-    """Rail mask: inliers of RANSAC lines whose mean y differ by 1.435 m ± tol (x-axis frame).
+def seed_rails(
+    xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig, seed: int, gauge: float
+) -> np.ndarray:
+    """Rail mask: inliers of RANSAC lines whose mean y differ by ``gauge`` ± tol (x-axis frame).
 
     The candidates are rotated into the frame whose x is the bed's major axis, the lines found
     and paired there; the labels go back by point index (rotating back is the identity on them).
@@ -153,7 +156,7 @@ def seed_rails(xyz: np.ndarray, bed: np.ndarray, sc: SeedConfig, seed: int) -> n
     ys = [float(p[ln, 1].mean()) for ln in lines]
     for i in range(len(lines)):
         for j in range(len(lines)):
-            if i != j and abs(abs(ys[i] - ys[j]) - 1.435) < sc.gauge_tol:
+            if i != j and abs(abs(ys[i] - ys[j]) - gauge) < sc.gauge_tol:
                 mask[cand[lines[i]]] = True
     return mask
 
@@ -200,6 +203,6 @@ def classify_seed(
     keep = None if corridor is None else corridor_crop(xyz[:, :2], corridor, sc.corridor_crop_m)
     bed, contact, _ = coarse_seed(xyz, classification, sc, keep)
     indices = np.zeros(len(xyz), np.uint8)
-    indices[seed_rails(xyz, bed, sc, cfg.seed)] = classes.RAIL
+    indices[seed_rails(xyz, bed, sc, cfg.seed, cfg.rails.gauge)] = classes.RAIL
     indices[seed_contact(xyz, contact, sc) & (indices == 0)] = classes.CONTACT_WIRE
     return indices, to_probs(indices, np.full(len(xyz), CONFIDENCE, np.float32))

@@ -69,7 +69,7 @@ def follow(
     ``z_plus`` is the rail on the left of ``direction``. Stops outside ``bounds``, after
     ``max_gap`` m without support, or on reaching an axis already in ``stop``.
     """
-    half = 0.5 * (cfg.gauge + cfg.head_width)
+    half = cfg.half_span
     c, t = np.asarray(centre, float), np.asarray(direction, float) / np.linalg.norm(direction)
     curv, zp, zm, gap, rows = 0.0, np.nan, np.nan, 0.0, []
     rad = np.hypot(0.5 * cfg.window + 1.0, half + 0.5)

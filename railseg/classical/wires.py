@@ -1,7 +1,7 @@
 """Contact and catenary (messenger) wires above detected tracks.
 
-Only points in a cheap corridor prefilter (a 2 m grid holding the nearest track's rail-top
-height) are looked at. Each candidate gets (s, d, h) coordinates of its nearest track axis; the
+Only points in the corridor prefilter (:meth:`~railseg.classical.corridor.Corridor.near`) are
+looked at. Each candidate gets (s, d, h) coordinates of its nearest track axis; the
 contact band is the height (above rail top) whose histogram bin is covered all along the track,
 so no national height is assumed. The contact wire is then found by
 :func:`~railseg.classical.contact.detect_contact` and the messenger by region growing above it
@@ -14,33 +14,8 @@ import numpy as np
 
 from railseg.classical.catenary import grow_catenary
 from railseg.classical.contact import detect_contact
-from railseg.classical.tracks import Corridor, Track
+from railseg.classical.corridor import Corridor
 from railseg.classical.wire_config import CatenaryConfig, ContactConfig
-from railseg.features import axis_frame
-
-
-def section(cfg, name: str, default):
-    """The ``name`` section of a ClassicalConfig, the section itself, or its defaults."""
-    if cfg is None:
-        return default()
-    if isinstance(cfg, default):
-        return cfg
-    return getattr(cfg, name, None) or default()
-
-
-def corridor_candidates(
-    xyz: np.ndarray,
-    tracks: list[Track],
-    lo: float,
-    hi: float,
-    reach: float,
-    corridor: Corridor | None = None,
-) -> np.ndarray:
-    """Indices of points ``lo``..``hi`` m above and within ``reach`` m of a track axis."""
-    if not tracks or len(xyz) == 0:
-        return np.zeros(0, np.int64)
-    corridor = Corridor.of(xyz, tracks) if corridor is None else corridor
-    return corridor.near(reach, lo, hi)
 
 
 def contact_band(s: np.ndarray, d: np.ndarray, h: np.ndarray, cfg: ContactConfig) -> float | None:
@@ -76,33 +51,28 @@ def contact_band(s: np.ndarray, d: np.ndarray, h: np.ndarray, cfg: ContactConfig
 
 
 def segment_wires(
-    xyz: np.ndarray, tracks: list[Track], ground_z=None, cfg=None, corridor: Corridor | None = None
+    xyz: np.ndarray, corridor: Corridor, contact_cfg: ContactConfig, catenary_cfg: CatenaryConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Contact and catenary wires of each track.
+    """Contact and catenary wires of each track of the ``corridor``.
 
-    ``xyz`` (N, 3) local coordinates; ``tracks`` the detected (or truth) tracks; ``ground_z``
-    is accepted for the stage interface but unused: heights are taken above the nearest track
-    axis (rail top), the better reference for wires. ``cfg`` is a ClassicalConfig (its
-    ``contact`` and ``catenary`` sections) or None for defaults. Returns the contact mask,
-    the catenary mask (bool (N,)) and a float32 (N,) confidence (0 outside both masks).
-    ``corridor`` is the tile's :class:`Corridor` when the caller has it already.
+    ``xyz`` (N, 3) local coordinates (the points the corridor was built on); heights are taken
+    above the nearest track axis (rail top). Returns the contact mask, the catenary mask (bool
+    (N,)) and a float32 (N,) confidence (0 outside both masks).
     """
-    cc = section(cfg, "contact", ContactConfig)
-    kc = section(cfg, "catenary", CatenaryConfig)
+    cc, kc = contact_cfg, catenary_cfg
     n = len(xyz)
     contact, catenary = np.zeros(n, bool), np.zeros(n, bool)
     conf = np.zeros(n, np.float32)
     reach = cc.max_lateral + kc.cross_reach
-    hi = cc.max_height + kc.max_above
-    cand = corridor_candidates(xyz, tracks, cc.min_height, hi, reach, corridor)
-    if len(cand) == 0:
+    cand = corridor.near(reach, cc.min_height, cc.max_height + kc.max_above)
+    if not corridor.tracks or len(cand) == 0:
         return contact, catenary, conf
-    tid, s, d, h = axis_frame([t.axis for t in tracks], np.asarray(xyz[cand], np.float64))
-    for k in range(len(tracks)):
-        mine = np.flatnonzero((tid == k) & (np.abs(d) < reach))
+    f = corridor.frame(xyz[cand])
+    for k in range(len(corridor.tracks)):
+        mine = np.flatnonzero((f.track == k) & (np.abs(f.d) < reach))
         if len(mine) < cc.min_points:
             continue
-        sk, dk, hk = s[mine], d[mine], h[mine]
+        sk, dk, hk = f.s[mine], f.d[mine], f.h[mine]
         hc = contact_band(sk, dk, hk, cc)
         if hc is None:
             continue

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import railseg.config  # noqa: F401  (import order: settings before the classical package)
+from railseg.classical.corridor import Corridor
 from railseg.classical.tracks import Track, tracks_from_truth
 
 SIZE = 60.0
@@ -21,6 +21,10 @@ class WireTile:
     instance: np.ndarray
     meta: dict
     tracks: list[Track]
+
+    def corridor(self, xyz: np.ndarray | None = None) -> Corridor:
+        """The corridor of the truth tracks over ``xyz`` (default: the tile's points)."""
+        return Corridor.build(self.xyz if xyz is None else xyz, self.tracks)
 
 
 @functools.lru_cache(maxsize=8)

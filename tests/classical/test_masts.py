@@ -7,16 +7,20 @@ import pytest
 from _wire_data import iou, wire_tile
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
+from railseg.classical.corridor import Corridor
 from railseg.classical.masts import segment_masts
-from railseg.classical.wire_config import MastConfig
+from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastConfig
 from railseg.classical.wires import segment_wires
+
+CC, KC, MC = ContactConfig(), CatenaryConfig(), MastConfig()
 
 
 def _run(w):
-    contact, catenary, _ = segment_wires(w.xyz, w.tracks, None, None)
+    corridor = w.corridor()
+    contact, catenary, _ = segment_wires(w.xyz, corridor, CC, KC)
     labels = np.zeros(len(w.xyz), np.uint8)
     labels[contact], labels[catenary] = CONTACT_WIRE, CATENARY_WIRE
-    return segment_masts(w.xyz, w.tracks, labels, None)
+    return segment_masts(w.xyz, corridor, labels, MC)
 
 
 @pytest.mark.parametrize("seed", [11, 12])
@@ -41,7 +45,8 @@ def test_portal_beam_is_mast():
 
 def test_no_masts_without_tracks():
     w = wire_tile(5, 2)
-    mask, conf, inst = segment_masts(w.xyz, [], np.zeros(len(w.xyz), np.uint8), None)
+    none = Corridor.build(w.xyz, [])
+    mask, conf, inst = segment_masts(w.xyz, none, np.zeros(len(w.xyz), np.uint8), MC)
     assert not mask.any() and not inst.any() and not conf.any()
 
 
@@ -64,10 +69,11 @@ def test_no_masts_on_unelectrified_track():
     post = _post(w.tracks[0], 0.5, 3.2, 7.0)
     xyz = np.vstack([w.xyz, post])
     labels = np.zeros(len(xyz), np.uint8)
-    contact, catenary, _ = segment_wires(xyz, w.tracks, None, None)
+    corridor = w.corridor(xyz)
+    contact, catenary, _ = segment_wires(xyz, corridor, CC, KC)
     labels[contact], labels[catenary] = CONTACT_WIRE, CATENARY_WIRE
-    mask, conf, inst = segment_masts(xyz, w.tracks, labels, None)
+    mask, conf, inst = segment_masts(xyz, corridor, labels, MC)
     assert not mask.any() and not inst.any()
     # the post itself passes every shape test: only the missing wire rules it out
-    ungated = segment_masts(xyz, w.tracks, labels, MastConfig(min_wire_points=0))[0]
+    ungated = segment_masts(xyz, corridor, labels, MastConfig(min_wire_points=0))[0]
     assert ungated[len(w.xyz) :].mean() > 0.5

@@ -8,7 +8,7 @@ from tiledata import flat_ground
 from railseg import classes
 from railseg.classical import classify
 from railseg.classical.config import ClassicalConfig
-from railseg.classical.pipeline import to_probs
+from railseg.classical.labels import to_probs
 
 
 def test_robust_labels_rails_and_probs(small_tile):

@@ -7,8 +7,11 @@ from scipy.spatial import cKDTree
 from tiledata import flat_ground, sparse_tile_data
 
 from railseg.classical.config import RailsConfig
+from railseg.classical.corridor import Corridor
 from railseg.classical.rails import detect_tracks, label_rails
-from railseg.classical.tracks import HALF_SPAN, Track, resample, tracks_from_truth
+from railseg.classical.tracks import Track, resample, tracks_from_truth
+
+HALF_SPAN = RailsConfig().half_span
 
 
 def _axis_error(found: list[Track], truth: list[Track], xyz: np.ndarray) -> float:
@@ -80,7 +83,7 @@ def test_any_heading_without_rotation(small_tile):
 def test_labels_cover_head_web_and_foot(small_tile):
     xyz = small_tile["xyz"].astype(np.float64)
     cfg = RailsConfig()
-    mask, conf = label_rails(xyz, detect_tracks(xyz, cfg), cfg)
+    mask, conf = label_rails(xyz, Corridor.build(xyz, detect_tracks(xyz, cfg)), cfg)
     truth = small_tile["codes"] == 10
     iou = (mask & truth).sum() / (mask | (truth & (small_tile["codes"] != 0))).sum()
     assert iou > 0.8

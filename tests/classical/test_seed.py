@@ -50,7 +50,7 @@ def test_ransac_is_seeded():
 def test_seed_finds_straight_rails_and_contact_wire():
     xyz, truth = _straight_corridor()
     bed, _, _ = coarse_seed(xyz, np.ones(len(xyz)), SeedConfig())
-    rails = seed_rails(xyz, bed, SeedConfig(), seed=0)
+    rails = seed_rails(xyz, bed, SeedConfig(), seed=0, gauge=1.435)
     t = truth == classes.RAIL
     assert (rails & t).sum() / max((rails | t).sum(), 1) > 0.3
     idx, probs = classify_seed(xyz, np.ones(len(xyz)), ClassicalConfig(variant="seed"))

@@ -6,14 +6,16 @@ import numpy as np
 from _wire_data import iou, wire_tile
 
 from railseg.classical.catenary import grow_step
+from railseg.classical.corridor import Corridor
 from railseg.classical.wire_config import CatenaryConfig, ContactConfig
 from railseg.classical.wires import contact_band, segment_wires
-from railseg.features import axis_frame
+
+CC, KC = ContactConfig(), CatenaryConfig()
 
 
 def test_wires_match_truth_with_distractors():
     w = wire_tile(5, 2, feeder=True, hv_crossing=True, portal_prob=1.0)
-    contact, catenary, conf = segment_wires(w.xyz, w.tracks, None, None)
+    contact, catenary, conf = segment_wires(w.xyz, w.corridor(), CC, KC)
     assert iou(contact, w.codes, 14) > 0.85
     assert iou(catenary, w.codes, 64) > 0.85
     assert not (contact & catenary).any()
@@ -26,9 +28,9 @@ def test_sparse_messenger_is_grown_across_gaps():
     w = wire_tile(6, 2)
     k = np.random.default_rng(0).random(len(w.xyz)) < 0.2  # about 6 pts/m2: a sparse ALS
     xyz, codes = w.xyz[k], w.codes[k]
-    _, catenary, _ = segment_wires(xyz, w.tracks, None, None)
+    _, catenary, _ = segment_wires(xyz, w.corridor(xyz), CC, KC)
     assert iou(catenary, codes, 64) > 0.9
-    _, fixed, _ = segment_wires(xyz, w.tracks, None, CatenaryConfig(grow_gaps=0))
+    _, fixed, _ = segment_wires(xyz, w.corridor(xyz), CC, CatenaryConfig(grow_gaps=0))
     assert iou(fixed, codes, 64) < 0.5  # a fixed 3 m step breaks the messenger up
 
 
@@ -42,21 +44,21 @@ def test_grow_step_scales_only_at_low_density():
 
 def test_contact_band_is_estimated_from_the_data():
     w = wire_tile(6, 1, contact_height=6.3)
-    tid, s, d, h = axis_frame([t.axis for t in w.tracks], w.xyz)
-    near = (tid == 0) & (h > 3)
-    hc = contact_band(s[near], d[near], h[near], ContactConfig())
+    f = w.corridor().frame(w.xyz)
+    near = (f.track == 0) & (f.h > 3)
+    hc = contact_band(f.s[near], f.d[near], f.h[near], CC)
     assert hc is not None and abs(hc - 6.3) < 0.1
 
 
 def test_unelectrified_tile_has_no_wires():
     w = wire_tile(5, 2, electrified=False, hv_crossing=True)
-    contact, catenary, _ = segment_wires(w.xyz, w.tracks, None, None)
+    contact, catenary, _ = segment_wires(w.xyz, w.corridor(), CC, KC)
     assert contact.sum() == 0 and catenary.sum() == 0
 
 
 def test_no_tracks_no_points():
     xyz = np.random.default_rng(0).uniform(0, 50, (100, 3))
     for tracks, pts in (([], xyz), (wire_tile(5, 2).tracks, xyz[:0])):
-        contact, catenary, conf = segment_wires(pts, tracks, None, None)
+        contact, catenary, conf = segment_wires(pts, Corridor.build(pts, tracks), CC, KC)
         assert contact.shape == catenary.shape == conf.shape == (len(pts),)
         assert not contact.any() and not catenary.any()
