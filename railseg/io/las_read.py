@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -104,6 +105,22 @@ def _chunks(
         )
     if check_bounds:
         las_checks.check_bounds(path, header, lo, hi)
+
+
+@contextlib.contextmanager
+def open_chunks(
+    path: Path | str, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = True
+) -> Iterator[tuple[laspy.LasHeader, Iterator[laspy.ScaleAwarePointRecord]]]:
+    """``with open_chunks(path) as (header, chunks):`` the checked header first, then the
+    validated chunks as :func:`iter_chunks` gives them; one open, closed on the way out."""
+    path = Path(path)
+    reader = open_checked(path)
+    chunks = _chunks(path, reader, chunk_size, check_bounds)
+    try:
+        yield reader.header, chunks
+    finally:
+        chunks.close()
+        reader.close()
 
 
 def read_header(path: Path | str) -> laspy.LasHeader:
