@@ -1,13 +1,20 @@
-"""railseg.io.las against raw laspy, side by side in one run.
+"""railseg.io.las against raw laspy, and against another railseg checkout, side by side.
 
-Prints read, read+write (prediction pass) throughput for a 5M-point LAS and LAZ file, the
-ratio railseg/laspy, and the peak memory of a chunked pass (in a fresh subprocess).
-Writes the table to bench/results/io.md. Usage: python bench/io.py [--points 5000000]
+For a 5M-point LAS and LAZ file: read (railseg ``read_tile`` vs ``laspy.read``) and the
+prediction pass (``read_tile`` then ``write_prediction`` of that Tile vs laspy read + write),
+alternated so machine noise hits both alike, with the pass's peak RSS in a fresh process.
+``--against DIR`` also times the same pass with the railseg checkout at DIR (e.g. a worktree
+of an older commit: ``git worktree add /tmp/io_base <commit>``), each in its own process, in
+alternating rounds; its older API is called the way its ``segment_file`` called it.
+Writes the table to bench/results/io.md.
+
+    python bench/io.py [--points 5000000] [--repeat 3] [--against /tmp/io_base]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import tempfile
@@ -56,41 +63,66 @@ def side_by_side(raw, ours, repeat: int) -> tuple[float, float]:
     return min(t_raw), min(t_ours)
 
 
-PEAK = """
-import sys, numpy as np
+#: One prediction pass (read_tile, then write_prediction) with the railseg at argv[1], timed
+#: ``repeat`` times in this process; prints the times and the peak RSS (VmHWM, MB) as JSON.
+PASS = """
+import inspect, json, sys, time
+sys.path.insert(0, sys.argv[1])
+import numpy as np
 from railseg.io import las as L
-def hwm():  # peak resident set of this process (VmHWM), MB
+src, dst, repeat = sys.argv[2], sys.argv[3], int(sys.argv[4])
+tile_api = "tile" in inspect.signature(L.write_prediction).parameters
+def hwm():
     for line in open("/proc/self/status"):
         if line.startswith("VmHWM"):
             return int(line.split()[1]) / 1024
-src, dst, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
-base = hwm()
-for _ in L.iter_chunks(src):
-    pass
-L.write_prediction(src, dst, np.zeros(n, np.uint8))
-print(base, hwm())
+def one_pass():
+    if tile_api:
+        t = L.read_tile(src)
+        L.write_prediction(t, dst, np.zeros(len(t), np.uint8))
+    else:  # as the older segment_file: LAZ records kept, LAS read again by the writer
+        t = L.read_tile(src, keep_records=src.endswith(".laz"))
+        L.write_prediction(src, dst, np.zeros(len(t), np.uint8), records=t.records)
+base, times = hwm(), []
+for _ in range(repeat):
+    t0 = time.perf_counter()
+    one_pass()
+    times.append(time.perf_counter() - t0)
+print(json.dumps({"times": times, "base": base, "peak": hwm()}))
 """
 
 
-def peak_mb(src: Path, dst: Path, n: int) -> tuple[float, float]:
+def run_pass(root: Path, src: Path, dst: Path, repeat: int) -> dict:
     out = subprocess.run(
-        [sys.executable, "-c", PEAK, str(src), str(dst), str(n)],
+        [sys.executable, "-c", PASS, str(root), str(src), str(dst), str(repeat)],
         capture_output=True,
         text=True,
         check=True,
-        cwd=ROOT,
+        cwd=root,
     )
-    base, peak = map(float, out.stdout.split())
-    return base, peak
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def against(other: Path, src: Path, tmp: Path, rounds: int) -> tuple[float, float, float, float]:
+    """(best s here, best s there, peak MB here, peak MB there), in alternating rounds."""
+    best = {ROOT: [], other: []}
+    peak = {ROOT: 0.0, other: 0.0}
+    for _ in range(rounds):
+        for root in (other, ROOT):
+            r = run_pass(root, src, tmp / f"cmp{src.suffix}", 1)
+            best[root] += r["times"]
+            peak[root] = max(peak[root], r["peak"])
+    return min(best[ROOT]), min(best[other]), peak[ROOT], peak[other]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=5_000_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--against", type=Path, help="another railseg checkout to time beside")
     args = ap.parse_args()
     n = args.points
-    rows = []
+    rows, cmp_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for suffix in (".las", ".laz"):
@@ -103,17 +135,19 @@ def main() -> None:
             )
             t_raw_rw, t_our_rw = side_by_side(
                 lambda s=src, d=raw_dst: laspy.read(s).write(d),
-                lambda s=src, d=our_dst, i=idx: L.write_prediction(s, d, i),
+                lambda s=src, d=our_dst, i=idx: L.write_prediction(L.read_tile(s), d, i),
                 args.repeat,
             )
-            base, peak = peak_mb(src, our_dst, n)
-            rows.append((suffix, t_raw_r, t_our_r, t_raw_rw, t_our_rw, base, peak))
+            mem = run_pass(ROOT, src, our_dst, 1)
+            rows.append((suffix, t_raw_r, t_our_r, t_raw_rw, t_our_rw, mem["base"], mem["peak"]))
+            if args.against:
+                cmp_rows.append((suffix, *against(args.against, src, tmp, args.repeat)))
     mpts = n / 1e6
     lines = [
         f"# railseg.io.las vs laspy ({n:,} points, best of {args.repeat})",
         "",
-        "| file | laspy read (xyz f64 + class) | railseg read_tile (validated) | ratio "
-        "| laspy read+write | railseg write_prediction | ratio | chunked pass peak RSS (MB) |",
+        "| file | laspy read (xyz f64 + class) | railseg read_tile | ratio "
+        "| laspy read+write | railseg read_tile + write_prediction | ratio | pass peak RSS (MB) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for sfx, rr, orr, rrw, orw, base, peak in rows:
@@ -122,6 +156,20 @@ def main() -> None:
             f"| {rrw:.2f} s ({mpts / rrw:.1f} Mpt/s) | {orw:.2f} s | {orw / rrw:.2f}x "
             f"| {peak:.0f} (interpreter+imports {base:.0f}) |"
         )
+    if cmp_rows:
+        lines += [
+            "",
+            f"Prediction pass beside {args.against} (one process per pass, alternating, "
+            f"best of {args.repeat}):",
+            "",
+            "| file | that checkout | this checkout | speed-up | peak RSS there → here (MB) |",
+            "|---|---|---|---|---|",
+        ]
+        for sfx, here, there, p_here, p_there in cmp_rows:
+            lines.append(
+                f"| {sfx} | {there:.2f} s | {here:.2f} s | {there / here:.2f}x "
+                f"| {p_there:.0f} → {p_here:.0f} |"
+            )
     text = "\n".join(lines) + "\n"
     print(text)
     out = ROOT / "bench" / "results"
