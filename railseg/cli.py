@@ -87,9 +87,8 @@ def dump_config(config: Annotated[Path | None, _CONFIG] = None) -> None:
 @app.command()
 def segment(
     input: Annotated[Path, typer.Argument(help="LAS/LAZ tile, or a directory of tiles.")],
-    output: Annotated[
-        Path,
-        typer.Argument(help="Output file, or directory (a directory run, or a path ending in /)."),
+    output: Annotated[  # a str: the trailing "/" of "make this directory" must survive
+        str, typer.Argument(help="Output file, or directory (a directory run, or ending in /).")
     ],
     method: Annotated[Method, typer.Option(help="Segmenter.")] = Method.classical,
     variant: Annotated[
