@@ -110,24 +110,15 @@ def evaluate(
     markdown: Annotated[
         Path | None, typer.Option(help="Also write the table as markdown here.")
     ] = None,
+    allow_missing: Annotated[
+        bool, typer.Option(help="Score the pairs found; count tiles without a partner.")
+    ] = False,
 ) -> None:
     """Per-class IoU per tile and pooled. Example: railseg evaluate out/ tiles/"""
-    from railseg import classes
-    from railseg.metrics import REPORTED, evaluate_pairs, pair_files
-    from railseg.metrics import markdown as to_md
+    from railseg.evaluate import render_table, report
 
-    ev = evaluate_pairs(pair_files(pred, truth))
-    table = Table(title=Text(f"IoU: {pred} vs {truth}"))
-    table.add_column("tile")
-    for k in REPORTED:
-        table.add_column(classes.NAMES[k], justify="right")
-    fmt = lambda v: "-" if v != v else f"{v:.3f}"  # noqa: E731
-    for name, iou in ev.tiles:
-        table.add_row(Text(name), *(fmt(iou[k]) for k in REPORTED))
-    table.add_row(Text("pooled", "bold"), *(fmt(ev.pooled[k]) for k in REPORTED))
-    Console(highlight=False).print(table)
-    if markdown is not None:
-        markdown.write_text(to_md(ev, f"IoU: {pred} vs {truth}"))
+    ev = report(pred, truth, markdown, allow_missing)
+    Console(highlight=False).print(render_table(ev, f"IoU: {pred} vs {truth}"))
 
 
 def _say(label: str, style: str, message: object) -> None:

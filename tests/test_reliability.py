@@ -143,3 +143,47 @@ def test_a_file_named_like_markup_is_reported_literally(tmp_path, capsys):
     make_las(d / "a.las", n=30)
     assert _run(["segment", d, tmp_path / "out", "--no-progress"]) == 2
     assert "[bold]b[red].las" in capsys.readouterr().err
+
+
+def test_copc_input_is_written_as_plain_laz(tmp_path, capsys):
+    src = Path(__file__).parent / "data" / "simple.copc.laz"
+    out = tmp_path / "out"
+    assert _run(["segment", src, str(out) + "/", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "simple.copc.laz -> simple.laz" in err
+    written = laspy.read(out / "simple.laz")
+    original = laspy.read(src)
+    assert len(written.points) == len(original.points)
+    assert (written.X == original.X).all() and (written.Z == original.Z).all()
+    assert _run(["segment", src, tmp_path / "x.copc.laz", "--no-progress"]) == 2
+    assert "cannot write COPC" in capsys.readouterr().err
+
+
+def test_stale_temps_of_a_killed_run_are_removed_and_reported(small_tile, tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    stale = out / ".t0.laz.railseg-abc123.tmp"
+    stale.write_bytes(b"half a file")
+    keep = out / ".other-hidden-file"
+    keep.write_text("not ours")
+    assert _run(["segment", small_tile["input"], out, "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert not stale.exists() and keep.exists()
+    assert "removed 1 stale temporary file" in err and stale.name in err
+
+
+def test_evaluate_refuses_what_would_fool_it(small_tile, tmp_path, capsys):
+    pred, truth = tmp_path / "pred", tmp_path / "truth"
+    pred.mkdir()
+    truth.mkdir()
+    shutil.copy(small_tile["truth"], truth / "tile_000.laz")
+    shutil.copy(small_tile["truth"], pred / "tile_000.laz")
+    shutil.copy(small_tile["truth"], pred / "tile_001.laz")  # no truth for this one
+    assert _run(["evaluate", pred, truth]) == 2
+    assert "tile_001" in capsys.readouterr().err
+    assert _run(["evaluate", pred, truth, "--allow-missing"]) == 0
+    capsys.readouterr()
+    md = tmp_path / "nope" / "iou.md"
+    assert _run(["evaluate", pred, truth, "--allow-missing", "--markdown", md]) == 2
+    lines = _err_lines(capsys)
+    assert len(lines) == 1 and str(md.parent) in lines[0]
