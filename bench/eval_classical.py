@@ -17,19 +17,27 @@ on odd indices, cached under ``bench/data/paper_<seed+1>``, with four rows: ``pa
 with ground kept (``seed_method.remove_ground = False``; the paper's track bed survived its
 ground filter, its figures show the bed among the unclassified points).
 
+Gauge (``--gauge G``): the test set is drawn with track gauge G (``scene_overrides``), cached
+under ``bench/data/heldout_<seed>_gauge<G>``, and processed with ``classical.rails.gauge = G``;
+its section (``# Gauge G m ...``) replaces the one of the same title in the results file and
+the other rows and sections are not run.
+
 IoU is always over every point of the tile. With all rows (the default) the markdown goes to
 ``bench/results/classical.md``; ``--rows`` runs a subset and only prints it (``--rows none``
 skips the main rows). The paper section, when run, replaces (or is appended as) the last
-section of that file, the rest of which is kept.
+section of that file, the rest of which (gauge sections included) is kept. ``--data`` moves the
+cache of tiles and predictions (default ``bench/data``).
 
     python bench/eval_classical.py --seed 2026 --tiles 10
     python bench/eval_classical.py --seed 2026 --tiles 10 --rows none  # paper section only
+    python bench/eval_classical.py --seed 2030 --tiles 5 --rows robust --gauge 1.524
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -48,13 +56,25 @@ from railseg.io.las import read_tile, write_prediction  # noqa: E402
 from railseg.metrics import REPORTED, evaluate_pairs, markdown, pair_files  # noqa: E402
 from railseg.segment import segment_file  # noqa: E402
 
+DATA = _HERE / "data"
 
-def test_set(seed: int, tiles: int, preclassified: bool) -> Path:
-    from synthetic.als import generate_tiles
 
-    out = _HERE / "data" / f"heldout_{seed}"
+def _generate_tiles():
+    """``generate_tiles`` from wherever the synthetic package keeps it."""
+    try:
+        from synthetic.tiles import generate_tiles
+    except ImportError:
+        from synthetic.als import generate_tiles
+    return generate_tiles
+
+
+def test_set(seed: int, tiles: int, preclassified: bool, gauge: float | None = None) -> Path:
+    out = DATA / (f"heldout_{seed}" if gauge is None else f"heldout_{seed}_gauge{gauge:.3f}")
+    scene = None if gauge is None else {"gauge": gauge}
     if len(list(out.glob("tile_*_input.laz"))) < tiles:
-        generate_tiles(out, tiles=tiles, seed=seed, ground_preclassified=preclassified)
+        _generate_tiles()(
+            out, tiles=tiles, seed=seed, ground_preclassified=preclassified, scene_overrides=scene
+        )
     return out
 
 
@@ -64,12 +84,10 @@ PAPER_HEAD = "# Paper conditions"
 
 def paper_set(seed: int, tiles: int, preclassified: bool) -> Path:
     """Straight, flat tiles of 1-2 tracks from ``seed`` (the paper's setting)."""
-    from synthetic.als import generate_tiles
-
-    out = _HERE / "data" / f"paper_{seed}"
+    out = DATA / f"paper_{seed}"
     for i in range(tiles):
         if not (out / f"tile_{i:03d}.json").exists():
-            generate_tiles(
+            _generate_tiles()(
                 out,
                 tiles=1,
                 seed=seed,
@@ -132,11 +150,13 @@ def spread(ev) -> str:
     return "| per-tile min-max | " + " | ".join(cells) + " |"
 
 
-def run_row(row: str, data: Path, seed: int) -> tuple:
+def run_row(row: str, data: Path, seed: int, gauge: float | None = None) -> tuple:
     """Segment every tile for one row; (evaluation, seconds)."""
-    out = _HERE / "data" / f"pred_{seed}_{row}"
+    out = DATA / (f"pred_{seed}_{row}" if gauge is None else f"pred_{seed}_{row}_g{gauge:.3f}")
     base = row.removeprefix("paper-")
     settings = Settings()
+    if gauge is not None:
+        settings.classical.rails.gauge = gauge
     settings.classical.variant = "robust" if base == "robust" else "seed"
     settings.classical.seed_method.remove_ground = base != "seed-crop-ground"
     out.mkdir(parents=True, exist_ok=True)
@@ -151,12 +171,14 @@ def run_row(row: str, data: Path, seed: int) -> tuple:
     return evaluate_pairs([p for p in pair_files(out, data) if p[1] in truth]), dt
 
 
-def section(title: str, data: Path, rows: dict, tag: int, notes: str) -> str:
+def section(
+    title: str, data: Path, rows: dict, tag: int, notes: str, gauge: float | None = None
+) -> str:
     """Markdown of one row set: tile list, pooled table, notes, per-tile tables."""
     parts = [f"{title}\n", describe(data), ""]
     summary = []
     for row, name in rows.items():
-        ev, dt = run_row(row, data, tag)
+        ev, dt = run_row(row, data, tag, gauge)
         parts += [markdown(ev, f"## {name} (segmentation {dt:.0f} s)"), spread(ev), ""]
         summary.append(f"| {row} | " + " | ".join(f"{ev.pooled[k]:.3f}" for k in REPORTED) + " |")
     head = "| variant | " + " | ".join(classes.NAMES[k] for k in REPORTED) + " |"
@@ -166,6 +188,7 @@ def section(title: str, data: Path, rows: dict, tag: int, notes: str) -> str:
 
 
 def main() -> None:
+    global DATA
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--tiles", type=int, default=10)
@@ -173,6 +196,8 @@ def main() -> None:
     ap.add_argument(
         "--rows", default=",".join(ROWS), help="comma-separated subset of rows, or none"
     )
+    ap.add_argument("--gauge", type=float, help="track gauge (m) of the test set and the setting")
+    ap.add_argument("--data", type=Path, default=DATA, help="cache of tiles and predictions")
     ap.add_argument(
         "--paper-conditions",
         action=argparse.BooleanOptionalAction,
@@ -180,11 +205,20 @@ def main() -> None:
         help="also the straight, flat, 1-2 track section from seed + 1",
     )
     args = ap.parse_args()
+    DATA = args.data
     rows = [] if args.rows == "none" else args.rows.split(",")
     if unknown := set(rows) - set(ROWS):
         ap.error(f"unknown rows {sorted(unknown)}; choose from {list(ROWS)}")
     res = _HERE / "results" / "classical.md"
     old = res.read_text() if res.exists() else ""
+    if args.gauge is not None:
+        data = test_set(args.seed, args.tiles, not args.plain_ground, args.gauge)
+        title = f"{GAUGE_HEAD} {args.gauge:.3f} m, held-out seed {args.seed}, {args.tiles} tiles"
+        note = f"Tiles drawn at gauge {args.gauge:.3f} m, `classical.rails.gauge` set to match."
+        text = section(title, data, {r: ROWS[r] for r in rows}, args.seed, note, args.gauge)
+        print(text)
+        res.write_text(with_section(old, title, text))
+        return
     main_text, _, paper_text = old.partition(f"\n{PAPER_HEAD}")
     paper_text = f"\n{PAPER_HEAD}{paper_text}" if paper_text else ""
     if rows:
@@ -201,9 +235,30 @@ def main() -> None:
         text = section(title, data, PAPER_ROWS, ps, PAPER_NOTES)
         print(text)
         paper_text = "\n" + text
-    if main_text + paper_text != old:
+    new = (main_text.rstrip("\n") + "\n" if main_text else "") + paper_text
+    for chunk in _chunks(old):  # the gauge sections stay
+        if chunk.startswith(GAUGE_HEAD) and chunk not in new:
+            new = with_section(new, chunk.splitlines()[0], chunk)
+    if new != old:
         res.parent.mkdir(exist_ok=True)
-        res.write_text((main_text.rstrip("\n") + "\n" if main_text else "") + paper_text)
+        res.write_text(new)
+
+
+GAUGE_HEAD = "# Gauge"
+
+
+def _chunks(text: str) -> list[str]:
+    """``text`` cut before each top-level ``# `` heading."""
+    return [c for c in re.split(r"(?m)^(?=# )", text) if c]
+
+
+def with_section(old: str, title: str, text: str) -> str:
+    """``old`` with the section headed ``title`` replaced by ``text`` (else put before the
+    paper section, or at the end)."""
+    chunks = [c for c in _chunks(old) if not c.startswith(title)]
+    at = next((i for i, c in enumerate(chunks) if c.startswith(PAPER_HEAD)), len(chunks))
+    chunks.insert(at, text.rstrip("\n") + "\n\n")
+    return "".join(c if c.endswith("\n") else c + "\n" for c in chunks).rstrip("\n") + "\n"
 
 
 NOTES = (
