@@ -86,6 +86,7 @@ def write_osm(
     misplace_m: tuple[float, float] = (1.0, 3.0),
     spacing_m: float = 10.0,
     electrified: bool = True,
+    gauge: float = 1.435,
 ) -> dict:
     """Write ``map.osm``; return the injected map errors (truth for tests and evaluation)."""
     field = meander_field(rng, meander_m)
@@ -106,7 +107,7 @@ def write_osm(
                 nodes.append((ids[kk], ax.xyz[i, :2] + field(ax.xyz[i : i + 1])[0], tags))
             refs.append(ids[kk])
         usage = {"A": "main", "B": "main", "C": "branch", "X": "main"}[name]
-        tags = {"railway": "rail", "usage": usage, "gauge": "1435", "ref": name,
+        tags = {"railway": "rail", "usage": usage, "gauge": str(round(gauge * 1000)), "ref": name,
                 "electrified": "contact_line" if electrified else "no"}  # fmt: skip
         if name == "X":
             tags["service"] = "crossover"

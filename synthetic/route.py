@@ -79,7 +79,7 @@ class Route:
     edges: list[tuple[int, bool]]
     cant: np.ndarray | None = None  # (M,) left rail minus right rail, in the travel direction
     s0: float = 20.0  # route arc length where the trip starts
-    gauge: float = 1.5  # rail head centre distance used to turn cant into roll
+    gauge: float = 1.5  # cant base (m) that turns cant into roll: track.cant_base(gauge)
 
     def __post_init__(self) -> None:
         seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)

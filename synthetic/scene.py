@@ -24,7 +24,7 @@ from synthetic.wire import Wire
 class SceneParams:
     """Everything drawn per scene. :meth:`draw` draws each field; keyword overrides win."""
 
-    gauge: float = 1.435
+    gauge: float = 1.435  # m between the inner rail-head faces (track.STANDARD_GAUGE)
     rail_head_width: float = 0.072
     rail_height: float = 0.172
     sleeper_spacing: float = 0.6
@@ -72,13 +72,15 @@ class SceneParams:
         ``tunnel`` is drawn with probability ``tunnel_prob`` from a generator jumped off
         ``rng``, so it consumes none of ``rng``'s draws (scenes without a tunnel are unchanged).
         """
+        from synthetic.track import STANDARD_GAUGE
         from synthetic.tunnel import side_rng
 
         u = rng.uniform
         electrified = bool(rng.random() < 0.85)
+        wide = float(overrides.get("gauge", cls.gauge)) / STANDARD_GAUGE  # sleepers scale
         d = dict(
             sleeper_spacing=u(0.58, 0.65),
-            sleeper_length=u(2.5, 2.6),
+            sleeper_length=u(2.5, 2.6) * wide,
             ballast_shoulder=u(0.3, 0.55),
             ballast_depth=u(0.25, 0.4),
             ballast_roughness=u(0.015, 0.04),

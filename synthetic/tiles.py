@@ -11,6 +11,7 @@ import numpy as np
 
 from synthetic.alignment import draw_corridor
 from synthetic.als_scan import ALSParams, sample_als
+from synthetic.limits import check
 from synthetic.scene import Scene, SceneParams, build_scene
 
 CRS_EPSG = 7415  # Amersfoort / RD New + NAP height
@@ -25,15 +26,24 @@ def make_tile(
     size: float = 200.0,
     density: float | None = None,
     n_tracks: int | None = None,
+    gauge: float | None = None,
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
     corridor_overrides: dict | None = None,
 ) -> tuple[dict, Scene, dict]:
     """Draw and scan one tile. Returns (points in world coordinates, scene, metadata).
 
+    ``gauge`` (m between the inner rail-head faces; default ``SceneParams.gauge``, 1.435) sets
+    the rails, sleepers and ballast of every track; the json records it as ``gauge_m``.
+
     ``corridor_overrides``: keywords of ``draw_corridor`` / ``draw_alignment`` (e.g.
     ``{"curve_prob": 0.0, "max_grade": 0.0}``: straight and flat), recorded in the json.
     """
+    check("seed", seed, "seed")
+    check("size", size, "size")
+    check("density", density, "density")
+    check("tracks", n_tracks, "n_tracks")
+    check("gauge", gauge, "gauge")
     ss = np.random.SeedSequence([int(seed), int(index)])
     r_cor, r_scene, r_als = (np.random.default_rng(s) for s in ss.spawn(3))
     origin = np.array(
@@ -47,7 +57,10 @@ def make_tile(
         n_tracks=n_tracks,
         **(corridor_overrides or {}),
     )
-    params = SceneParams.draw(r_scene, **(scene_overrides or {}))
+    scene_ov = dict(scene_overrides or {})
+    if gauge is not None:
+        scene_ov["gauge"] = float(gauge)
+    params = SceneParams.draw(r_scene, **scene_ov)
     ext = (-MARGIN, -MARGIN, size + MARGIN, size + MARGIN)
     scene = build_scene(cor.axes, params, r_scene, extent=ext)
     ov = dict(als_overrides or {})
@@ -60,6 +73,7 @@ def make_tile(
         "seed": int(seed),
         "index": int(index),
         "size_m": size,
+        "gauge_m": params.gauge,
         "origin": origin.tolist(),
         "crs_epsg": CRS_EPSG,
         "local_frame": "local = world - origin",
@@ -155,21 +169,39 @@ def generate_tiles(
     size: float = 200.0,
     density: float | None = None,
     n_tracks: int | None = None,
+    gauge: float | None = None,
     ground_preclassified: bool = False,
     laz: bool = True,
     progress: bool = True,
+    overwrite: bool | None = None,
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
     corridor_overrides: dict | None = None,
 ) -> list[Path]:
-    """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index)."""
+    """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index).
+
+    Every setting is checked against :data:`synthetic.limits.RANGES` before anything is drawn.
+    ``overwrite``: None writes into ``outdir`` as it is; False refuses a non-empty folder; True
+    first removes the tiles there (:func:`synthetic.outdir.prepare_outdir`).
+    """
     from rich.progress import Progress
+
+    from synthetic.outdir import ALS_OUTPUTS, prepare_outdir
+
+    check("tiles", tiles, "tiles")
+    check("start", start, "start")
+    for name, value, label in (("seed", seed, "seed"), ("size", size, "size"),
+                               ("density", density, "density"), ("tracks", n_tracks, "n_tracks"),
+                               ("gauge", gauge, "gauge")):  # fmt: skip
+        check(name, value, label)  # all of them before the folder is touched
+    prepare_outdir(outdir, ALS_OUTPUTS, overwrite)
 
     paths: list[Path] = []
     opts = dict(
         size=size,
         density=density,
         n_tracks=n_tracks,
+        gauge=gauge,
         laz=laz,
         ground_preclassified=ground_preclassified,
         scene_overrides=scene_overrides,

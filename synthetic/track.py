@@ -16,13 +16,19 @@ UIC60 = np.array(
 )  # fmt: skip
 PAD = 0.01  # rail pad between rail foot and sleeper
 SLEEPER_H = 0.22
+STANDARD_GAUGE = 1.435  # m between the inner head faces; sleepers are drawn for it, then scaled
 
 
-def track_frames(xyz: np.ndarray, cant: np.ndarray, nrm2: np.ndarray):
-    """Tangent, side (rolled by cant, pointing left) and up unit vectors per vertex."""
+def cant_base(gauge: float) -> float:
+    """Distance over which cant is measured: 1.500 m on standard gauge, gauge + 65 mm on any."""
+    return gauge + 0.065
+
+
+def track_frames(xyz: np.ndarray, cant: np.ndarray, nrm2: np.ndarray, base: float = 1.5):
+    """Tangent, side (rolled by cant over ``base`` m, pointing left) and up unit vectors."""
     t = np.gradient(xyz, axis=0)
     t /= np.linalg.norm(t, axis=1, keepdims=True)
-    roll = np.arcsin(np.clip(cant / 1.5, -0.2, 0.2))
+    roll = np.arcsin(np.clip(cant / base, -0.2, 0.2))
     side = np.column_stack([nrm2 * np.cos(roll)[:, None], np.sin(roll)])
     up = np.cross(t, side)
     up /= np.linalg.norm(up, axis=1, keepdims=True)
@@ -33,7 +39,7 @@ def add_track(ctx, i: int) -> None:
     """Rails, sleepers and ballast for axis ``i``."""
     p, ax, rng = ctx.params, ctx.axes[i], ctx.rng
     xyz = ax.xyz
-    t, side, up = track_frames(xyz, ax.cant, ax.normals())
+    t, side, up = track_frames(xyz, ax.cant, ax.normals(), cant_base(p.gauge))
     half = 0.5 * (p.gauge + p.rail_head_width)
     for sgn, name in ((1.0, "left"), (-1.0, "right")):
         centre = xyz + sgn * half * side

@@ -7,7 +7,6 @@ generators seeded from ``seed``, so the same seed and options give byte-identica
 
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +23,12 @@ from synthetic.gnss import (
     zones_where,
 )
 from synthetic.lidar import LidarConfig, LidarScene
+from synthetic.limits import SettingError, check, check_duration
 from synthetic.network import Network, build_network
 from synthetic.osm import LocalFrame, draw_frame, dump_frame, write_osm
+from synthetic.outdir import TRIP_OUTPUTS, prepare_outdir
 from synthetic.route import Route, SpeedProfile, Trajectory, draw_route, draw_speed_profile
+from synthetic.track import cant_base
 
 LOOKAHEAD_M = 250.0  # scene beyond the last pose, so the last scans see 200 m ahead
 SLACK_M = 300.0  # extra route length, to move the start so that a stop is at the platform
@@ -83,6 +85,7 @@ def prepare_world(rng: np.random.Generator | int, duration: float, poles: str = 
     traj = Trajectory(route, speed, height=lidar.height_m)
     overrides = {**preset(r["scene"], poles), **scene_overrides}
     params = SceneParams.draw(r["scene"], **overrides)
+    route.gauge = cant_base(params.gauge)  # the train rolls with the cant of this gauge
     scene = build_scene(net.axes(), params, r["scene"])
     world = World(net, route, speed, traj, scene, LidarScene.from_scene(scene, lidar),
                   draw_frame(r["frame"]), overrides)  # fmt: skip
@@ -154,23 +157,32 @@ def generate_trip(
     *,
     lidar: LidarConfig | None = None,
     gnss: GnssConfig | None = None,
+    gauge: float | None = None,
     progress: bool = True,
+    overwrite: bool | None = None,
     **options,
 ) -> Path:
     """Write a trip folder; ``options`` set LidarConfig fields (``channels``, ``columns``, ...)
-    or, prefixed ``scene_``, SceneParams fields (``scene_station=False``)."""
-    outdir = Path(outdir)
+    or, prefixed ``scene_``, SceneParams fields (``scene_station=False``).
+
+    ``gauge`` (m, default 1.435) sets the rails, sleepers, the OSM ``gauge`` tag and the roll
+    the cant gives the train. Settings are checked against :data:`synthetic.limits.RANGES`
+    first. ``overwrite``: None writes into ``outdir`` as it is; False refuses a non-empty
+    folder; True first removes the trip files there (:func:`synthetic.outdir.prepare_outdir`).
+    """
     lidar_opts = {k: v for k, v in options.items() if k in LidarConfig.model_fields}
     scene_opts = {k[6:]: v for k, v in options.items() if k.startswith("scene_")}
     unknown = set(options) - set(lidar_opts) - {f"scene_{k}" for k in scene_opts}
     if unknown:
         raise TypeError(f"unknown trip options: {sorted(unknown)}")
+    if gauge is not None:
+        scene_opts["gauge"] = float(check("gauge", gauge, "gauge"))
     cfg = (lidar or LidarConfig()).model_copy(update=lidar_opts)
+    check_settings(seed, duration, poles, cfg, gnss)
+    outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
     world = prepare_world(seed, duration, poles, cfg, **scene_opts)
     r = _rngs(seed)
     gcfg = gnss or draw_gnss_config(r["gnss"])
-    for sub in ("velodyne", "labels"):
-        (outdir / sub).mkdir(parents=True, exist_ok=True)
     times = np.arange(int(round(duration * cfg.rate_hz))) / cfg.rate_hz
     poses = world.traj.poses(times)
     col_dt = np.arange(cfg.columns) / cfg.columns / cfg.rate_hz
@@ -190,7 +202,8 @@ def generate_trip(
     truth = world.scene.truth
     masts = np.array([[*m["xy"], 0.0] for m in truth.get("masts", [])]).reshape(-1, 3)
     map_err = write_osm(outdir / "map.osm", world.net, masts, world.frame, r["osm"],
-                        electrified=bool(truth.get("electrified", True)))  # fmt: skip
+                        electrified=bool(truth.get("electrified", True)),
+                        gauge=float(truth["params"]["gauge"]))  # fmt: skip
     meta = {
         "seed": seed, "duration_s": duration, "poles": poles, "lidar": cfg.model_dump(),
         "gnss": {**gcfg.model_dump(), "n_fixes": len(fixes), "outages_m": outages,
@@ -210,6 +223,19 @@ def generate_trip(
     return outdir
 
 
+def check_settings(seed: int, duration: float, poles: str, cfg: LidarConfig,
+                   gnss: GnssConfig | None = None) -> None:  # fmt: skip
+    """Raise :class:`synthetic.limits.SettingError` for a setting outside its range."""
+    check("seed", seed, "seed")
+    for name in ("rate_hz", "channels", "columns", "hfov_deg", "max_range_m"):
+        check(name.replace("_", "-"), getattr(cfg, name), name)
+    check_duration(duration, cfg.rate_hz, "duration")
+    if gnss is not None:
+        check("gnss-rate-hz", gnss.rate_hz, "gnss rate_hz")
+    if poles not in ("many", "few"):
+        raise SettingError(f"poles must be 'many' or 'few' (got {poles!r})")
+
+
 def _plain(x):
     """JSON-safe copy (numpy scalars and arrays, tuples)."""
     if isinstance(x, dict):
@@ -223,37 +249,3 @@ def _plain(x):
     if isinstance(x, float) and not np.isfinite(x):
         return None
     return x
-
-
-def cli_trip(argv: list[str]) -> int:
-    """``python -m synthetic trip OUTDIR --seed S --duration SECONDS --poles many|few``."""
-    from synthetic.cliutil import positive_float, positive_int
-
-    ap = argparse.ArgumentParser(
-        prog="python -m synthetic trip", description="Write a synthetic train-LiDAR trip.",
-        epilog="example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --poles few",
-    )  # fmt: skip
-    ap.add_argument("outdir", type=Path)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--duration", type=positive_float, default=60.0, help="seconds of driving")
-    ap.add_argument("--poles", choices=["many", "few"], default="many")
-    ap.add_argument("--channels", type=positive_int, default=64)
-    ap.add_argument("--columns", type=positive_int, default=1024)
-    ap.add_argument("--hfov-deg", type=positive_float, default=120.0)
-    ap.add_argument("--rate-hz", type=positive_float, default=10.0)
-    ap.add_argument("--max-range-m", type=positive_float, default=200.0)
-    ap.add_argument("--motion-distortion", action="store_true")
-    ap.add_argument(
-        "--gnss-rate-hz", type=positive_float, default=None, help="1-10; drawn if not set"
-    )
-    ap.add_argument("--no-progress", action="store_true")
-    a = ap.parse_args(argv)
-    gnss = None
-    if a.gnss_rate_hz is not None:
-        gnss = draw_gnss_config(_rngs(a.seed)["gnss"], rate_hz=a.gnss_rate_hz)
-    out = generate_trip(a.outdir, a.seed, a.duration, a.poles, gnss=gnss,
-                        progress=not a.no_progress, channels=a.channels, columns=a.columns,
-                        hfov_deg=a.hfov_deg, rate_hz=a.rate_hz, max_range_m=a.max_range_m,
-                        motion_distortion=a.motion_distortion)  # fmt: skip
-    print(f"wrote {out}")
-    return 0

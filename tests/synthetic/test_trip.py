@@ -7,9 +7,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from railseg.classes import semantic_kitti_split
+from synthetic.cli import main
 from synthetic.lidar import LidarConfig
 from synthetic.osm import LocalFrame
-from synthetic.trip import cli_trip, generate_trip, prepare_world
+from synthetic.trip import generate_trip, prepare_world
 
 OPTS = {"seed": 4, "duration": 1.5, "poles": "many", "channels": 32, "columns": 512}
 
@@ -112,10 +113,10 @@ def test_same_seed_same_bytes(trip, tmp_path):
 
 
 def test_cli_few_poles(tmp_path):
-    argv = [str(tmp_path / "c"), "--seed", "2", "--duration", "0.3", "--poles", "few",
+    argv = ["trip", str(tmp_path / "c"), "--seed", "2", "--duration", "0.3", "--poles", "few",
             "--channels", "8", "--columns", "64", "--gnss-rate-hz", "10", "--no-progress",
             "--motion-distortion"]  # fmt: skip
-    assert cli_trip(argv) == 0
+    assert main(argv) == 0
     meta = json.loads((tmp_path / "c" / "trip.json").read_text())
     assert meta["poles"] == "few" and meta["gnss"]["rate_hz"] == 10
     assert meta["lidar"]["motion_distortion"] and meta["counts"]["scans"] == 3
@@ -171,3 +172,9 @@ def test_station_stop_at_the_platform_with_multipath():
     assert np.linalg.norm(stop - xy) < 25.0  # the train halts beside the platform
     s_stop = world.speed.stops[-1][2]
     assert any(a <= s_stop <= b for a, b in _zones(world)[1])
+
+
+def test_gauge_sets_the_roll_and_the_scene():
+    world = prepare_world(3, 1.0, "many", LidarConfig(channels=8, columns=64), gauge=1.0)
+    assert world.scene.truth["params"]["gauge"] == 1.0
+    assert world.route.gauge == pytest.approx(1.065)  # cant base: gauge + 65 mm

@@ -1,0 +1,225 @@
+"""``python -m synthetic {als,trip,preview}`` (typer + rich), with railseg's error conventions.
+
+Bad input (a setting out of its range, a used output folder, a missing tile) is one line on
+stderr, ``error: ...``, and exit code 2, checked before anything is written. Ctrl-C exits 130
+and SIGTERM 143, each with one line. Paths are printed literally.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from synthetic.limits import RANGES, check, check_duration
+
+app = typer.Typer(
+    name="python -m synthetic",
+    help="Synthetic railway LiDAR with exact truth: ALS tiles, train-LiDAR trips, previews. "
+    "Example: python -m synthetic als out/als --tiles 2 --seed 0",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+_OUT, _SCENE, _SURVEY, _SENSOR = "Output", "Scene", "ALS survey", "Sensor and GNSS"
+
+
+def _r(name: str) -> str:
+    return RANGES[name].text()
+
+
+_SEED = typer.Option(help=f"Seed, {_r('seed')}: same seed, same bytes. Example: --seed 2026",
+                     rich_help_panel=_SCENE)  # fmt: skip
+_GAUGE = typer.Option(
+    help=f"Track gauge (inner rail-head faces), {_r('gauge')}; default 1.435 (standard). "
+    "Example: --gauge 1.668",
+    rich_help_panel=_SCENE,
+    show_default=False,
+)
+_OVERWRITE = typer.Option(
+    "--overwrite",
+    help="Write into a folder that is not empty: first remove the files this command writes "
+    "there (and nothing else). Example: --overwrite",
+    rich_help_panel=_OUT,
+)
+_PROGRESS = typer.Option(help="Show a progress bar. Example: --no-progress", rich_help_panel=_OUT)
+
+
+@app.command()
+def als(
+    outdir: Annotated[Path, typer.Argument(help="Folder for the tiles. Example: out/als")],
+    tiles: Annotated[int, typer.Option(help=f"Number of tiles, {_r('tiles')}. Example: --tiles 4",
+                                       rich_help_panel=_OUT)] = 1,
+    seed: Annotated[int, _SEED] = 0,
+    start: Annotated[int, typer.Option(help=f"Index of the first tile, {_r('start')}. "
+                                       "Example: --start 10", rich_help_panel=_OUT)] = 0,
+    size: Annotated[float, typer.Option(help=f"Tile edge, {_r('size')}. Example: --size 100",
+                                        rich_help_panel=_SURVEY)] = 200.0,
+    density: Annotated[float | None, typer.Option(
+        help=f"Mean ALS density, {_r('density')}; drawn 15-37 if not set. Example: --density 30",
+        rich_help_panel=_SURVEY, show_default=False)] = None,
+    tracks: Annotated[int | None, typer.Option(
+        help=f"Parallel tracks, {_r('tracks')}; drawn if not set. Example: --tracks 2",
+        rich_help_panel=_SCENE, show_default=False)] = None,
+    gauge: Annotated[float | None, _GAUGE] = None,
+    ground_preclassified: Annotated[bool, typer.Option(
+        "--ground-preclassified",
+        help="The input copy has ground as 2 and the rest as 1. Example: --ground-preclassified",
+        rich_help_panel=_OUT)] = False,
+    las: Annotated[bool, typer.Option("--las", help="Write .las instead of .laz. Example: --las",
+                                      rich_help_panel=_OUT)] = False,
+    overwrite: Annotated[bool, _OVERWRITE] = False,
+    progress: Annotated[bool, _PROGRESS] = True,
+) -> None:  # fmt: skip
+    """Write labelled ALS tiles: truth, stripped input, drawn parameters.
+
+    Example: python -m synthetic als out/als --tiles 4 --seed 0 --density 30
+    """
+    for name, value in (("tiles", tiles), ("seed", seed), ("start", start), ("size", size),
+                        ("density", density), ("tracks", tracks), ("gauge", gauge)):  # fmt: skip
+        check(name, value)
+    from synthetic.tiles import generate_tiles
+
+    paths = generate_tiles(
+        outdir, tiles=tiles, seed=seed, start=start, size=size, density=density,
+        n_tracks=tracks, gauge=gauge, ground_preclassified=ground_preclassified, laz=not las,
+        progress=progress, overwrite=overwrite,
+    )  # fmt: skip
+    print(f"wrote {len(paths)} files to {outdir}")
+
+
+class Poles(StrEnum):
+    many = "many"
+    few = "few"
+
+
+@app.command()
+def trip(
+    outdir: Annotated[Path, typer.Argument(help="Folder for the trip. Example: out/trip01")],
+    seed: Annotated[int, _SEED] = 0,
+    duration: Annotated[float, typer.Option(
+        help=f"Seconds of driving, {_r('duration')} and at least one scan period. "
+        "Example: --duration 60", rich_help_panel=_SCENE)] = 60.0,
+    poles: Annotated[Poles, typer.Option(
+        help="many: electrified, urban; few: mostly unelectrified. Example: --poles few",
+        rich_help_panel=_SCENE)] = Poles.many,
+    gauge: Annotated[float | None, _GAUGE] = None,
+    channels: Annotated[int, typer.Option(help=f"LiDAR channels, {_r('channels')}. "
+                                          "Example: --channels 32", rich_help_panel=_SENSOR)] = 64,
+    columns: Annotated[int, typer.Option(help=f"Columns per sweep, {_r('columns')}. "
+                                         "Example: --columns 512", rich_help_panel=_SENSOR)] = 1024,
+    hfov_deg: Annotated[float, typer.Option(help=f"Horizontal field of view, {_r('hfov-deg')}. "
+                                            "Example: --hfov-deg 90",
+                                            rich_help_panel=_SENSOR)] = 120.0,
+    rate_hz: Annotated[float, typer.Option(help=f"Scan rate, {_r('rate-hz')}. "
+                                           "Example: --rate-hz 20",
+                                           rich_help_panel=_SENSOR)] = 10.0,
+    max_range_m: Annotated[float, typer.Option(help=f"Maximum range, {_r('max-range-m')}. "
+                                               "Example: --max-range-m 120",
+                                               rich_help_panel=_SENSOR)] = 200.0,
+    motion_distortion: Annotated[bool, typer.Option(
+        "--motion-distortion",
+        help="One pose per column, as a moving sensor sees it. Example: --motion-distortion",
+        rich_help_panel=_SENSOR)] = False,
+    gnss_rate_hz: Annotated[float | None, typer.Option(
+        help=f"GNSS fix rate, {_r('gnss-rate-hz')}; drawn if not set. Example: --gnss-rate-hz 10",
+        rich_help_panel=_SENSOR, show_default=False)] = None,
+    overwrite: Annotated[bool, _OVERWRITE] = False,
+    progress: Annotated[bool, _PROGRESS] = True,
+) -> None:  # fmt: skip
+    """Write a train-LiDAR trip: SemanticKITTI scans, poses, GNSS, OSM map.
+
+    Example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --poles few
+    """
+    for name, value in (("seed", seed), ("gauge", gauge), ("channels", channels),
+                        ("columns", columns), ("hfov-deg", hfov_deg), ("rate-hz", rate_hz),
+                        ("max-range-m", max_range_m), ("gnss-rate-hz", gnss_rate_hz)):  # fmt: skip
+        check(name, value)
+    check_duration(duration, rate_hz)
+    from synthetic.gnss import draw_gnss_config
+    from synthetic.trip import _rngs, generate_trip
+
+    gnss = None
+    if gnss_rate_hz is not None:
+        gnss = draw_gnss_config(_rngs(seed)["gnss"], rate_hz=gnss_rate_hz)
+    out = generate_trip(
+        outdir, seed, duration, poles.value, gnss=gnss, gauge=gauge, progress=progress,
+        overwrite=overwrite, channels=channels, columns=columns, hfov_deg=hfov_deg,
+        rate_hz=rate_hz, max_range_m=max_range_m, motion_distortion=motion_distortion,
+    )  # fmt: skip
+    print(f"wrote {out}")
+
+
+@app.command()
+def preview(
+    tile: Annotated[Path, typer.Argument(help="A truth tile. Example: out/als/tile_000.laz")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="PNG to write (default: beside "
+                                             "the tile). Example: -o tile_000.png",
+                                             show_default=False)] = None,
+    slab: Annotated[float, typer.Option(help=f"Cross-section thickness, {_r('slab')}. "
+                                        "Example: --slab 3")] = 2.0,
+) -> None:  # fmt: skip
+    """Render a top view and a cross section coloured by class (PNG).
+
+    Example: python -m synthetic preview out/als/tile_000.laz -o tile_000.png
+    """
+    check("slab", slab)
+    from synthetic.preview import render
+
+    print(f"wrote {render(tile, out, slab=slab)}")
+
+
+_signal: list[int] = []  # the signal that stopped the run, if any
+
+
+def _on_signal(signum: int, frame: object) -> None:
+    _signal.append(signum)
+    raise KeyboardInterrupt  # typer turns it into a returned 130; _signal tells which it was
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit code (0, 2 for bad input, 130/143 if stopped)."""
+    from railseg.errors import RailsegError, os_problem
+
+    args = sys.argv[1:] if argv is None else list(argv)
+    if not args:  # the list of commands, and the exit code of a usage error
+        app(args=["--help"], standalone_mode=False)
+        return 2
+    _signal.clear()
+    main_thread = threading.current_thread() is threading.main_thread()
+    stops = (signal.SIGINT, signal.SIGTERM)  # SIGINT too: a shell may start us with it ignored
+    old = {s: signal.signal(s, _on_signal) for s in stops} if main_thread else {}
+    try:
+        code = app(args=args, standalone_mode=False)
+    except RailsegError as exc:
+        return _say(f"error: {exc}", exc.exit_code)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _say(f"error: {where}{os_problem(exc)}", 2)
+    except (typer.Abort, KeyboardInterrupt):
+        code = 130
+    except Exception as exc:  # click's usage errors (typer vendors click: match by shape)
+        if not (hasattr(exc, "format_message") and hasattr(exc, "exit_code")):
+            raise
+        return _say(f"error: {exc.format_message()} (add --help for the options)", 2)
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    if code == 130:  # typer returns 130 for a KeyboardInterrupt (our SIGTERM raises one too)
+        signum = _signal[0] if _signal else signal.SIGINT
+        name = signal.Signals(signum).name
+        return _say(
+            f"interrupted by {name}; the output folder may hold a partial run", 128 + signum
+        )
+    return int(code or 0)
+
+
+def _say(line: str, code: int) -> int:
+    print(line, file=sys.stderr, flush=True)
+    return code
