@@ -7,9 +7,6 @@ and SIGTERM 143, each with one line. Paths are printed literally.
 
 from __future__ import annotations
 
-import signal
-import sys
-import threading
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -175,51 +172,8 @@ def preview(
     print(f"wrote {render(tile, out, slab=slab)}")
 
 
-_signal: list[int] = []  # the signal that stopped the run, if any
-
-
-def _on_signal(signum: int, frame: object) -> None:
-    _signal.append(signum)
-    raise KeyboardInterrupt  # typer turns it into a returned 130; _signal tells which it was
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit code (0, 2 for bad input, 130/143 if stopped)."""
-    from railseg.errors import RailsegError, os_problem
+    from synthetic.clirun import run_app
 
-    args = sys.argv[1:] if argv is None else list(argv)
-    if not args:  # the list of commands, and the exit code of a usage error
-        app(args=["--help"], standalone_mode=False)
-        return 2
-    _signal.clear()
-    main_thread = threading.current_thread() is threading.main_thread()
-    stops = (signal.SIGINT, signal.SIGTERM)  # SIGINT too: a shell may start us with it ignored
-    old = {s: signal.signal(s, _on_signal) for s in stops} if main_thread else {}
-    try:
-        code = app(args=args, standalone_mode=False)
-    except RailsegError as exc:
-        return _say(f"error: {exc}", exc.exit_code)
-    except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        return _say(f"error: {where}{os_problem(exc)}", 2)
-    except (typer.Abort, KeyboardInterrupt):
-        code = 130
-    except Exception as exc:  # click's usage errors (typer vendors click: match by shape)
-        if not (hasattr(exc, "format_message") and hasattr(exc, "exit_code")):
-            raise
-        return _say(f"error: {exc.format_message()} (add --help for the options)", 2)
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
-    if code == 130:  # typer returns 130 for a KeyboardInterrupt (our SIGTERM raises one too)
-        signum = _signal[0] if _signal else signal.SIGINT
-        name = signal.Signals(signum).name
-        return _say(
-            f"interrupted by {name}; the output folder may hold a partial run", 128 + signum
-        )
-    return int(code or 0)
-
-
-def _say(line: str, code: int) -> int:
-    print(line, file=sys.stderr, flush=True)
-    return code
+    return run_app(app, argv)

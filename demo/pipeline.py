@@ -3,6 +3,10 @@
 synthetic ALS tiles -> classical labels (robust and seed variants) -> IoU against truth ->
 a short train-LiDAR trip -> pole pseudo-labels -> ``summary.md`` with figures. Stages for the
 network (training, ONNX, inference) and the localization replay join as they land.
+
+It lives outside ``railseg`` because it drives the synthetic generators, which the core
+package never imports. A rerun into the same folder first removes what the demo wrote there
+before (tiles, predictions, the trip), so two runs never mix.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ def _segment_tiles(inputs: list[Path], out: Path, settings: Settings) -> float:
     from railseg.segment import segment_file
 
     out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("tile_*.la[sz]"):  # predictions of an earlier run
+        old.unlink()
     t0, n = time.perf_counter(), 0
     for src in track(inputs, description=f"classical ({settings.classical.variant})"):
         n += segment_file(src, out / src.name, settings)[1]
@@ -69,16 +75,19 @@ def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: flo
     """Run the demo into ``out`` and return the path of ``summary.md``."""
     from rich.console import Console
 
+    from railseg.errors import OutputError
     from railseg.metrics import evaluate_pairs, markdown, pair_files
-    from synthetic.als import generate_tiles
     from synthetic.preview import render
+    from synthetic.tiles import generate_tiles
     from synthetic.trip import generate_trip
 
-    console = Console(stderr=True)
+    console = Console(stderr=True, highlight=False)
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder")
     als = out / "als"
     console.rule(f"1. synthetic ALS: {tiles} tiles, seed {seed}")
-    generate_tiles(als, tiles=tiles, seed=seed)
+    generate_tiles(als, tiles=tiles, seed=seed, overwrite=True)
     inputs = sorted(als.glob("tile_*_input.laz"))
     results, sections, rates = {}, [], {}
     for variant in ("robust", "seed"):
@@ -95,7 +104,9 @@ def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: flo
     render(als / "tile_000.laz", out / "truth_tile_000.png")
     render(out / "pred_robust" / "tile_000_input.laz", out / "robust_tile_000.png")
     console.rule(f"4. train-LiDAR trip ({trip_s:.0f} s) and pole pseudo-labels")
-    trip = generate_trip(out / "trip", seed=seed, duration=trip_s, poles="many", channels=32)
+    trip = generate_trip(
+        out / "trip", seed=seed, duration=trip_s, poles="many", channels=32, overwrite=True
+    )
     poles = _poles(trip)
     summary = out / "summary.md"
     lines = [
