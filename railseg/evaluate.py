@@ -56,6 +56,8 @@ class Evaluation:
     pooled: np.ndarray | None = None
     no_truth: list[Path] = field(default_factory=list)
     no_prediction: list[Path] = field(default_factory=list)
+    #: folder entries that were not taken (sub-folders, broken links, unreadable tiles)
+    skipped: list[tuple[Path, str]] = field(default_factory=list)
     points: int = 0
 
     @property
@@ -187,7 +189,9 @@ def evaluate_pairs(
     """IoU per tile and pooled over all points of all tiles (truth code 0 ignored)."""
     pairing = pairs if isinstance(pairs, Pairing) else Pairing(pairs=list(pairs))
     pooled = new_metric()
-    out = Evaluation(no_truth=pairing.no_truth, no_prediction=pairing.no_prediction)
+    out = Evaluation(
+        no_truth=pairing.no_truth, no_prediction=pairing.no_prediction, skipped=pairing.skipped
+    )
     for pred, truth in pairing.pairs:
         pc, tc = read_pair(pred, truth, chunk_size)
         iou = jaccard(

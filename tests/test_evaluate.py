@@ -60,6 +60,7 @@ def test_prediction_without_truth_is_refused_unless_allowed(dirs, tmp_path):
         _las(p / f"tile_00{k}_input.laz", [10, 2, 2])
     _las(t / "tile_000.laz", [10, 2, 2])
     _las(t / "tile_009.laz", [10, 2, 2])
+    (t / "old").mkdir()
     with pytest.raises(InputError, match=r"2 prediction\(s\) without truth") as info:
         pair_tiles(p, t)
     msg = str(info.value)
@@ -67,6 +68,7 @@ def test_prediction_without_truth_is_refused_unless_allowed(dirs, tmp_path):
     ev = report(p, t, tmp_path / "iou.md", allow_missing=True)
     assert [name for name, _ in ev.tiles] == ["tile_000"]
     assert len(ev.no_truth) == 2 and len(ev.no_prediction) == 1 and ev.missing == 3
+    assert ev.skipped == [(t / "old", "a directory (not searched)")]
     text = (tmp_path / "iou.md").read_text()
     assert "| tile_000 |" in text and "2 prediction(s) without truth, 1 truth" in text
     assert not [n for n in tmp_path.iterdir() if is_temp_name(n.name)]
