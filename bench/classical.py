@@ -1,10 +1,11 @@
 """Time read → classify → write on a ~2M-point tile, beside a plain laspy read + write.
 
-    python bench/classical.py [--variant robust] [--memory]
+    python bench/classical.py [--variant robust] [--memory] [--data DIR]
 
-Uses a synthetic tile cached under ``bench/data/`` (LAS and LAZ copies). ``--memory`` also
-builds a >= 10M-point tile (shifted copies) and reports the peak RSS of ``infer.py`` on it
-(``/usr/bin/time -v``, or ``resource`` as a fallback). Appends to ``bench/results/classical.txt``.
+Uses a synthetic tile cached under ``bench/data/`` (or ``--data``; LAS and LAZ copies).
+``--memory`` also builds a >= 10M-point tile (shifted copies) and reports the peak RSS of
+``infer.py`` on it (``/usr/bin/time -v``, or ``resource`` as a fallback). Appends to
+``bench/results/classical.txt``.
 """
 
 from __future__ import annotations
@@ -30,7 +31,10 @@ SIZE_M, DENSITY = 260.0, 33.0  # about 2.2 M points
 
 def bench_tile() -> Path:
     """A ~2.2M-point LAS tile (260 m at 33 pts/m2, two tracks), generated once."""
-    from synthetic.als import generate_tiles
+    try:
+        from synthetic.tiles import generate_tiles
+    except ImportError:
+        from synthetic.als import generate_tiles
 
     las = DATA / "tile_000_input.las"
     if not las.exists():
@@ -95,10 +99,13 @@ def peak_rss(src: Path, variant: str) -> float:
 
 
 def main() -> None:
+    global DATA
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variant", default="robust", choices=["robust", "seed"])
     ap.add_argument("--memory", action="store_true", help="also measure a 10M-point tile")
+    ap.add_argument("--data", type=Path, default=DATA, help="cache of the benchmark tiles")
     args = ap.parse_args()
+    DATA = args.data
     las = bench_tile()
     n = laspy.open(las).header.point_count
     railseg_run(las, DATA / "warm.las", args.variant)  # imports and caches

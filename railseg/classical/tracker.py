@@ -19,7 +19,15 @@ def _lstsq(a: np.ndarray, y: np.ndarray, deg: int) -> np.ndarray:
     return np.concatenate([coef, np.zeros(3 - len(coef))])
 
 
-def _fit_window(a, lat, side, z, half, pred, cfg: RailsConfig):
+def _fit_window(
+    a: np.ndarray,
+    lat: np.ndarray,
+    side: np.ndarray,
+    z: np.ndarray,
+    half: float,
+    pred: np.ndarray,
+    cfg: RailsConfig,
+) -> tuple[np.ndarray, list[np.ndarray], int] | None:
     """Lateral quadratic and per-rail z lines from gated points, or None without support."""
     res = lat - side * half
     gate = np.abs(res - pred) < cfg.search_tol
@@ -109,7 +117,15 @@ def follow(
     return out[: supported[-1] + 1] if len(supported) else out[:0]
 
 
-def follow_both(tree, pts, centre, direction, cfg, bounds, stop=None) -> np.ndarray:
+def follow_both(
+    tree: cKDTree,
+    pts: np.ndarray,
+    centre: np.ndarray,
+    direction: np.ndarray,
+    cfg: RailsConfig,
+    bounds: tuple[np.ndarray, np.ndarray],
+    stop: cKDTree | None = None,
+) -> np.ndarray:
     """Follow both ways from a seed; rows ordered along ``direction``."""
     fwd = follow(tree, pts, centre, direction, cfg, bounds, stop)
     bwd = follow(tree, pts, centre, -np.asarray(direction, float), cfg, bounds, stop)
