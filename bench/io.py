@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import laspy
@@ -31,6 +32,7 @@ from railseg.io import las as L  # noqa: E402
 
 
 def make_file(path: Path, n: int, seed: int = 0) -> None:
+    """A random LAS 1.4 point format 6 file of ``n`` points (a 200 m square)."""
     rng = np.random.default_rng(seed)
     header = laspy.LasHeader(point_format=6, version="1.4")
     header.scales = [0.001] * 3
@@ -52,7 +54,9 @@ def raw_tile(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return xyz, np.asarray(las.classification)
 
 
-def side_by_side(raw, ours, repeat: int) -> tuple[float, float]:
+def side_by_side(
+    raw: Callable[[], object], ours: Callable[[], object], repeat: int
+) -> tuple[float, float]:
     """Best time of each, run alternately so that machine noise hits both alike."""
     t_raw, t_ours = [], []
     for _ in range(repeat):
@@ -93,6 +97,7 @@ print(json.dumps({"times": times, "base": base, "peak": hwm()}))
 
 
 def run_pass(root: Path, src: Path, dst: Path, repeat: int) -> dict:
+    """Run :data:`PASS` with the railseg at ``root`` in a fresh process."""
     out = subprocess.run(
         [sys.executable, "-c", PASS, str(root), str(src), str(dst), str(repeat)],
         capture_output=True,

@@ -132,7 +132,7 @@ def _output_header(src: laspy.LasHeader, with_probs: bool) -> laspy.LasHeader:
     return header
 
 
-def _convert(chunk, fmt: PointFormat, legacy: bool) -> PackedPointRecord:
+def _convert(chunk: PackedPointRecord, fmt: PointFormat, legacy: bool) -> PackedPointRecord:
     """The chunk's points in the output format.
 
     When the output layout starts with the input layout (same base format, extra dimensions

@@ -42,6 +42,7 @@ def tile_stem(path: Path | str) -> str:
 
 
 def is_copc(path: Path | str) -> bool:
+    """Whether a name ends in ``.copc.laz`` (any case)."""
     return tile_suffix(path) == ".copc.laz"
 
 
