@@ -35,7 +35,7 @@ test: lint
 	$(VENV)/bin/pytest
 
 demo: setup
-	$(PY) -m railseg demo --out $(DEMO)
+	$(PY) -m demo --out $(DEMO)
 
 bench: setup
 	$(PY) bench/io.py
