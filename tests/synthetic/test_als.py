@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from synthetic.als import generate_tiles
-from synthetic.tiles import make_tile
+from synthetic.tiles import generate_tiles, make_tile
 
 SMALL = dict(size=60.0, density=12.0, n_tracks=2)
 ON = dict(electrified=True, electrified_fraction=1.0, trees_per_ha=60.0, overbridge=False)
