@@ -96,7 +96,9 @@ def test_signals_stop_with_one_line(tmp_path, sig, code):
     argv = ["trip", str(tmp_path / "t"), "--duration", "600", "--no-progress"]
     p = subprocess.Popen([sys.executable, "-m", "synthetic", *argv], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)  # fmt: skip
-    time.sleep(3.0)  # imported and drawing the scene
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "t" / "velodyne").is_dir() and time.monotonic() < deadline:
+        time.sleep(0.1)  # the folder appears once the handlers are in place, before the scene
     p.send_signal(sig)
     _, err = p.communicate(timeout=60)
     assert p.returncode == code, err
