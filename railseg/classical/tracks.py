@@ -30,7 +30,7 @@ class Track:
             self.tangent = np.column_stack([n[:, 1], -n[:, 0]])
 
     @classmethod
-    def from_axis(cls, axis: np.ndarray, half_span: float, **kw) -> Track:
+    def from_axis(cls, axis: np.ndarray, half_span: float, **kw: float) -> Track:
         """A track whose rail heads lie ``half_span`` m left and right of ``axis`` (no cant)."""
         axis = np.asarray(axis, dtype=np.float64)
         n = np.column_stack([_left_normals(axis), np.zeros(len(axis))])
