@@ -52,8 +52,9 @@ from rich.progress import track  # noqa: E402
 from railseg import classes  # noqa: E402
 from railseg.classical import classify  # noqa: E402
 from railseg.config import Settings  # noqa: E402
+from railseg.evaluate import REPORTED, evaluate_pairs, pair_files  # noqa: E402
+from railseg.evaluate import to_markdown as markdown  # noqa: E402
 from railseg.io.las import read_tile, write_prediction  # noqa: E402
-from railseg.metrics import REPORTED, evaluate_pairs, markdown, pair_files  # noqa: E402
 from railseg.segment import segment_file  # noqa: E402
 
 DATA = _HERE / "data"

@@ -76,7 +76,8 @@ def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: flo
     from rich.console import Console
 
     from railseg.errors import OutputError
-    from railseg.metrics import evaluate_pairs, markdown, pair_files
+    from railseg.evaluate import evaluate_pairs, pair_files
+    from railseg.evaluate import to_markdown as markdown
     from synthetic.preview import render
     from synthetic.tiles import generate_tiles
     from synthetic.trip import generate_trip

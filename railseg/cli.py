@@ -59,7 +59,7 @@ def info(
 
     from railseg.io.las import read_tile
 
-    tile = read_tile(path)
+    tile = read_tile(path, keep_records=False)  # checked fully; the records are not needed
     h = tile.header
     table = Table(title=Text(str(path)), show_header=False)
     table.add_row("points", f"{len(tile):,}")

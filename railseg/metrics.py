@@ -1,13 +1,11 @@
 """Per-class IoU with torchmetrics (per tile, and pooled by accumulation).
 
-File pairing, reading and reporting live in :mod:`railseg.evaluate`; its older names
-(``pair_files``, ``evaluate_pairs``, ``markdown``, ``Evaluation``, ``read_codes``) are still
-importable from here.
+File pairing, reading and reporting live in :mod:`railseg.evaluate`, which uses this module.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -51,21 +49,3 @@ def new_metric() -> MulticlassJaccardIndex:
     return MulticlassJaccardIndex(
         num_classes=classes.NUM_CLASSES, average="none", ignore_index=classes.IGNORE_INDEX
     )
-
-
-_MOVED = {
-    "Evaluation": "Evaluation",
-    "evaluate_pairs": "evaluate_pairs",
-    "markdown": "to_markdown",
-    "pair_files": "pair_files",
-    "read_codes": "read_codes",
-}
-
-
-def __getattr__(name: str) -> Any:
-    """The names that moved to :mod:`railseg.evaluate` (imported lazily: no import cycle)."""
-    if name in _MOVED:
-        from railseg import evaluate
-
-        return getattr(evaluate, _MOVED[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -166,11 +166,3 @@ def test_table_and_markdown(tmp_path):
     out = console.export_text()
     assert "pooled" in out and "1.000" in out
     assert "| a | 1.000 | 1.000 |" in (tmp_path / "iou.md").read_text()
-
-
-def test_old_names_still_import_from_metrics(tmp_path):
-    from railseg import metrics
-
-    assert metrics.pair_files is not None and metrics.markdown is not None
-    with pytest.raises(AttributeError):
-        metrics.nothing  # noqa: B018

@@ -7,8 +7,10 @@ import pytest
 
 from railseg import classes
 from railseg.errors import InputError
+from railseg.evaluate import evaluate_pairs, pair_files
+from railseg.evaluate import to_markdown as markdown
 from railseg.io.las import write_points
-from railseg.metrics import evaluate_pairs, jaccard, markdown, new_metric, pair_files
+from railseg.metrics import jaccard, new_metric
 
 
 def test_jaccard_by_hand_and_ignore():
