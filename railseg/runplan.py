@@ -52,6 +52,7 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
             raise OutputError(f"{out}: output directory is the input directory; refusing")
         _make_dir(out, notes)
         found.pairs = [(t, out / output_name(t)) for t in listing.tiles]
+        _check_unique(found.pairs)
         _copc_note([t for t in listing.tiles if is_copc(t)], notes)
         return found
     if as_dir or out.is_dir():
@@ -71,6 +72,15 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
         raise OutputError(f"{dst}: output is an existing directory")
     _copc_note([inp] if is_copc(inp) else [], notes)
     return Plan([(inp, dst)], notes=notes)
+
+
+def _check_unique(pairs: list[tuple[Path, Path]]) -> None:
+    """Refuse two inputs with one output name (``a.copc.laz`` and ``a.laz`` both give a.laz)."""
+    seen: dict[Path, Path] = {}
+    for src, dst in pairs:
+        if dst in seen:
+            raise OutputError(f"{dst}: both {seen[dst].name} and {src.name} would be written here")
+        seen[dst] = src
 
 
 def _make_dir(path: Path, notes: list[str]) -> None:

@@ -187,3 +187,13 @@ def test_evaluate_refuses_what_would_fool_it(small_tile, tmp_path, capsys):
     assert _run(["evaluate", pred, truth, "--allow-missing", "--markdown", md]) == 2
     lines = _err_lines(capsys)
     assert len(lines) == 1 and str(md.parent) in lines[0]
+
+
+def test_two_inputs_with_one_output_name_are_refused(tmp_path, capsys):
+    d = tmp_path / "in"
+    d.mkdir()
+    shutil.copy(Path(__file__).parent / "data" / "simple.copc.laz", d / "simple.copc.laz")
+    make_las(d / "simple.laz", n=20)
+    assert _run(["segment", d, tmp_path / "out", "--no-progress"]) == 2
+    lines = _err_lines(capsys)
+    assert len(lines) == 1 and "simple.copc.laz" in lines[0] and "simple.laz" in lines[0]
