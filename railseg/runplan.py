@@ -50,9 +50,9 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
             raise InputError(inp, "directory holds no .las/.laz files")
         if out.exists() and _same(inp, out):
             raise OutputError(f"{out}: output directory is the input directory; refusing")
-        _make_dir(out, notes)
         found.pairs = [(t, out / output_name(t)) for t in listing.tiles]
         _check_unique(found.pairs)
+        _make_dir(out, notes)
         _copc_note([t for t in listing.tiles if is_copc(t)], notes)
         return found
     if as_dir or out.is_dir():
