@@ -152,8 +152,10 @@ def main(argv: list[str] | None = None) -> None:
         _say("error", "red", f"{where}{os_problem(exc)}")
         sys.exit(2)
     except Exception as exc:  # click usage errors arrive here in non-standalone mode
-        if hasattr(exc, "show") and hasattr(exc, "exit_code"):
-            exc.show()
+        if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
+            ctx = getattr(exc, "ctx", None)
+            where = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
+            _say("error", "red", f"{exc.format_message()}{where}")
             sys.exit(exc.exit_code or 2)
         raise
     if code == 130:  # typer turns an interrupt outside a run into a returned 130
