@@ -145,15 +145,6 @@ def _unexpected(src: Path, exc: BaseException) -> str:
     return f"{src}: {exc}"
 
 
-def _unexpected(src: Path, exc: BaseException) -> str:
-    if isinstance(exc, MemoryError):
-        return f"{src}: out of memory"
-    if isinstance(exc, OSError):
-        where = exc.filename or src
-        return f"{where}: {os_problem(exc)}"
-    return f"{src}: {exc}"
-
-
 def run_cli(
     inp: Path,
     out: Path | str,
