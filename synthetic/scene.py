@@ -60,14 +60,24 @@ class SceneParams:
     fence: bool = True
     n_signals: int = 2
     lamp_posts: bool = False
+    # lineside objects (synthetic.lineside; drawn by synthetic.lineside.draw_params)
+    telegraph_line: bool = False  # a row of telegraph poles with wires along the line
+    pole_spacing: float = 50.0  # m between telegraph poles
+    n_lighting_poles: int = 0  # tall lighting poles with cross arms beside the tracks
+    n_cabinets: int = 0  # relay cabinets (location cases)
+    cable_trough: bool = False  # concrete cable troughs along the track
+    lineside_veg_per_100m: float = 0.0  # trees and shrubs 2-5 m from the outer rail
     overbridge: bool = False
     level_crossing: bool = False
     tunnel_prob: float = 0.15  # chance :meth:`draw` gives the scene a tunnel
     tunnel: bool = False  # a tunnel over the tracks (synthetic.tunnel)
 
     @classmethod
-    def draw(cls, rng: np.random.Generator, **overrides) -> SceneParams:
+    def draw(cls, rng: np.random.Generator, randomise: bool = False, **overrides) -> SceneParams:
         """Draw every field at random from ``rng``; ``overrides`` fix chosen fields.
+
+        ``randomise`` draws the lineside fields across their whole documented range
+        (synthetic/README.md, Realism); they come from a generator jumped off ``rng``.
 
         ``tunnel`` is drawn with probability ``tunnel_prob`` from a generator jumped off
         ``rng``, so it consumes none of ``rng``'s draws (scenes without a tunnel are unchanged).
@@ -114,6 +124,9 @@ class SceneParams:
             overbridge=bool(rng.random() < 0.2),
             level_crossing=bool(rng.random() < 0.15),
         )
+        from synthetic.lineside import draw_params as draw_lineside
+
+        d.update(draw_lineside(side_rng(rng, 2), randomise))
         d = {k: (float(v) if isinstance(v, np.floating) else v) for k, v in d.items()}
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
