@@ -1,12 +1,15 @@
-"""Railway furniture: overbridges, level crossings, platforms, noise barriers, fences, poles.
+"""Railway furniture: overbridges, level crossings, platforms, noise barriers, fences.
 
-Signal and lamp posts are poles that are *not* catenary masts: code 1 with their own instance.
+Platform lamps and crossing posts are poles that are *not* catenary masts (code 65, own
+instance, :mod:`synthetic.poles`); signals, lamp posts and the other lineside objects are placed
+by :mod:`synthetic.lineside`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from synthetic import poles as P
 from synthetic.mesh import mat
 
 UNCLASSIFIED, GROUND, BRIDGE = 1, 2, 17
@@ -105,29 +108,9 @@ def _crossing(ctx, cr: dict) -> None:
     )
     for end, sgn in ((lo - 4.0, 1), (hi + 4.0, -1)):
         q = ax.xyz[v, :2] + end * n + sgn * (w + 0.5) * ax.tangents()[v]
-        pole(ctx, q, 1.2, 0.08)
-
-
-def pole(ctx, xy, height: float, r: float, head: bool = False) -> int:
-    """A pole that is not a catenary mast (code 1, own instance)."""
-    inst = ctx.instance()
-    zg = float(ctx.ground(np.asarray(xy, float)[None])[0])
-    ctx.mesh.cylinders(
-        [xy[0], xy[1], zg - 0.3], height + 0.3, r, r * 0.8, UNCLASSIFIED, inst, mat("steel"), 8
-    )
-    if head:
-        ctx.mesh.boxes(
-            [xy[0], xy[1], zg + height - 0.4],
-            np.eye(3),
-            [0.2, 0.15, 0.45],
-            UNCLASSIFIED,
-            inst,
-            mat("steel"),
-        )
-    ctx.truth.setdefault("poles", []).append(
-        {"instance": inst, "xy": [float(xy[0]), float(xy[1])], "height": float(height)}
-    )
-    return inst
+        inst, z0 = ctx.instance(), float(ctx.ground(q[None])[0])
+        top = P.post(ctx.mesh, q, z0, 1.2, 0.08, P.POLE, inst)
+        P.record(ctx, inst, "crossing_post", P.POLE, q, z0, top)
 
 
 def _free_side(
@@ -161,7 +144,7 @@ def _free_side(
     return None
 
 
-def _clear_of_plans(ctx, xy: np.ndarray, w: float) -> np.ndarray:
+def clear_of_plans(ctx, xy: np.ndarray, w: float) -> np.ndarray:
     """Per point of a strip of half width ``w`` about ``xy``: off the bridge and the road."""
     ok = np.ones(len(xy), bool)
     for item in ctx.truth.get("plan", {}).values():
@@ -198,7 +181,7 @@ def _wall(ctx, xy, nrm, height: float, thick: float, code: int, material: str) -
 
 
 def add_all(ctx) -> None:
-    """Bridge, crossing, platforms, barriers, fences, signals and lamp posts as drawn."""
+    """Bridge, crossing, platforms, barriers and fences as drawn."""
     p, rng, plans = ctx.params, ctx.rng, ctx.truth["plan"]
     if "bridge" in plans:
         _bridge(ctx, plans["bridge"])
@@ -211,7 +194,7 @@ def add_all(ctx) -> None:
         o = PLATFORM_EDGE + w / 2
         got = _free_side(ctx, PLATFORM_EDGE - 0.01, (o, o), rng.uniform(100, 200), w / 2)
         if got:  # a bridge or road over the strip cuts it: keep the longest clear part
-            run = _longest_run(_clear_of_plans(ctx, got[4], w / 2))
+            run = _longest_run(clear_of_plans(ctx, got[4], w / 2))
             got = (*got[:4], got[4][run], got[1][run]) if run.stop - run.start >= 40 else None
         if got:
             i, _, sgn, o, xy, vs = got
@@ -230,7 +213,14 @@ def add_all(ctx) -> None:
                 up=np.tile([0, 0, 1.0], (len(vs), 1)),
             )
             for k in range(5, len(vs) - 5, int(rng.uniform(20, 30))):
-                pole(ctx, xy[k] + sgn * 0.3 * w * ax.normals()[vs[k]], rng.uniform(4, 5), 0.06)
+                # lamps stand on the platform surface, 4-4.6 m tall above it
+                q = xy[k] + sgn * 0.3 * w * ax.normals()[vs[k]]
+                inst, z0 = ctx.instance(), float(ax.xyz[vs[k], 2] + ph)
+                arm = -sgn * ax.normals()[vs[k]]  # over the platform edge
+                top = P.lamp_post(ctx.mesh, q, z0, float(rng.uniform(4.0, 4.6)), arm, inst, 0.06)
+                P.record(ctx, inst, "platform_lamp", P.POLE, q, z0, top)
+            for k in range(0, len(vs), 5):  # later objects keep off the platform
+                ctx.keepout.append((float(xy[k, 0]), float(xy[k, 1]), w / 2 + 0.5))
             ctx.truth["platform"] = {"axis": i, "v0": int(vs[0]), "v1": int(vs[-1]), "width": w,
                                      "side": sgn, "offset": o, "edge": PLATFORM_EDGE,
                                      "height": ph}  # fmt: skip
@@ -259,12 +249,3 @@ def add_all(ctx) -> None:
                     UNCLASSIFIED,
                     "fence",
                 )
-    for _ in range(p.n_signals):
-        got = _free_side(ctx, 2.0, (2.5, 3.0), 1)
-        if got and ctx.free(got[4][0], 2.0)[0]:
-            pole(ctx, got[4][0], float(rng.uniform(3.5, 6.0)), 0.07, head=True)
-    if p.lamp_posts:
-        for _ in range(int(rng.integers(2, 6))):
-            got = _free_side(ctx, 4.5, (5.0, 8.0), 1)
-            if got and ctx.free(got[4][0], 3.0)[0]:
-                pole(ctx, got[4][0], float(rng.uniform(6.0, 10.0)), 0.09, head=True)

@@ -156,8 +156,11 @@ class MeshBuilder:
         faces = (f[None] + nv * np.arange(b)[:, None, None]).reshape(-1, 3)
         self.add(v, faces, _per(code, b, len(f)), _per(instance, b, len(f)), material)
 
-    def ellipsoids(self, centre, radii, code, instance=0, material=0, nu=8, nv=5) -> None:
-        """Low-poly ellipsoids: centre (B,3), radii (B,3)."""
+    def ellipsoids(
+        self, centre, radii, code, instance=0, material=0, nu=8, nv=5, rough=None
+    ) -> None:
+        """Low-poly ellipsoids: centre (B,3), radii (B,3); ``rough`` (B, V) scales each
+        vertex's radius (V = :func:`ellipsoid_vertices`), for irregular lobes."""
         c = np.asarray(centre, float).reshape(-1, 3)
         r = np.asarray(radii, float).reshape(-1, 3)
         th = np.linspace(0, np.pi, nv + 1)[1:-1]
@@ -167,7 +170,7 @@ class MeshBuilder:
             [(np.sin(t) * np.cos(p)).ravel(), (np.sin(t) * np.sin(p)).ravel(), np.cos(t).ravel()]
         )
         unit = np.vstack([[0, 0, 1.0], unit, [0, 0, -1.0]])
-        v = c[:, None] + unit[None] * r[:, None]
+        v = c[:, None] + unit[None] * r[:, None] * (1.0 if rough is None else rough[..., None])
         f = []
         j = np.arange(nu)
         jn = (j + 1) % nu
@@ -207,6 +210,11 @@ class MeshBuilder:
         return TriMesh(
             v, f.astype(np.int32), c.astype(np.uint8), i.astype(np.uint32), m.astype(np.uint8)
         )
+
+
+def ellipsoid_vertices(nu: int = 8, nv: int = 5) -> int:
+    """Vertices of one :meth:`MeshBuilder.ellipsoids` ellipsoid."""
+    return nu * (nv - 1) + 2
 
 
 def _per(value, n: int, per: int) -> np.ndarray:

@@ -1,13 +1,14 @@
-"""Terrain (embankment or cutting against a relief), vegetation and buildings."""
+"""Terrain (embankment or cutting against a relief), buildings; furniture, lineside objects and
+vegetation (:mod:`synthetic.vegetation`) in that order."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from synthetic import furniture, track
+from synthetic import furniture, lineside, track, vegetation
 from synthetic.mesh import mat
 
-GROUND, LOW_VEG, MED_VEG, HIGH_VEG, BUILDING = 2, 3, 4, 5, 6
+GROUND, BUILDING = 2, 6
 
 
 def terrain(ctx):
@@ -51,46 +52,6 @@ def plan_keepouts(ctx) -> None:
 def _random_xy(ctx, n: int) -> np.ndarray:
     x0, y0, x1, y1 = ctx.extent
     return np.column_stack([ctx.rng.uniform(x0, x1, n), ctx.rng.uniform(y0, y1, n)])
-
-
-def vegetation(ctx) -> None:
-    """Trees (trunk + porous crown) and shrubs, away from the tracks."""
-    p, rng = ctx.params, ctx.rng
-    x0, y0, x1, y1 = ctx.extent
-    ha = (x1 - x0) * (y1 - y0) / 1e4
-    nt = int(rng.poisson(p.trees_per_ha * ha))
-    xy = _random_xy(ctx, nt)
-    crown = rng.uniform(1.5, 4.5, nt)
-    keep = ctx.free(xy, 1.0) & (ctx.nearest_track(xy)[0] > 5.0 + crown)
-    xy, crown = xy[keep], crown[keep]
-    if len(xy):
-        zg = ctx.ground(xy)
-        trunk = rng.uniform(2.0, 8.0, len(xy))
-        ctx.mesh.cylinders(
-            np.column_stack([xy, zg - 0.2]),
-            trunk + 0.2 + crown,
-            0.25,
-            0.12,
-            HIGH_VEG,
-            0,
-            mat("wood"),
-            6,
-        )
-        ch = crown * rng.uniform(1.0, 1.8, len(xy))
-        c = np.column_stack([xy, zg + trunk + ch])
-        for f in (1.0, 0.6, 0.3):  # nested porous shells give returns inside the crown
-            r3 = np.column_stack([crown, crown, ch]) * f
-            ctx.mesh.ellipsoids(c, r3, HIGH_VEG, 0, mat("vegetation"))
-    ns = int(rng.poisson(p.shrubs_per_ha * ha))
-    xy = _random_xy(ctx, ns)
-    r = rng.uniform(0.4, 1.8, ns)
-    keep = ctx.free(xy, 1.0) & (ctx.nearest_track(xy)[0] > 3.8 + r)
-    xy, r = xy[keep], r[keep]
-    if len(xy):
-        h = r * rng.uniform(0.5, 1.2, len(xy))
-        code = np.where(2 * h < 1.0, LOW_VEG, MED_VEG)
-        c = np.column_stack([xy, ctx.ground(xy) + 0.7 * h])
-        ctx.mesh.ellipsoids(c, np.column_stack([r, r, h]), code, 0, mat("vegetation"))
 
 
 def buildings(ctx) -> None:
@@ -147,5 +108,7 @@ def box(ctx, c, t2, w: float, ln: float, h: float, gable: bool = False, code: in
 def add_surroundings(ctx) -> None:
     """Everything beside the railway."""
     furniture.add_all(ctx)
+    lineside.add_all(ctx)
     buildings(ctx)
-    vegetation(ctx)
+    vegetation.scattered(ctx)
+    vegetation.lineside(ctx)

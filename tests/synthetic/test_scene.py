@@ -109,8 +109,10 @@ def test_instances_per_mast_and_pole(built):
     assert mast_inst == {q["instance"] for q in scene.truth["masts"]}
     poles = {q["instance"] for q in scene.truth.get("poles", [])}
     assert not poles & mast_inst
-    assert set(np.unique(m.tri_instance[m.tri_code == 1]).tolist()) - {0} == poles
-    assert np.all(m.tri_instance[np.isin(m.tri_code, [0, 2, 10, 14, 64])] == 0)
+    assert set(np.unique(m.tri_instance[np.isin(m.tri_code, [65, 66])]).tolist()) == poles
+    cabinets = {q["instance"] for q in scene.truth.get("cabinets", [])}
+    assert set(np.unique(m.tri_instance[m.tri_code == 67]).tolist()) == cabinets
+    assert np.all(m.tri_instance[np.isin(m.tri_code, [0, 1, 2, 10, 14, 64, 68])] == 0)
 
 
 def test_network_with_diverging_branch_keeps_masts_clear():
