@@ -5,53 +5,31 @@ Pulses come from parallel flight strips at ``altitude`` with scan angles up to
 mesh fences) give a return with some chance and let the pulse go on, so trees give 2nd/3rd
 returns. Thin wires are inflated to the footprint radius in the ray scene; a hit on one is
 kept with probability ``wire_gain * diameter / footprint`` and snapped onto the wire axis,
-otherwise the pulse passes on to what lies below. Tiles: :mod:`synthetic.tiles`.
+otherwise the pulse passes on to what lies below. Survey presets and parameter ranges:
+:mod:`synthetic.survey`; the error model (footprint mixing on solid surfaces, range noise by
+incidence and material, per-strip offsets, boresight and gain): :mod:`synthetic.als_errors`,
+off with ``ALSParams(errors=False)``. Tiles: :mod:`synthetic.tiles`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from synthetic import als_errors as err
 from synthetic.mesh import POROSITY, REFLECTANCE, MeshBuilder, mat
+from synthetic.survey import ALSParams
 
 NOISE = 7
 
-
-@dataclass
-class ALSParams:
-    altitude: float = 600.0  # m above the terrain
-    density: float = 25.0  # mean points per m2 over the tile (first returns, all strips)
-    max_scan_angle: float = 25.0  # degrees
-    overlap: float = 0.3  # fraction of the swath shared by neighbouring strips
-    divergence: float = 0.4e-3  # rad; footprint diameter = divergence * range
-    flight_heading: float = 0.0  # rad
-    speed: float = 60.0  # m/s
-    wire_gain: float = 4.0
-    range_noise: float = 0.015  # m
-    min_separation: float = 1.0  # m between returns of one pulse
-    max_returns: int = 5
-    noise_rate: float = 2e-5  # isolated noise points per pulse
-
-    @classmethod
-    def draw(cls, rng: np.random.Generator, **overrides) -> ALSParams:
-        """Draw a survey: 300-1000 m altitude, 15-37 pts/m2 (10-60 allowed), random heading."""
-        d = dict(
-            altitude=float(rng.uniform(300, 1000)),
-            density=float(rng.uniform(15, 37)),
-            overlap=float(rng.uniform(0.2, 0.6)),
-            divergence=float(rng.uniform(0.25e-3, 0.5e-3)),
-            flight_heading=float(rng.uniform(-np.pi, np.pi)),
-            wire_gain=float(rng.uniform(3, 6)),
-        )
-        return cls(**{**d, **overrides})
+__all__ = ["NOISE", "ALSParams", "sample_als"]
 
 
 def _pulses(p: ALSParams, bbox, zref: float, rng: np.random.Generator):
     """Origins, unit directions, scan angles (deg), strip ids and times of pulses in ``bbox``."""
     x0, y0, x1, y1 = bbox
     c = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    if p.line_point is not None:  # corridor flight: strips along a line through line_point
+        c = np.asarray(p.line_point, float)
     f = np.array([np.cos(p.flight_heading), np.sin(p.flight_heading)])
     a = np.array([-f[1], f[0]])
     h, amax = p.altitude, np.radians(p.max_scan_angle)
@@ -61,11 +39,15 @@ def _pulses(p: ALSParams, bbox, zref: float, rng: np.random.Generator):
     ca, cf = corners @ a, corners @ f
     ks = np.arange(np.floor((ca.min() - w) / step) - 1, np.ceil((ca.max() + w) / step) + 2)
     centres = (ks + rng.uniform(0, 1)) * step
+    if p.strip_offsets:
+        centres = np.asarray(p.strip_offsets, float)
     g = np.stack(np.meshgrid(np.linspace(x0, x1, 16), np.linspace(y0, y1, 16)), -1).reshape(-1, 2)
     ga = (g - c) @ a
     th = np.arctan2(ga[:, None] - centres[None], h)
     cover = (np.abs(th) <= amax) * np.cos(th) ** 2
-    rho = p.density / max(cover.sum(1).mean(), 1e-9)  # per-strip nadir density
+    cov = cover.sum(1)
+    cov = cov[cov > 0] if (cov > 0).any() else cov
+    rho = p.density / max(cov.mean(), 1e-9)  # per-strip nadir density over the covered area
     dl = 1.0 / np.sqrt(rho)
     dth = dl / h
     out = []
@@ -109,77 +91,109 @@ def _ray_mesh(scene, footprint: float):
     return v, f, wid, seg
 
 
-def sample_als(scene, params: ALSParams, rng: np.random.Generator, bbox=None) -> dict:
-    """Scan ``scene`` within ``bbox`` (local xmin, ymin, xmax, ymax); returns point arrays."""
+def sample_als(
+    scene, params: ALSParams, rng: np.random.Generator, bbox=None, info: dict | None = None
+) -> dict:
+    """Scan ``scene`` within ``bbox`` (local xmin, ymin, xmax, ymax); returns point arrays.
+
+    ``info``, if given, receives the drawn per-strip errors (``strip_errors``).
+    """
     import open3d as o3d
 
     from synthetic.mesh import TriMesh
 
+    p = params
     bbox = scene.extent if bbox is None else bbox
     zref = float(np.median(np.concatenate([a.xyz[:, 2] for a in scene.axes])))
-    org, d, ang, strip, t = _pulses(params, bbox, zref, rng)
-    fp = params.divergence * params.altitude + 0.05
+    org, d, ang, strip, t = _pulses(p, bbox, zref, rng)
+    fp = p.divergence * p.altitude + 0.05
     v, f, wid, seg = _ray_mesh(scene, fp)
     shift = np.array([(bbox[0] + bbox[2]) / 2, (bbox[1] + bbox[3]) / 2, zref])
     n_solid = len(scene.meshes.triangles)
     rc = TriMesh(v, f, *(np.zeros(len(f), t) for t in (np.uint8, np.uint32, np.uint8)))
     rc = rc.raycasting_scene(shift)
+
+    def cast(buf: np.ndarray):
+        ans = rc.cast_rays(o3d.core.Tensor(buf), nthreads=0)
+        return (ans["t_hit"].numpy().astype(np.float64),
+                ans["primitive_ids"].numpy().astype(np.int64),
+                ans["primitive_normals"].numpy().astype(np.float64))  # fmt: skip
+
     m = scene.meshes
     wires = scene.wires
     wdia = np.array([w.diameter for w in wires] + [0.0])
     wcode = np.array([w.code for w in wires] + [0], np.uint8)
+    flight = np.array([np.cos(p.flight_heading), np.sin(p.flight_heading), 0.0])
     alive = np.arange(len(org))
     t0 = np.zeros(len(org))
     last = np.full(len(org), -np.inf)
     nret = np.zeros(len(org), np.int64)
     rec: list[tuple] = []
-    for _ in range(10):
+    for rnd in range(10):
         if not len(alive):
             break
         buf = np.empty((len(alive), 6), np.float32)
         da = d[alive]
         buf[:, 3:] = da
         buf[:, :3] = org[alive] - shift + da * t0[alive, None]
-        rays = o3d.core.Tensor(buf)
-        ans = rc.cast_rays(rays, nthreads=0)
-        th = ans["t_hit"].numpy().astype(np.float64)
-        pid = ans["primitive_ids"].numpy().astype(np.int64)
-        nrm = ans["primitive_normals"].numpy().astype(np.float64)
+        th, pid, nrm = cast(buf)
         hit = np.isfinite(th)
         alive, th, pid, nrm = alive[hit], th[hit], pid[hit], nrm[hit]
         rng_ = t0[alive] + th
-        pos = org[alive] + d[alive] * rng_[:, None]
         isw = pid >= n_solid
         sp = np.where(isw, 0, pid)
         code = np.where(isw, 0, m.tri_code[sp]).astype(np.uint8)
         inst = np.where(isw, 0, m.tri_instance[sp]).astype(np.uint32)
         refl = REFLECTANCE[m.tri_material[sp]]
         por = np.where(isw, 1.0, POROSITY[m.tri_material[sp]])
+        cos = np.abs(np.einsum("ij,ij->i", nrm, d[alive]))
+        gain = refl * (0.25 + 0.75 * np.where(isw, 1.0, cos))
+        fpr = p.divergence * rng_  # footprint diameter of each hit
+        if p.errors and rnd == 0:  # footprint mixing of first echoes on solid surfaces
+            pos0 = org[alive] + d[alive] * rng_[:, None]
+            cand = ~isw & (por == 0)
+            cand[cand] = err.mixed_cells(
+                pos0[cand, :2], pos0[cand, 2], code[cand], m.tri_material[sp[cand]]
+            )
+            k = np.flatnonzero(cand)
+            if len(k):
+                a = alive[k]
+                rm, cm, im, gm = err.mix_footprint(
+                    cast, org[a] - shift, d[a], th[k], code[k], inst[k], gain[k], fpr[k],
+                    flight, m, n_solid, p, rng,
+                )  # fmt: skip
+                rng_[k], code[k], inst[k], gain[k] = t0[a] + rm, cm, im, gm
+        pos = org[alive] + d[alive] * rng_[:, None]
         u1, u2 = rng.random(len(alive)), rng.random(len(alive))
         stop = u1 >= por
         keep = stop | ((por > 0) & (u2 < 0.5))
         if isw.any():
             wi, si = wid[pid[isw] - n_solid], seg[pid[isw] - n_solid]
-            pw = np.clip(params.wire_gain * wdia[wi] / fp, 0, 1)
+            pw = np.clip(p.wire_gain * wdia[wi] / fp, 0, 1)
             keep[isw] = u2[isw] < pw
             code[isw] = wcode[wi]
-            refl[isw] = REFLECTANCE[mat("wire")] * pw
+            gain[isw] = REFLECTANCE[mat("wire")] * pw
             pos[isw] = _snap(wires, wi, si, pos[isw]) + rng.normal(0, 0.01, (len(wi), 3))
-        keep &= (rng_ - last[alive]) > params.min_separation
-        keep &= nret[alive] < params.max_returns
-        cos = np.abs(np.einsum("ij,ij->i", nrm, d[alive]))
-        inten = refl * (0.25 + 0.75 * np.where(isw, 1.0, cos)) * 0.5 ** nret[alive]
-        noise = rng.normal(0, params.range_noise, len(alive))
+        keep &= (rng_ - last[alive]) > p.min_separation
+        keep &= nret[alive] < p.max_returns
+        inten = gain * 0.5 ** nret[alive]
+        sigma = err.range_sigma(p, refl, cos, fpr) if p.errors else p.range_noise
+        noise = rng.normal(0, 1, len(alive)) * sigma
         pos[~isw] += d[alive][~isw] * noise[~isw, None]
         k = np.flatnonzero(keep)
         rec.append((alive[k], nret[alive[k]].copy(), pos[k], code[k], inst[k], inten[k]))
         last[alive[k]] = rng_[k]
         nret[alive[k]] += 1
         t0[alive] = rng_ + 0.03
-        alive = alive[~stop & (nret[alive] < params.max_returns)]
+        alive = alive[~stop & (nret[alive] < p.max_returns)]
     ray, rn, pos, code, inst, inten = (np.concatenate(c) for c in zip(*rec, strict=False))
     order = np.lexsort((rn, ray))
     ray, rn, pos, code, inst, inten = (a[order] for a in (ray, rn, pos, code, inst, inten))
+    errs = err.draw_strip_errors(p, int(strip.max()) + 1 if len(strip) else 1, rng)
+    pos = err.apply_strip_errors(pos, org[ray], strip[ray], errs, p.flight_heading)
+    inten = inten * errs["gain"][strip[ray]]
+    if info is not None:
+        info["strip_errors"] = {k: np.round(v, 5).tolist() for k, v in errs.items()}
     out = {
         "xyz": pos,
         "classification": code,
@@ -196,7 +210,7 @@ def sample_als(scene, params: ALSParams, rng: np.random.Generator, bbox=None) ->
     inside = (pos[:, 0] >= bbox[0]) & (pos[:, 0] < bbox[2])
     inside &= (pos[:, 1] >= bbox[1]) & (pos[:, 1] < bbox[3])
     out = {k: v[inside] for k, v in out.items()}  # a tile holds what lies over it
-    return _add_noise(out, params, len(org), bbox, scene, rng)
+    return _add_noise(out, p, len(org), bbox, scene, rng)
 
 
 def _snap(wires, wi: np.ndarray, si: np.ndarray, pos: np.ndarray) -> np.ndarray:

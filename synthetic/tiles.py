@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
+import inspect
 import json
 from pathlib import Path
 
@@ -11,12 +12,34 @@ import numpy as np
 
 from synthetic.alignment import draw_corridor
 from synthetic.als_scan import ALSParams, sample_als
-from synthetic.limits import check
+from synthetic.limits import SettingError, check
 from synthetic.scene import Scene, SceneParams, build_scene
+from synthetic.survey import RANGES as SURVEY_RANGES
+from synthetic.survey import SURVEYS
 
 CRS_EPSG = 7415  # Amersfoort / RD New + NAP height
 MARGIN = 15.0  # scene beyond the tile edge (occluders, terrain)
 CREATION_DATE = datetime.date(2026, 1, 1)  # LAS header date: the same bytes on any day
+MAX_POINTS = 15e6  # per tile (size^2 x density): about 6 GB while the tile is made
+
+
+def check_survey(
+    size: float, density: float | None, survey: str | None, randomise: bool = False
+) -> None:
+    """Refuse an unknown survey preset, or a tile of more than ``MAX_POINTS`` points."""
+    if survey is not None and survey not in SURVEYS:
+        raise SettingError(f"--survey must be one of {', '.join(SURVEYS)} (got {survey!r})")
+    if density is None:  # the top of the range it is drawn from
+        per = SURVEY_RANGES["density"]
+        names = [survey] if survey else (list(SURVEYS) if randomise else ["helicopter"])
+        density = max(per[n][1 if randomise else 0][1] for n in names)
+    if size * size * density > MAX_POINTS:
+        top = (MAX_POINTS / density) ** 0.5
+        raise SettingError(
+            f"--size {size:g} m at {density:g} pts/m² makes about "
+            f"{size * size * density / 1e6:.0f} M points, more than {MAX_POINTS / 1e6:.0f} M "
+            f"per tile: use --size {int(top)} or less at that density"
+        )
 
 
 def make_tile(
@@ -30,6 +53,9 @@ def make_tile(
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
     corridor_overrides: dict | None = None,
+    survey: str | None = None,
+    randomise: bool = False,
+    ideal: bool = False,
 ) -> tuple[dict, Scene, dict]:
     """Draw and scan one tile. Returns (points in world coordinates, scene, metadata).
 
@@ -38,12 +64,16 @@ def make_tile(
 
     ``corridor_overrides``: keywords of ``draw_corridor`` / ``draw_alignment`` (e.g.
     ``{"curve_prob": 0.0, "max_grade": 0.0}``: straight and flat), recorded in the json.
+    ``survey``: ``helicopter`` (default), ``uav`` or ``fixed-wing`` (:mod:`synthetic.survey`);
+    ``randomise``: every survey and error parameter (and, where the scene supports it, every
+    scene parameter) from its full documented range; ``ideal``: the ALS error model off.
     """
     check("seed", seed, "seed")
     check("size", size, "size")
     check("density", density, "density")
     check("tracks", n_tracks, "n_tracks")
     check("gauge", gauge, "gauge")
+    check_survey(size, density, survey, randomise)
     ss = np.random.SeedSequence([int(seed), int(index)])
     r_cor, r_scene, r_als = (np.random.default_rng(s) for s in ss.spawn(3))
     origin = np.array(
@@ -60,14 +90,20 @@ def make_tile(
     scene_ov = dict(scene_overrides or {})
     if gauge is not None:
         scene_ov["gauge"] = float(gauge)
+    if randomise and "randomise" in inspect.signature(SceneParams.draw).parameters:
+        scene_ov["randomise"] = True
     params = SceneParams.draw(r_scene, **scene_ov)
     ext = (-MARGIN, -MARGIN, size + MARGIN, size + MARGIN)
     scene = build_scene(cor.axes, params, r_scene, extent=ext)
     ov = dict(als_overrides or {})
     if density is not None:
         ov["density"] = float(density)
-    als = ALSParams.draw(r_als, **ov)
-    pts = sample_als(scene, als, r_als, bbox=(0.0, 0.0, size, size))
+    if ideal:
+        ov["errors"] = False
+    als = ALSParams.draw(r_als, survey=survey, randomise=randomise, track_heading=cor.heading,
+                         track_point=tuple(centre[:2]), **ov)  # fmt: skip
+    info: dict = {}
+    pts = sample_als(scene, als, r_als, bbox=(0.0, 0.0, size, size), info=info)
     pts["xyz"] = pts["xyz"] + origin
     meta = {
         "seed": int(seed),
@@ -79,7 +115,7 @@ def make_tile(
         "local_frame": "local = world - origin",
         "corridor": cor.truth(),
         "centre_local": centre.tolist(),
-        "als": dataclasses.asdict(als),
+        "als": {**dataclasses.asdict(als), **info},
         "scene": scene.truth,
         "axes_local": [a.xyz[::10].round(3).tolist() for a in scene.axes],
         "n_points": int(len(pts["xyz"])),
@@ -177,6 +213,9 @@ def generate_tiles(
     scene_overrides: dict | None = None,
     als_overrides: dict | None = None,
     corridor_overrides: dict | None = None,
+    survey: str | None = None,
+    randomise: bool = False,
+    ideal: bool = False,
 ) -> list[Path]:
     """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index).
 
@@ -194,6 +233,7 @@ def generate_tiles(
                                ("density", density, "density"), ("tracks", n_tracks, "n_tracks"),
                                ("gauge", gauge, "gauge")):  # fmt: skip
         check(name, value, label)  # all of them before the folder is touched
+    check_survey(size, density, survey, randomise)
     prepare_outdir(outdir, ALS_OUTPUTS, overwrite)
 
     paths: list[Path] = []
@@ -207,6 +247,9 @@ def generate_tiles(
         scene_overrides=scene_overrides,
         als_overrides=als_overrides,
         corridor_overrides=corridor_overrides,
+        survey=survey,
+        randomise=randomise,
+        ideal=ideal,
     )
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("ALS tiles", total=tiles)

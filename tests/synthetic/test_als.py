@@ -18,7 +18,7 @@ ON = dict(electrified=True, electrified_fraction=1.0, trees_per_ha=60.0, overbri
 
 @pytest.fixture(scope="module")
 def tile():
-    pts, scene, meta = make_tile(11, 0, **SMALL, scene_overrides=ON)
+    pts, scene, meta = make_tile(11, 0, **SMALL, scene_overrides=ON, ideal=True)  # exact geometry
     xyz = pts["xyz"] - np.asarray(meta["origin"])
     return pts, xyz, scene, meta
 
