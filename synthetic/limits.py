@@ -42,7 +42,7 @@ RANGES: dict[str, Range] = {
     "tiles": Range(1, 1000, integer=True),
     "start": Range(0, 99_999, integer=True),
     "size": Range(10, 500, "m"),
-    "density": Range(1, 60, "pts/m²"),  # 500 m at 60 pts/m²: ~15 M points, ~6 GB
+    "density": Range(1, 150, "pts/m²"),  # and size² x density <= 15 M points (synthetic.tiles)
     "tracks": Range(1, 4, integer=True),
     "gauge": Range(0.6, 2.0, "m"),
     "duration": Range(0.05, 600, "s"),  # and at least one scan period, see check_duration
