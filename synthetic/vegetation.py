@@ -1,11 +1,11 @@
 """Trees and shrubs: solid, irregular crowns of porous lobes, away from and next to the track.
 
 A crown is a union of 5-9 overlapping ellipsoid lobes, each with a rough surface (every vertex
-radius scaled by 0.8-1.2), in the porous vegetation material: an ALS pulse or a train-LiDAR
-ray passes a lobe surface with the material's porosity, so returns come from the outside and
-from inside the crown (several returns per pulse), not from nested smooth shells. Shrubs are
-2-4 such lobes. Codes: 5 high vegetation (trunk and crown), 3/4 low/medium vegetation
-(shrubs under / over 1 m tall).
+radius scaled by 0.75-1) and all inside the crown's envelope, in the porous vegetation
+material: an ALS pulse or a train-LiDAR ray passes a lobe surface with the material's porosity,
+so returns come from the outside and from inside the crown (several returns per pulse), not
+from nested smooth shells. Shrubs are 2-4 such lobes. Codes: 5 high vegetation (trunk and
+crown), 3/4 low/medium vegetation (shrubs under / over 1 m tall).
 
 Scattered trees keep 5 m + crown radius from every track centre line, scattered shrubs
 3.8 m + radius. Lineside plants (``lineside_veg_per_100m`` per 100 m of track) stand with the
@@ -32,9 +32,12 @@ def _lobes(ctx, c, radii, nlobes, spread, code) -> None:
     d = rng.normal(size=(n, 3))
     d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
     r = radii[idx]
-    off = d * rng.uniform(0.0, spread, (n, 1)) * r
-    lob = r * rng.uniform(0.4, 0.65, (n, 1)) * rng.uniform(0.85, 1.15, (n, 3))
-    rough = rng.uniform(0.8, 1.2, (n, ellipsoid_vertices()))
+    f = rng.uniform(0.0, spread, (n, 1))  # lobe centre, as a fraction of the envelope
+    off = d * f * r
+    # lobe radii (1 - f) * 0.6-0.85, per axis x 0.9-1, per vertex x 0.75-1: every lobe stays
+    # inside the plant's envelope, so its crown radius bounds the crown
+    lob = r * (1 - f) * rng.uniform(0.6, 0.85, (n, 1)) * rng.uniform(0.9, 1.0, (n, 3))
+    rough = rng.uniform(0.75, 1.0, (n, ellipsoid_vertices()))
     codes = np.broadcast_to(np.asarray(code), (len(c),))[idx]
     ctx.mesh.ellipsoids(c[idx] + off, lob, codes, 0, mat("vegetation"), rough=rough)
 
