@@ -48,6 +48,12 @@ _OVERWRITE = typer.Option(
 _PROGRESS = typer.Option(help="Show a progress bar. Example: --no-progress", rich_help_panel=_OUT)
 
 
+class Survey(StrEnum):
+    helicopter = "helicopter"
+    uav = "uav"
+    fixed_wing = "fixed-wing"
+
+
 @app.command()
 def als(
     outdir: Annotated[Path, typer.Argument(help="Folder for the tiles. Example: out/als")],
@@ -59,8 +65,20 @@ def als(
     size: Annotated[float, typer.Option(help=f"Tile edge, {_r('size')}. Example: --size 100",
                                         rich_help_panel=_SURVEY)] = 200.0,
     density: Annotated[float | None, typer.Option(
-        help=f"Mean ALS density, {_r('density')}; drawn 15-37 if not set. Example: --density 30",
+        help=f"Mean ALS density over the covered area, {_r('density')}; drawn from the survey's "
+        "range if not set (helicopter 30-70). Example: --density 30",
         rich_help_panel=_SURVEY, show_default=False)] = None,
+    survey: Annotated[Survey | None, typer.Option(
+        help="helicopter: corridor flight along the track, 50-400 m (default); uav: 30-150 m, "
+        "denser; fixed-wing: strips at 300-1000 m on a random heading. Example: --survey uav",
+        rich_help_panel=_SURVEY, show_default=False)] = None,
+    ideal: Annotated[bool, typer.Option(
+        "--ideal", help="ALS error model off: no footprint mixing, strip offsets, boresight or "
+        "gain; constant range noise. Example: --ideal", rich_help_panel=_SURVEY)] = False,
+    randomise: Annotated[bool, typer.Option(
+        "--randomise", help="Draw every survey, sensor and error parameter (and the survey "
+        "itself, if not given) across its full documented range. Example: --randomise",
+        rich_help_panel=_SURVEY)] = False,
     tracks: Annotated[int | None, typer.Option(
         help=f"Parallel tracks, {_r('tracks')}; drawn if not set. Example: --tracks 2",
         rich_help_panel=_SCENE, show_default=False)] = None,
@@ -86,7 +104,8 @@ def als(
     paths = generate_tiles(
         outdir, tiles=tiles, seed=seed, start=start, size=size, density=density,
         n_tracks=tracks, gauge=gauge, ground_preclassified=ground_preclassified, laz=not las,
-        progress=progress, overwrite=overwrite,
+        progress=progress, overwrite=overwrite, survey=survey.value if survey else None,
+        ideal=ideal, randomise=randomise,
     )  # fmt: skip
     print(f"wrote {len(paths)} files to {outdir}")
 
