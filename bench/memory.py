@@ -24,14 +24,17 @@ sys.path.insert(0, str(_HERE.parent))
 
 import numpy as np  # noqa: E402
 
+# VmHWM of this process's own memory map: ru_maxrss would carry over the RSS that the parent
+# (a large pytest process) had when it forked this child (Linux keeps it across exec).
 PEAK = """
-import resource, sys
+import sys
 from railseg.cli import main
 try:
     main(sys.argv[1:])
 except SystemExit:
     pass
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")][0]
+print(int(hwm.split()[1]) // 1024)
 """
 
 

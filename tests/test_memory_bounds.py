@@ -9,8 +9,10 @@ import numpy as np
 
 from railseg.io.las import write_points
 
+# VmHWM of this process's own memory map: ru_maxrss would carry over the RSS that the parent
+# (a large pytest process) had when it forked this child (Linux keeps it across exec).
 PEAK = """
-import resource, sys
+import sys
 from railseg.cli import main
 try:
     main(sys.argv[1:])
@@ -18,7 +20,8 @@ except SystemExit as exc:
     code = exc.code
 else:
     code = 0
-print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+hwm = [ln for ln in open("/proc/self/status") if ln.startswith("VmHWM")][0]
+print(code, int(hwm.split()[1]) // 1024)
 """
 
 
