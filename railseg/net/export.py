@@ -1,0 +1,128 @@
+"""Export a :class:`~railseg.net.model.PointVoxelNet` to ONNX with the metadata the runtime checks.
+
+``export_onnx(model, path, example_inputs)`` uses the dynamo exporter (opset 18): the
+TorchScript exporter silently miscompiles ``index_add`` (docs/architecture.md, "Traps measured
+on these machines"), and the graph holds gathers only. Inputs are ``feats`` (N, F) float32 and
+the int64 tables of :func:`railseg.net.voxels.input_names`; the output is ``logits`` (N, K).
+The point axis ``n_points`` and each scale's voxel axis ``v_s`` are dynamic.
+
+``metadata_props`` (all strings; lists and the config as JSON) under :data:`META_KEYS`:
+format version, preset, class names, LAS codes, voxel sizes, feature order, input names and
+the model config. The file is written atomically (temporary file, then rename).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import onnx
+import torch
+from torch import Tensor, nn
+
+from railseg.classes import CLASSES
+from railseg.io.atomic import atomic_path
+from railseg.net.inputs import FEATURES
+from railseg.net.model import PointVoxelNet
+
+FORMAT_VERSION = "1"
+META_KEYS = {
+    "format": "railseg.format_version",
+    "preset": "railseg.preset",
+    "classes": "railseg.class_names",
+    "codes": "railseg.las_codes",
+    "voxels": "railseg.voxel_sizes",
+    "features": "railseg.features",
+    "inputs": "railseg.inputs",
+    "config": "railseg.config",
+}
+
+
+class _Positional(nn.Module):
+    """The model with its tables as positional inputs (what the exporter traces)."""
+
+    def __init__(self, model: PointVoxelNet) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, feats: Tensor, *tables: Tensor) -> Tensor:
+        return self.model.forward_positional(feats, *tables)
+
+
+def model_metadata(model: PointVoxelNet) -> dict[str, str]:
+    """The ``metadata_props`` of an exported model (module docstring)."""
+    cfg = model.cfg
+    return {
+        META_KEYS["format"]: FORMAT_VERSION,
+        META_KEYS["preset"]: cfg.preset,
+        META_KEYS["classes"]: json.dumps([c.name for c in CLASSES]),
+        META_KEYS["codes"]: json.dumps([c.las_code for c in CLASSES]),
+        META_KEYS["voxels"]: json.dumps(list(cfg.voxel_sizes)),
+        META_KEYS["features"]: json.dumps(list(FEATURES)),
+        META_KEYS["inputs"]: json.dumps(["feats", *model.names]),
+        META_KEYS["config"]: cfg.model_dump_json(),
+    }
+
+
+def _dynamic_shapes(names: list[str]) -> tuple[dict, tuple[dict, ...]]:
+    dim = torch.export.Dim
+    n = dim("n_points", min=1)
+    voxel = {}
+    per_table = []
+    for name in names:
+        kind, s = name.rsplit("_", 1)
+        if kind == "p2v":
+            per_table.append({0: n})
+        else:
+            voxel.setdefault(s, dim(f"v_{s}", min=1))
+            per_table.append({0: voxel[s]})
+    return {0: n}, tuple(per_table)
+
+
+def _tensor(a: np.ndarray | Tensor, dtype: torch.dtype) -> Tensor:
+    return a.to(dtype) if isinstance(a, Tensor) else torch.from_numpy(np.asarray(a)).to(dtype)
+
+
+def export_onnx(
+    model: PointVoxelNet,
+    path: Path | str,
+    example_inputs: Mapping[str, np.ndarray | Tensor],
+    metadata: Mapping[str, str] | None = None,
+) -> None:
+    """Write ``model`` as ONNX to ``path`` (``example_inputs``: ``feats`` and the tables).
+
+    ``metadata`` adds entries (a model card, say) to the standard ``metadata_props``.
+    """
+    names = model.names
+    args = (
+        _tensor(example_inputs["feats"], torch.float32),
+        *(_tensor(example_inputs[k], torch.int64) for k in names),
+    )
+    was_training = model.training
+    model.eval()
+    try:
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            program = torch.onnx.export(
+                _Positional(model),
+                args,
+                dynamo=True,
+                opset_version=18,
+                input_names=["feats", *names],
+                output_names=["logits"],
+                dynamic_shapes=_dynamic_shapes(names),
+                verbose=False,
+            )
+    finally:
+        model.train(was_training)
+    proto = program.model_proto
+    for key, value in {**model_metadata(model), **(metadata or {})}.items():
+        entry = proto.metadata_props.add()
+        entry.key, entry.value = key, str(value)
+    with atomic_path(path) as tmp:
+        onnx.save(proto, str(tmp))

@@ -1,0 +1,136 @@
+"""Per-point input features of the network: one function for training and for inference.
+
+``point_features(xyz_local, intensity, return_number, number_of_returns) -> (N, F) float32``
+in the order of :data:`FEATURES`:
+
+- ``x``, ``y``, ``z``: the coordinates as given, divided by :data:`XY_SCALE` / :data:`Z_SCALE`.
+  They must be in the model frame: for the ``als`` preset a crop or block minus
+  :func:`crop_offset` (its xy centre and median height), for ``scan`` the sensor frame
+  (offset zero). Training crops and inference blocks both go through :func:`crop_offset`.
+- ``intensity``: integer intensities / 65535 (LAS), float intensities as given (KITTI, 0-1),
+  clipped to [0, 2]; zeros where absent.
+- ``return_number``: 0 for the first return, 1 for the last of several ((r-1)/(n-1));
+  ``number_of_returns``: min(n, 7) / 7; zeros where absent.
+- ``height``: height above the local ground, tanh(h / 10); ``height_near`` tanh(h / 0.5)
+  (rail heads stand 0.15-0.2 m above the bed). The ground is the low quantile of each
+  occupied ``GROUND_CELL`` cell, then the minimum over its 3x3 occupied neighbours (sparse
+  cells from :mod:`railseg.features`: memory follows the points, not the area).
+- ``linearity``, ``planarity``, ``scattering``, ``verticality``: eigenvalue features of the
+  points in the same ``EIGEN_VOXEL`` voxel (zeros where a voxel holds fewer than 3 points).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.features import eigen_features, group_covariance, group_quantiles, occupied_cells
+from railseg.net.voxels import group_keys, pack_coords
+
+FEATURES: tuple[str, ...] = (
+    "x",
+    "y",
+    "z",
+    "intensity",
+    "return_number",
+    "number_of_returns",
+    "height",
+    "height_near",
+    "linearity",
+    "planarity",
+    "scattering",
+    "verticality",
+)
+XY_SCALE = 25.0  # m: a 60 m block spans about [-1.2, 1.2]
+Z_SCALE = 10.0
+GROUND_CELL = 1.5  # m
+GROUND_QUANTILE = 0.05
+EIGEN_VOXEL = 1.0  # m
+_EIGEN = ("linearity", "planarity", "scattering", "verticality")
+
+
+def crop_offset(xyz: np.ndarray, preset: str) -> np.ndarray:
+    """(3,) float64 offset to subtract before :func:`point_features`.
+
+    ``als``: the xy centre of the bounds and the median height (a crop's features do not
+    depend on where in the tile it lies); ``scan``: zero (the sensor frame carries range).
+    """
+    xyz = np.asarray(xyz)
+    if preset == "scan" or len(xyz) == 0:
+        return np.zeros(3)
+    mid = [(float(xyz[:, k].min()) + float(xyz[:, k].max())) / 2 for k in range(2)]
+    return np.array([*mid, float(np.median(xyz[:, 2]))])
+
+
+def ground_height(xyz: np.ndarray, cell: float = GROUND_CELL) -> np.ndarray:
+    """Per point (N,) float32: the local ground (low quantile per cell, min of 3x3 cells)."""
+    ids, keys, _ = occupied_cells(xyz[:, :2], cell)
+    low = group_quantiles(ids, xyz[:, 2], [GROUND_QUANTILE])[:, 0]
+    packed, bits = pack_coords(np.column_stack([keys + 1, np.zeros(len(keys), np.int64)]))
+    order = np.argsort(packed)
+    sk = np.append(packed[order], np.iinfo(np.int64).max)
+    best = low.copy()
+    sx, sy = 1 << (bits[1] + bits[2]), 1 << bits[2]
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            if dx == dy == 0:
+                continue
+            q = packed + dx * sx + dy * sy
+            pos = np.searchsorted(sk[:-1], q)
+            hit = sk[pos] == q
+            np.minimum(
+                best, np.where(hit, low[order[np.minimum(pos, len(order) - 1)]], np.inf), out=best
+            )
+    return best[ids].astype(np.float32)
+
+
+def eigen_point_features(xyz: np.ndarray, voxel: float = EIGEN_VOXEL) -> np.ndarray:
+    """(N, 4) float32 linearity, planarity, scattering, verticality of each point's voxel."""
+    c = np.column_stack([np.floor(xyz[:, k] / voxel).astype(np.int64) for k in range(3)])
+    key, _ = pack_coords(c - c.min(axis=0) + 1)
+    _, gid, _ = group_keys(key)
+    cnt, _, cov = group_covariance(gid, xyz)
+    ef = eigen_features(cov)
+    out = np.column_stack([ef[k] for k in _EIGEN]).astype(np.float32)
+    out[cnt < 3] = 0.0
+    return out[gid]
+
+
+def _intensity(v: np.ndarray | None, n: int) -> np.ndarray:
+    if v is None:
+        return np.zeros(n, np.float32)
+    v = np.asarray(v)
+    f = v.astype(np.float32) / 65535.0 if np.issubdtype(v.dtype, np.integer) else v
+    return np.clip(f, 0.0, 2.0).astype(np.float32)
+
+
+def _returns(rn: np.ndarray | None, nr: np.ndarray | None, n: int) -> tuple[np.ndarray, ...]:
+    if rn is None or nr is None:
+        return np.zeros(n, np.float32), np.zeros(n, np.float32)
+    r = np.asarray(rn, np.float32)
+    m = np.maximum(np.asarray(nr, np.float32), 1.0)
+    order = np.clip((r - 1.0) / np.maximum(m - 1.0, 1.0), 0.0, 1.0)
+    return order.astype(np.float32), (np.minimum(m, 7.0) / 7.0).astype(np.float32)
+
+
+def point_features(
+    xyz_local: np.ndarray,
+    intensity: np.ndarray | None = None,
+    return_number: np.ndarray | None = None,
+    number_of_returns: np.ndarray | None = None,
+) -> np.ndarray:
+    """(N, len(FEATURES)) float32 features of points in the model frame (module docstring)."""
+    xyz = np.asarray(xyz_local, np.float32)
+    n = len(xyz)
+    out = np.zeros((n, len(FEATURES)), np.float32)
+    if n == 0:
+        return out
+    out[:, 0] = xyz[:, 0] / XY_SCALE
+    out[:, 1] = xyz[:, 1] / XY_SCALE
+    out[:, 2] = xyz[:, 2] / Z_SCALE
+    out[:, 3] = _intensity(intensity, n)
+    out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n)
+    h = xyz[:, 2] - ground_height(xyz)
+    out[:, 6] = np.tanh(h / 10.0)
+    out[:, 7] = np.tanh(h / 0.5)
+    out[:, 8:12] = eigen_point_features(xyz)
+    return out
