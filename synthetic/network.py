@@ -1,5 +1,9 @@
 """A small rail network: two parallel main tracks, a crossover and a diverging branch.
 
+The crossover is two standard turnouts back to back and the branch leaves through one
+(radius and crossing angle from :data:`synthetic.turnout.TABLE`); the scene draws their
+blades, crossings and check rails (:mod:`synthetic.turnout_mesh`).
+
 Tracks are 3D axis polylines (E, N, U at rail-top level, local metres, ~1 m spacing). The
 topology is a networkx graph whose nodes are track ends and switches; which moves a train may
 make at a switch is decided from geometry (small heading change); see docs/architecture.md.
@@ -12,6 +16,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
+from synthetic import turnout
 from synthetic.alignment import TrackAxis, draw_alignment, transform
 
 #: Largest heading change (radians) a train may make when passing from one edge to the next.
@@ -81,11 +86,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
-def _smoothstep(x: np.ndarray) -> np.ndarray:
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * (3 - 2 * x)
-
-
 def build_network(rng: np.random.Generator, length: float = 3000.0) -> Network:
     """Draw a network whose main line is ``length`` metres long (any heading, curves, grades)."""
     al = draw_alignment(rng, length, max_grade=0.015)
@@ -99,21 +99,21 @@ def build_network(rng: np.random.Generator, length: float = 3000.0) -> Network:
         xy = centre.xyz[sel, :2] + normal[sel] * np.asarray(o)[:, None]
         return TrackAxis(np.c_[xy, centre.xyz[sel, 2]], centre.cant[sel] if cant else None)
 
-    # crossover A -> B (slope <= 1:9) and branch leaving B to the right (turnout radius R)
-    lx = int(np.ceil(1.5 * d * 9))
+    # crossover A -> B: two standard turnouts back to back (synthetic.turnout.TABLE); branch
+    # leaving B to the right through a turnout of radius R, crossing angle 1:ratio
+    xr, xn = turnout.draw_type(rng)
+    lx = int(np.ceil(turnout.crossover_length(d, xr, xn)))
     sx = int(rng.uniform(0.15, 0.3) * n)
     sb = int(min(sx + lx + rng.uniform(150, 400), 0.6 * n))
-    radius, slope = rng.uniform(300, 500), 1 / 9
-    u = np.maximum(s - s[sb], 0.0)
-    u1 = radius * slope
-    h = np.where(u < u1, u**2 / (2 * radius), slope * (u - u1) + u1 * slope / 2)
+    radius, ratio = turnout.draw_type(rng)
+    h = turnout.offset(np.maximum(s - s[sb], 0.0), radius, ratio)
     h_max = rng.uniform(30, 60)  # the branch runs out to this lateral distance, then parallel
     h = h_max * np.tanh(h / h_max)
     a_ax = offset(np.full(n, d / 2), cant=True)
     b_ax = offset(np.full(n, -d / 2), cant=True)
     xsel = slice(sx, sx + lx + 1)
-    x_ax = offset(d / 2 - d * _smoothstep((s[xsel] - s[sx]) / (s[sx + lx] - s[sx])), xsel)
-    c_ax = offset(-d / 2 - h[sb:], slice(sb, None))
+    x_ax = offset(d / 2 - turnout.crossover(s[xsel] - s[sx], d, xr, xn), xsel, cant=True)
+    c_ax = offset(-d / 2 - h[sb:], slice(sb, None), cant=True)
     a_pts, b_pts, x_pts, c_pts = a_ax.xyz, b_ax.xyz, x_ax.xyz, c_ax.xyz
     x_pts[[0, -1]] = a_pts[sx], b_pts[sx + lx]  # switch points are shared exactly
     c_pts[0] = b_pts[sb]
@@ -137,5 +137,6 @@ def build_network(rng: np.random.Generator, length: float = 3000.0) -> Network:
     tracks = {"A": a_ax, "B": b_ax, "C": c_ax, "X": x_ax}
     params = {"length_m": float(length), "track_distance_m": d, "crossover_s": sx,
               "crossover_length_m": lx, "branch_s": sb, "turnout_radius_m": float(radius),
-              "branch_offset_max_m": float(h_max)}  # fmt: skip
+              "branch_offset_max_m": float(h_max), "turnout_ratio": float(ratio),
+              "crossover_radius_m": float(xr), "crossover_ratio": float(xn)}  # fmt: skip
     return Network(nodes, edges, ["SW1", "SW2", "SW3"], tracks, params)

@@ -1,0 +1,119 @@
+"""Parked trains: cars of rigid bodies on two bogies, standing on a track.
+
+A train is 2-8 cars of one kind (:data:`KINDS`, dimensions approximate, after UIC 505-1
+loading-gauge bodies: passenger coaches 24-26.4 m, freight wagons 14-20 m, about 2.9 m wide
+and up to 4.05 m above the rail top). Each car body is a box along the chord between its ends
+(so it cuts the inside of a curve as a real one does), rolled with the cant, with a roof, an
+underframe and two bogies. Everything of one train carries LAS code :data:`TRAIN` (a LAS 1.4
+user code, not a railway class) and one instance id. The train hides the rails beneath it
+from the air. Trains stand only on tracks named in ``SceneParams.train_tracks`` (default:
+corridor tracks and sidings, never a trip network's tracks, where the train runs), clear of
+turnouts and level crossings.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synthetic.mesh import mat
+from synthetic.track import cant_base, track_frames
+
+TRAIN = 69
+#: kind -> (car length range m, body bottom, body top above rail top, half width)
+KINDS = {
+    "passenger": ((24.0, 26.4), 1.1, 4.05, 1.45),
+    "freight": ((14.0, 20.0), 0.95, 3.7, 1.4),
+}
+GAP = 0.8  # m between car bodies
+
+
+def _allowed(ctx) -> list[int]:
+    names = ctx.params.train_tracks
+    if names is None:
+        return [i for i, a in enumerate(ctx.axes) if a.name.startswith(("track", "siding"))
+                or not a.name]  # fmt: skip
+    return [i for i, a in enumerate(ctx.axes) if a.name in set(names)]
+
+
+def _busy(ctx, i: int) -> list[tuple[float, float]]:
+    """Arc-length intervals of axis ``i`` where no train may stand."""
+    ax, out = ctx.axes[i], []
+    for t in ctx.turnouts:
+        if t["main"] == i:
+            a, b = sorted(
+                (t["toe_s"] - t["dirn"] * 10, t["toe_s"] + t["dirn"] * (t["u_split"] + 25))
+            )
+            out.append((a, b))
+        if t["div"] == i:
+            sd = t["_s_div"]
+            out.append(tuple(sorted((sd[0], float(np.interp(40.0, t["_u"], sd))))))
+    for item in ctx.truth.get("plan", {}).values():
+        if item.get("axis") == i and "vertex" in item:
+            s = ax.s[item["vertex"]]
+            out.append((s - item["width"] / 2 - 5, s + item["width"] / 2 + 5))
+    return out
+
+
+def add_parked(ctx) -> None:
+    """``params.parked_trains`` trains on allowed tracks (generator jumped off the scene's)."""
+    from synthetic.tunnel import side_rng
+
+    n = int(ctx.params.parked_trains)
+    ctx.truth["trains"] = []
+    allowed = _allowed(ctx)
+    if n <= 0 or not allowed:
+        return
+    g = side_rng(ctx.rng, 4)
+    used: dict[int, list] = {}
+    for _ in range(n):
+        kind = str(g.choice(list(KINDS)))
+        (l0, l1), z0, z1, hw = KINDS[kind]
+        lengths = g.uniform(l0, l1) * np.ones(int(g.integers(2, 9)))
+        total = float(lengths.sum() + GAP * (len(lengths) - 1))
+        for _try in range(20):
+            i = int(g.choice(allowed))
+            s = ctx.axes[i].s
+            if s[-1] < total + 20:
+                continue
+            a = float(g.uniform(5, s[-1] - total - 5))
+            bad = _busy(ctx, i) + used.get(i, [])
+            if any(a < q1 and a + total > q0 for q0, q1 in bad):
+                continue
+            used.setdefault(i, []).append((a - 5, a + total + 5))
+            inst = ctx.instance()
+            starts = a + np.concatenate([[0.0], np.cumsum(lengths[:-1] + GAP)])
+            for c0, ln in zip(starts, lengths, strict=True):
+                _car(ctx, i, c0, ln, z0, z1, hw, inst)
+            ctx.truth["trains"].append({"axis": i, "s0": a, "s1": a + total, "kind": kind,
+                                        "cars": len(lengths), "instance": inst})  # fmt: skip
+            break
+
+
+def _car(ctx, i: int, s0: float, ln: float, z0: float, z1: float, hw: float, inst: int) -> None:
+    ax, p = ctx.axes[i], ctx.params
+    s = ax.s
+    _, side, up = track_frames(ax.xyz, ax.cant, ax.normals(), cant_base(p.gauge))
+
+    def at(q, arr):
+        return np.array([np.interp(q, s, arr[:, k]) for k in range(3)])
+
+    ends = [at(q, ax.xyz) for q in (s0 + 2.5, s0 + ln - 2.5)]  # bogie centres
+    t = ends[1] - ends[0]
+    t /= np.linalg.norm(t)
+    sd = at(s0 + ln / 2, side)
+    u = np.cross(t, sd)
+    u /= np.linalg.norm(u)
+    sd = np.cross(u, t)
+    fr = np.stack([t, sd, u])
+    mid = 0.5 * (ends[0] + ends[1])
+    steel = mat("steel")
+    parts = [  # (centre up, half length, half width, half height)
+        ((z0 + z1 - 0.25) / 2, ln / 2, hw, (z1 - 0.25 - z0) / 2),  # body
+        (z1 - 0.125, ln / 2 - 1.0, hw - 0.35, 0.125),  # roof
+        (z0 - 0.25, ln / 2 - 5.0, hw - 0.3, 0.25),  # underframe equipment
+    ]
+    for zc, a, b, c in parts:
+        ctx.mesh.boxes(mid + zc * u, fr, [a, b, c], TRAIN, inst, steel)
+    for e in ends:  # bogies: frame over the wheels, which stand on the rails
+        ctx.mesh.boxes(e + 0.55 * u, fr, [1.35, 1.05, 0.35], TRAIN, inst, steel)
+        ctx.mesh.boxes(e + 0.45 * u, fr, [0.45, 0.78, 0.44], TRAIN, inst, steel)
