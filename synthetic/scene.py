@@ -71,6 +71,12 @@ class SceneParams:
     level_crossing: bool = False
     tunnel_prob: float = 0.15  # chance :meth:`draw` gives the scene a tunnel
     tunnel: bool = False  # a tunnel over the tracks (synthetic.tunnel)
+    # railway objects (drawn by synthetic.track_objects.draw_params)
+    turnouts: int = 0  # crossovers / sidings added to a corridor (synthetic.turnout)
+    parked_trains: int = 0  # trains standing on the tracks (synthetic.trains)
+    train_tracks: list | None = None  # axis names trains may stand on (None: corridor tracks)
+    railway_bridge: bool = False  # the railway on a bridge over a road or stream
+    overlap_prob: float = 0.0  # chance per track of a catenary overlap with anchor masts
 
     @classmethod
     def draw(cls, rng: np.random.Generator, randomise: bool = False, **overrides) -> SceneParams:
@@ -127,6 +133,9 @@ class SceneParams:
         from synthetic.lineside import draw_params as draw_lineside
 
         d.update(draw_lineside(side_rng(rng, 2), randomise))
+        from synthetic.track_objects import draw_params as draw_railway
+
+        d.update(draw_railway(side_rng(rng, 3), randomise))
         d = {k: (float(v) if isinstance(v, np.floating) else v) for k, v in d.items()}
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
@@ -165,6 +174,7 @@ class Ctx:
     next_instance: int = 1
     ground: object = None
     tunnel: object = None  # synthetic.tunnel.Tunnel once planned
+    turnouts: list = field(default_factory=list)  # synthetic.turnout.describe records
 
     def __post_init__(self) -> None:
         pts = [a.xyz[:, :2] for a in self.axes]
@@ -209,20 +219,27 @@ def build_scene(
     Without ``extent`` the bounding box of the axes plus ``margin`` is used. The terrain grid
     covers the extent at ``params.terrain_res`` (coarsened to stay below ~1.5 M cells).
     """
-    from synthetic import ohl, surroundings, track, tunnel
+    from synthetic import bridges, ohl, surroundings, track, trains, tunnel, turnout, turnout_mesh
 
     axes = [_as_axis(a) for a in track_axes]
+    axes += turnout.corridor_axes(axes, params, rng)  # a network keeps its own switches
     if extent is None:
         allp = np.concatenate([a.xyz[:, :2] for a in axes])
         extent = (*(allp.min(0) - margin), *(allp.max(0) + margin))
     ctx = Ctx(axes, params, rng, MeshBuilder(), tuple(float(e) for e in extent))
     ctx.truth["params"] = dataclasses.asdict(params)
+    ctx.turnouts = turnout.describe(axes, params.gauge, params.rail_head_width)
+    ctx.truth["turnouts"] = turnout.truth(ctx.turnouts)
     ctx.ground = surroundings.terrain(ctx)
     surroundings.plan_keepouts(ctx)
     tunnel.plan(ctx)
+    bridges.plan(ctx)
     for i in range(len(axes)):
         track.add_track(ctx, i)
+    turnout_mesh.add_all(ctx)
     ohl.add_overhead_line(ctx)
+    trains.add_parked(ctx)
+    bridges.add(ctx)
     tunnel.add(ctx)
     surroundings.add_surroundings(ctx)
     mesh = ctx.mesh.build()
