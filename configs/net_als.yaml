@@ -1,0 +1,67 @@
+# ALS preset: a short CPU training (2 cores: about 10 minutes) on synthetic truth tiles.
+# Data: python train.py prepare --out bench/data/net_als   (6 train tiles of 100 m, seed 7100;
+#       2 val tiles, seed 7200). Run:  python train.py fit --config configs/net_als.yaml
+# Each run writes runs/net_als/version_N/{config.yaml,metrics.csv,checkpoints/}.
+seed_everything: 0
+trainer:
+  accelerator: cpu
+  devices: 1
+  deterministic: true
+  max_epochs: 12
+  max_time: "00:00:20:00"
+  log_every_n_steps: 5
+  num_sanity_val_steps: 0
+  enable_model_summary: false
+  logger:
+    class_path: lightning.pytorch.loggers.CSVLogger
+    init_args:
+      save_dir: runs
+      name: net_als
+  callbacks:
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        monitor: val/miou
+        mode: max
+        save_last: true
+        filename: "best-{epoch:03d}-{val/miou:.3f}"
+        auto_insert_metric_name: false
+    - class_path: lightning.pytorch.callbacks.EarlyStopping
+      init_args:
+        monitor: val/miou
+        mode: max
+        patience: 4
+    - class_path: lightning.pytorch.callbacks.LearningRateMonitor
+      init_args:
+        logging_interval: step
+model:
+  preset: als
+  lr: 0.01
+  weight_decay: 0.0001
+  schedule: onecycle
+  warmup_pct: 0.1
+  # other, rail, contact wire, catenary wire, mast: wires are a fraction of a percent of a tile
+  class_weights: [1.0, 2.0, 4.0, 4.0, 2.0]
+  lovasz_weight: 1.0
+data:
+  train_truth: [bench/data/net_als/train]
+  train_pseudo: []
+  val_truth: [bench/data/net_als/val]
+  samples_per_epoch: 24
+  batch_size: 1
+  val_window_m: 50.0
+  min_confidence: 0.5
+  seed: 0
+  augment:
+    crop: square
+    crop_min: 40.0
+    crop_max: 60.0
+    centre_railway: 0.7
+    rotate_deg: 180.0
+    flip: true
+    scale_min: 0.95
+    scale_max: 1.05
+    jitter: 0.01
+    dropout: 0.1
+    density_min: 0.5
+    intensity_gain: 0.1
+    max_points: 30000

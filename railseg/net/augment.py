@@ -1,0 +1,123 @@
+"""Seeded training augmentations: crops, rotation about z, flips, scaling, jitter, dropout and
+density changes.
+
+:func:`augment` returns the new :class:`~railseg.net.sources.Cloud` *and* the index of each
+of its points in the input, so labels, weights and every per-point column stay aligned (the
+tests check that bookkeeping). Every random draw comes from the ``rng`` passed in, which the
+data module derives from (seed, epoch, sample): the same seed gives the same crops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from railseg.classes import IGNORE_INDEX, OTHER
+from railseg.net.sources import Cloud
+
+
+@dataclass
+class Augment:
+    """Augmentation settings (LightningCLI YAML: ``data.init_args.augment``).
+
+    ``crop``: ``square`` (ALS: a ``crop_min``-``crop_max`` m square around a random point, or
+    around a railway point with probability ``centre_railway``), ``range`` (scans: points
+    within a ``crop_min``-``crop_max`` m horizontal range of the sensor) or ``none``.
+    ``dropout``: up to this fraction of points dropped at random. ``density_min``: one side of
+    a random line through the crop keeps only a fraction in [density_min, 1] of its points
+    (strip overlap and flight-line density steps). ``max_points`` caps a crop by random
+    subsampling (time per step on a 2-core CPU).
+    """
+
+    crop: Literal["square", "range", "none"] = "square"
+    crop_min: float = 40.0
+    crop_max: float = 60.0
+    centre_railway: float = 0.5
+    rotate_deg: float = 180.0
+    flip: bool = True
+    scale_min: float = 0.95
+    scale_max: float = 1.05
+    jitter: float = 0.01
+    dropout: float = 0.1
+    density_min: float = 0.5
+    intensity_gain: float = 0.1
+    max_points: int = 60_000
+    min_points: int = 64
+
+
+#: No augmentation at all: the whole cloud, as it is (validation).
+NO_AUGMENT = Augment(crop="none", centre_railway=0.0, rotate_deg=0.0, flip=False,
+                     scale_min=1.0, scale_max=1.0, jitter=0.0, dropout=0.0, density_min=1.0,
+                     intensity_gain=0.0, max_points=0)  # fmt: skip
+
+
+def _crop(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the crop and its centre (x, y); retried until ``min_points`` are in it."""
+    xy = cloud.xyz[:, :2]
+    if aug.crop == "none":
+        return np.arange(len(cloud)), np.zeros(2, np.float32)
+    if aug.crop == "range":
+        radius = rng.uniform(aug.crop_min, aug.crop_max)
+        r2 = xy[:, 0].astype(np.float64) ** 2 + xy[:, 1].astype(np.float64) ** 2
+        return np.flatnonzero(r2 < radius * radius), np.zeros(2, np.float32)
+    railway = (cloud.labels != OTHER) & (cloud.labels != IGNORE_INDEX)
+    best = (np.arange(len(cloud)), xy.mean(0))
+    for _ in range(8):
+        on_rail = rng.random() < aug.centre_railway and railway.any()
+        pool = np.flatnonzero(railway) if on_rail else None
+        k = pool[rng.integers(len(pool))] if pool is not None else rng.integers(len(cloud))
+        centre = xy[k].astype(np.float64)
+        half = rng.uniform(aug.crop_min, aug.crop_max) / 2.0
+        d = np.abs(xy - centre)
+        idx = np.flatnonzero((d[:, 0] < half) & (d[:, 1] < half))
+        best = (idx, centre)
+        if len(idx) >= aug.min_points:
+            break
+    return best
+
+
+def _thin(xy: np.ndarray, rng: np.random.Generator, aug: Augment) -> np.ndarray:
+    """Keep-mask of dropout and a density step across a random line through the centre."""
+    n = len(xy)
+    keep = np.ones(n, bool)
+    if aug.dropout > 0:
+        keep &= rng.random(n) >= rng.uniform(0.0, aug.dropout)
+    if aug.density_min < 1.0 and n:
+        theta = rng.uniform(0.0, 2.0 * np.pi)
+        side = xy @ np.array([np.cos(theta), np.sin(theta)]) > 0.0
+        frac = rng.uniform(aug.density_min, 1.0)
+        keep &= ~side | (rng.random(n) < frac)
+    return keep
+
+
+def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud, np.ndarray]:
+    """A randomly cropped and transformed copy of ``cloud`` and the input index of each point.
+
+    Square crops are moved to their xy centre and median height (the data module then
+    subtracts :func:`railseg.net.inputs.crop_offset`, as inference does); range crops and
+    ``none`` keep the frame (a scan's sensor at the origin).
+    """
+    idx, centre = _crop(cloud, rng, aug)
+    local_xy = cloud.xyz[idx, :2].astype(np.float64) - centre
+    idx = idx[_thin(local_xy, rng, aug)]
+    if aug.max_points and len(idx) > aug.max_points:
+        idx = np.sort(rng.choice(idx, aug.max_points, replace=False))
+    out = cloud.take(idx)
+    xyz = out.xyz.astype(np.float64)
+    if aug.crop == "square" and len(xyz):  # rotate and scale about the crop's centre
+        xyz -= np.array([*centre, np.median(xyz[:, 2])])
+    theta = np.deg2rad(rng.uniform(-aug.rotate_deg, aug.rotate_deg))
+    c, s = np.cos(theta), np.sin(theta)
+    xyz[:, :2] = xyz[:, :2] @ np.array([[c, s], [-s, c]])
+    if aug.flip and rng.random() < 0.5:
+        xyz[:, 1] = -xyz[:, 1]
+    xyz *= rng.uniform(aug.scale_min, aug.scale_max)
+    if aug.jitter > 0:
+        xyz += np.clip(rng.normal(0.0, aug.jitter, xyz.shape), -3 * aug.jitter, 3 * aug.jitter)
+    out.xyz = xyz.astype(np.float32)
+    if aug.intensity_gain > 0:
+        gain = 1.0 + rng.uniform(-aug.intensity_gain, aug.intensity_gain)
+        out.intensity = (out.intensity * gain).astype(np.float32)
+    return out, idx

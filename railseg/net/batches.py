@@ -1,0 +1,141 @@
+"""Samples and batches for training: seeded crops, validation windows and the collate step.
+
+A *sample* is one crop (or validation window) of one cloud: its points moved by
+:func:`railseg.net.inputs.crop_offset` (as inference moves its blocks), their features from
+:func:`railseg.net.inputs.point_features`, labels and weights.
+
+A *batch* concatenates samples. Voxel tables are built once over the concatenation after each
+sample is shifted along x by a whole number of coarsest voxels beyond the previous one, with a
+gap of two coarsest voxels, so no voxel and no 3×3×3 neighbour ever spans two samples; the
+features are computed before the shift, so they are exactly those of the sample alone. With
+``batch_size: 1`` (the default in ``configs/``) a batch is one sample.
+
+Sampling: :class:`EpochSampler` yields ``(epoch, k)`` keys; the sample for a key is drawn
+from ``numpy.random.default_rng([seed, epoch, k])``, so the same seed gives the same batches
+in any worker and in any order (Lightning calls ``set_epoch`` on the sampler every epoch).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset, Sampler
+
+from railseg.net.augment import NO_AUGMENT, Augment, augment
+from railseg.net.inputs import crop_offset, point_features
+from railseg.net.sources import Cloud
+from railseg.net.voxels import build_tables
+
+Sample = dict[str, np.ndarray]
+
+
+def make_sample(cloud: Cloud, preset: str) -> Sample:
+    """Features, model-frame xyz, labels and weights of a (cropped) cloud."""
+    xyz = cloud.xyz.astype(np.float64) - crop_offset(cloud.xyz, preset)
+    xyz = xyz.astype(np.float32)
+    feats = point_features(xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns)
+    return {"feats": feats, "xyz": xyz, "labels": cloud.labels, "weights": cloud.weights}
+
+
+class EpochSampler(Sampler):
+    """``(epoch, k)`` keys for ``k`` in a seeded permutation of ``range(n)`` (or in order)."""
+
+    def __init__(self, n: int, seed: int = 0, shuffle: bool = True) -> None:
+        self.n, self.seed, self.shuffle, self.epoch = n, seed, shuffle, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        """Called by Lightning at the start of every epoch."""
+        self.epoch = int(epoch)
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        ks = np.arange(self.n)
+        if self.shuffle:
+            ks = np.random.default_rng([self.seed, self.epoch, 1 << 20]).permutation(self.n)
+        return iter([(self.epoch, int(k)) for k in ks])
+
+    def __len__(self) -> int:
+        return self.n
+
+
+class CropDataset(Dataset):
+    """``samples_per_epoch`` augmented crops per epoch, cycling over the clouds."""
+
+    def __init__(
+        self, clouds: Sequence[Cloud], aug: Augment, preset: str, seed: int, samples: int
+    ) -> None:
+        self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
+        self.samples = samples
+
+    def __len__(self) -> int:
+        return self.samples
+
+    def __getitem__(self, key: tuple[int, int]) -> Sample:
+        epoch, k = key
+        rng = np.random.default_rng([self.seed, epoch, k])
+        cloud, _ = augment(self.clouds[k % len(self.clouds)], rng, self.aug)
+        return make_sample(cloud, self.preset)
+
+
+def window_index(xyz: np.ndarray, window_m: float) -> list[np.ndarray]:
+    """Indices of the points in each ``window_m`` square (every point in exactly one)."""
+    lo = xyz[:, :2].min(axis=0)
+    ij = np.floor((xyz[:, :2] - lo) / window_m).astype(np.int64)
+    key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
+    order = np.argsort(key, kind="stable")
+    cuts = np.flatnonzero(np.diff(key[order])) + 1
+    return np.split(order, cuts)
+
+
+class WindowDataset(Dataset):
+    """Validation: every point of every cloud once, un-augmented, in ``window_m`` squares
+    (``window_m <= 0``: whole clouds, as for scans)."""
+
+    def __init__(self, clouds: Sequence[Cloud], preset: str, window_m: float) -> None:
+        self.clouds, self.preset = list(clouds), preset
+        self.items = []
+        for c, cloud in enumerate(self.clouds):
+            parts = window_index(cloud.xyz, window_m) if window_m > 0 else [np.arange(len(cloud))]
+            self.items += [(c, p) for p in parts]
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, i: int | tuple[int, int]) -> Sample:
+        c, idx = self.items[i[1] if isinstance(i, tuple) else i]
+        cloud, _ = augment(self.clouds[c].take(idx), np.random.default_rng(0), NO_AUGMENT)
+        return make_sample(cloud, self.preset)
+
+
+class Collate:
+    """Samples → one batch: ``feats``, ``labels``, ``weights``, ``sizes`` and ``tables``
+    (torch tensors; the tables keyed as :meth:`~railseg.net.voxels.VoxelTables.as_inputs`)."""
+
+    def __init__(self, voxel_sizes: Sequence[float], max_per_voxel: int) -> None:
+        self.voxel_sizes = tuple(float(v) for v in voxel_sizes)
+        self.max_per_voxel = int(max_per_voxel)
+
+    def shifted_xyz(self, samples: Sequence[Sample]) -> np.ndarray:
+        """The concatenated xyz, each sample moved clear of the previous one along x."""
+        big = self.voxel_sizes[-1]
+        parts, edge = [], 0.0
+        for s in samples:
+            x = s["xyz"].astype(np.float64)
+            shift = edge - np.floor(x[:, 0].min() / big) * big if parts else 0.0
+            x[:, 0] += shift
+            parts.append(x)
+            edge = (np.floor(x[:, 0].max() / big) + 3.0) * big
+        return np.concatenate(parts)
+
+    def __call__(self, samples: Sequence[Sample]) -> dict[str, object]:
+        xyz = self.shifted_xyz(samples) if len(samples) > 1 else samples[0]["xyz"]
+        tables = build_tables(xyz, self.voxel_sizes, self.max_per_voxel).as_inputs()
+        cat = {k: np.concatenate([s[k] for s in samples]) for k in ("feats", "labels", "weights")}
+        return {
+            "feats": torch.from_numpy(cat["feats"]),
+            "labels": torch.from_numpy(cat["labels"].astype(np.int64)),
+            "weights": torch.from_numpy(cat["weights"].astype(np.float32)),
+            "sizes": torch.tensor([len(s["labels"]) for s in samples]),
+            "tables": {k: torch.from_numpy(v) for k, v in tables.items()},
+        }

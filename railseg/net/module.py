@@ -1,0 +1,107 @@
+"""The LightningModule that trains :class:`~railseg.net.model.PointVoxelNet`.
+
+Loss: :class:`~railseg.net.losses.SegLoss` (weighted cross-entropy + Lovász-softmax).
+Optimiser: AdamW with a one-cycle (default) or cosine schedule stepped every batch.
+Validation: torchmetrics ``MulticlassJaccardIndex`` (``average="none"``, ignore label 255),
+logged per class by name (``val/iou_rail``, ...) and as ``val/miou``, the mean over the four
+railway classes, which the checkpoint and early-stopping callbacks of ``configs/net_*.yaml``
+monitor. The weights start from ``NetConfig.seed``; the data carry their own seed.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import lightning as L
+import torch
+from torchmetrics.classification import MulticlassJaccardIndex
+
+from railseg.classes import IGNORE_INDEX, NAMES, NUM_CLASSES, RAILWAY_INDICES
+from railseg.net.losses import SegLoss
+from railseg.net.model import PRESETS, NetConfig, build_model
+
+
+def net_config(preset: str, overrides: dict[str, Any] | None = None) -> NetConfig:
+    """The preset's :class:`NetConfig` with ``overrides`` applied (validated again)."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; known: {', '.join(PRESETS)}")
+    return NetConfig.model_validate({**PRESETS[preset].model_dump(), **(overrides or {})})
+
+
+class RailSegModule(L.LightningModule):
+    """Training, validation and optimiser of the point-voxel network (module docstring).
+
+    ``net`` overrides fields of the preset's :class:`NetConfig` (e.g. ``{"widths": [8, 16,
+    16, 16]}``); ``class_weights`` (one per class) lift the rare wire classes in the
+    cross-entropy; ``min_point_weight`` leaves low-confidence points out of Lovász-softmax.
+    """
+
+    def __init__(
+        self,
+        preset: Literal["als", "scan"] = "als",
+        net: dict[str, Any] | None = None,
+        lr: float = 0.01,
+        weight_decay: float = 1e-4,
+        schedule: Literal["onecycle", "cosine", "constant"] = "onecycle",
+        warmup_pct: float = 0.1,
+        class_weights: list[float] | None = None,
+        ce_weight: float = 1.0,
+        lovasz_weight: float = 1.0,
+        min_point_weight: float = 0.0,
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters()
+        self.net_cfg = net_config(preset, net)
+        self.model = build_model(self.net_cfg)
+        if class_weights is not None and len(class_weights) != NUM_CLASSES:
+            raise ValueError(f"class_weights needs {NUM_CLASSES} values ({', '.join(NAMES)})")
+        self.loss = SegLoss(class_weights, ce_weight, lovasz_weight, min_point_weight)
+        self.val_iou = MulticlassJaccardIndex(
+            num_classes=NUM_CLASSES, average="none", ignore_index=IGNORE_INDEX
+        )
+
+    def forward(self, feats: torch.Tensor, tables: dict[str, torch.Tensor]) -> torch.Tensor:
+        """(N, K) logits of a batch's features and voxel tables."""
+        return self.model(feats, **tables)
+
+    def _losses(self, batch: dict[str, Any]) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        logits = self(batch["feats"], batch["tables"])
+        return logits, self.loss(logits, batch["labels"], batch["weights"])
+
+    def training_step(self, batch: dict[str, Any], batch_idx: int) -> torch.Tensor:
+        """One optimisation step; logs ``train/loss``, ``train/ce``, ``train/lovasz``."""
+        _, parts = self._losses(batch)
+        n = int(batch["labels"].numel())
+        for k, v in parts.items():
+            self.log(f"train/{k}", v, on_step=True, on_epoch=True, batch_size=n,
+                     prog_bar=k == "loss")  # fmt: skip
+        return parts["loss"]
+
+    def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
+        """Accumulates the IoU of every validation point; logs ``val/loss``."""
+        logits, parts = self._losses(batch)
+        self.val_iou.update(logits.argmax(dim=1), batch["labels"])
+        self.log("val/loss", parts["loss"], on_epoch=True, batch_size=int(batch["labels"].numel()))
+
+    def on_validation_epoch_end(self) -> None:
+        """Per-class IoU by name and ``val/miou`` over the railway classes."""
+        iou = self.val_iou.compute()
+        self.val_iou.reset()
+        for i, name in enumerate(NAMES):
+            self.log(f"val/iou_{name}", iou[i])
+        self.log("val/miou", iou[list(RAILWAY_INDICES)].mean(), prog_bar=True)
+
+    def configure_optimizers(self) -> dict[str, Any]:
+        """AdamW and a per-step schedule over the run's estimated number of steps."""
+        hp = self.hparams
+        opt = torch.optim.AdamW(self.parameters(), lr=hp.lr, weight_decay=hp.weight_decay)
+        if hp.schedule == "constant":
+            return {"optimizer": opt}
+        total = max(int(self.trainer.estimated_stepping_batches), 1)
+        if hp.schedule == "onecycle":
+            sched = torch.optim.lr_scheduler.OneCycleLR(
+                opt, max_lr=hp.lr, total_steps=total, pct_start=hp.warmup_pct
+            )
+        else:
+            sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=total)
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

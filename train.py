@@ -1,0 +1,82 @@
+"""Train the railseg segmentation network on CPU (LightningCLI).
+
+    python train.py prepare --out bench/data/net_als            # synthetic training data
+    python train.py fit --config configs/net_als.yaml           # train
+    python train.py fit --config configs/net_als.yaml --trainer.max_epochs 2
+    python train.py validate --config configs/net_als.yaml --ckpt_path runs/.../best.ckpt
+
+``fit`` saves, per run, under ``trainer.logger.save_dir/.../version_N/``: ``config.yaml``
+(LightningCLI's SaveConfigCallback: the config as run), ``metrics.csv`` (CSVLogger) and
+``checkpoints/`` (best by ``val/miou`` and ``last.ckpt``). ``model.preset`` sets the data
+module's preset too (linked). ``prepare`` writes synthetic data with the generator's own CLI
+(``python -m synthetic als|trip``, one subprocess per folder): ``train/`` and ``val/`` from
+different seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+from lightning.pytorch.cli import LightningCLI
+
+from railseg.net.data import RailDataModule
+from railseg.net.module import RailSegModule
+
+
+class RailCLI(LightningCLI):
+    """LightningCLI with ``model.preset`` linked to ``data.preset``."""
+
+    def add_arguments_to_parser(self, parser: object) -> None:
+        parser.link_arguments("model.preset", "data.preset")  # type: ignore[attr-defined]
+
+
+def prepare_commands(
+    out: Path, kind: str, train_seed: int, val_seed: int, count: int, val_count: int, size: float
+) -> list[list[str]]:
+    """The generator command lines that ``prepare`` runs (train and val folders)."""
+    py = [sys.executable, "-m", "synthetic"]
+    cmds = []
+    for sub, seed, n in (("train", train_seed, count), ("val", val_seed, val_count)):
+        target = str(out / sub)
+        if kind == "als":
+            cmds.append([*py, "als", target, "--tiles", str(n), "--seed", str(seed),
+                         "--size", str(size), "--no-progress", "--overwrite"])  # fmt: skip
+        else:
+            cmds.append([*py, "trip", target, "--seed", str(seed), "--duration", str(n),
+                         "--no-progress", "--overwrite"])  # fmt: skip
+    return cmds
+
+
+def prepare(argv: list[str]) -> int:
+    """``python train.py prepare``: generate synthetic train/val data (see ``--help``)."""
+    ap = argparse.ArgumentParser(prog="train.py prepare", description=prepare.__doc__)
+    ap.add_argument("--out", type=Path, required=True, help="folder for train/ and val/")
+    ap.add_argument("--kind", choices=("als", "scan"), default="als")
+    ap.add_argument("--train-seed", type=int, default=7100)
+    ap.add_argument("--val-seed", type=int, default=7200)
+    ap.add_argument("--count", type=int, default=6, help="tiles (als) or seconds of trip (scan)")
+    ap.add_argument("--val-count", type=int, default=2)
+    ap.add_argument("--size", type=float, default=100.0, help="tile edge in m (als)")
+    a = ap.parse_args(argv)
+    for cmd in prepare_commands(a.out, a.kind, a.train_seed, a.val_seed, a.count, a.val_count,
+                                a.size):  # fmt: skip
+        print(" ".join(cmd[1:]), flush=True)
+        rc = subprocess.run(cmd, check=False).returncode
+        if rc:
+            return rc
+    return 0
+
+
+def main(args: list[str] | None = None) -> RailCLI | None:
+    """Run the CLI on ``args`` (default: the command line); the CLI object after ``fit``."""
+    argv = sys.argv[1:] if args is None else list(args)
+    if argv[:1] == ["prepare"]:
+        raise SystemExit(prepare(argv[1:]))
+    return RailCLI(RailSegModule, RailDataModule, args=args, save_config_kwargs={"overwrite": True})
+
+
+if __name__ == "__main__":
+    main()
