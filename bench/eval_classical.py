@@ -69,14 +69,24 @@ def _generate_tiles():
     return generate_tiles
 
 
-def test_set(seed: int, tiles: int, preclassified: bool, gauge: float | None = None) -> Path:
+def test_set(
+    seed: int, tiles: int, preclassified: bool, gauge: float | None = None, **survey
+) -> Path:
+    """Held-out tiles of ``seed``; ``survey``: ``density``, ``survey``, ``ideal`` of the ALS."""
     out = DATA / (f"heldout_{seed}" if gauge is None else f"heldout_{seed}_gauge{gauge:.3f}")
+    if survey:
+        out = out.with_name(out.name + "_" + _survey_tag(**survey))
     scene = None if gauge is None else {"gauge": gauge}
     if len(list(out.glob("tile_*_input.laz"))) < tiles:
         _generate_tiles()(
-            out, tiles=tiles, seed=seed, ground_preclassified=preclassified, scene_overrides=scene
-        )
+            out, tiles=tiles, seed=seed, ground_preclassified=preclassified, scene_overrides=scene,
+            **{k: v for k, v in survey.items() if v is not None},
+        )  # fmt: skip
     return out
+
+
+def _survey_tag(density=None, survey=None, ideal=False) -> str:
+    return f"{survey or 'default'}_d{density or 'drawn'}_{'ideal' if ideal else 'errors'}"
 
 
 PAPER_CORRIDOR = {"curve_prob": 0.0, "max_grade": 0.0}  # straight and flat
@@ -151,9 +161,10 @@ def spread(ev) -> str:
     return "| per-tile min-max | " + " | ".join(cells) + " |"
 
 
-def run_row(row: str, data: Path, seed: int, gauge: float | None = None) -> tuple:
+def run_row(row: str, data: Path, seed: int, gauge: float | None = None, tag: str = "") -> tuple:
     """Segment every tile for one row; (evaluation, seconds)."""
     out = DATA / (f"pred_{seed}_{row}" if gauge is None else f"pred_{seed}_{row}_g{gauge:.3f}")
+    out = out.with_name(out.name + tag)
     base = row.removeprefix("paper-")
     settings = Settings()
     if gauge is not None:
@@ -200,6 +211,15 @@ def main() -> None:
     ap.add_argument("--gauge", type=float, help="track gauge (m) of the test set and the setting")
     ap.add_argument("--data", type=Path, default=DATA, help="cache of tiles and predictions")
     ap.add_argument(
+        "--survey",
+        choices=["helicopter", "uav", "fixed-wing"],
+        help="ALS survey preset of the test sets (default: the generator's)",
+    )
+    ap.add_argument("--density", type=float, help="ALS density (pts/m²) of the test sets")
+    ap.add_argument("--ideal", action="store_true", help="test sets without the ALS error model")
+    ap.add_argument("--densities", help="realism section instead: robust rows at these densities "
+                    "(e.g. 10,30,100), ideal and with the error model")  # fmt: skip
+    ap.add_argument(
         "--paper-conditions",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -207,11 +227,19 @@ def main() -> None:
     )
     args = ap.parse_args()
     DATA = args.data
+    survey = {"survey": args.survey, "density": args.density, "ideal": args.ideal}
+    survey = {k: v for k, v in survey.items() if v}
     rows = [] if args.rows == "none" else args.rows.split(",")
     if unknown := set(rows) - set(ROWS):
         ap.error(f"unknown rows {sorted(unknown)}; choose from {list(ROWS)}")
     res = _HERE / "results" / "classical.md"
     old = res.read_text() if res.exists() else ""
+    if args.densities:
+        dens = [float(v) for v in args.densities.split(",")]
+        title, text = realism(args.seed, args.tiles, not args.plain_ground, dens, args.survey)
+        print(text)
+        res.write_text(with_section(old, title, text))
+        return
     if args.gauge is not None:
         data = test_set(args.seed, args.tiles, not args.plain_ground, args.gauge)
         title = f"{GAUGE_HEAD} {args.gauge:.3f} m, held-out seed {args.seed}, {args.tiles} tiles"
@@ -223,11 +251,11 @@ def main() -> None:
     main_text, _, paper_text = old.partition(f"\n{PAPER_HEAD}")
     paper_text = f"\n{PAPER_HEAD}{paper_text}" if paper_text else ""
     if rows:
-        data = test_set(args.seed, args.tiles, not args.plain_ground)
+        data = test_set(args.seed, args.tiles, not args.plain_ground, **survey)
         title = f"# Classical segmentation, held-out seed {args.seed}"
         text = section(title, data, {r: ROWS[r] for r in rows}, args.seed, NOTES)
         print(text)
-        if rows == list(ROWS):
+        if rows == list(ROWS) and not survey:
             main_text = text
     if args.paper_conditions:
         ps = args.seed + 1
@@ -246,6 +274,26 @@ def main() -> None:
 
 
 GAUGE_HEAD = "# Gauge"
+REALISM_HEAD = "# ALS error model"
+
+
+def realism(seed: int, tiles: int, preclassified: bool, densities: list[float], survey) -> tuple:
+    """Robust pooled IoU per density, ideal tiles beside tiles with the ALS error model."""
+    head = "| density (pts/m²) | ALS | " + " | ".join(classes.NAMES[k] for k in REPORTED)
+    lines = [head + " | points |", "|" + "---|" * (len(REPORTED) + 3)]
+    for dens in densities:
+        for ideal in (True, False):
+            opts = {"density": dens, "survey": survey, "ideal": ideal}
+            data = test_set(seed, tiles, preclassified, **opts)
+            ev, _ = run_row("robust", data, seed, tag="_" + _survey_tag(**opts))
+            n = sum(json.loads(j.read_text())["n_points"] for j in data.glob("tile_*.json"))
+            cells = " | ".join(f"{ev.pooled[k]:.3f}" for k in REPORTED)
+            lines.append(f"| {dens:g} | {'ideal' if ideal else 'errors'} | {cells} | "
+                         f"{n / 1e6:.1f} M |")  # fmt: skip
+    title = f"{REALISM_HEAD}: held-out seed {seed}, {tiles} tiles, survey {survey or 'default'}"
+    note = ("Robust variant, pooled IoU over every point (truth 0 ignored). `ideal`: the same "
+            "tiles without the error model (`--ideal`).")  # fmt: skip
+    return title, f"{title}\n\n" + "\n".join(lines) + f"\n\n{note}\n"
 
 
 def _chunks(text: str) -> list[str]:

@@ -20,8 +20,10 @@ sys.path.insert(0, str(_HERE.parent))
 import numpy as np  # noqa: E402
 
 
-def bench_als(size: float = 200.0, density: float = 30.0, seed: int = 0, index: int = 0) -> dict:
-    """Seconds per stage for one tile, plus its point count."""
+def bench_als(
+    size: float = 200.0, density: float = 30.0, seed: int = 0, index: int = 0, ideal: bool = False
+) -> dict:
+    """Seconds per stage for one tile (default survey; ``ideal``: error model off)."""
     import open3d  # noqa: F401  (import time is not part of a tile)
 
     from synthetic import tiles
@@ -36,11 +38,13 @@ def bench_als(size: float = 200.0, density: float = 30.0, seed: int = 0, index: 
     scene = build_scene(cor.axes, SceneParams.draw(r_scene), r_scene,
                         extent=(-15.0, -15.0, size + 15, size + 15))  # fmt: skip
     t1 = time.perf_counter()
-    pts = sample_als(scene, ALSParams.draw(r_als, density=density), r_als, (0, 0, size, size))
+    als = ALSParams.draw(r_als, density=density, track_heading=cor.heading,
+                         track_point=(size / 2, size / 2), errors=not ideal)  # fmt: skip
+    pts = sample_als(scene, als, r_als, (0, 0, size, size))
     t2 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         t3 = time.perf_counter()
-        tiles.write_tile(tmp, seed, index, size=size, density=density)
+        tiles.write_tile(tmp, seed, index, size=size, density=density, ideal=ideal)
         t4 = time.perf_counter()
         n_files = len(list(Path(tmp).iterdir()))
     return {
@@ -82,13 +86,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trip", type=float, default=0.0, help="also time a trip of this many s")
     args = ap.parse_args()
-    r = bench_als()
-    lines = [
-        f"ALS 200 m tile @30 pts/m2: scene {r['scene_s']:.2f} s + ray casting {r['als_s']:.2f} s"
-        f" ({r['points'] / 1e6:.2f} M points, {r['triangles'] / 1e3:.0f} k triangles)",
-        f"ALS full tile incl. 2 LAZ + json ({r['files']} files): {r['tile_total_s']:.2f} s"
-        f" (target <= 5 s)",
-    ]
+    lines = []
+    for ideal in (True, False):  # side by side: the error model's cost
+        r = bench_als(ideal=ideal)
+        tag = "ideal" if ideal else "error model"
+        lines += [
+            f"ALS 200 m tile @30 pts/m2, {tag}: scene {r['scene_s']:.2f} s + ray casting "
+            f"{r['als_s']:.2f} s ({r['points'] / 1e6:.2f} M points, "
+            f"{r['triangles'] / 1e3:.0f} k triangles)",
+            f"ALS full tile, {tag}, incl. 2 LAZ + json ({r['files']} files): "
+            f"{r['tile_total_s']:.2f} s (target <= 5 s)",
+        ]
     lines.append(f"train-LiDAR 64x1024 scan: {bench_scan():.3f} s (target <= 0.2 s)")
     if args.trip:
         t = bench_trip(args.trip)

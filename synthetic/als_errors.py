@@ -118,7 +118,7 @@ def range_sigma(p, refl: np.ndarray, cos: np.ndarray, fp: np.ndarray) -> np.ndar
 def draw_strip_errors(p, n_strips: int, rng: np.random.Generator) -> dict:
     """Per-strip height and plan offsets (m), boresight (roll, pitch, yaw in deg), gain."""
     ang = rng.uniform(-np.pi, np.pi, n_strips)
-    mag = rng.uniform(min(0.05, p.strip_dxy), p.strip_dxy, n_strips)
+    mag = p.strip_dxy * rng.uniform(0.5, 1.0, n_strips)
     out = {
         "dz": rng.uniform(-p.strip_dz, p.strip_dz, n_strips),
         "dxy": np.column_stack([mag * np.cos(ang), mag * np.sin(ang)]),

@@ -56,7 +56,11 @@ RANGES: dict[str, dict[str, tuple[tuple[float, float], tuple[float, float]]]] = 
     "range_noise": {"*": ((0.01, 0.02), (0.005, 0.03))},  # m, ranging precision (1 sigma)
     "range_gate": {"*": ((0.5, 0.7), (0.3, 0.9))},  # m, echoes closer than this blend
     "strip_dz": {"*": ((0.02, 0.04), (0.0, 0.05))},  # m, per-strip height offset up to +-
-    "strip_dxy": {"*": ((0.08, 0.12), (0.05, 0.15))},  # m, plan offset drawn in 0.05-this
+    "strip_dxy": {  # m, per-strip plan offset, magnitude drawn in 0.5-1 x this
+        "fixed-wing": ((0.10, 0.15), (0.10, 0.15)),  # 5-15 cm from 300-1000 m
+        "helicopter": ((0.04, 0.08), (0.02, 0.12)),  # GNSS/INS dominated at 50-400 m
+        "uav": ((0.03, 0.06), (0.02, 0.10)),
+    },
     "boresight_deg": {"*": ((0.002, 0.005), (0.0, 0.01))},  # per axis, up to +-
     "intensity_gain": {"*": ((0.05, 0.10), (0.0, 0.15))},  # per-strip gain 1 +- this
 }
@@ -90,7 +94,7 @@ class ALSParams:
     range_gate: float = 0.6  # m; surfaces closer than this in one footprint give one echo
     mix_threshold: float = 0.6  # dominant energy share for a label; below it the echo is 0
     strip_dz: float = 0.03  # m, per-strip height offset drawn in +- this
-    strip_dxy: float = 0.10  # m, per-strip plan offset, magnitude drawn in 0.05-this
+    strip_dxy: float = 0.10  # m, per-strip plan offset, magnitude drawn in 0.5-1 x this
     boresight_deg: float = 0.003  # per-strip roll, pitch, yaw drawn in +- this
     intensity_gain: float = 0.08  # per-strip intensity gain drawn in 1 +- this
 

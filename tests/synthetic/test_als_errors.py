@@ -47,7 +47,7 @@ def test_ambiguous_echoes_are_ignored_and_strip_errors_are_recorded(pair):
     se = meta["als"]["strip_errors"]
     assert np.all(np.abs(se["dz"]) <= 0.05)
     plan = np.linalg.norm(se["dxy"], axis=1)
-    assert np.all((plan >= 0.05 - 1e-9) & (plan <= 0.15 + 1e-9))
+    assert np.all((plan >= 0.01 - 1e-9) & (plan <= 0.06 + 1e-9))  # helicopter: 1-6 cm
     assert np.all(np.abs(se["boresight_deg"]) <= 0.01)
     assert np.all(np.abs(np.asarray(se["gain"]) - 1) <= 0.15)
 
@@ -117,3 +117,11 @@ def test_strip_height_offsets_show_between_overlapping_strips():
                                               strict=True) if tuple(k) in ca]  # fmt: skip
     assert len(diffs) > 100
     assert np.median(diffs) == pytest.approx(dz[b] - dz[a], abs=0.03)
+
+
+def test_fixed_wing_plan_offsets_are_5_to_15_cm():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        p = ALSParams.draw(rng, survey="fixed-wing", randomise=True)
+        plan = np.linalg.norm(err.draw_strip_errors(p, 4, rng)["dxy"], axis=1)
+        assert np.all((plan >= 0.05 - 1e-9) & (plan <= 0.15 + 1e-9))
