@@ -6,7 +6,7 @@ on these machines"), and the graph holds gathers only. Inputs are ``feats`` (N, 
 the int64 tables of :func:`railseg.net.voxels.input_names`; the output is ``logits`` (N, K).
 The point axis ``n_points`` and each scale's voxel axis ``v_s`` are dynamic.
 
-``metadata_props`` (all strings; lists and the config as JSON) under :data:`META_KEYS`:
+``metadata_props`` (:mod:`railseg.net.metadata`):
 format version, preset, class names, LAS codes, voxel sizes, feature order, input names and
 the model config. The file is written atomically (temporary file, then rename).
 """
@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
@@ -25,22 +24,9 @@ import onnx
 import torch
 from torch import Tensor, nn
 
-from railseg.classes import CLASSES
 from railseg.io.atomic import atomic_path
-from railseg.net.inputs import FEATURES
+from railseg.net.metadata import model_metadata
 from railseg.net.model import PointVoxelNet
-
-FORMAT_VERSION = "1"
-META_KEYS = {
-    "format": "railseg.format_version",
-    "preset": "railseg.preset",
-    "classes": "railseg.class_names",
-    "codes": "railseg.las_codes",
-    "voxels": "railseg.voxel_sizes",
-    "features": "railseg.features",
-    "inputs": "railseg.inputs",
-    "config": "railseg.config",
-}
 
 
 class _Positional(nn.Module):
@@ -52,21 +38,6 @@ class _Positional(nn.Module):
 
     def forward(self, feats: Tensor, *tables: Tensor) -> Tensor:
         return self.model.forward_positional(feats, *tables)
-
-
-def model_metadata(model: PointVoxelNet) -> dict[str, str]:
-    """The ``metadata_props`` of an exported model (module docstring)."""
-    cfg = model.cfg
-    return {
-        META_KEYS["format"]: FORMAT_VERSION,
-        META_KEYS["preset"]: cfg.preset,
-        META_KEYS["classes"]: json.dumps([c.name for c in CLASSES]),
-        META_KEYS["codes"]: json.dumps([c.las_code for c in CLASSES]),
-        META_KEYS["voxels"]: json.dumps(list(cfg.voxel_sizes)),
-        META_KEYS["features"]: json.dumps(list(FEATURES)),
-        META_KEYS["inputs"]: json.dumps(["feats", *model.names]),
-        META_KEYS["config"]: cfg.model_dump_json(),
-    }
 
 
 def _dynamic_shapes(names: list[str]) -> tuple[dict, tuple[dict, ...]]:
@@ -121,7 +92,7 @@ def export_onnx(
     finally:
         model.train(was_training)
     proto = program.model_proto
-    for key, value in {**model_metadata(model), **(metadata or {})}.items():
+    for key, value in {**model_metadata(model.cfg), **(metadata or {})}.items():
         entry = proto.metadata_props.add()
         entry.key, entry.value = key, str(value)
     with atomic_path(path) as tmp:

@@ -3,7 +3,9 @@
 Interface (kept stable for the training code):
 
 - :class:`NetConfig` (a config :class:`~railseg.section.Section`) and :data:`PRESETS`
-  (``als`` for airborne tiles, ``scan`` for train-LiDAR scans: the same five classes);
+  (``als`` for airborne tiles, ``scan`` for train-LiDAR scans: the same five classes),
+  defined in the torch-free :mod:`railseg.net.config` and importable from here;
+- :func:`model_tables(cfg, xyz) <model_tables>`: the named int64 tables for model-frame points;
 - :func:`build_model(cfg) <build_model>` -> :class:`PointVoxelNet`, seeded by ``cfg.seed``
   (same seed, same initial weights, whatever the global RNG state);
 - ``PointVoxelNet.forward(feats, **tables) -> logits``: ``feats`` (N, F) float32 from
@@ -20,52 +22,15 @@ every scale's voxel classifier gathered to the points.
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 import torch
-from pydantic import model_validator
 from torch import Tensor, nn
 
-from railseg.classes import NUM_CLASSES
-from railseg.net.inputs import FEATURES
+from railseg.net.config import PRESETS, NetConfig, conv_scales
 from railseg.net.layers import Scale, Unit
-from railseg.net.voxels import build_tables, input_names, size_ratios
-from railseg.section import Section
+from railseg.net.voxels import build_tables, input_names
 
-
-class NetConfig(Section):
-    """Architecture and tiling of one preset; stored as JSON in the ONNX metadata."""
-
-    preset: Literal["als", "scan"] = "als"
-    voxel_sizes: tuple[float, ...] = (0.2, 0.6, 1.8, 5.4)  # m, finest first, integer ratios
-    widths: tuple[int, ...] = (16, 32, 32, 32)  # voxel channels per scale
-    blocks: tuple[int, ...] = (0, 1, 1, 1)  # submanifold conv blocks per scale
-    point_width: int = 32
-    max_per_voxel: int = 8  # points pooled per finest voxel (the rest still get its feature)
-    num_features: int = len(FEATURES)
-    num_classes: int = NUM_CLASSES
-    seed: int = 0  # initial weights
-    block_m: float = 100.0  # inference block edge (m) for large inputs
-    overlap_m: float = 5.0  # overlap on each side of a block; probabilities are averaged
-
-    @model_validator(mode="after")
-    def _consistent(self) -> NetConfig:
-        n = len(self.voxel_sizes)
-        if n == 0 or len(self.widths) != n or len(self.blocks) != n:
-            raise ValueError("voxel_sizes, widths and blocks need one entry per scale")
-        size_ratios(self.voxel_sizes)
-        if self.num_features != len(FEATURES):
-            raise ValueError(f"num_features must be {len(FEATURES)} (railseg.net.inputs)")
-        if self.num_classes != NUM_CLASSES:
-            raise ValueError(f"num_classes must be {NUM_CLASSES} (railseg.classes)")
-        return self
-
-
-PRESETS: dict[str, NetConfig] = {
-    "als": NetConfig(preset="als"),
-    "scan": NetConfig(preset="scan", max_per_voxel=16, block_m=400.0),
-}
+__all__ = ["PRESETS", "NetConfig", "PointVoxelNet", "build_model", "conv_scales", "model_tables"]
 
 
 class PointVoxelNet(nn.Module):
@@ -101,11 +66,6 @@ class PointVoxelNet(nn.Module):
     def forward_positional(self, feats: Tensor, *tables: Tensor) -> Tensor:
         """:meth:`forward` with the tables in :func:`input_names` order (for export)."""
         return self.forward(feats, **dict(zip(self.names, tables, strict=True)))
-
-
-def conv_scales(cfg: NetConfig) -> tuple[bool, ...]:
-    """Which scales convolve (and need a neighbour table)."""
-    return tuple(b > 0 for b in cfg.blocks)
 
 
 def model_tables(cfg: NetConfig, xyz: np.ndarray) -> dict[str, np.ndarray]:

@@ -15,8 +15,10 @@ results raced in onnxruntime: docs/architecture.md, "Traps measured on these mac
   scales flagged in ``conv_scales`` (default all), since a scale without convolutions needs none;
 - ``parent_s`` (V_{s-1},), s >= 1: the scale s voxel of each scale s-1 voxel.
 
-Voxels are hashed to packed integer keys that are sorted (no dense grid: memory grows with the
-points, not with the area). Voxel ids follow the sorted keys, so tables are deterministic.
+Scale 0 voxels are ``floor(xyz / voxel_sizes[0])``; coarser ones are those coordinates
+floor-divided by the size ratios, so the grids nest. Voxels are hashed to packed integer keys
+that are sorted (no dense grid: memory grows with the points, not with the area). Voxel ids
+follow the sorted keys, so tables are deterministic.
 """
 
 from __future__ import annotations
@@ -169,7 +171,8 @@ def build_tables(
     cols = [
         np.floor(xyz[:, k].astype(np.float64) / voxel_sizes[0]).astype(np.int64) for k in range(3)
     ]
-    coords = np.column_stack([c - c.min() for c in cols])
+    span = int(np.prod(ratios)) if ratios else 1  # origin on a multiple of every scale
+    coords = np.column_stack([c - (c.min() // span) * span for c in cols])
     for s in range(len(voxel_sizes)):
         if s > 0:
             coords = coords // ratios[s - 1]

@@ -1,0 +1,56 @@
+"""Architecture and tiling settings of the segmentation network, free of torch.
+
+:class:`NetConfig` is a config section; :data:`PRESETS` holds ``als`` (airborne tiles) and
+``scan`` (train-LiDAR scans), one architecture with the same five classes. The runtime reads it
+back from the ONNX metadata without importing torch.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import model_validator
+
+from railseg.classes import NUM_CLASSES
+from railseg.net.inputs import FEATURES
+from railseg.net.voxels import size_ratios
+from railseg.section import Section
+
+
+class NetConfig(Section):
+    """Architecture and tiling of one preset; stored as JSON in the ONNX metadata."""
+
+    preset: Literal["als", "scan"] = "als"
+    voxel_sizes: tuple[float, ...] = (0.2, 0.6, 1.8, 5.4)  # m, finest first, integer ratios
+    widths: tuple[int, ...] = (16, 32, 32, 32)  # voxel channels per scale
+    blocks: tuple[int, ...] = (0, 1, 1, 1)  # submanifold conv blocks per scale
+    point_width: int = 32
+    max_per_voxel: int = 8  # points pooled per finest voxel (the rest still get its feature)
+    num_features: int = len(FEATURES)
+    num_classes: int = NUM_CLASSES
+    seed: int = 0  # initial weights
+    block_m: float = 100.0  # inference block edge (m) for large inputs
+    overlap_m: float = 5.0  # overlap on each side of a block; probabilities are averaged
+
+    @model_validator(mode="after")
+    def _consistent(self) -> NetConfig:
+        n = len(self.voxel_sizes)
+        if n == 0 or len(self.widths) != n or len(self.blocks) != n:
+            raise ValueError("voxel_sizes, widths and blocks need one entry per scale")
+        size_ratios(self.voxel_sizes)
+        if self.num_features != len(FEATURES):
+            raise ValueError(f"num_features must be {len(FEATURES)} (railseg.net.inputs)")
+        if self.num_classes != NUM_CLASSES:
+            raise ValueError(f"num_classes must be {NUM_CLASSES} (railseg.classes)")
+        return self
+
+
+PRESETS: dict[str, NetConfig] = {
+    "als": NetConfig(preset="als"),
+    "scan": NetConfig(preset="scan", max_per_voxel=16, block_m=400.0),
+}
+
+
+def conv_scales(cfg: NetConfig) -> tuple[bool, ...]:
+    """Which scales convolve (and need a neighbour table)."""
+    return tuple(b > 0 for b in cfg.blocks)

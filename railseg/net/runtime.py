@@ -1,0 +1,180 @@
+"""Run an exported segmentation network with onnxruntime, in bounded-memory blocks.
+
+``OnnxSegmenter(path, threads=2, preset=None)`` loads the file (intra-op ``threads``, one
+inter-op thread, sequential execution) and checks it before any point is seen: a file that is
+missing or not ONNX, or whose metadata (:mod:`railseg.net.export`) names another format
+version, preset, feature order, class list or input set, is an
+:class:`~railseg.errors.InputError` of one line saying what differs.
+
+``predict(xyz_local, intensity=None, return_number=None, number_of_returns=None)`` computes
+the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
+Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
+by ``overlap_m`` on every side; probabilities of points seen by several blocks are averaged.
+Blocks run in a fixed order, so outputs do not depend on the thread count or the run.
+Zero points, or non-finite coordinates, are an :class:`~railseg.errors.InputError`.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+
+from railseg.classes import CLASSES, NUM_CLASSES
+from railseg.errors import InputError
+from railseg.net.config import NetConfig, conv_scales
+from railseg.net.inputs import FEATURES, crop_offset, point_features
+from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
+from railseg.net.voxels import build_tables
+
+
+def _session(path: Path, threads: int) -> ort.InferenceSession:
+    if not path.is_file():
+        raise InputError(path, "model file not found")
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = threads
+    opts.inter_op_num_threads = 1
+    opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    opts.log_severity_level = 3
+    try:
+        return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    except Exception as exc:  # onnxruntime raises its own classes for every kind of bad file
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:160]
+        raise InputError(path, f"not a loadable ONNX model ({first})") from None
+
+
+def _expect(path: Path, meta: dict[str, str], key: str, want: object) -> None:
+    raw = meta.get(META_KEYS[key])
+    if raw is None:
+        raise InputError(path, f"not a railseg model: metadata {META_KEYS[key]!r} missing")
+    have = raw if isinstance(want, str) else json.loads(raw)
+    if have != want:
+        raise InputError(path, f"model {key} {have} differs from this railseg's {want}")
+
+
+class OnnxSegmenter:
+    """A checked onnxruntime session of a railseg network (module docstring)."""
+
+    def __init__(self, path: Path | str, threads: int = 2, preset: str | None = None) -> None:
+        self.path = Path(path)
+        self.session = _session(self.path, threads)
+        meta = dict(self.session.get_modelmeta().custom_metadata_map)
+        _expect(self.path, meta, "format", FORMAT_VERSION)
+        if preset is not None:
+            _expect(self.path, meta, "preset", preset)
+        _expect(self.path, meta, "features", list(FEATURES))
+        _expect(self.path, meta, "classes", [c.name for c in CLASSES])
+        _expect(self.path, meta, "codes", [c.las_code for c in CLASSES])
+        try:
+            self.cfg = NetConfig.model_validate_json(meta[META_KEYS["config"]])
+        except Exception as exc:
+            raise InputError(
+                self.path, f"model config unreadable: {str(exc).splitlines()[0]}"
+            ) from None
+        names = graph_inputs(self.cfg)
+        graph = [i.name for i in self.session.get_inputs()]
+        if graph != names:
+            raise InputError(self.path, f"model inputs {graph} differ from the expected {names}")
+        self.metadata = meta
+
+    @property
+    def preset(self) -> str:
+        """The preset the model was trained for (``als`` or ``scan``)."""
+        return self.cfg.preset
+
+    def logits(self, xyz_model: np.ndarray, feats: np.ndarray) -> np.ndarray:
+        """(N, K) float32 logits of one block of model-frame points and their features."""
+        feeds = {"feats": np.ascontiguousarray(feats, np.float32)}
+        cfg = self.cfg
+        feeds |= build_tables(
+            xyz_model, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg)
+        ).as_inputs()
+        return self.session.run(["logits"], feeds)[0]
+
+    def predict(
+        self,
+        xyz_local: np.ndarray,
+        intensity: np.ndarray | None = None,
+        return_number: np.ndarray | None = None,
+        number_of_returns: np.ndarray | None = None,
+        source: str = "input",
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Training indices uint8 (N,) and probabilities float32 (N, K) of local points.
+
+        ``source`` names the input in errors (zero points, non-finite coordinates).
+        """
+        xyz = np.asarray(xyz_local)
+        if xyz.ndim != 2 or xyz.shape[1] < 3:
+            raise InputError(source, f"points must be (N, 3), got shape {xyz.shape}")
+        xyz = xyz[:, :3]
+        n = len(xyz)
+        if n == 0:
+            raise InputError(source, "zero points; nothing to segment")
+        if not np.isfinite(xyz).all():
+            raise InputError(source, "non-finite coordinates (NaN or infinity)")
+        extras = [
+            None if a is None else np.asarray(a)
+            for a in (intensity, return_number, number_of_returns)
+        ]
+        for a in extras:
+            if a is not None and len(a) != n:
+                raise InputError(source, f"an attribute has {len(a)} values for {n} points")
+        psum = np.zeros((n, NUM_CLASSES), np.float32)
+        seen = np.zeros(n, np.float32)
+        for idx in self.blocks(xyz):
+            p = xyz[idx].astype(np.float64)
+            local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
+            feats = point_features(local, *(None if a is None else a[idx] for a in extras))
+            psum[idx] += softmax(self.logits(local, feats))
+            seen[idx] += 1.0
+        probs = psum / seen[:, None]
+        return probs.argmax(axis=1).astype(np.uint8), probs
+
+    def blocks(self, xyz: np.ndarray) -> Iterator[np.ndarray]:
+        """Point indices of each block (occupied ``block_m`` squares grown by ``overlap_m``)."""
+        yield from spatial_blocks(xyz, self.cfg.block_m, self.cfg.overlap_m)
+
+
+def softmax(logits: np.ndarray) -> np.ndarray:
+    """Row-wise softmax in float32 (max subtracted first)."""
+    z = logits - logits.max(axis=1, keepdims=True)
+    np.exp(z, out=z)
+    z /= z.sum(axis=1, keepdims=True)
+    return z.astype(np.float32, copy=False)
+
+
+def spatial_blocks(xyz: np.ndarray, block: float, overlap: float) -> Iterator[np.ndarray]:
+    """Sorted point indices per occupied ``block`` square, each grown by ``overlap``.
+
+    One block when everything fits in a grown square; the squares are sparse (only occupied
+    ones are visited), so memory follows the points, not the area.
+    """
+    x, y = (np.asarray(xyz[:, k], np.float64) for k in range(2))
+    lo = np.array([x.min(), y.min()])
+    if x.max() - lo[0] <= block + 2 * overlap and y.max() - lo[1] <= block + 2 * overlap:
+        yield np.arange(len(x))
+        return
+    i = np.floor((x - lo[0]) / block).astype(np.int64)
+    j = np.floor((y - lo[1]) / block).astype(np.int64)
+    ny = int(j.max()) + 3
+    cell = (i + 1) * ny + (j + 1)
+    order = np.argsort(cell, kind="stable")
+    sc = cell[order]
+    keys, starts = np.unique(sc, return_index=True)
+    ends = np.append(starts[1:], len(sc))
+    for key in keys:
+        ci, cj = divmod(int(key), ny)
+        parts = []
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                k = np.searchsorted(keys, (ci + di) * ny + cj + dj)
+                if k < len(keys) and keys[k] == (ci + di) * ny + cj + dj:
+                    parts.append(order[starts[k] : ends[k]])
+        cand = np.sort(np.concatenate(parts))
+        x0, y0 = lo[0] + (ci - 1) * block - overlap, lo[1] + (cj - 1) * block - overlap
+        inside = (x[cand] >= x0) & (x[cand] < x0 + block + 2 * overlap)
+        inside &= (y[cand] >= y0) & (y[cand] < y0 + block + 2 * overlap)
+        yield cand[inside]
