@@ -86,3 +86,48 @@ def test_any_argument_list_exits_0_or_2(inputs, capsys, command, rest):
         captured = capsys.readouterr()
     assert code in (0, 2), (args, code, captured.err[-2000:])
     assert "Traceback" not in captured.err + captured.out, args
+
+
+SYN_COMMANDS = ["als", "trip", "preview", "--help", "frobnicate", ""]
+SYN_OPTIONS = [
+    "--tiles", "--seed", "--size", "--density", "--tracks", "--gauge", "--survey", "--overwrite",
+    "--duration", "--poles", "--sensor", "--randomise", "--las", "--no-progress", "-o", "--slab",
+    "helicopter", "uav", "many", "few", "os1-64", "3", "0", "-5", "nan", "inf", "1e9", "x",
+]  # fmt: skip
+
+
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    command=st.sampled_from(SYN_COMMANDS),
+    rest=st.lists(
+        st.one_of(st.sampled_from(SYN_OPTIONS), st.sampled_from(["@out", "@tile"])), max_size=6
+    ),
+)
+def test_synthetic_and_demo_argument_lists_exit_0_or_2(inputs, capsys, monkeypatch, command, rest):
+    """The generator and demo CLIs, with the heavy work replaced by recorders."""
+    import demo
+    import synthetic.cli
+
+    where = Path(tempfile.gettempdir())
+    for target, result in (
+        ("synthetic.tiles.generate_tiles", []),
+        ("synthetic.trip.generate_trip", where),
+        ("synthetic.preview.render", where),
+        ("demo.pipeline.run", where),
+    ):
+        monkeypatch.setattr(target, lambda *a, _r=result, **k: _r)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out"
+        args = [_materialise(t, inputs, out) for t in rest]
+        for entry, argv in ((synthetic.cli.main, [command, *args]), (demo.main, args)):
+            try:
+                code = entry([a for a in argv if a != ""]) or 0
+            except SystemExit as exc:
+                code = exc.code
+            captured = capsys.readouterr()
+            assert code in (0, 2), (argv, code, captured.err[-2000:])
+            assert "Traceback" not in captured.err + captured.out, argv
