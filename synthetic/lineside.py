@@ -139,9 +139,12 @@ def lighting_poles(ctx, n: int) -> None:
 def telegraph_line(ctx) -> None:
     """Telegraph poles every ``pole_spacing`` m, 6-10 m beside one axis, wired pole to pole."""
     p, rng = ctx.params, ctx.rng
-    i = int(rng.integers(len(ctx.axes)))
+    off = float(rng.uniform(6.0, 10.0))
+    cands = [(int((ctx.nearest_track(a.xyz[:, :2] + s * off * a.normals())[0] >= 5.0).sum()), i, s)
+             for i, a in enumerate(ctx.axes) for s in (-1.0, 1.0)]  # fmt: skip
+    good = [c for c in cands if c[0] >= 0.8 * max(c[0] for c in cands)]
+    _, i, sgn = good[int(rng.integers(len(good)))]
     ax = ctx.axes[i]
-    sgn, off = float(rng.choice([-1.0, 1.0])), float(rng.uniform(6.0, 10.0))
     h, arms = float(rng.uniform(6.5, 8.5)), int(rng.integers(1, 4))
     sag, diam = float(rng.uniform(0.2, 0.6)), float(rng.uniform(0.003, 0.006))
     step = max(int(round(p.pole_spacing / max(float(np.median(np.diff(ax.s))), 1e-3))), 5)
@@ -202,20 +205,25 @@ def cabinets(ctx, n: int) -> None:
 def cable_trough(ctx) -> None:
     """A concrete trough along one side of an axis, beyond the ballast, around the masts."""
     rng = ctx.rng
-    i = int(rng.integers(len(ctx.axes)))
-    ax = ctx.axes[i]
-    sgn = float(rng.choice([-1.0, 1.0]))
     bw = float(ctx.truth.get("ballast_half_width", 1.8))
     off = float(rng.uniform(bw + 0.4, bw + 2.0))
     width, top = float(rng.uniform(0.3, 0.6)), float(rng.uniform(0.05, 0.25))
-    xy = ax.xyz[:, :2] + sgn * off * ax.normals()
-    ok = ctx.nearest_track(xy)[0] >= off - 0.05  # not over another track
-    ok &= clear_of_plans(ctx, xy, width / 2)
     masts = np.array([m["xy"] for m in ctx.truth.get("masts", [])]).reshape(-1, 2)
-    for q in masts:
-        ok &= np.hypot(*(xy - q).T) >= 0.7
-    if ctx.tunnel is not None:
-        ok &= ~ctx.tunnel.contains(xy, 1.0)
+    cands = []
+    for i, ax in enumerate(ctx.axes):  # an outer side: the trough runs on its free part
+        for sgn in (-1.0, 1.0):
+            xy = ax.xyz[:, :2] + sgn * off * ax.normals()
+            ok = ctx.nearest_track(xy)[0] >= off - 0.05  # not over another track
+            ok &= clear_of_plans(ctx, xy, width / 2)
+            for q in masts:
+                ok &= np.hypot(*(xy - q).T) >= 0.7
+            if ctx.tunnel is not None:
+                ok &= ~ctx.tunnel.contains(xy, 1.0)
+            cands.append((int(ok.sum()), i, sgn, xy, ok))
+    best = max(c[0] for c in cands)
+    good = [c for c in cands if c[0] >= 0.8 * best]
+    _, i, sgn, xy, ok = good[int(rng.integers(len(good)))]
+    ax = ctx.axes[i]
     runs = []
     e = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
     side = np.column_stack([ax.normals(), np.zeros(len(xy))])

@@ -96,6 +96,7 @@ def lineside(ctx) -> None:
     if not n:
         ctx.truth["lineside_vegetation"] = {"trees": 0, "shrubs": 0}
         return
+    want, n = n, 3 * n  # candidates; the first ``want`` that fit are planted
     tree = rng.random(n) < 0.4
     r = np.where(tree, rng.uniform(1.0, 3.0, n), rng.uniform(0.5, 1.5, n))
     rail = 0.5 * (p.gauge + p.rail_head_width)  # outer rail from the centre line
@@ -112,6 +113,7 @@ def lineside(ctx) -> None:
     things = np.array([q["xy"] for q in ctx.truth.get("poles", [])]).reshape(-1, 2)
     for q in np.concatenate([masts, things]):
         keep &= np.hypot(*(xy - q).T) >= r + 0.8
+    keep &= np.cumsum(keep) <= want
     t, s = keep & tree, keep & ~tree
     trees(ctx, xy[t], r[t], rng.uniform(1.5, 5.0, int(t.sum())))
     shrubs(ctx, xy[s], r[s])
