@@ -6,13 +6,15 @@ of parallel tracks gets either one portal spanning the group or a mast on each o
 Contact wires run straight in plan between supports (stagger alternating on straights, pulled
 to the outside on curves) at ``contact_height`` above the rail top; the messenger runs
 ``system_height`` higher at the supports and sags parabolically between them. Inside a tunnel
-there are no masts: the supports hang from the ceiling.
+there are no masts: the supports hang from the ceiling. Overlaps with anchor masts and guy
+wires: :mod:`synthetic.anchors`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from synthetic import anchors
 from synthetic import structures as st
 from synthetic.wire import Wire
 
@@ -179,10 +181,16 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
                 **({"ceiling": True} if q.get("ceiling") else {}),
             }
         )
-    for qa, qb in zip(sup[:-1], sup[1:], strict=False):
+    k_overlap = anchors.pick(ctx, i, sup)  # B of an overlap A-B-C-D, or None
+    for j, (qa, qb) in enumerate(zip(sup[:-1], sup[1:], strict=False)):
         va, vb = qa["v"], qb["v"]
         span = float(s[vb] - s[va])
         if span > 2.2 * p.mast_spacing or span < 5:
+            continue
+        if j == k_overlap:
+            anchors.overlap_span(
+                ctx, i, qa, qb, hc, hs, min(p.sag_60m * (span / 60) ** 2, hs - 0.4)
+            )
             continue
         ks = np.arange(va, vb + 1)
         u = (s[ks] - s[va]) / span
@@ -211,6 +219,8 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
                 "stagger1": qb["stagger"],
             }
         )
+    if k_overlap is not None:
+        anchors.anchors(ctx, i, sup, k_overlap, hc, hs)
 
 
 def _sagged(p0, p1, sag: float, step: float = 1.0) -> np.ndarray:
