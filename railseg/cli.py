@@ -121,6 +121,38 @@ def evaluate(
     Console(highlight=False).print(render_table(ev, f"IoU: {pred} vs {truth}"))
 
 
+@app.command()
+def catalog(
+    root: Annotated[
+        Path, typer.Argument(help="Folder of LAS/LAZ/COPC tiles (searched recursively).")
+    ],
+    index: Annotated[
+        Path | None,
+        typer.Option(help="GeoJSON of the tile footprints (default: ROOT_catalog.geojson here)."),
+    ] = None,
+) -> None:
+    """Index a folder of tiles from their headers. Example: railseg catalog survey/"""
+    from railseg.catalog import index as build
+    from railseg.catalog import write_index
+
+    cat = build(root)
+    out = write_index(cat, index or Path(f"{root.resolve().name}_catalog.geojson"))
+    lo = [min(t.mins[k] for t in cat.tiles) for k in range(3)]
+    hi = [max(t.maxs[k] for t in cat.tiles) for k in range(3)]
+    table = Table(title=Text(f"catalogue of {root}"), show_header=False)
+    table.add_row("tiles", f"{len(cat.tiles):,}")
+    table.add_row("points", f"{cat.points:,}")
+    table.add_row("CRS", f"EPSG:{cat.epsg}" if cat.epsg else "none named in the files")
+    table.add_row("bounds min (m)", _metres(lo))
+    table.add_row("bounds max (m)", _metres(hi))
+    for a, b in cat.duplicates():
+        table.add_row("duplicate", Text(f"{a.path.name} = {b.path.name}"))
+    for _, why in cat.skipped:
+        table.add_row("skipped", Text(why))
+    table.add_row("index", Text(str(out)))
+    Console(highlight=False).print(table)
+
+
 def _say(label: str, style: str, message: object) -> None:
     console.print(Text(f"{label}: ", style) + Text(str(message)), soft_wrap=True)
 
