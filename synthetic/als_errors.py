@@ -7,8 +7,8 @@
   range is their energy-weighted mean; the rest of the energy belongs to other echoes. Label
   rule: the echo takes the LAS code that holds at least ``mix_threshold`` (0.6) of its energy;
   below that it is 0 (ignore) and carries no instance. Only pulses in *mixed cells* are split
-  (a 1 m cell, or a neighbour of one, whose central hits differ in code or material or lie
-  more than 3 cm off a plane fitted to them): on one plane the blend is the central hit.
+  (a cell of 0.3-1 m, or a neighbour of one, whose central hits differ in code or material or
+  lie more than 3 cm off a plane fitted to them): on one plane the blend is the central hit.
 - **Range noise**: ``sqrt((range_noise * m)^2 + (footprint * tan(incidence) / 4)^2)`` with
   ``m = clip(sqrt(0.3 / reflectance), 0.7, 2.5)``: dark and grazing returns are noisier.
 - **Strip errors**: per strip a height offset, a plan offset, a boresight rotation about the
@@ -24,21 +24,21 @@ from synthetic.mesh import REFLECTANCE
 RING = 6  # sub-rays per split pulse, besides the central one
 RING_R = 0.6  # ring radius / footprint radius
 W_RING = float(np.exp(-2 * RING_R**2))  # Gaussian (1/e2) beam weight of a ring sub-ray
-CELL = 1.0  # m, cells for the mixed-cell test
+CELL = 1.0  # m, largest cell of the mixed-cell test (see :func:`cell_size`)
 FLAT = 0.03  # m, largest distance of a cell's central hits from their plane
 
 
 def mixed_cells(
-    xy: np.ndarray, z: np.ndarray, code: np.ndarray, material: np.ndarray
+    xy: np.ndarray, z: np.ndarray, code: np.ndarray, material: np.ndarray, cell: float = CELL
 ) -> np.ndarray:
     """True for hits in a 1 m cell (or next to one) whose hits differ in code or material or
     leave a plane fitted to them by more than ``FLAT``; only those pulses are split."""
     if not len(xy):
         return np.zeros(0, bool)
-    ij = np.floor(xy / CELL).astype(np.int64)
+    ij = np.floor(xy / cell).astype(np.int64)
     key = (ij[:, 0] << 32) + (ij[:, 1] & 0xFFFFFFFF)
     uk, inv = np.unique(key, return_inverse=True)
-    q = xy - (ij + 0.5) * CELL  # within-cell coordinates
+    q = xy - (ij + 0.5) * cell  # within-cell coordinates
     cols = [np.ones(len(z)), q[:, 0], q[:, 1]]
     s = {
         (i, j): np.bincount(inv, cols[i] * cols[j], len(uk)) for i in range(3) for j in range(i, 3)
@@ -65,6 +65,11 @@ def mixed_cells(
             k = ((ij[:, 0] + di) << 32) + ((ij[:, 1] + dj) & 0xFFFFFFFF)
             hit |= busy[np.clip(np.searchsorted(busy, k), 0, len(busy) - 1)] == k
     return hit
+
+
+def cell_size(footprint: float, density: float) -> float:
+    """Cell of the mixed-cell test: 2 footprints, and large enough for about 4 hits."""
+    return float(np.clip(max(2 * footprint, 2 / np.sqrt(max(density, 1e-3))), 0.3, CELL))
 
 
 def mix_footprint(cast, org, d, rng0, code0, inst0, gain0, fp, flight, mesh, n_solid, p, rng):
@@ -98,7 +103,8 @@ def mix_footprint(cast, org, d, rng0, code0, inst0, gain0, fp, flight, mesh, n_s
     ii = np.column_stack([inst0, mesh.tri_instance[sp].reshape(n, RING)])
     tot = np.maximum(e.sum(1), 1e-12)
     rmix = (e * rr).sum(1) / tot
-    share = (e[:, :, None] * (cc[:, :, None] == cc[:, None, :])).sum(1) / tot[:, None]
+    share = np.column_stack([((cc == cc[:, j : j + 1]) * e).sum(1) for j in range(1 + RING)])
+    share /= tot[:, None]
     best = np.argmax(share + 1e-9 * e, axis=1)
     rows = np.arange(n)
     dominant = share[rows, best] >= p.mix_threshold

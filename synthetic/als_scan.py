@@ -153,8 +153,9 @@ def sample_als(
             pos0 = org[alive] + d[alive] * rng_[:, None]
             cand = ~isw & (por == 0)
             cand[cand] = err.mixed_cells(
-                pos0[cand, :2], pos0[cand, 2], code[cand], m.tri_material[sp[cand]]
-            )
+                pos0[cand, :2], pos0[cand, 2], code[cand], m.tri_material[sp[cand]],
+                err.cell_size(float(np.median(fpr)), p.density),
+            )  # fmt: skip
             k = np.flatnonzero(cand)
             if len(k):
                 a = alive[k]
