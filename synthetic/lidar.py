@@ -1,49 +1,105 @@
-"""Forward-facing train LiDAR (seed 001's sensor), ray-cast with open3d's RaycastingScene.
+"""Train LiDAR, ray-cast with open3d's RaycastingScene; sensor presets in synthetic.sensors.
 
-Solid surfaces are cast as they are. Wires are much thinner than the beam spacing, so they are
+Solid surfaces are cast as they are; a porous surface (vegetation, fences) returns a share of
+the pulse and passes the rest on. Wires are much thinner than the beam spacing, so they are
 cast as tubes of radius ``wire_radius_m``; a tube hit is kept where the beam footprint (its
-divergence times range) overlaps the real wire, and the point is put where the ray passes the
-wire axis. Range noise, dropouts, intensity and
-optional motion distortion (one time offset per column of the sweep) are applied on top.
+divergence times range) overlaps the real wire, the echo is put where the ray passes the wire
+axis, and the wire takes its share of the footprint from the surfaces behind it. Each ray thus
+has up to five echoes (own train, wire, three solid); the sensor reports the strongest, and in
+dual-return mode the second strongest or the last (synthetic.scan_effects). Each column is
+cast from its own pose along the moving trajectory (motion distortion); ``deskewed`` writes the
+points in the sweep-end frame instead.
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numpy as np
 import open3d as o3d
 from pydantic import BaseModel
 
 from railseg.classes import semantic_kitti_join
+from synthetic.scan_effects import (
+    beam_gains,
+    choose_returns,
+    detect_probability,
+    ego_hits,
+    range_sigma,
+    signal,
+)
+from synthetic.sensors import EGO_CODE
 from synthetic.wire import Wire
 
 #: Diffuse reflectivity per LAS code (1 = bright); codes not listed use ``_DEFAULT_REFL``.
 _REFL = {1: 0.3, 2: 0.2, 3: 0.4, 4: 0.45, 5: 0.5, 6: 0.3, 10: 0.6, 13: 0.35, 14: 0.45,
          15: 0.35, 17: 0.25, 64: 0.4}  # fmt: skip
 _DEFAULT_REFL = 0.3
+_EGO_REFL = 0.3  # painted roof
 
 
 class LidarConfig(BaseModel):
-    """Sensor model; defaults resemble a 64-channel long-range unit on the cab roof."""
+    """Sensor model; the defaults are the ``generic`` sensor (seed 001's: 64 even beams over
+    -25..+15 deg, 1024 columns over a 120 deg window); presets come from
+    :func:`synthetic.sensors.preset_fields`."""
 
+    sensor: str = "generic"
     channels: int = 64
-    columns: int = 1024
-    hfov_deg: float = 120.0
+    columns: int = 1024  # over the window, or per revolution if columns_per_rev
+    columns_per_rev: bool = False
+    hfov_deg: float = 120.0  # azimuth window centred ahead
     vfov_deg: tuple[float, float] = (-25.0, 15.0)
+    elevations_deg: tuple[float, ...] | None = None  # beam table (top first); None: even
     rate_hz: float = 10.0
     min_range_m: float = 1.0
     max_range_m: float = 200.0
-    range_noise_m: float = 0.02
-    dropout: float = 0.01
+    range_10pct_m: float = 120.0  # 10 % target detected with probability 0.9
+    range_noise_m: float = 0.02  # 1 sigma, strong echo
+    noise_weak_m: float = 0.02  # 1 sigma at the detection limit
+    dropout: float = 0.002  # extra random missing returns
+    beam_gain_sigma: float = 0.1  # per-beam sensitivity spread
+    beam_seed: int = 0
     divergence_mrad: float = 3.0
     wire_radius_m: float = 0.1
-    motion_distortion: bool = False
-    height_m: float = 3.8
+    dual: str = ""  # what the unit's dual mode reports: "", "second" or "last"
+    dual_returns: bool = False
+    motion_distortion: bool = True
+    deskewed: bool = False
+    ego: Literal["label", "mask", "none"] = "label"
+    ego_ahead_m: float = 0.3  # own train's roof reaches this far ahead of the sensor
+    ego_mount_m: float = 0.4  # sensor above the roof
+    ego_half_width_m: float = 1.45
+    ego_length_m: float = 20.0
+    height_m: float = 3.8  # sensor above rail top
+
+
+def elevations(cfg: LidarConfig) -> np.ndarray:
+    """Beam elevations (degrees), top beam first."""
+    if cfg.elevations_deg is not None:
+        return np.asarray(cfg.elevations_deg, np.float64)
+    return np.linspace(cfg.vfov_deg[1], cfg.vfov_deg[0], cfg.channels)
+
+
+def column_azimuths(cfg: LidarConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth (radians, +y left) of each cast column and its time as a fraction of the sweep.
+
+    Per revolution, columns run clockwise seen from above, from behind over the left and the
+    front to the right; the window keeps those within ``hfov_deg / 2`` of straight ahead.
+    """
+    n = cfg.columns
+    if not cfg.columns_per_rev:
+        return np.radians(np.linspace(cfg.hfov_deg / 2, -cfg.hfov_deg / 2, n)), np.arange(n) / n
+    j = np.arange(n)
+    az = np.pi - 2 * np.pi * (j + 0.5) / n
+    keep = np.abs(az) <= np.radians(cfg.hfov_deg) / 2 + 1e-12
+    keep[np.argmin(np.abs(az))] = True  # a window narrower than a column keeps one
+    return az[keep], j[keep] / n
 
 
 def ray_directions(cfg: LidarConfig) -> np.ndarray:
     """Unit ray directions (channels * columns, 3) in the sensor frame, row-major, top row first."""
-    el = np.radians(np.linspace(cfg.vfov_deg[1], cfg.vfov_deg[0], cfg.channels))
-    az = np.radians(np.linspace(cfg.hfov_deg / 2, -cfg.hfov_deg / 2, cfg.columns))
+    el = np.radians(elevations(cfg))
+    az = column_azimuths(cfg)[0]
     e, a = np.meshgrid(el, az, indexing="ij")
     return np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], -1).reshape(-1, 3)
 
@@ -113,16 +169,21 @@ class LidarScene:
         self.solid = _raycaster(vertices, triangles)
         self.code = np.asarray(tri_code, np.uint8)
         self.instance = np.asarray(tri_instance, np.uint32)
-        table = np.full(256, _DEFAULT_REFL)
+        self.table = np.full(256, _DEFAULT_REFL)
         for c, r in _REFL.items():
-            table[c] = r
-        self.refl = table[self.code] if reflectance is None else np.asarray(reflectance, float)
+            self.table[c] = r
+        self.refl = self.table[self.code] if reflectance is None else np.asarray(reflectance, float)
         self.porosity = np.zeros(len(self.code)) if porosity is None else np.asarray(porosity)
         wv, wt, self.wcode, self.winst, self.wdiam, self.wseg = tube_mesh(
             list(wires), self.cfg.wire_radius_m
         )
         self.wire = _raycaster(wv, wt) if len(wt) else None
         self.dirs = ray_directions(self.cfg)
+        self.col_frac = column_azimuths(self.cfg)[1]
+        self.n_columns = len(self.col_frac)
+        n_beams = len(self.dirs) // max(self.n_columns, 1)
+        self.beam_gain = np.repeat(beam_gains(self.cfg, n_beams), self.n_columns)
+        self.ego_t, self.ego_cos = ego_hits(self.dirs, self.cfg)
 
     @classmethod
     def from_scene(cls, scene, cfg: LidarConfig | None = None) -> LidarScene:
@@ -134,73 +195,102 @@ class LidarScene:
         return cls(m.vertices, m.triangles, m.tri_code, m.tri_instance, scene.wires, cfg,
                    REFLECTANCE[mat], POROSITY[mat])  # fmt: skip
 
-    def _cast(self, o: np.ndarray, d: np.ndarray, rng: np.random.Generator):
-        """First solid hit per ray; a porous hit (vegetation, fences) lets the pulse go on."""
-        t = np.full(len(d), np.inf)
-        prim = np.zeros(len(d), np.int64)
-        nrm = np.zeros((len(d), 3), np.float32)
-        todo, start = np.arange(len(d)), np.zeros(len(d))
-        for _ in range(3):
-            rays = np.hstack([o[todo] + d[todo] * start[todo, None], d[todo]])
-            hit = self.solid.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
-            th = hit["t_hit"].numpy().astype(np.float64) + start[todo]
+    def _cast(self, o, d, rng, echo: dict, rays: np.ndarray) -> None:
+        """Solid echoes (rows 2-4 of ``echo``) of ``rays``: a porous hit (vegetation, fences)
+        returns a share of the pulse drawn around ``1 - porosity`` and passes the rest on."""
+        todo, start, left = rays, np.zeros(len(rays)), np.ones(len(rays))
+        for k in range(3):
+            if not len(todo):
+                break
+            cast = np.hstack([o[todo] + d[todo] * start[:, None], d[todo]])
+            hit = self.solid.cast_rays(o3d.core.Tensor(cast.astype(np.float32)))
+            th = hit["t_hit"].numpy().astype(np.float64) + start
             pid = hit["primitive_ids"].numpy().astype(np.int64)
             ok = np.isfinite(th)
-            t[todo[ok]], prim[todo[ok]] = th[ok], pid[ok]
-            nrm[todo[ok]] = hit["primitive_normals"].numpy()[ok]
-            through = ok & (rng.random(len(todo)) < self.porosity[np.where(ok, pid, 0)])
-            if not through.any():
-                break
-            t[todo[through]] = np.inf
-            todo = todo[through]
-            start[todo] = th[through] + 0.05
-        return t, prim, nrm
+            pid = np.where(ok, pid, 0)
+            nrm = hit["primitive_normals"].numpy()
+            p = np.where(ok, self.porosity[pid], 0.0)
+            share = np.ones(len(todo))
+            por = ok & (p > 0) & (p < 1)
+            share[por] = rng.beta(2 * (1 - p[por]), 2 * p[por])
+            row, idx = 2 + k, todo[ok]
+            echo["t"][row, idx], echo["share"][row, idx] = th[ok], (left * share)[ok]
+            echo["code"][row, idx], echo["inst"][row, idx] = (
+                self.code[pid[ok]],
+                self.instance[pid[ok]],
+            )
+            echo["refl"][row, idx] = self.refl[pid[ok]]
+            echo["cos"][row, idx] = np.abs(np.einsum("ij,ij->i", nrm[ok], d[idx]))
+            go = por & (left * (1 - share) > 0.05)
+            todo, start, left = todo[go], th[go] + 0.05, (left * (1 - share))[go]
 
-    def scan(self, poses: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def _wires(self, o, d, echo: dict, rays: np.ndarray) -> None:
+        """Wire echoes (row 1) in front of the first solid echo; they take their share of the
+        footprint from the echoes behind."""
+        if self.wire is None or not len(rays):
+            return
+        wh = self.wire.cast_rays(o3d.core.Tensor(np.hstack([o[rays], d[rays]]).astype(np.float32)))
+        tw = wh["t_hit"].numpy().astype(np.float64)
+        wp = wh["primitive_ids"].numpy().astype(np.int64)
+        c = np.flatnonzero(np.isfinite(tw) & (tw < echo["t"][2, rays]))
+        cand = rays[c]
+        tc, dist = _closest_approach(o[cand], d[cand], self.wseg[wp[c]])
+        foot = self.wdiam[wp[c]] / 2 + 0.5e-3 * self.cfg.divergence_mrad * tc
+        hit = dist <= foot
+        idx, prim = cand[hit], wp[c][hit]
+        cover = np.minimum(1.0, self.wdiam[prim] / (2 * foot[hit]))
+        echo["t"][1, idx], echo["share"][1, idx], echo["cos"][1, idx] = tc[hit], cover, 1.0
+        echo["code"][1, idx], echo["inst"][1, idx] = self.wcode[prim], self.winst[prim]
+        echo["refl"][1, idx] = self.table[self.wcode[prim]]
+        echo["share"][2:, idx] *= 1.0 - cover
+
+    def scan(
+        self, poses: np.ndarray, rng: np.random.Generator, ref: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One scan: float32 (N, 4) x, y, z, intensity in the sensor frame, uint32 labels.
 
-        ``poses`` is (4, 4) or, with motion distortion, (columns, 4, 4): one pose per column.
-        Each point is where the sensor saw it at its column's time, so a moving sensor's scan is
-        distorted relative to ``poses[0]`` as a real one is (not deskewed).
+        ``poses`` is (4, 4) or (columns, 4, 4): one pose per cast column (motion distortion).
+        Each point is where the sensor saw it at its column's time, as a real unit reports it;
+        with ``cfg.deskewed`` points are given in the frame of ``ref`` (default: the last pose).
         """
         cfg = self.cfg
         poses = np.asarray(poses).reshape(-1, 4, 4)
-        col = np.tile(np.arange(cfg.columns), cfg.channels) if len(poses) > 1 else 0
+        moving = len(poses) > 1
+        col = np.tile(np.arange(self.n_columns), len(self.dirs) // self.n_columns) if moving else 0
         rot, org = poses[col, :3, :3], poses[col, :3, 3]
-        sub = "nij,nj->ni" if len(poses) > 1 else "ij,nj->ni"  # einsum: matmul with K=3 is slow
+        sub = "nij,nj->ni" if moving else "ij,nj->ni"  # einsum: matmul with K=3 is slow
         d = np.einsum(sub, rot, self.dirs)
         o = np.broadcast_to(org, d.shape)
-        t, prim, nrm = self._cast(o, d, rng)
-        ok = np.isfinite(t)
-        code = np.zeros(len(t), np.uint8)
-        inst = np.zeros(len(t), np.uint32)
-        code[ok], inst[ok] = self.code[prim[ok]], self.instance[prim[ok]]
-        cos = np.abs(np.einsum("ij,ij->i", nrm, d))
-        refl = np.where(ok, self.refl[prim], _DEFAULT_REFL)
-        gain = np.ones(len(t))
-        if self.wire is not None:
-            wh = self.wire.cast_rays(o3d.core.Tensor(np.hstack([o, d]).astype(np.float32)))
-            tw = wh["t_hit"].numpy().astype(np.float64)
-            wp = wh["primitive_ids"].numpy().astype(np.int64)
-            cand = np.flatnonzero(np.isfinite(tw) & (tw < np.where(ok, t, np.inf)))
-            tc, dist = _closest_approach(o[cand], d[cand], self.wseg[wp[cand]])
-            foot = self.wdiam[wp[cand]] / 2 + 0.5e-3 * cfg.divergence_mrad * tc
-            keep = np.zeros(len(t), bool)
-            keep[cand[dist <= foot]] = True
-            t[cand[dist <= foot]] = tc[dist <= foot]
-            ok |= keep
-            refl[keep] = _REFL[14]
-            cover = np.minimum(1.0, self.wdiam[wp[cand]] / (2 * foot))
-            gain[cand[dist <= foot]] = cover[dist <= foot]  # a wire fills part of the footprint
-            cos[keep] = 1.0
-            code[keep], inst[keep] = self.wcode[wp[keep]], self.winst[wp[keep]]
-            cos[keep] = 1.0
-        ok &= (t >= cfg.min_range_m) & (t <= cfg.max_range_m)
-        signal = refl * gain * (0.2 + 0.8 * cos) / (1.0 + (t / 80.0) ** 2)
-        ok &= rng.random(len(t)) >= cfg.dropout + np.clip(1 - signal / 0.02, 0, 1)
-        idx = np.flatnonzero(ok)
-        r = t[idx] + rng.normal(0.0, cfg.range_noise_m, len(idx))
-        local = self.dirs[idx] * r[:, None]  # as measured: the sensor frame at the column's time
-        inten = np.clip(signal[idx] * rng.normal(1.0, 0.05, len(idx)), 0.0, 1.0)
+        n = len(d)
+        echo = {"t": np.full((5, n), np.inf), "share": np.zeros((5, n)),
+                "code": np.zeros((5, n), np.uint8), "inst": np.zeros((5, n), np.uint32),
+                "refl": np.zeros((5, n)), "cos": np.ones((5, n))}  # fmt: skip
+        free = np.flatnonzero(~np.isfinite(self.ego_t))
+        self._cast(o, d, rng, echo, free)
+        self._wires(o, d, echo, free)
+        ego = np.isfinite(self.ego_t)
+        echo["t"][0, ego], echo["share"][0, ego], echo["cos"][0, ego] = (
+            self.ego_t[ego],
+            1.0,
+            (self.ego_cos[ego]),
+        )
+        echo["code"][0, ego], echo["refl"][0, ego] = EGO_CODE, _EGO_REFL
+        t = echo["t"]
+        valid = (t >= cfg.min_range_m) & (t <= cfg.max_range_m)
+        s = np.where(valid, signal(echo["refl"], echo["share"], echo["cos"], t, self.beam_gain), 0)
+        s[rng.random(s.shape) >= detect_probability(s, cfg)] = 0.0
+        e, ray = choose_returns(s, t, cfg.dual, cfg.dual_returns)
+        if cfg.ego == "mask":
+            e, ray = e[e != 0], ray[e != 0]
+        se, te = s[e, ray], t[e, ray]
+        r = te + rng.normal(0.0, 1.0, len(ray)) * range_sigma(se, cfg)
+        if cfg.deskewed and moving:
+            ref = poses[-1] if ref is None else np.asarray(ref)
+            world = o[ray] + d[ray] * r[:, None]
+            local = (world - ref[:3, 3]) @ ref[:3, :3]
+        else:  # as measured: the sensor frame at the column's time
+            local = self.dirs[ray] * r[:, None]
+        raw = se * np.maximum(te, 0.3) ** 2 / (1.0 + (te / 80.0) ** 2)
+        inten = np.clip(raw * rng.normal(1.0, 0.05, len(ray)), 0.0, 1.0)
         pts = np.hstack([local, inten[:, None]]).astype(np.float32)
-        return pts, semantic_kitti_join(code[idx], inst[idx] & 0xFFFF)
+        return pts, semantic_kitti_join(echo["code"][e, ray], echo["inst"][e, ray] & 0xFFFF)

@@ -1,8 +1,8 @@
 """A route through the rail network and a speed profile; truth sensor pose at any time.
 
-The speed profile has station stops, bounded acceleration and braking and cruise speeds of
-30-160 km/h. The route walks the graph from a track end, taking at each switch one of the
-moves the geometry allows, until it is long enough.
+The speed profile has station stops, bounded acceleration and braking and line speeds of
+60-160 km/h by default. The route walks the graph from a track end, taking at each switch one
+of the moves the geometry allows, until it is long enough.
 """
 
 from __future__ import annotations
@@ -34,14 +34,15 @@ class SpeedProfile:
 
 
 def draw_speed_profile(
-    rng: np.random.Generator, duration: float, v_range_kmh: tuple[float, float] = (30, 160)
+    rng: np.random.Generator, duration: float, v_range_kmh: tuple[float, float] = (60, 160)
 ) -> SpeedProfile:
-    """Draw a profile: maybe start at a station, cruise, change speed, maybe stop mid-trip."""
+    """Draw a profile at line speed: trips of 30 s or more may start at a station (40 %),
+    trips over 60 s may stop at one mid-trip (60 %), the others change speed once."""
     lo, hi = (x / 3.6 for x in v_range_kmh)
-    acc, brake = rng.uniform(0.4, 1.0), rng.uniform(0.5, 1.1)
+    acc, brake = rng.uniform(0.3, 1.0), rng.uniform(0.5, 1.1)
     t = np.arange(0.0, duration + DT, DT)
     plan = []  # (t_from, target speed)
-    start_stopped = rng.random() < 0.5
+    start_stopped = duration >= 30 and rng.random() < 0.4
     v0 = 0.0 if start_stopped else rng.uniform(lo, hi)
     if start_stopped:
         plan.append((0.0, 0.0))
@@ -49,9 +50,9 @@ def draw_speed_profile(
     else:
         plan.append((0.0, v0))
     tc = rng.uniform(0.3, 0.6) * duration
-    if duration > 40 and rng.random() < 0.6:  # a station stop: brake, dwell, start again
+    if duration > 60 and rng.random() < 0.6:  # a station stop: brake, dwell, start again
         plan.append((tc, 0.0))
-        plan.append((tc + rng.uniform(15, 25) + rng.uniform(10, 20), rng.uniform(lo, hi)))
+        plan.append((tc + hi / brake + rng.uniform(20, 45), rng.uniform(lo, hi)))
     elif duration > 10:
         plan.append((tc, rng.uniform(lo, hi)))
     plan_t = np.array([p[0] for p in plan])

@@ -28,10 +28,11 @@ from synthetic.network import Network, build_network
 from synthetic.osm import LocalFrame, draw_frame, dump_frame, write_osm
 from synthetic.outdir import TRIP_OUTPUTS, prepare_outdir
 from synthetic.route import Route, SpeedProfile, Trajectory, draw_route, draw_speed_profile
+from synthetic.sensor_config import lidar_config
 from synthetic.track import cant_base
 
 LOOKAHEAD_M = 250.0  # scene beyond the last pose, so the last scans see 200 m ahead
-SLACK_M = 300.0  # extra route length, to move the start so that a stop is at the platform
+SLACK_M = 800.0  # extra route length, to move the start so that a stop is at the platform
 
 
 def preset(rng: np.random.Generator, poles: str) -> dict:
@@ -66,19 +67,22 @@ class World:
 
 
 def _rngs(seed: int) -> dict[str, np.random.Generator]:
-    names = ("speed", "net", "route", "scene", "frame", "osm", "gnss", "scan")
+    names = ("speed", "net", "route", "scene", "frame", "osm", "gnss", "scan", "sensor")
     return {n: np.random.default_rng([seed, i]) for i, n in enumerate(names)}
 
 
 def prepare_world(rng: np.random.Generator | int, duration: float, poles: str = "many",
-                  lidar: LidarConfig | None = None, **scene_overrides) -> World:  # fmt: skip
-    """Draw network, route and scene for a trip of ``duration`` s (no scans cast yet)."""
+                  lidar: LidarConfig | None = None,
+                  v_range_kmh: tuple[float, float] = (60.0, 160.0),
+                  **scene_overrides) -> World:  # fmt: skip
+    """Draw network, route and scene for a trip of ``duration`` s at line speeds
+    ``v_range_kmh`` (no scans cast yet)."""
     from synthetic.scene import SceneParams, build_scene
 
     seed = int(rng if isinstance(rng, int) else rng.integers(2**31))
     r = _rngs(seed)
     lidar = lidar or LidarConfig()
-    speed = draw_speed_profile(r["speed"], duration)
+    speed = draw_speed_profile(r["speed"], duration, v_range_kmh)
     need = float(speed.s[-1]) + LOOKAHEAD_M + SLACK_M
     net = build_network(r["net"], need + 60.0)
     route = draw_route(r["route"], net, need)
@@ -156,19 +160,25 @@ def generate_trip(
     poles: str = "many",
     *,
     lidar: LidarConfig | None = None,
+    sensor: str | None = None,
+    randomise: bool = False,
     gnss: GnssConfig | None = None,
     gauge: float | None = None,
     progress: bool = True,
     overwrite: bool | None = None,
     **options,
 ) -> Path:
-    """Write a trip folder; ``options`` set LidarConfig fields (``channels``, ``columns``, ...)
-    or, prefixed ``scene_``, SceneParams fields (``scene_station=False``).
+    """Write a trip folder; ``options`` set LidarConfig fields (``channels``, ``columns``,
+    ``deskewed``, ``ego``, ...) or, prefixed ``scene_``, SceneParams fields
+    (``scene_station=False``).
 
-    ``gauge`` (m, default 1.435) sets the rails, sleepers, the OSM ``gauge`` tag and the roll
-    the cant gives the train. Settings are checked against :data:`synthetic.limits.RANGES`
-    first. ``overwrite``: None writes into ``outdir`` as it is; False refuses a non-empty
-    folder; True first removes the trip files there (:func:`synthetic.outdir.prepare_outdir`).
+    ``sensor`` names a preset (os1-64, os1-128, os2-128, hdl-64e, generic; default: ``lidar``
+    or the generic sensor); ``randomise`` draws the sensor and line speeds across their
+    documented ranges (:data:`synthetic.sensors.RANDOM_RANGES`). ``gauge`` (m, default 1.435)
+    sets the rails, sleepers, the OSM ``gauge`` tag and the roll the cant gives the train.
+    Settings are checked against :data:`synthetic.limits.RANGES` first. ``overwrite``: None
+    writes into ``outdir`` as it is; False refuses a non-empty folder; True first removes the
+    trip files there (:func:`synthetic.outdir.prepare_outdir`).
     """
     lidar_opts = {k: v for k, v in options.items() if k in LidarConfig.model_fields}
     scene_opts = {k[6:]: v for k, v in options.items() if k.startswith("scene_")}
@@ -177,19 +187,21 @@ def generate_trip(
         raise TypeError(f"unknown trip options: {sorted(unknown)}")
     if gauge is not None:
         scene_opts["gauge"] = float(check("gauge", gauge, "gauge"))
-    cfg = (lidar or LidarConfig()).model_copy(update=lidar_opts)
+    check("seed", seed, "seed")
+    cfg, v_range = lidar_config(_rngs(seed)["sensor"], sensor, randomise, lidar, **lidar_opts)
     check_settings(seed, duration, poles, cfg, gnss)
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
-    world = prepare_world(seed, duration, poles, cfg, **scene_opts)
+    world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
     r = _rngs(seed)
     gcfg = gnss or draw_gnss_config(r["gnss"])
-    times = np.arange(int(round(duration * cfg.rate_hz))) / cfg.rate_hz
+    period = 1.0 / cfg.rate_hz
+    times = (np.arange(int(round(duration * cfg.rate_hz))) + 1) * period  # sweep ends
     poses = world.traj.poses(times)
-    col_dt = np.arange(cfg.columns) / cfg.columns / cfg.rate_hz
     counts: dict[int, int] = {}
     for k in _progress(range(len(times)), progress, "ray-casting scans"):
-        p = world.traj.poses(times[k] + col_dt) if cfg.motion_distortion else poses[k]
-        pts, lab = world.lidar.scan(p, np.random.default_rng([seed, 1000 + k]))
+        col_t = times[k] - period + world.lidar.col_frac * period
+        p = world.traj.poses(col_t) if cfg.motion_distortion else poses[k]
+        pts, lab = world.lidar.scan(p, np.random.default_rng([seed, 1000 + k]), ref=poses[k])
         pts.tofile(outdir / "velodyne" / f"{k:06d}.bin")
         lab.tofile(outdir / "labels" / f"{k:06d}.label")
         for c, n in zip(*np.unique(lab & 0xFFFF, return_counts=True), strict=True):
@@ -206,6 +218,7 @@ def generate_trip(
                         gauge=float(truth["params"]["gauge"]))  # fmt: skip
     meta = {
         "seed": seed, "duration_s": duration, "poles": poles, "lidar": cfg.model_dump(),
+        "randomise": randomise, "v_range_kmh": v_range,
         "gnss": {**gcfg.model_dump(), "n_fixes": len(fixes), "outages_m": outages,
                  "multipath_m": multipath},
         "network": {**world.net.params, "edges": {e.id: [e.u, e.v, e.track, round(e.length, 3)]

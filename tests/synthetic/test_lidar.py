@@ -92,7 +92,7 @@ def test_dropout_and_seed():
 
 def test_motion_distortion_skews_a_wall():
     cfg = LidarConfig(channels=8, columns=256, hfov_deg=60, vfov_deg=(-2, 2), range_noise_m=0.0,
-                      dropout=0.0)  # fmt: skip
+                      noise_weak_m=0.0, dropout=0.0)  # fmt: skip
     sc, wall = _scene(cfg, wall_x=60.0), 60.0
     poses = np.stack([_pose(x) for x in np.linspace(0.0, 4.0, cfg.columns)])  # 40 m/s
     still, ls = sc.scan(poses[0], np.random.default_rng(0))

@@ -57,7 +57,7 @@ def test_speed_profile_limits(seed):
     acc = np.diff(sp.v) / np.diff(sp.t)
     assert np.abs(acc).max() <= 1.1 + 1e-9
     cruising = np.abs(acc) < 1e-9
-    assert (sp.v[1:][cruising & (sp.v[1:] > 0)] >= 30 / 3.6 - 1e-9).all()
+    assert (sp.v[1:][cruising & (sp.v[1:] > 0)] >= 60 / 3.6 - 1e-9).all()  # line speeds
     assert np.all(np.diff(sp.s) >= 0)
     for t0, t1, s in sp.stops:
         assert sp.distance(t0) == pytest.approx(s) and sp.distance(t1) == pytest.approx(s)

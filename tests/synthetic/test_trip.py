@@ -12,7 +12,8 @@ from synthetic.lidar import LidarConfig
 from synthetic.osm import LocalFrame
 from synthetic.trip import generate_trip, prepare_world
 
-OPTS = {"seed": 4, "duration": 1.5, "poles": "many", "channels": 32, "columns": 512}
+OPTS = {"seed": 4, "duration": 1.5, "poles": "many", "channels": 32, "columns": 512,
+        "deskewed": True}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +82,7 @@ def test_rail_points_on_rails(trip):
         rail = (lab & 0xFFFF) == 10
         p = _to_local(pts[rail], pose)
         d, i = tree.query(p[:, :2])
-        assert (d < 0.1).all()  # rail head half width + foot + range noise
+        assert (d < 0.14).all()  # foot half width (75 mm) + 3 sigma of noise on grazing rays
         dz = p[:, 2] - tops[i, 2]
         assert (dz > -0.25).all() and (dz < 0.06).all()
         n += rail.sum()
@@ -96,8 +97,9 @@ def test_gnss(trip):
     np.testing.assert_allclose(g[:, 0] * rate, np.round(g[:, 0] * rate), atol=1e-6)
     f = json.loads((trip / "frame.json").read_text())
     frame = LocalFrame(f["crs"], tuple(f["origin"]))
+    tum = np.loadtxt(trip / "poses_tum.txt")  # poses at sweep ends, from one period on
+    g = g[(g[:, 0] >= tum[0, 0]) & (g[:, 0] <= tum[-1, 0])]
     xyz = frame.from_wgs84(g[:, 1], g[:, 2], g[:, 3])
-    tum = np.loadtxt(trip / "poses_tum.txt")
     truth = np.stack([np.interp(g[:, 0], tum[:, 0], tum[:, k]) for k in (1, 2, 3)], 1)
     err = np.linalg.norm(xyz[:, :2] - truth[:, :2], axis=1)
     bound = 5 * (meta["gnss"]["sigma_m"] * 3 + meta["gnss"]["bias_sigma_m"]) + 0.01
@@ -115,7 +117,7 @@ def test_same_seed_same_bytes(trip, tmp_path):
 def test_cli_few_poles(tmp_path):
     argv = ["trip", str(tmp_path / "c"), "--seed", "2", "--duration", "0.3", "--poles", "few",
             "--channels", "8", "--columns", "64", "--gnss-rate-hz", "10", "--no-progress",
-            "--motion-distortion"]  # fmt: skip
+            "--motion-distortion", "--sensor", "generic"]  # fmt: skip
     assert main(argv) == 0
     meta = json.loads((tmp_path / "c" / "trip.json").read_text())
     assert meta["poles"] == "few" and meta["gnss"]["rate_hz"] == 10
@@ -147,7 +149,7 @@ def test_gnss_outage_while_in_tunnel():
     from synthetic.trip import _zones
 
     cfg = LidarConfig(channels=8, columns=64)
-    world = prepare_world(1, 30.0, "many", cfg, tunnel=True)  # this route runs through it
+    world = prepare_world(5, 30.0, "many", cfg, tunnel=True)  # this route runs through it
     tun = world.scene.tunnel
     t = np.arange(0.0, 30.0, 0.1)
     inside = tun.contains(world.traj.poses(t)[:, :2, 3])

@@ -1,0 +1,89 @@
+"""Sensor effects of the train LiDAR: signal strength, detection, range noise, echo selection
+(single or dual returns) and returns from the train itself (the ego vehicle).
+
+Signal of an echo: ``s = reflectivity * share * (0.2 + 0.8 cos(incidence)) * beam_gain / r^2``
+(``share``: the part of the footprint the surface fills). A 10 % target at the rated range
+``range_10pct_m`` gives ``s_rated = 0.1 / range_10pct_m^2``, detected with probability 0.9:
+``p = (1 - dropout) / (1 + (s_rated / s)^2 / 9)``. Range noise (1 sigma) grows from
+``range_noise_m`` for strong echoes to ``noise_weak_m`` at ``s_rated`` and at most 3x beyond.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def signal(refl, share, cos, r, gain) -> np.ndarray:
+    """Received signal of echoes (relative units, see the module docstring)."""
+    return refl * share * (0.2 + 0.8 * cos) * gain / np.maximum(r, 0.3) ** 2
+
+
+def detect_probability(s: np.ndarray, cfg) -> np.ndarray:
+    """Probability that an echo of signal ``s`` is reported."""
+    rated = 0.1 / cfg.range_10pct_m**2
+    ratio = rated / np.maximum(s, 1e-30)
+    return (1.0 - cfg.dropout) / (1.0 + ratio * ratio / 9.0)
+
+
+def range_sigma(s: np.ndarray, cfg) -> np.ndarray:
+    """Range noise (1 sigma, m) of echoes of signal ``s``."""
+    rated = 0.1 / cfg.range_10pct_m**2
+    weak = np.clip(np.sqrt(rated / np.maximum(s, 1e-30)), 0.0, 3.0)
+    return cfg.range_noise_m + (cfg.noise_weak_m - cfg.range_noise_m) * weak
+
+
+def beam_gains(cfg, n: int) -> np.ndarray:
+    """Sensitivity (mean 1) of each of ``n`` beams, fixed for a unit by ``cfg.beam_seed``."""
+    rng = np.random.default_rng([cfg.beam_seed, 77])
+    return np.clip(rng.normal(1.0, cfg.beam_gain_sigma, n), 0.5, 1.5)
+
+
+def ego_boxes(cfg) -> np.ndarray:
+    """Boxes (K, 2, 3) of the own train in the sensor frame (x forward, z up): the car body
+    below the roof, reaching ``ego_ahead_m`` ahead of the sensor, and roof equipment."""
+    top = -cfg.ego_mount_m
+    body = [[-cfg.ego_length_m, -cfg.ego_half_width_m, top - 3.0],
+            [cfg.ego_ahead_m, cfg.ego_half_width_m, top]]  # fmt: skip
+    roof_unit = [[-6.0, -0.8, top - 0.01], [-3.5, 0.8, top + 0.45]]
+    return np.array([body, roof_unit], np.float64)
+
+
+def ego_hits(dirs: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray]:
+    """Range to the own train along each sensor-frame ray (inf: none) and |cos| of incidence."""
+    t_best = np.full(len(dirs), np.inf)
+    cos = np.ones(len(dirs))
+    if cfg.ego == "none":
+        return t_best, cos
+    inv = 1.0 / np.where(np.abs(dirs) < 1e-12, 1e-12, dirs)
+    for lo, hi in ego_boxes(cfg):
+        t0, t1 = lo * inv, hi * inv
+        near = np.minimum(t0, t1)
+        t_in, t_out = near.max(1), np.maximum(t0, t1).min(1)
+        hit = (t_in <= t_out) & (t_in > 0.05) & (t_in < t_best)
+        axis = near.argmax(1)
+        t_best[hit] = t_in[hit]
+        cos[hit] = np.abs(dirs[hit, axis[hit]])
+    return t_best, cos
+
+
+def choose_returns(strength: np.ndarray, rng_t: np.ndarray, dual: str, want_dual: bool):
+    """Echoes to report from (E, N) strengths (0: none) and ranges: the strongest per ray and,
+    in dual mode, the second strongest (``"second"``, Ouster) or the last (``"last"``,
+    Velodyne; the second strongest when the last is the strongest). Returns (echo, ray)
+    index pairs."""
+    n = strength.shape[1]
+    ray = np.arange(n)
+    first = strength.argmax(0)
+    has = strength[first, ray] > 0
+    e_idx, r_idx = [first[has]], [ray[has]]
+    if want_dual and dual:
+        rest = strength.copy()
+        rest[first, ray] = 0.0
+        second = rest.argmax(0)
+        if dual == "last":
+            last = np.where(strength > 0, rng_t, -np.inf).argmax(0)
+            second = np.where(last != first, last, second)
+        ok = has & (second != first) & (strength[second, ray] > 0)
+        e_idx.append(second[ok])
+        r_idx.append(ray[ok])
+    return np.concatenate(e_idx), np.concatenate(r_idx)
