@@ -115,6 +115,24 @@ class Poles(StrEnum):
     few = "few"
 
 
+class Sensor(StrEnum):
+    generic = "generic"
+    os1_64 = "os1-64"
+    os1_128 = "os1-128"
+    os2_128 = "os2-128"
+    hdl_64e = "hdl-64e"
+
+
+class Ego(StrEnum):
+    label = "label"
+    mask = "mask"
+    none = "none"
+
+
+def _preset(option: str) -> str:
+    return f"{option}; default: the --sensor preset's"
+
+
 @app.command()
 def trip(
     outdir: Annotated[Path, typer.Argument(help="Folder for the trip. Example: out/trip01")],
@@ -126,23 +144,45 @@ def trip(
         help="many: electrified, urban; few: mostly unelectrified. Example: --poles few",
         rich_help_panel=_SCENE)] = Poles.many,
     gauge: Annotated[float | None, _GAUGE] = None,
-    channels: Annotated[int, typer.Option(help=f"LiDAR channels, {_r('channels')}. "
-                                          "Example: --channels 32", rich_help_panel=_SENSOR)] = 64,
-    columns: Annotated[int, typer.Option(help=f"Columns per sweep, {_r('columns')}. "
-                                         "Example: --columns 512", rich_help_panel=_SENSOR)] = 1024,
-    hfov_deg: Annotated[float, typer.Option(help=f"Horizontal field of view, {_r('hfov-deg')}. "
-                                            "Example: --hfov-deg 90",
-                                            rich_help_panel=_SENSOR)] = 120.0,
-    rate_hz: Annotated[float, typer.Option(help=f"Scan rate, {_r('rate-hz')}. "
-                                           "Example: --rate-hz 20",
-                                           rich_help_panel=_SENSOR)] = 10.0,
-    max_range_m: Annotated[float, typer.Option(help=f"Maximum range, {_r('max-range-m')}. "
-                                               "Example: --max-range-m 120",
-                                               rich_help_panel=_SENSOR)] = 200.0,
+    sensor: Annotated[Sensor | None, typer.Option(
+        help="Sensor preset from its datasheet: os1-64, os1-128 (Ouster OS1, 45 deg; default), "
+        "os2-128 (Ouster OS2, 22.5 deg), hdl-64e (Velodyne, +2..-24.9 deg), generic (seed "
+        "001's 64 x 1024 over 120 deg). Example: --sensor hdl-64e", rich_help_panel=_SENSOR,
+        show_default=False)] = None,
+    randomise: Annotated[bool, typer.Option(
+        "--randomise", help="Draw the sensor (unless --sensor is given), its columns, rate, "
+        "noise, range, beam gains, dropout, mount, ego box and the line speeds across their "
+        "documented ranges. Example: --randomise", rich_help_panel=_SENSOR)] = False,
+    channels: Annotated[int | None, typer.Option(
+        help=_preset(f"Beams kept, evenly spread, {_r('channels')}") + ". Example: --channels 32",
+        rich_help_panel=_SENSOR, show_default=False)] = None,
+    columns: Annotated[int | None, typer.Option(
+        help=_preset(f"Columns per revolution (generic: per window), {_r('columns')}")
+        + ". Example: --columns 2048", rich_help_panel=_SENSOR, show_default=False)] = None,
+    hfov_deg: Annotated[float | None, typer.Option(
+        help=_preset(f"Azimuth window centred ahead, {_r('hfov-deg')} (360 for presets)")
+        + ". Example: --hfov-deg 120", rich_help_panel=_SENSOR, show_default=False)] = None,
+    rate_hz: Annotated[float | None, typer.Option(
+        help=_preset(f"Scan rate, {_r('rate-hz')}") + ". Example: --rate-hz 20",
+        rich_help_panel=_SENSOR, show_default=False)] = None,
+    max_range_m: Annotated[float | None, typer.Option(
+        help=_preset(f"Maximum range, {_r('max-range-m')}") + ". Example: --max-range-m 120",
+        rich_help_panel=_SENSOR, show_default=False)] = None,
     motion_distortion: Annotated[bool, typer.Option(
-        "--motion-distortion",
-        help="One pose per column, as a moving sensor sees it. Example: --motion-distortion",
+        "--motion-distortion/--no-motion-distortion",
+        help="Cast each column from its own pose along the moving train, as a real sensor "
+        "sees it. Example: --no-motion-distortion", rich_help_panel=_SENSOR)] = True,
+    deskewed: Annotated[bool, typer.Option(
+        "--deskewed", help="Write each scan corrected to its sweep-end pose (poses.txt). "
+        "Example: --deskewed", rich_help_panel=_SENSOR)] = False,
+    dual_returns: Annotated[bool, typer.Option(
+        "--dual-returns", help="Second echo per ray where the sensor has a dual mode "
+        "(Ouster: second strongest; HDL-64E: last). Example: --dual-returns",
         rich_help_panel=_SENSOR)] = False,
+    ego: Annotated[Ego | None, typer.Option(
+        help="Returns from the own train (roof, roof equipment): label (code 99, default), "
+        "mask (drop them) or none (no train body). Example: --ego mask",
+        rich_help_panel=_SENSOR, show_default=False)] = None,
     gnss_rate_hz: Annotated[float | None, typer.Option(
         help=f"GNSS fix rate, {_r('gnss-rate-hz')}; drawn if not set. Example: --gnss-rate-hz 10",
         rich_help_panel=_SENSOR, show_default=False)] = None,
@@ -151,23 +191,30 @@ def trip(
 ) -> None:  # fmt: skip
     """Write a train-LiDAR trip: SemanticKITTI scans, poses, GNSS, OSM map.
 
-    Example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --poles few
+    Example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --sensor os2-128
     """
     for name, value in (("seed", seed), ("gauge", gauge), ("channels", channels),
                         ("columns", columns), ("hfov-deg", hfov_deg), ("rate-hz", rate_hz),
                         ("max-range-m", max_range_m), ("gnss-rate-hz", gnss_rate_hz)):  # fmt: skip
         check(name, value)
-    check_duration(duration, rate_hz)
+    from synthetic.sensors import PRESETS
+
+    name = sensor.value if sensor else (None if randomise else "os1-128")
+    check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])
     from synthetic.gnss import draw_gnss_config
     from synthetic.trip import _rngs, generate_trip
 
     gnss = None
     if gnss_rate_hz is not None:
         gnss = draw_gnss_config(_rngs(seed)["gnss"], rate_hz=gnss_rate_hz)
+    given = {"channels": channels, "columns": columns, "hfov_deg": hfov_deg, "rate_hz": rate_hz,
+             "max_range_m": max_range_m, "ego": ego.value if ego else None,
+             "dual_returns": dual_returns or None}  # fmt: skip
     out = generate_trip(
         outdir, seed, duration, poles.value, gnss=gnss, gauge=gauge, progress=progress,
-        overwrite=overwrite, channels=channels, columns=columns, hfov_deg=hfov_deg,
-        rate_hz=rate_hz, max_range_m=max_range_m, motion_distortion=motion_distortion,
+        overwrite=overwrite, sensor=name, randomise=randomise,
+        motion_distortion=motion_distortion, deskewed=deskewed,
+        **{k: v for k, v in given.items() if v is not None},
     )  # fmt: skip
     print(f"wrote {out}")
 
