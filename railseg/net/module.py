@@ -10,6 +10,7 @@ monitor. The weights start from ``NetConfig.seed``; the data carry their own see
 
 from __future__ import annotations
 
+import time
 from typing import Any, Literal
 
 import lightning as L
@@ -60,6 +61,10 @@ class RailSegModule(L.LightningModule):
             num_classes=NUM_CLASSES, average="none", ignore_index=IGNORE_INDEX
         )
 
+    def on_fit_start(self) -> None:
+        """Starts the clock that ``val/minutes`` reads (training time for the learning curve)."""
+        self._t0 = time.perf_counter()
+
     def forward(self, feats: torch.Tensor, tables: dict[str, torch.Tensor]) -> torch.Tensor:
         """(N, K) logits of a batch's features and voxel tables."""
         return self.model(feats, **tables)
@@ -90,6 +95,8 @@ class RailSegModule(L.LightningModule):
         for i, name in enumerate(NAMES):
             self.log(f"val/iou_{name}", iou[i])
         self.log("val/miou", iou[list(RAILWAY_INDICES)].mean(), prog_bar=True)
+        if hasattr(self, "_t0"):
+            self.log("val/minutes", (time.perf_counter() - self._t0) / 60.0)
 
     def configure_optimizers(self) -> dict[str, Any]:
         """AdamW and a per-step schedule over the run's estimated number of steps."""

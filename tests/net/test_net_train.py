@@ -1,0 +1,77 @@
+"""Training: a one-epoch run of ``train.py fit`` and the same seed giving the same weights."""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+from pathlib import Path
+
+import lightning as L
+import pytest
+import torch
+import yaml
+
+from railseg.net.augment import Augment
+from railseg.net.data import RailDataModule
+from railseg.net.module import RailSegModule
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = {"widths": [8, 8, 8, 8], "point_width": 8}
+
+torch.set_num_threads(2)
+
+
+def _train_cli():
+    spec = importlib.util.spec_from_file_location("railseg_train_cli", ROOT / "train.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_path):
+    tiles = str(small_tile["dir"])
+    cli = _train_cli().main([
+        "fit", "--config", str(ROOT / "configs" / "net_als.yaml"),
+        "--trainer.max_epochs", "1", "--trainer.logger.init_args.save_dir", str(tmp_path),
+        "--trainer.enable_progress_bar", "false",
+        "--model.net", yaml.safe_dump(TINY, default_flow_style=True).strip(),
+        "--data.train_truth", f"[{tiles}]", "--data.val_truth", f"[{tiles}]",
+        "--data.samples_per_epoch", "2", "--data.augment.max_points", "2000",
+        "--data.val_window_m", "30",
+    ])  # fmt: skip
+    run = Path(cli.trainer.log_dir)
+    assert run.parent == tmp_path / "net_als"
+    assert (run / "config.yaml").is_file()
+    assert yaml.safe_load((run / "config.yaml").read_text())["model"]["net"] == TINY
+    ckpts = sorted(p.name for p in (run / "checkpoints").iterdir())
+    assert "last.ckpt" in ckpts and any(p.startswith("best-000-") for p in ckpts)
+    rows = list(csv.DictReader((run / "metrics.csv").open()))
+    val = [r for r in rows if r.get("val/miou")]
+    assert len(val) == 1 and 0.0 <= float(val[0]["val/miou"]) <= 1.0
+    assert {f"val/iou_{n}" for n in ("rail", "contact_wire", "catenary_wire", "mast")} <= set(
+        rows[0]
+    )
+    model = RailSegModule.load_from_checkpoint(run / "checkpoints" / "last.ckpt")
+    assert model.net_cfg.widths == (8, 8, 8, 8)
+
+
+def _weights_after_steps(tiles: str, data_seed: int, steps: int = 2) -> dict[str, torch.Tensor]:
+    L.seed_everything(0, verbose=False)
+    model = RailSegModule(net=TINY, lr=0.01)
+    dm = RailDataModule(train_truth=[tiles], samples_per_epoch=steps, seed=data_seed,
+                        augment=Augment(max_points=1500))  # fmt: skip
+    trainer = L.Trainer(accelerator="cpu", max_epochs=1, logger=False, deterministic=True,
+                        enable_checkpointing=False, enable_progress_bar=False,
+                        enable_model_summary=False, limit_val_batches=0)  # fmt: skip
+    trainer.fit(model, datamodule=dm)
+    return {k: v.clone() for k, v in model.model.state_dict().items()}
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_same_seed_gives_the_same_weights(small_tile):
+    tiles = str(small_tile["dir"])
+    a, b = _weights_after_steps(tiles, 0), _weights_after_steps(tiles, 0)
+    start = RailSegModule(net=TINY).model.state_dict()
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0)
+    assert any(not torch.equal(a[k], start[k]) for k in a if a[k].is_floating_point())
