@@ -1,0 +1,69 @@
+# Scan preset: a short CPU training (2 cores) on synthetic train-LiDAR trips with exact truth.
+# Data: python train.py prepare --kind scan --out bench/data/net_scan --count 6 --val-count 2
+#       (a 6 s training trip from seed 7100 and a 2 s validation trip from seed 7200).
+# Run:  python train.py fit --config configs/net_scan.yaml
+# Each run writes runs/net_scan/version_N/{config.yaml,metrics.csv,checkpoints/}.
+seed_everything: 0
+trainer:
+  accelerator: cpu
+  devices: 1
+  deterministic: true
+  max_epochs: 10
+  max_time: "00:00:20:00"
+  log_every_n_steps: 5
+  num_sanity_val_steps: 0
+  enable_model_summary: false
+  logger:
+    class_path: lightning.pytorch.loggers.CSVLogger
+    init_args:
+      save_dir: runs
+      name: net_scan
+  callbacks:
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        monitor: val/miou
+        mode: max
+        save_last: true
+        filename: "best-{epoch:03d}-{val/miou:.3f}"
+        auto_insert_metric_name: false
+    - class_path: lightning.pytorch.callbacks.EarlyStopping
+      init_args:
+        monitor: val/miou
+        mode: max
+        patience: 4
+    - class_path: lightning.pytorch.callbacks.LearningRateMonitor
+      init_args:
+        logging_interval: step
+model:
+  preset: scan
+  lr: 0.01
+  weight_decay: 0.0001
+  schedule: onecycle
+  warmup_pct: 0.1
+  # other, rail, contact wire, catenary wire, mast: masts and poles are the landmarks
+  class_weights: [1.0, 2.0, 2.0, 2.0, 4.0]
+  lovasz_weight: 1.0
+data:
+  train_truth: [bench/data/net_scan/train]
+  train_pseudo: []
+  val_truth: [bench/data/net_scan/val]
+  samples_per_epoch: 24
+  batch_size: 1
+  scan_stride: 2
+  min_confidence: 0.5
+  scan_other_weight: 1.0
+  seed: 0
+  augment:
+    crop: range
+    crop_min: 40.0
+    crop_max: 80.0
+    centre_railway: 0.0
+    rotate_deg: 10.0
+    flip: true
+    scale_min: 0.95
+    scale_max: 1.05
+    jitter: 0.01
+    dropout: 0.1
+    density_min: 0.5
+    intensity_gain: 0.1
+    max_points: 40000
