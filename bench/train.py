@@ -87,8 +87,9 @@ def main() -> None:
     ap.add_argument("--test-seed", type=int, default=7300)
     ap.add_argument("--test-tiles", type=int, default=3)
     ap.add_argument("--name", default="train_als")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (1: see the report)")
     a = ap.parse_args()
-    torch.set_num_threads(2)
+    torch.set_num_threads(a.threads)
     if not (a.data / "train").is_dir():
         subprocess.run([sys.executable, "train.py", "prepare", "--out", str(a.data)], check=True)
     test = a.data.parent / f"{a.data.name}_test_{a.test_seed}"

@@ -24,9 +24,10 @@ import torch
 from torch.utils.data import Dataset, Sampler
 
 from railseg.net.augment import NO_AUGMENT, Augment, augment
+from railseg.net.config import NetConfig
 from railseg.net.inputs import crop_offset, point_features
+from railseg.net.model import model_tables
 from railseg.net.sources import Cloud
-from railseg.net.voxels import build_tables
 
 Sample = dict[str, np.ndarray]
 
@@ -110,15 +111,15 @@ class WindowDataset(Dataset):
 
 class Collate:
     """Samples → one batch: ``feats``, ``labels``, ``weights``, ``sizes`` and ``tables``
-    (torch tensors; the tables keyed as :meth:`~railseg.net.voxels.VoxelTables.as_inputs`)."""
+    (torch tensors; the tables the model of ``cfg`` consumes, from
+    :func:`railseg.net.model.model_tables`)."""
 
-    def __init__(self, voxel_sizes: Sequence[float], max_per_voxel: int) -> None:
-        self.voxel_sizes = tuple(float(v) for v in voxel_sizes)
-        self.max_per_voxel = int(max_per_voxel)
+    def __init__(self, cfg: NetConfig) -> None:
+        self.cfg = cfg
 
     def shifted_xyz(self, samples: Sequence[Sample]) -> np.ndarray:
         """The concatenated xyz, each sample moved clear of the previous one along x."""
-        big = self.voxel_sizes[-1]
+        big = self.cfg.voxel_sizes[-1]
         parts, edge = [], 0.0
         for s in samples:
             x = s["xyz"].astype(np.float64)
@@ -130,7 +131,7 @@ class Collate:
 
     def __call__(self, samples: Sequence[Sample]) -> dict[str, object]:
         xyz = self.shifted_xyz(samples) if len(samples) > 1 else samples[0]["xyz"]
-        tables = build_tables(xyz, self.voxel_sizes, self.max_per_voxel).as_inputs()
+        tables = model_tables(self.cfg, xyz)
         cat = {k: np.concatenate([s[k] for s in samples]) for k in ("feats", "labels", "weights")}
         return {
             "feats": torch.from_numpy(cat["feats"]),

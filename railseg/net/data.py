@@ -29,6 +29,7 @@ from railseg.classes import IGNORE_INDEX, MAST
 from railseg.errors import RailsegError
 from railseg.net.augment import Augment
 from railseg.net.batches import Collate, CropDataset, EpochSampler, WindowDataset
+from railseg.net.config import PRESETS
 from railseg.net.sources import (
     Cloud,
     confidence_labels,
@@ -83,8 +84,8 @@ class RailDataModule(L.LightningDataModule):
     """Clouds from folders (module docstring); ``samples_per_epoch`` crops per epoch.
 
     ``scan_stride`` takes every n-th scan of a trip (neighbouring scans are near copies).
-    ``voxel_sizes`` / ``max_per_voxel`` default to the attached model's
-    :class:`~railseg.net.model.NetConfig` (``net_cfg``), else to the preset's.
+    Voxel tables follow the attached model's :class:`~railseg.net.config.NetConfig`
+    (``net_cfg``; the preset's when no model is attached), so they always match the model.
     """
 
     def __init__(
@@ -102,8 +103,6 @@ class RailDataModule(L.LightningDataModule):
         scan_other_weight: float = 1.0,
         seed: int = 0,
         num_workers: int = 0,
-        voxel_sizes: list[float] | None = None,
-        max_per_voxel: int | None = None,
     ) -> None:
         super().__init__()
         self.preset = preset
@@ -114,7 +113,6 @@ class RailDataModule(L.LightningDataModule):
         self.val_window_m = val_window_m if preset == "als" else 0.0
         self.scan_stride, self.min_confidence = max(1, scan_stride), min_confidence
         self.scan_other_weight, self.seed, self.num_workers = scan_other_weight, seed, num_workers
-        self.voxel_sizes, self.max_per_voxel = voxel_sizes, max_per_voxel
         self.train_clouds: list[Cloud] = []
         self.val_clouds: list[Cloud] = []
 
@@ -148,14 +146,9 @@ class RailDataModule(L.LightningDataModule):
 
     def collate(self) -> Collate:
         """The batch builder, with the voxel sizes of the model being trained."""
-        if self.voxel_sizes is not None and self.max_per_voxel is not None:
-            return Collate(self.voxel_sizes, self.max_per_voxel)
-        from railseg.net.model import PRESETS
-
-        cfg = PRESETS[self.preset]
         trainer = getattr(self, "_trainer", None)
-        cfg = getattr(getattr(trainer, "lightning_module", None), "net_cfg", cfg)
-        return Collate(self.voxel_sizes or cfg.voxel_sizes, self.max_per_voxel or cfg.max_per_voxel)
+        cfg = getattr(getattr(trainer, "lightning_module", None), "net_cfg", None)
+        return Collate(cfg if cfg is not None else PRESETS[self.preset])
 
     def train_dataloader(self) -> DataLoader:
         """Seeded crops; ``set_epoch`` on the sampler gives every epoch new ones."""

@@ -139,12 +139,13 @@ def test_data_module_batches_are_seeded_and_samples_never_share_a_voxel(small_ti
     owner = (torch.arange(len(batch["feats"])) >= n0).long()
     t = batch["tables"]
     for s in range(4):
-        vox_owner = torch.full((int(t[f"nbr_{s}"].shape[0]) + 1,), -1)
-        vox_owner[t[f"p2v_{s}"]] = owner
-        assert (vox_owner[t[f"p2v_{s}"]] == owner).all()  # no voxel holds both samples
-        nb = vox_owner[t[f"nbr_{s}"]]
-        centre = vox_owner[:-1, None]
-        assert ((nb == centre) | (nb == -1)).all()  # no neighbour across samples
+        p2v = t[f"p2v_{s}"]
+        vox_owner = torch.full((int(p2v.max()) + 2,), -1)  # the last entry: pad
+        vox_owner[p2v] = owner
+        assert (vox_owner[p2v] == owner).all()  # no voxel holds both samples
+        if f"nbr_{s}" in t:  # scales that convolve: no neighbour across samples
+            nb = vox_owner[t[f"nbr_{s}"]]
+            assert ((nb == vox_owner[:-1, None]) | (nb == -1)).all()
 
 
 def test_validation_windows_cover_every_point_once(small_tile):

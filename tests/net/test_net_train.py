@@ -18,7 +18,7 @@ from railseg.net.module import RailSegModule
 ROOT = Path(__file__).resolve().parents[2]
 TINY = {"widths": [8, 8, 8, 8], "point_width": 8}
 
-torch.set_num_threads(2)
+torch.set_num_threads(1)  # 2 threads on a loaded 2-core machine are far slower
 
 
 def _train_cli():
