@@ -1,0 +1,158 @@
+"""Pole landmarks in one scan: instances, checked, reduced to 2D foot points.
+
+A :class:`PoleDetector` turns a scan (N, 4) float32 in the sensor frame into
+:class:`Detections`: one foot point per pole (the mean xy of its points, so height-invariant as
+in the method of docs/architecture.md), an uncertainty ``sigma`` that grows with range, the
+point count and the height extent. :class:`ClassicalPoles` runs
+:func:`railseg.classical.poles.detect_poles`; :class:`NetPoles` runs the ``scan`` ONNX model
+(:mod:`railseg.net.runtime`) and clusters its mast points. Both reject unlikely instances by
+point count, height extent, diameter and verticality (:func:`check_instances`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+from pydantic import Field
+from scipy import ndimage
+
+from railseg.classes import MAST
+from railseg.classical.poles import detect_poles
+from railseg.errors import RailsegError
+from railseg.section import Section
+
+
+class LandmarkConfig(Section):
+    min_points: int = Field(8, ge=1, description="fewest points of a pole instance")
+    min_height_m: float = Field(2.0, gt=0, description="smallest height extent of a pole (m)")
+    max_diameter_m: float = Field(1.2, gt=0, description="largest horizontal extent (m)")
+    min_verticality: float = Field(
+        0.85, ge=0, le=1, description="|z| of the instance's main axis, at least"
+    )
+    max_range_m: float = Field(60.0, gt=0, description="farther instances are dropped (m)")
+    sigma0_m: float = Field(0.15, gt=0, description="foot point std at zero range (m)")
+    sigma_per_m: float = Field(0.006, ge=0, description="std growth per metre of range")
+    cluster_cell_m: float = Field(0.4, gt=0, description="column grid of NetPoles clustering")
+
+
+@dataclass
+class Detections:
+    """Pole foot points of one scan, sensor frame."""
+
+    foot_xy: np.ndarray  # (P, 2) float64
+    sigma: np.ndarray  # (P,) std of the foot point (m)
+    n_points: np.ndarray  # (P,) int
+    height: np.ndarray  # (P,) height extent (m)
+
+    def __len__(self) -> int:
+        return len(self.foot_xy)
+
+
+def no_detections() -> Detections:
+    """An empty set of detections."""
+    return Detections(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
+
+
+class PoleDetector(Protocol):
+    """Anything that finds pole landmarks in a scan."""
+
+    def detect(self, scan: np.ndarray) -> Detections:
+        """Poles in ``scan`` (N, 4) float32, sensor frame."""
+        ...
+
+
+def check_instances(xyz: np.ndarray, inst: np.ndarray, cfg: LandmarkConfig) -> Detections:
+    """Detections from per-point instance ids (0 = none), unlikely instances rejected."""
+    on = inst > 0
+    if not on.any():
+        return no_detections()
+    ids, idx = np.unique(inst[on], return_inverse=True)
+    p = xyz[on]
+    feet, sig, npts, hgt = [], [], [], []
+    for k in range(len(ids)):
+        q = p[idx == k]
+        if len(q) < cfg.min_points:
+            continue
+        h = float(q[:, 2].max() - q[:, 2].min())
+        c = q[:, :2].mean(0)
+        rng = float(np.hypot(*c))
+        diam = 2.0 * float(np.percentile(np.linalg.norm(q[:, :2] - c, axis=1), 90))
+        if h < cfg.min_height_m or diam > cfg.max_diameter_m or rng > cfg.max_range_m:
+            continue
+        w, v = np.linalg.eigh(np.cov((q - q.mean(0)).T))
+        if abs(v[2, -1]) < cfg.min_verticality:
+            continue
+        feet.append(c)
+        sig.append(cfg.sigma0_m + cfg.sigma_per_m * rng)
+        npts.append(len(q))
+        hgt.append(h)
+    if not feet:
+        return no_detections()
+    return Detections(np.array(feet), np.array(sig), np.array(npts, np.int64), np.array(hgt))
+
+
+class ClassicalPoles:
+    """Poles by :func:`railseg.classical.poles.detect_poles`, then :func:`check_instances`."""
+
+    def __init__(self, cfg: LandmarkConfig | None = None) -> None:
+        self.cfg = cfg or LandmarkConfig()
+
+    def detect(self, scan: np.ndarray) -> Detections:
+        """Poles in ``scan`` (N, 4), sensor frame."""
+        if len(scan) == 0:
+            return no_detections()
+        poles = detect_poles(scan)
+        return check_instances(np.asarray(scan[:, :3], np.float64), poles.instance, self.cfg)
+
+
+def cluster_columns(xyz: np.ndarray, is_pole: np.ndarray, cell: float) -> np.ndarray:
+    """Instance ids (N,) of pole points joined through 8-connected ``cell`` xy columns."""
+    inst = np.zeros(len(xyz), np.int64)
+    sel = np.flatnonzero(is_pole)
+    if len(sel) == 0:
+        return inst
+    ij = np.floor(xyz[sel, :2] / cell).astype(np.int64)
+    lo = ij.min(0)
+    ij -= lo
+    occ = np.zeros(tuple(ij.max(0) + 1), bool)
+    occ[ij[:, 0], ij[:, 1]] = True
+    comp, _ = ndimage.label(occ, structure=np.ones((3, 3)))
+    inst[sel] = comp[ij[:, 0], ij[:, 1]]
+    return inst
+
+
+class NetPoles:
+    """Poles from the ``scan`` ONNX network: its mast points clustered into instances."""
+
+    def __init__(self, model: Path | str | None, cfg: LandmarkConfig | None = None) -> None:
+        self.cfg = cfg or LandmarkConfig()
+        try:
+            from railseg.net.runtime import OnnxSegmenter
+        except ImportError:
+            raise RailsegError(
+                "no scan model yet: railseg.net.runtime is not available; use --landmarks classical"
+            ) from None
+        if model is None:
+            raise RailsegError("--landmarks net needs --model scan.onnx (no scan model yet)")
+        self.segmenter = OnnxSegmenter(model, threads=2)
+
+    def detect(self, scan: np.ndarray) -> Detections:
+        """Poles in ``scan`` (N, 4), sensor frame."""
+        if len(scan) == 0:
+            return no_detections()
+        xyz = np.asarray(scan[:, :3], np.float64)
+        idx, _ = self.segmenter.predict(xyz, intensity=scan[:, 3])
+        inst = cluster_columns(xyz, idx == MAST, self.cfg.cluster_cell_m)
+        return check_instances(xyz, inst, self.cfg)
+
+
+def make_detector(kind: str, model: Path | str | None, cfg: LandmarkConfig) -> PoleDetector:
+    """``classical`` or ``net`` detector."""
+    if kind == "classical":
+        return ClassicalPoles(cfg)
+    if kind == "net":
+        return NetPoles(model, cfg)
+    raise RailsegError(f"--landmarks must be classical or net (got {kind!r})")

@@ -1,0 +1,234 @@
+"""Monte Carlo localization on the rail graph (the method of docs/architecture.md, README).
+
+A particle is ``(edge, frac, direction)`` on a :class:`~railseg.localization.railmap.RailMap`
+plus a lateral offset ``lat`` (m, left of the direction of travel; maps are off by decimetres).
+Per scan:
+
+1. *motion*: the odometry's forward displacement plus Gaussian noise ``a0 + a1 |dx|``, larger
+   while the odometry is degenerate, moved along the graph through switches (RailMap.move);
+2. *measurement*: (a) motion term, robust (Cauchy) in the distance between the graph-constrained
+   and the unconstrained new position and in the heading change; (b) landmark term: each
+   detection goes into the particle's frame, is matched to the nearest map pole (non-exclusive;
+   missed map poles ignored), ``d = min(||f_map - f_det||, tau)`` and Gaussian weighting;
+   (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`);
+3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
+
+Initialisation spreads particles along the edges near the first good GNSS fix, both
+directions. Recovery: while good fixes disagree with the estimate for ``recover_after`` fixes
+in a row, ``inject_fraction`` of the particles are drawn anew around the fix. Every draw comes
+from one seeded ``numpy`` Generator, so the same seed gives the same trajectory bit for bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from pydantic import Field
+
+from railseg.localization.measure import (
+    MeasureConfig,
+    gnss_loglik,
+    landmark_loglik,
+    motion_loglik,
+)
+from railseg.section import Section
+
+
+class RailGraph(Protocol):
+    """What the filter needs of a map (:class:`railseg.localization.railmap.RailMap`)."""
+
+    poles: np.ndarray
+    edges: list
+
+    def pose(self, edge: np.ndarray, frac: np.ndarray,
+             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Position (K, 2) and heading (K,)."""
+        ...
+
+    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
+             distance: np.ndarray, rng: np.random.Generator,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """Move along the graph."""
+        ...
+
+    def nearest(self, xy: np.ndarray, k: int = 4,
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """Nearest rail point: (edge, frac, distance, heading)."""
+        ...
+
+
+class FilterConfig(Section):
+    particles: int = Field(800, ge=10, description="number of particles")
+    a0_m: float = Field(0.05, ge=0, description="along-track noise std per scan (m)")
+    a1: float = Field(0.05, ge=0, description="along-track noise per metre moved")
+    degenerate_a0_m: float = Field(0.3, ge=0, description="a0 while odometry is degenerate (m)")
+    degenerate_a1: float = Field(0.25, ge=0, description="a1 while odometry is degenerate")
+    lat_std_m: float = Field(0.03, ge=0, description="lateral random walk per scan (m)")
+    lat_max_m: float = Field(1.0, ge=0, description="largest lateral offset (m)")
+    init_radius_m: float = Field(15.0, gt=0, description="least radius around the first fix")
+    init_sigmas: float = Field(3.0, gt=0, description="radius in fix std when larger")
+    resample_ratio: float = Field(0.5, gt=0, le=1, description="resample when N_eff/N is below")
+    recover_after: int = Field(3, ge=1, description="disagreeing good fixes before re-injecting")
+    recover_gate_m: float = Field(12.0, gt=0, description="a fix this far disagrees (m)")
+    inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
+    heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
+    group_radius_m: float = Field(10.0, gt=0, description="particles pooled into the estimate")
+
+
+@dataclass
+class Estimate:
+    """The filter's answer for one scan."""
+
+    xy: np.ndarray  # (2,) local frame
+    heading: float
+    edge: int
+    spread_m: float  # weighted std of all particles (m)
+    mass: float  # weight share of the particles pooled into the estimate
+    n_eff: float
+    recovered: bool
+
+
+class RailMcl:
+    """The particle filter; :meth:`start`, then :meth:`step` once per scan."""
+
+    def __init__(self, railmap: RailGraph, cfg: FilterConfig | None = None,
+                 mcfg: MeasureConfig | None = None, seed: int = 0) -> None:  # fmt: skip
+        self.map = railmap
+        self.cfg = cfg or FilterConfig()
+        self.mcfg = mcfg or MeasureConfig()
+        self.rng = np.random.default_rng(seed)
+        n = self.cfg.particles
+        self.edge = np.zeros(n, np.int64)
+        self.frac = np.zeros(n)
+        self.dirn = np.ones(n, np.int64)
+        self.lat = np.zeros(n)
+        self.logw = np.zeros(n)
+        self.misses = 0
+
+    # -- state --------------------------------------------------------------------------
+    def poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sensor xy (N, 2) and smoothed heading (N,) of every particle."""
+        return self._poses(self.edge, self.frac, self.dirn, self.lat)
+
+    def _poses(self, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray,
+               lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        m, w = self.map, self.cfg.heading_window_m
+        xy, h0 = m.pose(edge, frac, dirn)
+        ahead = m.move(edge, frac, dirn, w, np.random.default_rng(0))
+        behind = m.move(edge, frac, dirn, -w, np.random.default_rng(0))
+        a, b = m.pose(ahead[0], ahead[1])[0], m.pose(behind[0], behind[1])[0]
+        v = a - b
+        ok = np.hypot(v[:, 0], v[:, 1]) > 0.5 * w
+        h = np.where(ok, np.arctan2(v[:, 1], v[:, 0]), h0)
+        left = np.column_stack([-np.sin(h), np.cos(h)])
+        return xy + lat[:, None] * left, h
+
+    def _draw_around(self, xy: np.ndarray, radius: float, n: int) -> tuple[np.ndarray, ...]:
+        r = radius * np.sqrt(self.rng.random(n))
+        a = self.rng.uniform(-np.pi, np.pi, n)
+        pts = xy + np.column_stack([r * np.cos(a), r * np.sin(a)])
+        edge, frac, _, _ = self.map.nearest(pts)
+        dirn = np.where(self.rng.random(n) < 0.5, 1, -1).astype(np.int64)
+        lat = self.rng.normal(0.0, 0.1, n)
+        return edge, frac, dirn, lat
+
+    def start(self, fix_xy: np.ndarray, fix_std: float) -> None:
+        """Spread particles along the edges near the first fix, both directions."""
+        radius = max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix_std)
+        self.edge, self.frac, self.dirn, self.lat = self._draw_around(
+            np.asarray(fix_xy, float), radius, self.cfg.particles
+        )
+        self.logw = np.zeros(self.cfg.particles)
+
+    # -- one scan ----------------------------------------------------------------------
+    def predict(self, dx: float, dyaw: float, degenerate: bool) -> tuple[np.ndarray, ...]:
+        """Move every particle by the odometry; returns what the motion term needs."""
+        c = self.cfg
+        a0, a1 = (c.degenerate_a0_m, c.degenerate_a1) if degenerate else (c.a0_m, c.a1)
+        n = len(self.edge)
+        old_xy, old_h = self.poses()
+        dist = dx + self.rng.normal(0.0, 1.0, n) * (a0 + a1 * abs(dx))
+        self.edge, self.frac, self.dirn = self.map.move(self.edge, self.frac, self.dirn, dist,
+                                                        self.rng)  # fmt: skip
+        self.lat = np.clip(self.lat + self.rng.normal(0.0, c.lat_std_m, n), -c.lat_max_m,
+                           c.lat_max_m)  # fmt: skip
+        return old_xy, old_h
+
+    def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
+             sigma: np.ndarray,
+             fix: tuple[np.ndarray, float] | None = None) -> Estimate:  # fmt: skip
+        """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), and
+        an optional good GNSS fix ``(xy, std)`` already moved to the scan time."""
+        old_xy, old_h = self.predict(dx, dyaw, degenerate)
+        xy, h = self.poses()
+        ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
+        ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg)
+        recovered = False
+        if fix is not None:
+            ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg)
+        self.logw += ll
+        self.logw -= self.logw.max()
+        est = self.estimate()
+        if fix is not None:
+            recovered = self._check_fix(est, fix)
+            if recovered:
+                est = self.estimate()
+        est.recovered = recovered
+        self._resample_if_needed()
+        return est
+
+    def _check_fix(self, est: Estimate, fix: tuple[np.ndarray, float]) -> bool:
+        gate = max(self.cfg.recover_gate_m, 3.0 * fix[1])
+        if np.hypot(*(est.xy - fix[0])) <= gate:
+            self.misses = 0
+            return False
+        self.misses += 1
+        if self.misses < self.cfg.recover_after:
+            return False
+        self.misses = 0
+        n = len(self.edge)
+        k = max(1, int(round(self.cfg.inject_fraction * n)))
+        idx = np.sort(self.rng.choice(n, k, replace=False))
+        radius = max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix[1])
+        e, f, d, la = self._draw_around(np.asarray(fix[0], float), radius, k)
+        self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx] = e, f, d, la
+        self.logw[idx] = np.max(self.logw)  # drawn anew with full weight
+        return True
+
+    def weights(self) -> np.ndarray:
+        """Normalised weights (N,)."""
+        w = np.exp(self.logw - self.logw.max())
+        return w / w.sum()
+
+    def estimate(self) -> Estimate:
+        """The mode: particles near the weighted mean of the heaviest edge, pooled."""
+        w = self.weights()
+        xy, h = self.poses()
+        mass_e = np.bincount(self.edge, w, minlength=len(self.map.edges))
+        best = int(np.argmax(mass_e))
+        on = self.edge == best
+        centre = (w[on, None] * xy[on]).sum(0) / w[on].sum()
+        near = np.hypot(*(xy - centre).T) <= self.cfg.group_radius_m
+        # heading of the pooled particles: circular mean, so both directions never average
+        hb = h[on][np.argmax(w[on])]
+        near &= np.cos(h - hb) > 0
+        ws = w[near] / w[near].sum()
+        pos = (ws[:, None] * xy[near]).sum(0)
+        head = float(np.arctan2((ws * np.sin(h[near])).sum(), (ws * np.cos(h[near])).sum()))
+        mean = (w[:, None] * xy).sum(0)
+        spread = float(np.sqrt((w * ((xy - mean) ** 2).sum(1)).sum()))
+        return Estimate(pos, head, best, spread, float(w[near].sum()), float(1.0 / (w**2).sum()),
+                        False)  # fmt: skip
+
+    def _resample_if_needed(self) -> None:
+        w = self.weights()
+        n = len(w)
+        if 1.0 / (w**2).sum() >= self.cfg.resample_ratio * n:
+            return
+        pos = (self.rng.random() + np.arange(n)) / n
+        idx = np.minimum(np.searchsorted(np.cumsum(w), pos), n - 1)
+        self.edge, self.frac, self.dirn = self.edge[idx], self.frac[idx], self.dirn[idx]
+        self.lat = self.lat[idx]
+        self.logw = np.zeros(n)

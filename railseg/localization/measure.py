@@ -1,0 +1,69 @@
+"""The measurement model of the rail filter (:mod:`railseg.localization.mcl`), as log weights.
+
+(a) motion term: the unconstrained new position (old pose plus the odometry's motion) against
+the graph-constrained one, and the odometry's heading change against the graph's, both under a
+Cauchy (robust) weight; (b) landmark term: detections (sensor frame) into each particle's frame,
+matched to the nearest map pole, ``d = min(||f_map - f_det||, tau)``, Gaussian weighting with
+the detection's sigma and the map's own error added; (c) GNSS: Gaussian in the distance to a
+good fix, its std inflated by ``gnss_bias_m`` (receivers drift by decimetres to metres).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial import cKDTree
+
+from railseg.section import Section
+
+
+class MeasureConfig(Section):
+    motion_scale_m: float = Field(0.3, gt=0, description="Cauchy scale of the position term (m)")
+    heading_scale_rad: float = Field(0.01, gt=0, description="Cauchy scale of the heading term")
+    tau_m: float = Field(1.5, gt=0, description="landmark rejection threshold tau (m)")
+    map_sigma_m: float = Field(0.25, ge=0, description="std of map pole positions (m)")
+    landmark_temper: float = Field(
+        0.5, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
+    )
+    gnss_bias_m: float = Field(2.0, ge=0, description="added to a fix's std (m)")
+    gnss_max_std_m: float = Field(3.0, gt=0, description="fixes with a larger std are not used")
+
+
+def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:
+    return -np.log1p((r / scale) ** 2)
+
+
+def motion_loglik(old_xy: np.ndarray, old_h: np.ndarray, xy: np.ndarray, h: np.ndarray,
+                  dx: float, dy: float, dyaw: float, cfg: MeasureConfig) -> np.ndarray:  # fmt: skip
+    """(a) per particle: the cross-track part of the constrained-vs-unconstrained position
+    difference (the along-track part is the motion noise itself), and the heading change."""
+    c, s = np.cos(old_h), np.sin(old_h)
+    free = old_xy + np.column_stack([c * dx - s * dy, s * dx + c * dy])
+    diff = xy - free
+    cross = -s * diff[:, 0] + c * diff[:, 1]
+    dh = np.angle(np.exp(1j * (h - old_h - dyaw)))
+    return _cauchy(cross, cfg.motion_scale_m) + _cauchy(dh, cfg.heading_scale_rad)
+
+
+def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.ndarray,
+                    poles: np.ndarray, cfg: MeasureConfig,
+                    tree: cKDTree | None = None) -> np.ndarray:  # fmt: skip
+    """(b) per particle: sum over detections of -d^2 / (2 s^2), d = min(nearest pole, tau)."""
+    n, p = len(xy), len(feet)
+    if p == 0 or len(poles) == 0:
+        return np.zeros(n)
+    tree = tree or cKDTree(poles)
+    c, s = np.cos(h)[:, None], np.sin(h)[:, None]
+    wx = xy[:, 0, None] + c * feet[None, :, 0] - s * feet[None, :, 1]
+    wy = xy[:, 1, None] + s * feet[None, :, 0] + c * feet[None, :, 1]
+    d, _ = tree.query(np.column_stack([wx.ravel(), wy.ravel()]), k=1,
+                      distance_upper_bound=cfg.tau_m)  # fmt: skip
+    d = np.minimum(d, cfg.tau_m).reshape(n, p)
+    var = sigma[None, :] ** 2 + cfg.map_sigma_m**2
+    return -cfg.landmark_temper * (d**2 / (2.0 * var)).sum(1)
+
+
+def gnss_loglik(xy: np.ndarray, fix_xy: np.ndarray, std: float, cfg: MeasureConfig) -> np.ndarray:
+    """(c) per particle: Gaussian in the distance to the fix (std inflated by the bias)."""
+    var = std**2 + cfg.gnss_bias_m**2
+    return -((xy - fix_xy) ** 2).sum(1) / (2.0 * var)

@@ -1,0 +1,135 @@
+"""LiDAR odometry: KISS-ICP with rail settings, plus how well each scan pins the forward motion.
+
+KISS-ICP loses forward motion on open straight corridors (docs/architecture.md, "Traps"):
+ground, rails and wires all run along the track, so point-to-point ICP has nothing that fixes
+the position along it and returns its initial guess. Per scan we therefore report the
+information along the track direction: the point-to-plane normal-equation estimate
+``sum_i (n_i . x)^2`` over the registration keypoints (normals from their 10 nearest
+neighbours), divided by ``sum_i 1`` (0 = no constraint along x, 1 = every point faces forward).
+Below ``min_forward_info`` the scan is *degenerate* and the filter inflates its along-track
+noise. The caller may seed ICP's constant-velocity guess (``prior``) with a better motion, for
+example the filter's, so that a degenerate scan keeps that motion instead of drifting to zero.
+
+:func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
+from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and
+the pose of the sweep end is the scan's pose (times.txt holds sweep ends).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial import cKDTree
+
+from railseg.section import Section
+
+
+class OdometryConfig(Section):
+    voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP voxel size (m)")
+    max_range_m: float = Field(80.0, gt=0, description="points farther from the sensor unused (m)")
+    min_range_m: float = Field(3.0, ge=0, description="points nearer unused (m; the own train)")
+    max_iterations: int = Field(30, ge=1, description="ICP iterations per scan")
+    convergence: float = Field(1e-3, gt=0, description="ICP convergence criterion")
+    threads: int = Field(2, ge=0, description="ICP threads (0: all cores)")
+    min_forward_info: float = Field(
+        0.02, ge=0, description="forward information per keypoint below which a scan is degenerate"
+    )
+    deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
+    sweep_start_deg: float = Field(60.0, description="azimuth of the first column (deg, +left)")
+    sweep_deg: float = Field(120.0, gt=0, description="azimuth swept clockwise in one period")
+
+
+@dataclass
+class OdomStep:
+    """Relative motion of one scan, in the previous scan's sensor frame."""
+
+    dx: float  # forward (m)
+    dy: float  # left (m)
+    dyaw: float  # rad
+    forward_info: float  # information along x per keypoint (module docstring)
+    degenerate: bool
+    keypoints: int
+
+
+def yaw_of(t: np.ndarray) -> float:
+    """Rotation about z of a 4x4 transform."""
+    return float(np.arctan2(t[1, 0], t[0, 0]))
+
+
+def se2(dx: float, dy: float, dyaw: float) -> np.ndarray:
+    """A 4x4 transform of a planar motion."""
+    c, s = np.cos(dyaw), np.sin(dyaw)
+    out = np.eye(4)
+    out[:2, :2] = [[c, -s], [s, c]]
+    out[:2, 3] = dx, dy
+    return out
+
+
+def sweep_fraction(xy: np.ndarray, cfg: OdometryConfig) -> np.ndarray:
+    """Time of each point as a fraction of the sweep (0 first column, 1 sweep end)."""
+    az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
+    return np.clip(((cfg.sweep_start_deg - az) % 360.0) / cfg.sweep_deg, 0.0, 1.0)
+
+
+def deskew(xyz: np.ndarray, motion: tuple[float, float, float], cfg: OdometryConfig) -> np.ndarray:
+    """Points (N, 3) moved to the sweep end, for a constant motion ``(dx, dy, dyaw)`` per sweep
+    (first order: the rotation about z and the translation both scale with the time left)."""
+    if not cfg.deskew or len(xyz) == 0:
+        return xyz
+    left = 1.0 - sweep_fraction(xyz, cfg)
+    a = -left * motion[2]
+    c, s = np.cos(a), np.sin(a)
+    out = xyz.copy()
+    out[:, 0] = c * xyz[:, 0] - s * xyz[:, 1] - left * motion[0]
+    out[:, 1] = s * xyz[:, 0] + c * xyz[:, 1] - left * motion[1]
+    return out
+
+
+def forward_information(points: np.ndarray, k: int = 10) -> float:
+    """Mean of (n . x)^2 over points, n the local plane normal (smallest covariance axis)."""
+    if len(points) < k + 1:
+        return 0.0
+    nb = points[cKDTree(points).query(points, k)[1]]
+    c = nb - nb.mean(1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", c, c)
+    _, vec = np.linalg.eigh(cov)
+    return float(np.mean(vec[:, 0, 0] ** 2))
+
+
+class Odometry:
+    """KISS-ICP with rail settings; :meth:`step` registers one (deskewed) scan."""
+
+    def __init__(self, cfg: OdometryConfig | None = None) -> None:
+        from kiss_icp.config import load_config
+        from kiss_icp.kiss_icp import KissICP
+
+        self.cfg = cfg or OdometryConfig()
+        kc = load_config(None)
+        kc.data.deskew = False
+        kc.data.max_range = self.cfg.max_range_m
+        kc.data.min_range = self.cfg.min_range_m
+        kc.mapping.voxel_size = self.cfg.voxel_size_m
+        kc.registration.max_num_iterations = self.cfg.max_iterations
+        kc.registration.convergence_criterion = self.cfg.convergence
+        kc.registration.max_num_threads = self.cfg.threads
+        self.icp = KissICP(kc)
+        self.started = False
+
+    def step(self, xyz: np.ndarray, prior: np.ndarray | None = None) -> OdomStep:
+        """Register points (N, 3) of the next scan; ``prior`` (4x4) replaces ICP's guess."""
+        if prior is not None and self.started:
+            self.icp.last_delta = np.asarray(prior, np.float64)
+        before = self.icp.last_pose.copy()
+        pts = np.ascontiguousarray(xyz, np.float64)
+        _, source = self.icp.register_frame(pts, np.zeros(len(pts)))
+        rel = np.linalg.inv(before) @ self.icp.last_pose
+        info = forward_information(np.asarray(source))
+        first = not self.started
+        self.started = True
+        if first:
+            return OdomStep(0.0, 0.0, 0.0, info, True, len(source))
+        degenerate = info < self.cfg.min_forward_info
+        return OdomStep(float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel), info, degenerate,
+                        len(source))  # fmt: skip

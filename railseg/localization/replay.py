@@ -1,0 +1,170 @@
+"""Replay a trip folder through odometry, landmarks and the rail filter; write and score it.
+
+``replay(trip_dir, out_dir, ...)`` reads any trip in the layout of docs/architecture.md
+(:mod:`railseg.localization.trip_io`), runs per scan: deskew (the last motion), KISS-ICP
+(:mod:`~railseg.localization.odometry`), pole detection (:mod:`~railseg.localization.landmarks`)
+and the filter (:mod:`~railseg.localization.mcl`), and writes ``estimate.tum`` (local frame, one
+line per scan at the scan's time), ``groundtruth.tum`` (poses.txt, else GNSS matched to the
+map), ``metrics.json`` (:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point
+scan is counted and moved through by the last motion, with no detections.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from railseg.errors import InputError, OutputError
+from railseg.localization.config import LocalizationConfig
+from railseg.localization.frame import Frame, read_frame
+from railseg.localization.groundtruth import ground_truth_from_gnss
+from railseg.localization.landmarks import make_detector, no_detections
+from railseg.localization.mcl import RailMcl
+from railseg.localization.odometry import Odometry, deskew, se2
+from railseg.localization.railmap import RailMap
+from railseg.localization.scoring import score
+from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
+from railseg.localization.trip_io import Trip, read_trip
+from railseg.localization.tripfiles import GnssFixes
+
+
+@dataclass
+class ReplayResult:
+    """What a replay produced: per-scan arrays, metrics and the files written."""
+
+    times: np.ndarray
+    xyz: np.ndarray  # (S, 3) estimate
+    heading: np.ndarray
+    spread: np.ndarray
+    mass: np.ndarray
+    degenerate: np.ndarray
+    metrics: dict
+    files: dict[str, Path] = field(default_factory=dict)
+
+
+def _fixes(trip: Trip, frame: Frame, max_std: float) -> tuple[np.ndarray, ...]:
+    xy = frame.to_local(trip.gnss.lon, trip.gnss.lat)
+    good = trip.gnss.std <= max_std
+    return trip.gnss.t[good], xy[good], trip.gnss.std[good], trip.gnss.alt - frame.origin[2]
+
+
+def _start_speed(t: np.ndarray, xy: np.ndarray) -> float:
+    if len(t) < 2:
+        return 0.0
+    return float(np.hypot(*(xy[1] - xy[0])) / (t[1] - t[0]))
+
+
+def truth_of(
+    trip: Trip, rmap: RailMap, frame: Frame, cfg: LocalizationConfig
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """(xyz (S, 3), yaw (S,), source): poses.txt, else GNSS matched to the map (seed IV-A)."""
+    if trip.poses is not None:
+        xyz, yaw = poses_to_xyz_yaw(trip.poses)
+        return xyz, yaw, "poses.txt"
+    g = trip.gnss
+    fixes = GnssFixes(g.t, frame.to_local(g.lon, g.lat), g.alt - frame.origin[2], g.std,
+                      str(trip.root / "gnss.csv"))  # fmt: skip
+    gt = ground_truth_from_gnss(rmap, fixes, trip.times, cfg.groundtruth)
+    return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
+
+
+def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plain range
+    if not enabled:
+        return range(n)
+    from rich.progress import track
+
+    return track(range(n), description="replaying scans", transient=True)
+
+
+def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | None = None,
+           landmarks: str = "classical", model: Path | str | None = None,
+           cfg: LocalizationConfig | None = None, seed: int = 0,
+           progress: bool = True) -> ReplayResult:  # fmt: skip
+    """Localize every scan of a trip (module docstring); writes into ``out_dir``."""
+    cfg = cfg or LocalizationConfig()
+    trip = read_trip(trip_dir, map_path)
+    frame = read_frame(trip.frame_path)
+    rmap = RailMap.from_osm(trip.map_path, frame, cfg.railmap)
+    ft, fxy, fstd, _ = _fixes(trip, frame, cfg.measure.gnss_max_std_m)
+    if len(ft) == 0:
+        raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
+    rmap.check_near(fxy[0])
+    detector = make_detector(landmarks, model, cfg.landmarks)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot make the output folder ({exc.strerror})") from None
+    odo = Odometry(cfg.odometry)
+    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed)
+    mcl.start(fxy[0], float(fstd[0]))
+    s = len(trip)
+    period = float(np.median(np.diff(trip.times))) if s > 1 else 0.1
+    motion = (_start_speed(ft, fxy) * period, 0.0, 0.0)
+    xyz, head = np.zeros((s, 3)), np.zeros(s)
+    spread, mass, degen = np.zeros(s), np.zeros(s), np.zeros(s, bool)
+    edges = np.zeros(s, np.int64)
+    timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
+    n_empty, n_det, n_recover, fi = 0, 0, 0, 1
+    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.alt - frame.origin[2])
+    wall0 = time.perf_counter()
+    for k in _progress(s, progress):
+        t0 = time.perf_counter()
+        scan = trip.scan(k)
+        t1 = time.perf_counter()
+        if len(scan) == 0:
+            n_empty += 1
+            step, det = None, no_detections()
+        else:
+            xyz_s = deskew(np.asarray(scan[:, :3], np.float64), motion, cfg.odometry)
+            step = odo.step(xyz_s, se2(*motion))
+            t2 = time.perf_counter()
+            det = detector.detect(np.column_stack([xyz_s, scan[:, 3]]).astype(np.float32))
+            t3 = time.perf_counter()
+            timing["odometry"] += t2 - t1
+            timing["landmarks"] += t3 - t2
+        t3 = time.perf_counter()
+        if step is None or k == 0:
+            dx, dy, dyaw, bad = (*motion, True)
+        else:
+            dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, step.degenerate
+        fix = None
+        while fi < len(ft) and ft[fi] <= trip.times[k]:
+            lag = trip.times[k] - ft[fi]
+            c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
+            ahead = motion[0] / period * lag if k else 0.0
+            fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi]))
+            fi += 1
+        est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix)
+        timing["filter"] += time.perf_counter() - t3
+        timing["read"] += t1 - t0
+        xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
+        spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
+        n_det += len(det)
+        n_recover += est.recovered
+        if k:
+            d = xyz[k, :2] - xyz[k - 1, :2]
+            c, sn = np.cos(head[k - 1]), np.sin(head[k - 1])
+            dyaw_e = float(np.angle(np.exp(1j * (head[k] - head[k - 1]))))
+            motion = (c * d[0] + sn * d[1], -sn * d[0] + c * d[1], dyaw_e)
+    wall = time.perf_counter() - wall0
+    files = {"estimate": out / "estimate.tum"}
+    write_tum(files["estimate"], trip.times, xyz, head)
+    truth = truth_of(trip, rmap, frame, cfg)
+    counts = {"scans": s, "empty_scans": n_empty, "detections": n_det, "recoveries": n_recover,
+              "degenerate_scans": int(degen.sum())}  # fmt: skip
+    metrics = score(trip, rmap, xyz, edges, truth, timing, wall, period, counts, cfg.evaluation)
+    if truth is not None:
+        files["groundtruth"] = out / "groundtruth.tum"
+        write_tum(files["groundtruth"], trip.times, truth[0], truth[1])
+    files["metrics"] = out / "metrics.json"
+    files["metrics"].write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
+    res = ReplayResult(trip.times, xyz, head, spread, mass, degen, metrics, files)
+    from railseg.localization.plot import plot_replay
+
+    files["plot"] = plot_replay(out / "replay.png", rmap, res, truth)
+    return res

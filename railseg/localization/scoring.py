@@ -1,0 +1,76 @@
+"""The figures of a replay: trajectory errors, correct track, timing; and a rich table.
+
+A scan is *on the correct
+track* when its estimate lies on an edge of the same OSM way as the truth's nearest edge, or
+when the truth lies within ``track_tolerance_m`` of the estimate's edge (switch zones, where
+legs of different ways run side by side).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.localization.railmap import RailMap
+from railseg.localization.trajectory import EvaluationConfig, trajectory_metrics
+from railseg.localization.trip_io import Trip
+
+
+def on_track(rmap: RailMap, est_edge: np.ndarray, gt_xy: np.ndarray, tol: float) -> np.ndarray:
+    """Per scan: the estimate is on the truth's track (module docstring)."""
+    te, _, _, _ = rmap.nearest(gt_xy)
+    way = np.array([e.way_id for e in rmap.edges])
+    ok = way[est_edge] == way[te]
+    for k in np.flatnonzero(~ok):
+        ok[k] = rmap.project_onto(gt_xy[k], int(est_edge[k]))[1] <= tol
+    return ok
+
+
+def score(trip: Trip, rmap: RailMap, xyz: np.ndarray, edges: np.ndarray,
+          truth: tuple[np.ndarray, np.ndarray, str] | None, timing: dict[str, float],
+          wall: float, period: float, counts: dict[str, int],
+          cfg: EvaluationConfig | None = None) -> dict:  # fmt: skip
+    """metrics.json: errors along the track, correct track, timing per scan, real-time factor."""
+    cfg = cfg or EvaluationConfig()
+    s = len(xyz)
+    span = float(trip.times[-1] - trip.times[0]) + period
+    out: dict = {"counts": counts, "duration_s": span,
+                 "time_per_scan_s": {k: v / max(s, 1) for k, v in timing.items()},
+                 "wall_s": wall, "real_time_factor": span / wall if wall > 0 else None}  # fmt: skip
+    if truth is None:
+        out["truth"] = None
+        return out
+    gt_xyz, gt_yaw, source = truth
+    out["truth"] = source
+    out |= trajectory_metrics(xyz, gt_xyz, gt_yaw)
+    ok = on_track(rmap, edges, gt_xyz[:, :2], cfg.track_tolerance_m)
+    out["on_correct_track"] = float(ok.mean())
+    out["length_m"] = float(np.linalg.norm(np.diff(gt_xyz[:, :2], axis=0), axis=1).sum())
+    err = np.linalg.norm(xyz[:, :2] - gt_xyz[:, :2], axis=1)
+    out["max_error_m"] = float(err.max())
+    return out
+
+
+def summary_table(metrics: dict) -> object:
+    """A rich Table of the figures (Table I layout where truth exists)."""
+    from rich.table import Table
+
+    t = Table(title="replay")
+    t.add_column("figure")
+    t.add_column("value", justify="right")
+    if metrics.get("truth"):
+        for key, name in (("ate_along", "ATE along"), ("rte_along", "RTE along"),
+                          ("cross_track", "cross-track")):  # fmt: skip
+            m = metrics[key]
+            t.add_row(
+                f"{name} rmse/mean/median/std (m)",
+                f"{m['rmse']:.2f} / {m['mean']:.2f} / {m['median']:.2f} / {m['std']:.2f}",
+            )
+        t.add_row("on the correct track", f"{100 * metrics['on_correct_track']:.1f} %")
+        t.add_row("length (m)", f"{metrics['length_m']:.0f}")
+    for k, v in metrics["time_per_scan_s"].items():
+        t.add_row(f"{k} per scan (ms)", f"{1000 * v:.1f}")
+    rtf = metrics["real_time_factor"]
+    t.add_row("real-time factor", "-" if rtf is None else f"{rtf:.2f}")
+    for k, v in metrics["counts"].items():
+        t.add_row(k.replace("_", " "), str(v))
+    return t
