@@ -1,8 +1,9 @@
 """Time the synthetic generators: one 200 m ALS tile at 30 pts/m2 (target <= 5 s on 2 cores).
 
-Prints the stages side by side (scene, ray casting, LAZ writes), the time of one 64x1024
-train-LiDAR scan (target <= 0.2 s) and, with ``--trip 60``, of a whole 60 s trip at 10 Hz
-(target < 3 min). Appends to ``bench/results/synthetic.txt``.
+Prints the stages side by side (scene, ray casting, LAZ writes), the time of one train-LiDAR
+scan per sensor preset (target <= 0.2 s; ``--scans-only`` skips the ALS part) and, with
+``--trip 60``, of a whole 60 s os1-128 trip at 10 Hz (target < 3 min). Appends to
+``bench/results/synthetic.txt``.
 """
 
 from __future__ import annotations
@@ -54,30 +55,33 @@ def bench_als(
 
 
 def bench_trip(duration: float, seed: int = 9) -> float:
-    """Seconds to write a whole trip (scene, scans, labels, poses, GNSS, map)."""
+    """Seconds to write a whole trip (scene, scans, labels, poses, GNSS, map), os1-128."""
     from synthetic.trip import generate_trip
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        generate_trip(Path(tmp) / "trip", seed=seed, duration=duration, progress=False)
+        generate_trip(Path(tmp) / "trip", seed=seed, duration=duration, progress=False,
+                      sensor="os1-128")  # fmt: skip
         return time.perf_counter() - t0
 
 
-def bench_scan(n: int = 10, channels: int = 64, columns: int = 1024, seed: int = 0) -> float:
-    """Seconds per ``channels`` x ``columns`` scan, cast along a synthetic trip's route."""
-    from synthetic.lidar import LidarConfig
+def bench_scan(n: int = 10, sensor: str = "generic", seed: int = 0) -> tuple[float, float]:
+    """Seconds per scan of preset ``sensor`` (whole revolution, own train labelled, motion
+    distortion: one pose per column) along a synthetic trip's route, and points per scan."""
+    from synthetic.sensor_config import lidar_config
     from synthetic.trip import prepare_world
 
-    cfg = LidarConfig(channels=channels, columns=columns)
+    cfg, _ = lidar_config(np.random.default_rng(seed), sensor)
     world = prepare_world(np.random.default_rng(seed), duration=max(n / cfg.rate_hz, 5.0),
                           poles="many", lidar=cfg)  # fmt: skip
-    rng = np.random.default_rng(seed)
-    times = np.arange(n + 1) / cfg.rate_hz
+    rng, period = np.random.default_rng(seed), 1.0 / cfg.rate_hz
+    times = (np.arange(n + 1) + 1) * period
     world.lidar.scan(world.traj.poses(times[0]), rng)  # builds the BVH
-    t0 = time.perf_counter()
+    t0, points = time.perf_counter(), 0
     for t in times[1:]:
-        world.lidar.scan(world.traj.poses(t), rng)
-    return (time.perf_counter() - t0) / n
+        poses = world.traj.poses(t - period + world.lidar.col_frac * period)
+        points += len(world.lidar.scan(poses, rng, ref=poses[-1])[0])
+    return (time.perf_counter() - t0) / n, points / n
 
 
 def main() -> None:
@@ -85,9 +89,10 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trip", type=float, default=0.0, help="also time a trip of this many s")
+    ap.add_argument("--scans-only", action="store_true", help="time the train-LiDAR part only")
     args = ap.parse_args()
     lines = []
-    for ideal in (True, False):  # side by side: the error model's cost
+    for ideal in () if args.scans_only else (True, False):  # side by side: the error model's cost
         r = bench_als(ideal=ideal)
         tag = "ideal" if ideal else "error model"
         lines += [
@@ -97,7 +102,10 @@ def main() -> None:
             f"ALS full tile, {tag}, incl. 2 LAZ + json ({r['files']} files): "
             f"{r['tile_total_s']:.2f} s (target <= 5 s)",
         ]
-    lines.append(f"train-LiDAR 64x1024 scan: {bench_scan():.3f} s (target <= 0.2 s)")
+    for sensor in ("generic", "os1-64", "os1-128", "os2-128", "hdl-64e"):
+        dt, pts = bench_scan(sensor=sensor)
+        lines.append(f"train-LiDAR scan, {sensor}: {dt:.3f} s, {pts / 1e3:.1f} k points "
+                     "(target <= 0.2 s)")  # fmt: skip
     if args.trip:
         t = bench_trip(args.trip)
         lines.append(f"trip of {args.trip:.0f} s at 10 Hz: {t:.1f} s (target < 180 s for 60 s)")

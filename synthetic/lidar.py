@@ -202,8 +202,10 @@ class LidarScene:
         for k in range(3):
             if not len(todo):
                 break
-            cast = np.hstack([o[todo] + d[todo] * start[:, None], d[todo]])
-            hit = self.solid.cast_rays(o3d.core.Tensor(cast.astype(np.float32)))
+            cast = np.empty((len(todo), 6), np.float32)
+            cast[:, 3:] = d[todo]
+            cast[:, :3] = o[todo] + cast[:, 3:] * start[:, None] if k else o[todo]
+            hit = self.solid.cast_rays(o3d.core.Tensor(cast))
             th = hit["t_hit"].numpy().astype(np.float64) + start
             pid = hit["primitive_ids"].numpy().astype(np.int64)
             ok = np.isfinite(th)
@@ -276,9 +278,12 @@ class LidarScene:
         )
         echo["code"][0, ego], echo["refl"][0, ego] = EGO_CODE, _EGO_REFL
         t = echo["t"]
-        valid = (t >= cfg.min_range_m) & (t <= cfg.max_range_m)
-        s = np.where(valid, signal(echo["refl"], echo["share"], echo["cos"], t, self.beam_gain), 0)
-        s[rng.random(s.shape) >= detect_probability(s, cfg)] = 0.0
+        k = np.flatnonzero((t >= cfg.min_range_m) & (t <= cfg.max_range_m))  # flat (echo, ray)
+        gain = self.beam_gain[k % n]
+        sk = signal(echo["refl"].flat[k], echo["share"].flat[k], echo["cos"].flat[k], t.flat[k],
+                    gain)  # fmt: skip
+        s = np.zeros((5, n))
+        s.flat[k] = np.where(rng.random(len(k)) < detect_probability(sk, cfg), sk, 0.0)
         e, ray = choose_returns(s, t, cfg.dual, cfg.dual_returns)
         if cfg.ego == "mask":
             e, ray = e[e != 0], ray[e != 0]

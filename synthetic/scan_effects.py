@@ -4,8 +4,9 @@
 Signal of an echo: ``s = reflectivity * share * (0.2 + 0.8 cos(incidence)) * beam_gain / r^2``
 (``share``: the part of the footprint the surface fills). A 10 % target at the rated range
 ``range_10pct_m`` gives ``s_rated = 0.1 / range_10pct_m^2``, detected with probability 0.9:
-``p = (1 - dropout) / (1 + (s_rated / s)^2 / 9)``. Range noise (1 sigma) grows from
-``range_noise_m`` for strong echoes to ``noise_weak_m`` at ``s_rated`` and at most 3x beyond.
+``p = (1 - dropout) / (1 + (s_rated / s)^2 / 9)``. Range noise (1 sigma) is ``noise_weak_m``
+at ``s_rated`` and scales as 1 / sqrt(s), between ``range_noise_m`` and 3x ``noise_weak_m``
+(the Ouster OS1 datasheet: 10 cm at SNR 12, 3 cm at SNR 100, 1.5 cm above SNR 250).
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ def detect_probability(s: np.ndarray, cfg) -> np.ndarray:
 
 
 def range_sigma(s: np.ndarray, cfg) -> np.ndarray:
-    """Range noise (1 sigma, m) of echoes of signal ``s``."""
+    """Range noise (1 sigma, m) of echoes of signal ``s``: ``noise_weak_m`` at the detection
+    limit, falling as 1 / sqrt(signal) to ``range_noise_m``, at most 3x ``noise_weak_m``."""
     rated = 0.1 / cfg.range_10pct_m**2
-    weak = np.clip(np.sqrt(rated / np.maximum(s, 1e-30)), 0.0, 3.0)
-    return cfg.range_noise_m + (cfg.noise_weak_m - cfg.range_noise_m) * weak
+    weak = cfg.noise_weak_m * np.sqrt(rated / np.maximum(s, 1e-30))
+    return np.clip(weak, cfg.range_noise_m, 3.0 * cfg.noise_weak_m)
 
 
 def beam_gains(cfg, n: int) -> np.ndarray:

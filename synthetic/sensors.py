@@ -48,17 +48,18 @@ def _hdl64() -> tuple[float, ...]:
 PRESETS: dict[str, Preset] = {
     "generic": Preset("generic", "seed 001's sensor (no datasheet)", _uniform(64, 15.0, -25.0),
                       (1024,), (10.0,), 200.0, 120.0, 1.0, 0.02, 0.02, 3.0, "", 655_360),
-    "os1-64": Preset("os1-64", "Ouster OS1 Rev 7 datasheet", _uniform(64, 22.5, -22.5),
-                     (1024, 512, 2048), (10.0, 20.0), 200.0, 100.0, 0.5, 0.01, 0.05, 3.1,
+    "os1-64": Preset("os1-64", "Ouster OS1 datasheet", _uniform(64, 22.5, -22.5),
+                     (1024, 512, 2048), (10.0, 20.0), 120.0, 40.0, 0.8, 0.015, 0.10, 2.3,
                      "second", 1_310_720),
-    "os1-128": Preset("os1-128", "Ouster OS1 Rev 7 datasheet", _uniform(128, 22.5, -22.5),
-                      (1024, 512, 2048), (10.0, 20.0), 200.0, 100.0, 0.5, 0.01, 0.05, 3.1,
+    "os1-128": Preset("os1-128", "Ouster OS1 datasheet", _uniform(128, 22.5, -22.5),
+                      (1024, 512, 2048), (10.0, 20.0), 120.0, 40.0, 0.8, 0.015, 0.10, 3.1,
                       "second", 2_621_440),
-    "os2-128": Preset("os2-128", "Ouster OS2 Rev 7 datasheet", _uniform(128, 11.25, -11.25),
-                      (1024, 512, 2048), (10.0, 20.0), 350.0, 200.0, 0.8, 0.025, 0.08, 1.6,
+    "os2-128": Preset("os2-128", "Ouster OS2 datasheet", _uniform(128, 11.25, -11.25),
+                      (1024, 512, 2048), (10.0, 20.0), 240.0, 120.0, 1.0, 0.025, 0.10, 1.6,
                       "second", 2_621_440),
-    "hdl-64e": Preset("hdl-64e", "Velodyne HDL-64E S3 datasheet", _hdl64(), (2048, 4096, 1024),
-                      (10.0, 5.0, 20.0), 120.0, 50.0, 0.9, 0.02, 0.04, 2.0, "last", 1_333_312),
+    "hdl-64e": Preset("hdl-64e", "Velodyne HDL-64E S3 datasheet and manual", _hdl64(),
+                      (2048, 4096, 1024), (10.0, 5.0, 20.0), 120.0, 50.0, 0.9, 0.02, 0.06, 2.0,
+                      "last", 1_333_312),
 }  # fmt: skip
 
 SENSORS: tuple[str, ...] = tuple(PRESETS)

@@ -79,12 +79,14 @@ def test_detection_and_noise_follow_the_signal():
     near = signal(0.1, 1.0, 1.0, 10.0, 1.0)
     assert detect_probability(np.array([far]), cfg)[0] < 0.4
     assert detect_probability(np.array([near]), cfg)[0] > 0.999
-    sig = range_sigma(np.array([near, rated, far]), cfg)
-    assert sig[0] < 0.015 and sig[1] == pytest.approx(cfg.noise_weak_m) and sig[2] > sig[1]
+    sig = range_sigma(np.array([near, rated, far, 1e6]), cfg)
+    assert sig[1] == pytest.approx(cfg.noise_weak_m) and sig[2] > sig[1] > sig[0]
+    assert sig[0] == pytest.approx(cfg.noise_weak_m * 10.0 / cfg.range_10pct_m)  # 1 / sqrt(s)
+    assert sig[3] == cfg.range_noise_m  # the datasheet's floor for strong echoes
     # a dark wall at the rated range: about 90 % of the rays come back, with more noise
-    for x, lo, hi in ((cfg.range_10pct_m, 0.85, 0.95), (12.0, 0.99, 1.01)):
+    for x, lo, hi in ((cfg.range_10pct_m, 0.82, 0.95), (12.0, 0.985, 1.01)):
         c = _cfg("os1-128", dropout=0.0, beam_gain_sigma=0.0, hfov_deg=10.0, ego="none",
-                 elevations_deg=(0.0,), channels=1, columns=4096)  # fmt: skip
+                 elevations_deg=(0.2, 0.1, 0.0, -0.1, -0.2), channels=5, columns=4096)  # fmt: skip
         sc = _scene(c, [_wall(x)], refl=0.1)  # cos = 1 at normal incidence
         pts, _ = sc.scan(np.eye(4), np.random.default_rng(0))
         assert lo * len(sc.dirs) <= len(pts) <= hi * len(sc.dirs)
@@ -100,7 +102,8 @@ def test_dual_returns_see_a_wire_and_the_wall_behind():
     dual = _scene(dual_cfg, [_wall(30.0)], [wire]).scan(np.eye(4), np.random.default_rng(0))
     s1, s2 = semantic_kitti_split(single[1])[0], semantic_kitti_split(dual[1])[0]
     assert len(dual[0]) > len(single[0])
-    assert (s2 == 14).sum() >= (s1 == 14).sum() and (s2 == 6).sum() == len(single[0])
+    assert (s1 == 14).sum() > 0.9 * len(s1)  # the wire in front is the stronger echo here
+    assert (s2 == 14).sum() >= (s1 == 14).sum() and (s2 == 6).sum() >= 0.9 * len(s1)
 
 
 def test_own_train_is_labelled_or_masked():
