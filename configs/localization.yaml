@@ -18,3 +18,49 @@ groundtruth:
   max_std_m: 10.0        # m, fixes reporting a larger std_m are dropped
   max_offset_m: 15.0     # m, fixes farther than this from the matched path are dropped
   max_path_factor: 3.0   # longest path searched: this times the straight distance + 100 m
+landmarks:
+  min_points: 8            # fewest points of a pole instance
+  min_height_m: 2.0        # smallest height extent of a pole (m)
+  max_diameter_m: 1.2      # largest horizontal extent (m)
+  min_verticality: 0.85    # |z| of the instance's main axis, at least
+  max_range_m: 60.0        # farther instances are dropped (m)
+  sigma0_m: 0.15           # foot point std at zero range (m)
+  sigma_per_m: 0.006       # std growth per metre of range
+  cluster_cell_m: 0.4      # column grid of NetPoles clustering
+odometry:
+  voxel_size_m: 1.0        # KISS-ICP voxel size (m)
+  max_range_m: 80.0        # points farther from the sensor unused (m)
+  min_range_m: 3.0         # points nearer unused (m; the own train)
+  max_iterations: 30       # ICP iterations per scan
+  convergence: 0.001       # ICP convergence criterion
+  threads: 2               # ICP threads (0: all cores)
+  min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
+  deskew: true             # undo the sweep's motion (constant velocity)
+  sweep_start_deg: 60.0    # azimuth of the first column (deg, +left)
+  sweep_deg: 120.0         # azimuth swept clockwise in one period
+filter:
+  particles: 800           # number of particles
+  a0_m: 0.05               # along-track noise std per scan (m)
+  a1: 0.05                 # along-track noise per metre moved
+  degenerate_a0_m: 0.3     # a0 while odometry is degenerate (m)
+  degenerate_a1: 0.25      # a1 while odometry is degenerate
+  lat_std_m: 0.03          # lateral random walk per scan (m)
+  lat_max_m: 1.0           # largest lateral offset (m)
+  init_radius_m: 15.0      # least radius around the first fix
+  init_sigmas: 3.0         # radius in fix std when larger
+  resample_ratio: 0.5      # resample when N_eff/N is below
+  recover_after: 3         # disagreeing good fixes before re-injecting
+  recover_gate_m: 12.0     # a fix this far disagrees (m)
+  inject_fraction: 0.3     # particles re-drawn on recovery
+  heading_window_m: 6.0    # half window of the smoothed heading
+  group_radius_m: 10.0     # particles pooled into the estimate
+measure:
+  motion_scale_m: 0.3      # Cauchy scale of the position term (m)
+  heading_scale_rad: 0.01  # Cauchy scale of the heading term
+  tau_m: 1.5               # landmark rejection threshold tau (m)
+  map_sigma_m: 0.25        # std of map pole positions (m)
+  landmark_temper: 0.5     # power on the landmark likelihood (correlated detections)
+  gnss_bias_m: 2.0         # added to a fix's std (m)
+  gnss_max_std_m: 3.0      # fixes with a larger std are not used
+evaluation:
+  track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

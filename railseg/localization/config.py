@@ -10,6 +10,11 @@ from typing import Literal
 
 from pydantic import Field
 
+from railseg.localization.landmarks import LandmarkConfig
+from railseg.localization.mcl import FilterConfig
+from railseg.localization.measure import MeasureConfig
+from railseg.localization.odometry import OdometryConfig
+from railseg.localization.trajectory import EvaluationConfig
 from railseg.section import Section
 
 
@@ -57,3 +62,8 @@ class LocalizationConfig(Section):
     railmap: RailMapConfig = RailMapConfig()
     landmark_map: LandmarkMapConfig = LandmarkMapConfig()
     groundtruth: GroundTruthConfig = GroundTruthConfig()
+    landmarks: LandmarkConfig = LandmarkConfig()
+    odometry: OdometryConfig = OdometryConfig()
+    filter: FilterConfig = FilterConfig()
+    measure: MeasureConfig = MeasureConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
