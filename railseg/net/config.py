@@ -25,7 +25,7 @@ class NetConfig(Section):
     widths: tuple[int, ...] = (16, 32, 32, 32)  # voxel channels per scale
     blocks: tuple[int, ...] = (0, 1, 1, 1)  # submanifold conv blocks per scale
     point_width: int = 32
-    max_per_voxel: int = 8  # points pooled per finest voxel (the rest still get its feature)
+    max_per_voxel: int = 4  # points pooled per finest voxel (the rest still get its feature)
     num_features: int = len(FEATURES)
     num_classes: int = NUM_CLASSES
     seed: int = 0  # initial weights

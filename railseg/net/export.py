@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import warnings
 from collections.abc import Mapping
 from pathlib import Path
@@ -26,7 +27,7 @@ from torch import Tensor, nn
 
 from railseg.io.atomic import atomic_path
 from railseg.net.metadata import model_metadata
-from railseg.net.model import PointVoxelNet
+from railseg.net.model import PointVoxelNet, folded
 
 
 class _Positional(nn.Module):
@@ -74,23 +75,23 @@ def export_onnx(
         _tensor(example_inputs["feats"], torch.float32),
         *(_tensor(example_inputs[k], torch.int64) for k in names),
     )
-    was_training = model.training
-    model.eval()
-    try:
-        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-            warnings.simplefilter("ignore")
-            program = torch.onnx.export(
-                _Positional(model),
-                args,
-                dynamo=True,
-                opset_version=18,
-                input_names=["feats", *names],
-                output_names=["logits"],
-                dynamic_shapes=_dynamic_shapes(names),
-                verbose=False,
-            )
-    finally:
-        model.train(was_training)
+    net = folded(model)  # BatchNorms folded into the Linears; ``model`` is left as it was
+    quiet = logging.getLogger("torch.onnx")  # "torchvision is not installed" and the like
+    level = quiet.level
+    quiet.setLevel(logging.ERROR)
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        program = torch.onnx.export(
+            _Positional(net),
+            args,
+            dynamo=True,
+            opset_version=18,
+            input_names=["feats", *names],
+            output_names=["logits"],
+            dynamic_shapes=_dynamic_shapes(names),
+            verbose=False,
+        )
+    quiet.setLevel(level)
     proto = program.model_proto
     for key, value in {**model_metadata(model.cfg), **(metadata or {})}.items():
         entry = proto.metadata_props.add()

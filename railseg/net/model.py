@@ -16,11 +16,12 @@ Interface (kept stable for the training code):
 Architecture: a point MLP; per scale (finest first) a masked-mean pooling of the previous
 level into voxels (points into the finest voxels, child voxels into their parents),
 ``blocks[s]`` residual submanifold 3x3x3 convolutions, and a point-voxel fusion that adds each
-point's voxel feature to its own features; a multi-scale head sums the point classifier and
-every scale's voxel classifier gathered to the points.
+point's voxel feature to its own features; a multi-scale head sums a point classifier per scale.
 """
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 import torch
@@ -46,26 +47,30 @@ class PointVoxelNet(nn.Module):
         self.scales = nn.ModuleList(
             Scale(c, w, b, p, k) for c, w, b in zip(prev, cfg.widths, cfg.blocks, strict=True)
         )
-        self.head = nn.Linear(p, k)
 
     def forward(self, feats: Tensor, **tables: Tensor) -> Tensor:
         """(N, F) features and the named int64 tables -> (N, K) logits."""
         h = self.point_in(feats)
         src = h
-        logits = []
+        out = None
         for s, scale in enumerate(self.scales):
             pool = tables["members_0"] if s == 0 else tables[f"children_{s}"]
-            p2v = tables[f"p2v_{s}"]
-            h, src, vlog = scale(h, src, pool, tables.get(f"nbr_{s}"), p2v)
-            logits.append(vlog[p2v])
-        out = self.head(h)
-        for lg in logits:
-            out = out + lg
+            h, src, logits = scale(h, src, pool, tables.get(f"nbr_{s}"), tables[f"p2v_{s}"])
+            out = logits if out is None else out + logits
         return out
 
     def forward_positional(self, feats: Tensor, *tables: Tensor) -> Tensor:
         """:meth:`forward` with the tables in :func:`input_names` order (for export)."""
         return self.forward(feats, **dict(zip(self.names, tables, strict=True)))
+
+
+def folded(model: PointVoxelNet) -> PointVoxelNet:
+    """An eval-mode copy with every BatchNorm folded into its Linear (what is exported)."""
+    out = copy.deepcopy(model).eval()
+    for m in out.modules():
+        if hasattr(m, "fold") and m is not out:
+            m.fold()
+    return out
 
 
 def model_tables(cfg: NetConfig, xyz: np.ndarray) -> dict[str, np.ndarray]:

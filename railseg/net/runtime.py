@@ -17,6 +17,7 @@ Zero points, or non-finite coordinates, are an :class:`~railseg.errors.InputErro
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import onnxruntime as ort
 
 from railseg.classes import CLASSES, NUM_CLASSES
 from railseg.errors import InputError
+from railseg.io.las import Tile
 from railseg.net.config import NetConfig, conv_scales
 from railseg.net.inputs import FEATURES, crop_offset, point_features
 from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
@@ -79,6 +81,8 @@ class OnnxSegmenter:
         if graph != names:
             raise InputError(self.path, f"model inputs {graph} differ from the expected {names}")
         self.metadata = meta
+        #: Seconds spent per stage over this object's life (``features``, ``tables``, ``onnx``).
+        self.timings = {"features": 0.0, "tables": 0.0, "onnx": 0.0}
 
     @property
     def preset(self) -> str:
@@ -127,15 +131,39 @@ class OnnxSegmenter:
         for idx in self.blocks(xyz):
             p = xyz[idx].astype(np.float64)
             local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
+            t0 = time.perf_counter()
             feats = point_features(local, *(None if a is None else a[idx] for a in extras))
+            self.timings["features"] += time.perf_counter() - t0
             psum[idx] += softmax(self.logits(local, feats))
             seen[idx] += 1.0
         probs = psum / seen[:, None]
         return probs.argmax(axis=1).astype(np.uint8), probs
 
+    def predict_tile(self, tile: Tile) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`predict` on a tile read by :func:`railseg.io.las.read_tile` (with records):
+        local coordinates, intensity and return numbers where the file has them."""
+        attrs = tile_attributes(tile)
+        return self.predict(tile.local_xyz(), **attrs, source=str(tile.path))
+
     def blocks(self, xyz: np.ndarray) -> Iterator[np.ndarray]:
         """Point indices of each block (occupied ``block_m`` squares grown by ``overlap_m``)."""
         yield from spatial_blocks(xyz, self.cfg.block_m, self.cfg.overlap_m)
+
+
+def tile_attributes(tile: Tile) -> dict[str, np.ndarray | None]:
+    """``intensity``, ``return_number`` and ``number_of_returns`` of a tile's records
+    (None for each one missing, or when the tile was read without records)."""
+    out: dict[str, np.ndarray | None] = dict.fromkeys(_ATTRS)
+    if not tile.records:
+        return out
+    names = set(tile.records[0].point_format.dimension_names)
+    for name in _ATTRS:
+        if name in names:
+            out[name] = np.concatenate([np.asarray(r[name]) for r in tile.records])
+    return out
+
+
+_ATTRS = ("intensity", "return_number", "number_of_returns")
 
 
 def softmax(logits: np.ndarray) -> np.ndarray:

@@ -55,6 +55,34 @@ def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_p
     assert model.net_cfg.widths == (8, 8, 8, 8)
 
 
+def test_prepare_runs_the_generator_cli_for_train_and_val(tmp_path):
+    cmds = _train_cli().prepare_commands(tmp_path, "als", 1, 2, 3, 1, 80.0)
+    assert [c[3:9] for c in cmds] == [
+        ["als", str(tmp_path / "train"), "--tiles", "3", "--seed", "1"],
+        ["als", str(tmp_path / "val"), "--tiles", "1", "--seed", "2"],
+    ]
+    scan = _train_cli().prepare_commands(tmp_path, "scan", 1, 2, 6, 2, 80.0)
+    assert scan[0][3:9] == ["trip", str(tmp_path / "train"), "--seed", "1", "--duration", "6"]
+
+
+def test_missing_training_data_is_one_line_and_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "train.py"), "fit", "--config",
+         str(ROOT / "configs" / "net_als.yaml"), "--data.train_truth", f"[{tmp_path}]",
+         "--trainer.logger.init_args.save_dir", str(tmp_path / "runs")],
+        capture_output=True, text=True, timeout=120, cwd=ROOT,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert (
+        r.stderr.strip().splitlines()[-1]
+        == "error: no training data: set data.train_truth or data.train_pseudo"
+    )
+    assert "Traceback" not in r.stderr
+
+
 def _weights_after_steps(tiles: str, data_seed: int, steps: int = 2) -> dict[str, torch.Tensor]:
     L.seed_everything(0, verbose=False)
     model = RailSegModule(net=TINY, lr=0.01)
