@@ -75,3 +75,19 @@ def test_railway_bridge_deck_over_a_lowered_gap():
     edge = ax.xyz[b["vertex"], :2] + (hi - 0.15) * n
     code, z = _down(sc, edge[None])
     assert code[0] == 17 and z[0] > b["deck_top_z"] + 0.9
+
+
+def test_randomise_railway_objects():
+    from synthetic.track_objects import RANGES, draw_params
+
+    rng = np.random.default_rng(0)
+    got = [draw_params(rng, randomise=True) for _ in range(300)]
+    for k, (lo, hi) in RANGES.items():
+        v = np.array([float(g[k]) for g in got])
+        assert v.min() >= lo and v.max() <= hi
+        assert v.max() - v.min() >= 0.8 * (hi - lo)  # spans the range
+    plain = [draw_params(rng) for _ in range(300)]
+    assert max(g["turnouts"] for g in plain) <= 2 and max(g["parked_trains"] for g in plain) <= 1
+    a = SceneParams.draw(np.random.default_rng(7), randomise=True)
+    b = SceneParams.draw(np.random.default_rng(7), randomise=False)
+    assert a.contact_height == b.contact_height  # the other fields do not move
