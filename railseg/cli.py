@@ -96,11 +96,42 @@ def segment(
     ] = None,
     config: Annotated[Path | None, _CONFIG] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar over tiles.")] = True,
+    buffer: Annotated[
+        float | None,
+        typer.Option(
+            min=0,
+            max=500,
+            help="m of neighbouring tiles read as context (default run.buffer: 20).",
+            rich_help_panel="Survey runs",
+        ),
+    ] = None,
+    force: Annotated[
+        bool,
+        typer.Option(
+            help="Redo tiles the manifest says are up to date.", rich_help_panel="Survey runs"
+        ),
+    ] = False,
+    workers: Annotated[
+        int,
+        typer.Option(
+            min=0,
+            max=256,
+            help="Dask LocalCluster of N worker processes (0: in this process).",
+            rich_help_panel="Survey runs",
+        ),
+    ] = 0,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="Address of a running Dask scheduler, e.g. tcp://host:8786.",
+            rich_help_panel="Survey runs",
+        ),
+    ] = None,
 ) -> None:
-    """Label rails, wires and masts. Example: railseg segment tiles/ out/ --variant seed"""
-    from railseg.segment import run_cli
+    """Label rails, wires and masts. Example: railseg segment tiles/ out/ --workers 2"""
+    from railseg.run import run_cli
 
-    run_cli(input, output, method, variant, config, progress)
+    run_cli(input, output, method, variant, config, progress, buffer, force, workers, scheduler)
 
 
 @app.command()

@@ -21,8 +21,15 @@ class IOConfig(Section):
     write_probabilities: bool = Field(True, description="write prob_<class> and entropy dims")
 
 
+class RunConfig(Section):
+    buffer: float = Field(
+        20.0, ge=0, le=500, description="m of neighbouring tiles read around a tile (0: off)"
+    )
+
+
 class Settings(Section):
     io: IOConfig = IOConfig()
+    run: RunConfig = RunConfig()
     classical: ClassicalConfig = ClassicalConfig()
 
 

@@ -58,8 +58,8 @@ def test_a_signal_stops_a_directory_run_with_its_exit_code(small_tile, tmp_path,
     assert "Traceback" not in err
     line = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
     assert len(line) == 1 and "of 25 tile(s)" in line[0] and "not written" in line[0]
-    assert not [p for p in out.iterdir() if p.name.startswith(".")], "a temporary file is left"
-    written = sorted(out.iterdir())
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")], "a temporary file is left"
+    written = sorted(out.glob("*.laz"))
     assert 1 <= len(written) < 25
     for p in written:
         assert len(laspy.read(p).points) == len(small_tile["xyz"])

@@ -78,7 +78,7 @@ def test_directory_run_skips_the_bad_tile(small_tile, no_railway_tile, tmp_path,
     assert _run(["segment", str(inp), str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "b.las" in err and "1 of 3 tiles failed" in err
-    assert sorted(p.name for p in out.iterdir()) == ["a.laz", "c.laz"]
+    assert sorted(p.name for p in out.glob("*.la[sz]")) == ["a.laz", "c.laz"]
 
 
 def test_evaluate_bad_input_exit_2(small_tile, tmp_path):

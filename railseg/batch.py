@@ -1,0 +1,202 @@
+"""Runs over many tiles: resumable through the manifest, buffered by neighbours, in-process or
+on Dask.
+
+:func:`process_tile` is a pure per-tile function (a :class:`TileJob` in, a :class:`TileResult`
+out, errors returned rather than raised), so a Dask cluster can map it. The driver
+(:func:`run_tiles`) keeps the manifest, the progress bar and the final report.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from railseg.config import Settings, dump_settings
+from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
+from railseg.manifest import Entry, Manifest, digest
+from railseg.runplan import Plan
+
+
+@dataclass(frozen=True)
+class TileJob:
+    """Everything one tile's run needs (picklable, for worker processes)."""
+
+    src: Path
+    dst: Path
+    settings: Settings
+    method: str
+    neighbours: tuple[Path, ...] = ()
+
+
+@dataclass
+class TileResult:
+    src: Path
+    dst: Path
+    ok: bool
+    found: bool = False
+    points: int = 0
+    seconds: float = 0.0
+    error: str = ""
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class RunReport:
+    written: list[Path] = field(default_factory=list)
+    failed: list[tuple[Path, str]] = field(default_factory=list)
+    skipped: list[Path] = field(default_factory=list)  # up to date in the manifest
+    no_railway: list[Path] = field(default_factory=list)
+    points: int = 0
+    seconds: float = 0.0
+
+
+def process_tile(job: TileJob) -> TileResult:
+    """Segment one tile; every user-facing failure comes back in the result."""
+    from railseg.segment import segment_file
+
+    t0, notes = time.perf_counter(), []
+    try:
+        found, n = segment_file(job.src, job.dst, job.settings, job.method, job.neighbours, notes)
+    except RailsegError as exc:
+        return TileResult(job.src, job.dst, False, error=str(exc), notes=notes)
+    except MemoryError:
+        return TileResult(job.src, job.dst, False, error=f"{job.src}: out of memory")
+    except OSError as exc:
+        where = exc.filename or job.src
+        return TileResult(job.src, job.dst, False, error=f"{where}: {os_problem(exc)}")
+    return TileResult(job.src, job.dst, True, found, n, time.perf_counter() - t0, notes=notes)
+
+
+def neighbour_table(tiles: list[Path], buffer: float) -> dict[Path, tuple[Path, ...]]:
+    """For each tile, the others whose header footprint comes within ``buffer`` m."""
+    from railseg.catalog import tile_info
+
+    infos = []
+    for t in tiles:
+        try:
+            infos.append(tile_info(t))
+        except (RailsegError, OSError):
+            continue  # the tile's own run reports it
+    return {
+        a.path: tuple(b.path for b in infos if b.path != a.path and a.overlaps(b, buffer))
+        for a in infos
+    }
+
+
+Executor = Callable[[list[TileJob]], Iterator[TileResult]]
+
+
+def serial(jobs: list[TileJob]) -> Iterator[TileResult]:
+    """Run the jobs one after the other in this process."""
+    for job in jobs:
+        yield process_tile(job)
+
+
+def run_tiles(
+    plan: Plan,
+    settings: Settings,
+    method: str,
+    executor: Executor = serial,
+    force: bool = False,
+    progress: bool = True,
+) -> RunReport:
+    """Run every pair of ``plan`` not yet current in the output folder's manifest."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+    from rich.text import Text
+
+    console, report = Console(stderr=True), RunReport()
+
+    def say(label: str, style: str, msg: str) -> None:
+        console.print(Text(f"{label}: ", style) + Text(msg), soft_wrap=True)
+
+    for note in plan.notes:
+        say("note", "cyan", note)
+    for path, why in plan.skipped:
+        bad = (path, why) in plan.unreadable  # counts as a failed tile; a subfolder does not
+        if bad:
+            report.failed.append((path, f"{path}: {why}"))
+        say("skipped", "red" if bad else "yellow", f"{path}: {why}")
+    manifest = Manifest.load(plan.pairs[0][1].parent) if plan.directory and plan.pairs else None
+    sett, model = digest(dump_settings(settings) + method), "none"
+    todo = []
+    for src, dst in plan.pairs:
+        if manifest is not None and not force and manifest.current(src, dst, sett, model):
+            report.skipped.append(dst)
+        else:
+            todo.append((src, dst))
+    buffer = settings.run.buffer if plan.directory else 0.0
+    near = neighbour_table([s for s, _ in plan.pairs], buffer) if buffer > 0 else {}
+    jobs = [TileJob(s, d, settings, method, near.get(s, ())) for s, d in todo]
+    t0 = time.perf_counter()
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=console, disable=not progress, transient=True) as bar:
+        task = bar.add_task(f"{method} segmentation", total=len(jobs))
+        results = executor(jobs)
+        try:
+            for res in results:
+                _account(res, report, manifest, (sett, model), say, plan.directory)
+                bar.advance(task)
+        except KeyboardInterrupt as exc:
+            interrupt = exc if isinstance(exc, Interrupted) else Interrupted(2)
+            _close(results)
+            raise _stopped(interrupt, report, len(plan.pairs)) from None
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+def _account(
+    res: TileResult,
+    report: RunReport,
+    manifest: Manifest | None,
+    hashes: tuple[str, str],
+    say: Callable[[str, str, str], None],
+    print_failure: bool,
+) -> None:
+    """Count one result, print its notes, record it in the manifest (a single-file run raises
+    its failure afterwards instead of printing it)."""
+    for note in res.notes:
+        say("warning", "yellow", note)
+    if res.ok:
+        report.written.append(res.dst)
+        report.points += res.points
+        if not res.found:
+            report.no_railway.append(res.src)
+            say("warning", "yellow", f"{res.src}: no railway found; every point is 'other'")
+    else:
+        report.failed.append((res.src, res.error))
+        if print_failure:
+            say("skipped", "red", res.error)
+    if manifest is not None:
+        size, mtime = _stat(res.src)
+        status = "done" if res.ok else "failed"
+        entry = Entry(str(res.src), str(res.dst), size, mtime, *hashes, status, res.error)
+        entry.seconds, entry.points = round(res.seconds, 3), res.points
+        manifest.record(entry)
+
+
+def _stat(path: Path) -> tuple[int, int]:
+    try:
+        st = path.stat()
+    except OSError:
+        return -1, -1
+    return st.st_size, st.st_mtime_ns
+
+
+def _close(results: Iterable[TileResult]) -> None:
+    close = getattr(results, "close", None)
+    if close is not None:
+        close()
+
+
+def _stopped(exc: Interrupted, report: RunReport, total: int) -> Stopped:
+    done = len(report.written) + len(report.skipped)
+    failed = f" ({len(report.failed)} failed)" if report.failed else ""
+    return Stopped(
+        exc,
+        f"finished {done} of {total} tile(s){failed}; not written: "
+        f"{total - done - len(report.failed)} tile(s); no partial output is left; "
+        "run the same command again to finish",
+    )
