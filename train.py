@@ -22,6 +22,7 @@ from pathlib import Path
 
 from lightning.pytorch.cli import LightningCLI
 
+from railseg.errors import RailsegError
 from railseg.net.data import RailDataModule
 from railseg.net.module import RailSegModule
 
@@ -78,5 +79,15 @@ def main(args: list[str] | None = None) -> RailCLI | None:
     return RailCLI(RailSegModule, RailDataModule, args=args, save_config_kwargs={"overwrite": True})
 
 
+def run(args: list[str] | None = None) -> int:
+    """:func:`main` with bad input (data folders, files) as one line and exit code 2."""
+    try:
+        main(args)
+    except RailsegError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    raise SystemExit(run())

@@ -65,22 +65,15 @@ def test_prepare_runs_the_generator_cli_for_train_and_val(tmp_path):
     assert scan[0][3:9] == ["trip", str(tmp_path / "train"), "--seed", "1", "--duration", "6"]
 
 
-def test_missing_training_data_is_one_line_and_exit_2(tmp_path):
-    import subprocess
-    import sys
-
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "train.py"), "fit", "--config",
-         str(ROOT / "configs" / "net_als.yaml"), "--data.train_truth", f"[{tmp_path}]",
-         "--trainer.logger.init_args.save_dir", str(tmp_path / "runs")],
-        capture_output=True, text=True, timeout=120, cwd=ROOT,
-    )  # fmt: skip
-    assert r.returncode == 2, r.stderr[-2000:]
-    assert (
-        r.stderr.strip().splitlines()[-1]
-        == "error: no training data: set data.train_truth or data.train_pseudo"
-    )
-    assert "Traceback" not in r.stderr
+def test_missing_training_data_is_one_line_and_exit_2(tmp_path, capsys):
+    rc = _train_cli().run([
+        "fit", "--config", str(ROOT / "configs" / "net_als.yaml"),
+        "--data.train_truth", f"[{tmp_path}]", "--data.val_truth", "[]",
+        "--trainer.logger.init_args.save_dir", str(tmp_path / "runs"),
+    ])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert err[-1] == "error: no training data: set data.train_truth or data.train_pseudo"
 
 
 def _weights_after_steps(tiles: str, data_seed: int, steps: int = 2) -> dict[str, torch.Tensor]:
