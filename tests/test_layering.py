@@ -18,7 +18,11 @@ FORBIDDEN = {
     "railseg.features": ("railseg.io", "railseg.classical", "railseg.segment", "railseg.cli"),
     "railseg.classical": ("railseg.io", "railseg.segment", "railseg.cli", "railseg.metrics"),
     "railseg.metrics": ("railseg.segment", "railseg.cli", "railseg.classical"),
-    "railseg.segment": ("railseg.cli",),
+    "railseg.segment": ("railseg.cli", "railseg.batch", "railseg.run"),
+    "railseg.batch": ("railseg.cli", "railseg.run"),
+    "railseg.runplan": ("railseg.segment", "railseg.cli"),
+    "railseg.manifest": ("railseg.segment", "railseg.cli"),
+    "railseg.catalog": ("railseg.segment", "railseg.cli"),
 }
 #: The only parts of railseg that the synthetic generators may use.
 SYNTHETIC_MAY_USE = ("railseg.io.las", "railseg.classes", "railseg.errors")
