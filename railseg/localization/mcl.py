@@ -106,11 +106,14 @@ class RailMcl:
         self.lat = np.zeros(n)
         self.logw = np.zeros(n)
         self.misses = 0
+        self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sensor xy (N, 2) and smoothed heading (N,) of every particle."""
-        return self._poses(self.edge, self.frac, self.dirn, self.lat)
+        """Sensor xy (N, 2) and smoothed heading (N,) of every particle (cached)."""
+        if self._cache is None:
+            self._cache = self._poses(self.edge, self.frac, self.dirn, self.lat)
+        return self._cache
 
     def _poses(self, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray,
                lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
@@ -141,6 +144,7 @@ class RailMcl:
             np.asarray(fix_xy, float), radius, self.cfg.particles
         )
         self.logw = np.zeros(self.cfg.particles)
+        self._cache = None
 
     # -- one scan ----------------------------------------------------------------------
     def predict(self, dx: float, dyaw: float, degenerate: bool) -> tuple[np.ndarray, ...]:
@@ -154,6 +158,7 @@ class RailMcl:
                                                         self.rng)  # fmt: skip
         self.lat = np.clip(self.lat + self.rng.normal(0.0, c.lat_std_m, n), -c.lat_max_m,
                            c.lat_max_m)  # fmt: skip
+        self._cache = None
         return old_xy, old_h
 
     def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
@@ -195,6 +200,7 @@ class RailMcl:
         e, f, d, la = self._draw_around(np.asarray(fix[0], float), radius, k)
         self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx] = e, f, d, la
         self.logw[idx] = np.max(self.logw)  # drawn anew with full weight
+        self._cache = None
         return True
 
     def weights(self) -> np.ndarray:
@@ -232,3 +238,5 @@ class RailMcl:
         self.edge, self.frac, self.dirn = self.edge[idx], self.frac[idx], self.dirn[idx]
         self.lat = self.lat[idx]
         self.logw = np.zeros(n)
+        if self._cache is not None:
+            self._cache = (self._cache[0][idx], self._cache[1][idx])
