@@ -70,3 +70,10 @@ def test_too_many_points_are_refused_before_the_folder_is_touched(tmp_path):
     with pytest.raises(SettingError, match="survey"):
         generate_tiles(tmp_path / "big", size=50.0, survey="balloon", progress=False)
     assert not (tmp_path / "big").exists()
+
+
+def test_randomised_tile_is_reproducible():
+    a, _, ma = make_tile(8, 1, size=30.0, density=8.0, randomise=True)
+    b, _, mb = make_tile(8, 1, size=30.0, density=8.0, randomise=True)
+    assert ma["als"]["survey"] in SURVEYS and ma["als"] == mb["als"]
+    assert np.array_equal(a["xyz"], b["xyz"]) and np.array_equal(a["intensity"], b["intensity"])
