@@ -270,13 +270,9 @@ class LidarScene:
         free = np.flatnonzero(~np.isfinite(self.ego_t))
         self._cast(o, d, rng, echo, free)
         self._wires(o, d, echo, free)
-        ego = np.isfinite(self.ego_t)
-        echo["t"][0, ego], echo["share"][0, ego], echo["cos"][0, ego] = (
-            self.ego_t[ego],
-            1.0,
-            (self.ego_cos[ego]),
-        )
-        echo["code"][0, ego], echo["refl"][0, ego] = EGO_CODE, _EGO_REFL
+        ego = np.isfinite(self.ego_t)  # the own train: opaque, nothing cast behind it
+        echo["t"][0, ego], echo["cos"][0, ego] = self.ego_t[ego], self.ego_cos[ego]
+        echo["share"][0, ego], echo["code"][0, ego], echo["refl"][0, ego] = 1, EGO_CODE, _EGO_REFL
         t = echo["t"]
         k = np.flatnonzero((t >= cfg.min_range_m) & (t <= cfg.max_range_m))  # flat (echo, ray)
         gain = self.beam_gain[k % n]

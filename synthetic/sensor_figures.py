@@ -43,7 +43,8 @@ def measure(name: str, world, scans: int, seed: int = 0) -> dict:
         out["mast_r"].append(rng_[code == 15])
         rail = (code == 10) & (np.abs(pts[:, 1]) < 6) & (pts[:, 0] > 0)
         out["rail_x"].append(pts[rail, 0])
-        near = (pts[:, 0] > 8) & (pts[:, 0] < 20) & (np.abs(pts[:, 1]) < 1.6)
+        low = pts[:, 2] < -cfg.height_m + 0.6  # track bed to just above the rail head
+        near = (pts[:, 0] > 8) & (pts[:, 0] < 20) & (np.abs(pts[:, 1]) < 1.6) & low
         out["section"].append(np.c_[pts[near, 1:3], code[near]])
     p = PRESETS[name]
     return {
@@ -65,12 +66,16 @@ def plot(m: dict, path: Path) -> Path:
 
     fig, ax = plt.subplots(1, 4, figsize=(17, 3.8))
     cfg = m["cfg"]
-    bars = {"datasheet\n(per rev.)": m["sheet_rate"] / cfg.rate_hz,
-            "cast rays\n(per rev.)": m["rev_points"], "returns": m["points"],
-            "own train": m["ego"]}  # fmt: skip
-    ax[0].bar(list(bars), [v / 1e3 for v in bars.values()],
+    rate = cfg.rate_hz / 1e6
+    bars = {
+        "datasheet\n(top mode)": m["sheet_rate"] / 1e6,
+        "cast rays\n(this mode)": m["rev_points"] * rate,
+        "returns": m["points"] * rate,
+        "own train": m["ego"] * rate,
+    }
+    ax[0].bar(list(bars), list(bars.values()),
               color=["#777", "#aaa", "#2878f0", _COLOURS[EGO_CODE]])  # fmt: skip
-    ax[0].set_ylabel("k points per scan")
+    ax[0].set_ylabel("M points per second")
     ax[0].set_title(f"{m['name']}: {cfg.channels} x {cfg.columns} @ {cfg.rate_hz:g} Hz")
     n = max(m["scans"], 1)
     ax[1].hist(m["mast_r"], BINS, weights=np.full(len(m["mast_r"]), 1 / n), color="#1eaa50")
@@ -89,11 +94,10 @@ def plot(m: dict, path: Path) -> Path:
         ax[3].scatter(s[k, 0], s[k, 1], s=2, c=col, label=str(c) if k.any() else None)
     other = ~np.isin(s[:, 2], list(_COLOURS))
     ax[3].scatter(s[other, 0], s[other, 1], s=2, c="#aaaaaa")
-    ax[3].set_aspect("equal")
     ax[3].set_xlabel("lateral (m)")
     ax[3].set_ylabel("height, sensor frame (m)")
     ax[3].set_title("own track 8-20 m ahead")
-    ax[3].legend(markerscale=4, fontsize=7, loc="upper right")
+    ax[3].legend(markerscale=4, fontsize=7, loc="upper right", ncol=3)
     fig.suptitle(f"{m['datasheet']}: {m['sheet_rate'] / 1e6:.2f} M points/s on the datasheet",
                  fontsize=10)  # fmt: skip
     fig.tight_layout()
@@ -115,15 +119,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=3)
     args = ap.parse_args(argv)
     world = prepare_world(args.seed, 10.0, "many")
-    print("| sensor | datasheet points/s | per revolution | returns per scan (own train) "
-          "| mast points per scan | rail points per m at 10-20 m / 50-60 m |")  # fmt: skip
-    print("|---|---|---|---|---|---|")
+    print(
+        "| sensor | datasheet points/s (top mode) | mode | rays per scan | returns per "
+        "scan (own train) | mast points per scan | rail points per m at 10-20 / 50-60 m |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for name in PRESETS:
         m = measure(name, world, args.scans, args.seed)
         plot(m, Path(args.outdir) / f"sensor_{name}.png")
         h, _ = np.histogram(m["rail_x"], BINS)
-        per_m, rev = h / m["scans"] / 10.0, m["sheet_rate"] / m["cfg"].rate_hz
-        print(f"| {name} | {m['sheet_rate'] / 1e6:.2f} M | {rev:,.0f}"
+        per_m, c = h / m["scans"] / 10.0, m["cfg"]
+        mode = f"{c.channels} x {c.columns} @ {c.rate_hz:g} Hz"
+        print(f"| {name} | {m['sheet_rate'] / 1e6:.2f} M | {mode} | {m['rev_points']:,}"
               f" | {m['points']:,.0f} ({m['ego']:,.0f}) | {len(m['mast_r']) / m['scans']:.0f} "
               f"| {per_m[1]:.1f} / {per_m[5]:.1f} |")  # fmt: skip
 

@@ -180,3 +180,24 @@ def test_gauge_sets_the_roll_and_the_scene():
     world = prepare_world(3, 1.0, "many", LidarConfig(channels=8, columns=64), gauge=1.0)
     assert world.scene.truth["params"]["gauge"] == 1.0
     assert world.route.gauge == pytest.approx(1.065)  # cant base: gauge + 65 mm
+
+
+def test_cli_randomise_is_reproducible_and_recorded(tmp_path):
+    from synthetic.sensors import EGO_CODE, PRESETS, RANDOM_RANGES
+
+    argv = ["--seed", "6", "--duration", "0.2", "--randomise", "--channels", "12", "--columns",
+            "128", "--dual-returns", "--no-progress"]  # fmt: skip
+    assert main(["trip", str(tmp_path / "a"), *argv]) == 0
+    assert main(["trip", str(tmp_path / "b"), *argv]) == 0
+    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*.*"))
+    for f in files:
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
+    meta = json.loads((tmp_path / "a" / "trip.json").read_text())
+    lidar = meta["lidar"]
+    assert meta["randomise"] and lidar["sensor"] in PRESETS and lidar["channels"] == 12
+    assert lidar["columns"] == 128 and lidar["dual_returns"] and lidar["motion_distortion"]
+    lo, hi = meta["v_range_kmh"]
+    assert RANDOM_RANGES["v_min_kmh"][0] <= lo <= hi <= RANDOM_RANGES["v_max_kmh"][1]
+    assert RANDOM_RANGES["height_m"][0] <= lidar["height_m"] <= RANDOM_RANGES["height_m"][1]
+    codes = np.concatenate([lab & 0xFFFF for _, lab in _scans(tmp_path / "a")])
+    assert (EGO_CODE in codes) == (lidar["ego"] == "label")
