@@ -1,0 +1,71 @@
+"""Pole landmarks: instance checks, range-dependent sigma, the classical detector, NetPoles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from railseg.errors import RailsegError
+from railseg.localization.landmarks import (
+    ClassicalPoles,
+    LandmarkConfig,
+    NetPoles,
+    check_instances,
+    cluster_columns,
+    make_detector,
+)
+
+
+def _column(x: float, y: float, h: float = 6.0, r: float = 0.12, n: int = 40) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    a = rng.uniform(0, 2 * np.pi, n)
+    return np.column_stack([x + r * np.cos(a), y + r * np.sin(a), np.linspace(-3.8, h - 3.8, n)])
+
+
+def test_a_vertical_column_is_kept_with_its_foot_and_a_sigma_growing_with_range() -> None:
+    pts = np.vstack([_column(10, 3), _column(40, -3)])
+    inst = np.repeat([1, 2], 40)
+    d = check_instances(pts, inst, LandmarkConfig())
+    assert len(d) == 2
+    assert np.allclose(d.foot_xy, [[10, 3], [40, -3]], atol=0.05)
+    assert d.sigma[1] > d.sigma[0] and np.all(d.n_points == 40)
+    assert np.allclose(d.height, 6.0, atol=0.01)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [_column(10, 3, n=5),  # too few points
+     _column(10, 3, h=1.0),  # too short
+     _column(10, 3, r=1.5),  # too wide
+     np.column_stack([np.linspace(10, 13, 40), np.full(40, 3.0), np.linspace(-3.8, 0, 40)])],
+)  # fmt: skip
+def test_unlikely_instances_are_rejected(bad: np.ndarray) -> None:
+    assert len(check_instances(bad, np.ones(len(bad), np.int64), LandmarkConfig())) == 0
+
+
+def test_far_instances_are_dropped() -> None:
+    assert len(check_instances(_column(70, 3), np.ones(40, np.int64), LandmarkConfig())) == 0
+
+
+def test_classical_detector_finds_poles_on_ground() -> None:
+    rng = np.random.default_rng(1)
+    g = np.column_stack([rng.uniform(3, 50, 3000), rng.uniform(-10, 10, 3000), np.full(3000, -3.8)])
+    pts = np.vstack([g, _column(20, 4, n=80), _column(35, -5, n=80)])
+    scan = np.column_stack([pts, np.full(len(pts), 0.5)]).astype(np.float32)
+    d = ClassicalPoles().detect(scan)
+    assert len(d) == 2
+    assert np.allclose(np.sort(d.foot_xy[:, 0]), [20, 35], atol=0.2)
+    assert len(ClassicalPoles().detect(np.zeros((0, 4), np.float32))) == 0
+
+
+def test_cluster_columns_joins_neighbouring_cells() -> None:
+    pts = np.vstack([_column(10, 3), _column(30, 3)])
+    inst = cluster_columns(pts, np.ones(len(pts), bool), 0.4)
+    assert len(np.unique(inst)) == 2 and (inst > 0).all()
+
+
+def test_net_detector_without_model_is_a_clear_error() -> None:
+    with pytest.raises(RailsegError, match="scan"):
+        NetPoles(None)
+    with pytest.raises(RailsegError, match="classical or net"):
+        make_detector("magic", None, LandmarkConfig())

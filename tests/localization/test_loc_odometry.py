@@ -1,0 +1,73 @@
+"""Odometry: sweep time, deskew, forward information and KISS-ICP on straight corridors."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.localization.odometry import (
+    Odometry,
+    OdometryConfig,
+    deskew,
+    forward_information,
+    se2,
+    sweep_fraction,
+    yaw_of,
+)
+
+
+def test_sweep_fraction_runs_clockwise_over_the_window() -> None:
+    xy = np.array([[1.0, 1.0 * np.tan(np.radians(60))], [1.0, 0.0], [1.0, -np.tan(np.radians(60))]])
+    assert np.allclose(sweep_fraction(xy, OdometryConfig()), [0.0, 0.5, 1.0], atol=1e-9)
+
+
+def test_deskew_moves_early_points_back_by_the_motion_left() -> None:
+    cfg = OdometryConfig()
+    p = np.array([[10.0, 10.0 * np.tan(np.radians(60)), 0.0], [10.0, 0.0, 0.0]])
+    out = deskew(p, (3.0, 0.0, 0.0), cfg)
+    assert np.allclose(out[0], p[0] - [3.0, 0, 0]) and np.allclose(out[1], p[1] - [1.5, 0, 0])
+    assert np.array_equal(deskew(p, (3.0, 0.0, 0.0), OdometryConfig(deskew=False)), p)
+
+
+def test_forward_information_sees_walls_across_the_track() -> None:
+    rng = np.random.default_rng(0)
+    ground = np.column_stack([rng.uniform(0, 50, 2000), rng.uniform(-10, 10, 2000), np.zeros(2000)])
+    wall = np.column_stack(
+        [np.full(2000, 30.0), rng.uniform(-10, 10, 2000), rng.uniform(0, 5, 2000)]
+    )
+    assert forward_information(ground) < 0.01
+    assert forward_information(np.vstack([ground, wall])) > 0.3
+
+
+def _corridor(x0: float, rng: np.random.Generator, walls: bool) -> np.ndarray:
+    n = 4000
+    g = np.column_stack([rng.uniform(-60, 60, n), rng.uniform(-8, 8, n), np.full(n, -3.8)])
+    rails = np.column_stack([rng.uniform(-60, 60, n), np.repeat([-0.75, 0.75], n // 2),
+                             np.full(n, -3.6)])  # fmt: skip
+    parts = [g, rails]
+    if walls:
+        for wx in np.arange(-300.0, 300.0, 20.0):
+            yy, zz = rng.uniform(9, 15, 300), rng.uniform(-3.8, 2, 300)
+            parts.append(np.column_stack([np.full(300, wx), yy, zz]))
+    pts = np.vstack(parts)
+    if walls:
+        pts[len(g) + len(rails) :, 0] -= x0
+    keep = (pts[:, 0] > 2) & (pts[:, 0] < 60)
+    return pts[keep]
+
+
+def test_open_corridor_is_degenerate_and_walls_are_not() -> None:
+    rng = np.random.default_rng(2)
+    for walls in (False, True):
+        odo = Odometry(OdometryConfig())
+        steps = [odo.step(_corridor(2.0 * k, rng, walls), se2(2.0, 0, 0)) for k in range(4)]
+        assert steps[0].degenerate  # the first scan has no motion yet
+        if walls:
+            assert not any(s.degenerate for s in steps[1:])
+            assert abs(steps[-1].dx - 2.0) < 0.3
+        else:
+            assert all(s.degenerate for s in steps[1:])
+
+
+def test_se2_and_yaw() -> None:
+    t = se2(1.0, 2.0, 0.3)
+    assert np.isclose(yaw_of(t), 0.3) and np.allclose(t[:2, 3], [1, 2])
