@@ -1,0 +1,80 @@
+"""The rail filter on a two-track map: tracking, correct track, recovery, reproducibility."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from railseg.localization.mcl import FilterConfig, RailMcl
+from railseg.localization.measure import MeasureConfig, landmark_loglik
+from railseg.localization.railgraph import Edge
+from railseg.localization.railmap import RailMap
+
+
+def _map(seed: int = 3) -> tuple[RailMap, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    edges = []
+    for i, y in enumerate((0.0, 4.5)):
+        xy = np.column_stack([np.arange(-200.0, 1201.0), np.full(1401, y)])
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
+        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    xs = np.cumsum(rng.uniform(30, 60, 40)) - 150
+    poles = np.column_stack([xs, np.where(np.arange(40) % 3 == 0, 7.7, -3.2)])
+    return RailMap(edges, poles, np.zeros((0, 2))), poles
+
+
+def _run(rmap: RailMap, poles: np.ndarray, seed: int = 0, steps: int = 80, v: float = 2.5,
+         first_fix: tuple[float, float] = (0.0, 0.0), degenerate: bool = False,
+         gnss: bool = True) -> tuple[np.ndarray, np.ndarray, list]:  # fmt: skip
+    rng = np.random.default_rng(100)
+    f = RailMcl(rmap, FilterConfig(particles=400), MeasureConfig(), seed=seed)
+    f.start(np.array(first_fix, float), 0.5)
+    xs, ests = v * (np.arange(steps) + 1), []
+    for k, x in enumerate(xs):
+        rel = poles - [x, 0.0]
+        vis = rel[(rel[:, 0] > 3) & (rel[:, 0] < 50)]
+        feet = vis + rng.normal(0, 0.1, vis.shape)
+        fix = (np.array([x, 0.0]) + rng.normal(0, 0.3, 2), 0.5) if gnss and k % 10 == 9 else None
+        dx = v * (0.8 if degenerate else 1.0) + rng.normal(0, 0.05)
+        ests.append(f.step(dx, 0.0, 0.0, degenerate, feet, np.full(len(feet), 0.3), fix))
+    est = np.array([e.xy for e in ests])
+    return xs, est, ests
+
+
+def test_tracks_the_train_on_the_correct_track() -> None:
+    rmap, poles = _map()
+    xs, est, ests = _run(rmap, poles)
+    err = est[20:, 0] - xs[20:]
+    assert np.sqrt(np.mean(err**2)) < 0.3
+    assert np.all(np.abs(est[20:, 1]) < 0.6)  # track 0, not the one 4.5 m away
+    assert all(e.edge == 0 for e in ests[20:])
+    assert ests[-1].spread_m < 2.0 and 0 < ests[-1].mass <= 1
+
+
+def test_same_seed_same_trajectory_bit_for_bit() -> None:
+    rmap, poles = _map()
+    a = _run(rmap, poles, seed=5, steps=30)[1]
+    b = _run(rmap, poles, seed=5, steps=30)[1]
+    c = _run(rmap, poles, seed=6, steps=30)[1]
+    assert a.tobytes() == b.tobytes() and a.tobytes() != c.tobytes()
+
+
+@pytest.mark.parametrize("first_fix", [(30.0, 0.0), (0.0, 4.5)])
+def test_recovers_from_a_wrong_first_fix(first_fix: tuple[float, float]) -> None:
+    rmap, poles = _map()
+    xs, est, ests = _run(rmap, poles, steps=80, first_fix=first_fix)  # 200 m of travel
+    assert np.all(np.hypot(est[-10:, 0] - xs[-10:], est[-10:, 1]) < 1.0)
+
+
+def test_degenerate_odometry_is_carried_by_landmarks() -> None:
+    rmap, poles = _map()
+    xs, est, _ = _run(rmap, poles, degenerate=True, gnss=False)  # odometry 20 % short
+    assert np.sqrt(np.mean((est[30:, 0] - xs[30:]) ** 2)) < 1.5
+
+
+def test_landmark_term_is_capped_at_tau() -> None:
+    cfg = MeasureConfig()
+    poles = np.array([[10.0, 3.0]])
+    xy = np.array([[0.0, 0.0], [100.0, 0.0], [300.0, 0.0]])
+    ll = landmark_loglik(xy, np.zeros(3), np.array([[10.0, 3.0]]), np.array([0.3]), poles, cfg)
+    assert ll[0] == 0.0 and ll[1] == ll[2] < 0
