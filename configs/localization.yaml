@@ -17,6 +17,9 @@ groundtruth:
   lookahead_m: 7.0       # m, distance to the look-ahead fix (seed IV-A)
   max_std_m: 10.0        # m, fixes reporting a larger std_m are dropped
   max_offset_m: 15.0     # m, fixes farther than this from the matched path are dropped
+  target_slack_m: 1.5    # m, look-ahead targets: edges this much farther than the nearest
+  rewind_offset_m: 3.0   # m, rms offset of the fixes a rewound path must keep
+  rewind_fixes: 30       # anchors the matching may rewind when a fix is unreachable
   max_path_factor: 3.0   # longest path searched: this times the straight distance + 100 m
 landmarks:
   min_points: 8            # fewest points of a pole instance

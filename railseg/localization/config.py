@@ -53,6 +53,15 @@ class GroundTruthConfig(Section):
     max_offset_m: float = Field(
         15.0, gt=0, description="fixes farther than this from the matched path are dropped (m)"
     )
+    target_slack_m: float = Field(
+        1.5, ge=0, description="look-ahead targets: edges this much farther than the nearest"
+    )
+    rewind_offset_m: float = Field(
+        3.0, gt=0, description="rms offset of the fixes a rewound path must keep (m)"
+    )
+    rewind_fixes: int = Field(
+        30, ge=1, description="anchors the matching may rewind when a fix is unreachable"
+    )
     max_path_factor: float = Field(
         3.0, gt=1, description="longest path searched, times the straight distance, plus 100 m"
     )

@@ -192,6 +192,19 @@ class RailMap:
             raise InputError(self.source, f"no rail within {max_dist:g} m of ({x:.1f}, {y:.1f}) "
                              f"(nearest {d[bad[0]]:.1f} m away)")  # fmt: skip
 
+    def edges_near(self, xy: np.ndarray, slack: float,
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """Edges passing within ``slack`` m of the nearest one to ``xy`` (2,): (edge, frac,
+        distance), nearest first; one row per edge."""
+        xy = np.asarray(xy, np.float64).reshape(2)
+        _, _, d0, _ = self.nearest(xy[None])
+        pts = self._tree.query_ball_point(xy, float(d0[0]) + slack + self.cfg.densify_m)
+        rows = [(e, *self.project_onto(xy, e)) for e in np.unique(self._edge_of[pts]).tolist()]
+        rows = sorted(r for r in rows if r[2] <= d0[0] + slack) or [(-1, 0.0, np.inf)]
+        rows.sort(key=lambda r: r[2])
+        e, f, d = (np.array(c) for c in zip(*rows, strict=True))
+        return e.astype(np.int64), f.astype(np.float64), d.astype(np.float64)
+
     def project_onto(self, xy: np.ndarray, edge: int) -> tuple[float, float]:
         """(frac, distance) of the point on edge ``edge`` nearest to ``xy`` (2,)."""
         e = self.edges[edge]
