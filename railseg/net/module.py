@@ -11,6 +11,7 @@ monitor. The weights start from ``NetConfig.seed``; the data carry their own see
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any, Literal
 
 import lightning as L
@@ -18,8 +19,9 @@ import torch
 from torchmetrics.classification import MulticlassJaccardIndex
 
 from railseg.classes import IGNORE_INDEX, NAMES, NUM_CLASSES, RAILWAY_INDICES
+from railseg.errors import InputError
 from railseg.net.losses import SegLoss
-from railseg.net.model import PRESETS, NetConfig, build_model
+from railseg.net.model import PRESETS, NetConfig, PointVoxelNet, build_model
 
 
 def net_config(preset: str, overrides: dict[str, Any] | None = None) -> NetConfig:
@@ -112,3 +114,18 @@ class RailSegModule(L.LightningModule):
         else:
             sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=total)
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+
+def model_from_checkpoint(path: str | Path) -> PointVoxelNet:
+    """The trained network of a ``train.py`` checkpoint, in eval mode (its ``cfg`` is the
+    :class:`NetConfig` it was trained with); an unreadable file is an :class:`InputError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "no such checkpoint")
+    try:
+        module = RailSegModule.load_from_checkpoint(path, map_location="cpu")
+    except Exception as exc:  # noqa: BLE001 - pickle, zip and key errors alike
+        raise InputError(
+            path, f"not a railseg training checkpoint ({type(exc).__name__})"
+        ) from None
+    return module.model.eval()

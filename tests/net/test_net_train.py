@@ -11,9 +11,10 @@ import pytest
 import torch
 import yaml
 
+from railseg.errors import InputError
 from railseg.net.augment import Augment
 from railseg.net.data import RailDataModule
-from railseg.net.module import RailSegModule
+from railseg.net.module import RailSegModule, model_from_checkpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = {"widths": [8, 8, 8, 8], "point_width": 8}
@@ -51,8 +52,11 @@ def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_p
     assert {f"val/iou_{n}" for n in ("rail", "contact_wire", "catenary_wire", "mast")} <= set(
         rows[0]
     )
-    model = RailSegModule.load_from_checkpoint(run / "checkpoints" / "last.ckpt")
-    assert model.net_cfg.widths == (8, 8, 8, 8)
+    net = model_from_checkpoint(run / "checkpoints" / "last.ckpt")
+    assert net.cfg.widths == (8, 8, 8, 8) and not net.training
+    (tmp_path / "bad.ckpt").write_text("not a checkpoint")
+    with pytest.raises(InputError, match="not a railseg training checkpoint"):
+        model_from_checkpoint(tmp_path / "bad.ckpt")
 
 
 def test_prepare_runs_the_generator_cli_for_train_and_val(tmp_path):
