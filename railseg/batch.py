@@ -12,11 +12,15 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from railseg.config import Settings, dump_settings
 from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
 from railseg.manifest import Entry, Manifest, digest
 from railseg.runplan import Plan
+
+if TYPE_CHECKING:
+    from railseg.catalog import TileInfo
 
 
 @dataclass(frozen=True)
@@ -28,6 +32,8 @@ class TileJob:
     settings: Settings
     method: str
     neighbours: tuple[Path, ...] = ()
+    size: int = -1  # the input's size and mtime when the run was planned (-1: not checked)
+    mtime_ns: int = -1
 
 
 @dataclass
@@ -40,6 +46,8 @@ class TileResult:
     seconds: float = 0.0
     error: str = ""
     notes: list[str] = field(default_factory=list)
+    size: int = -1  # the input's identity the output was made from (for the manifest)
+    mtime_ns: int = -1
 
 
 @dataclass
@@ -53,12 +61,23 @@ class RunReport:
 
 
 def process_tile(job: TileJob) -> TileResult:
-    """Segment one tile; every user-facing failure comes back in the result."""
+    """Segment one tile; every user-facing failure comes back in the result.
+
+    A tile whose size or modification time differs from the job's (checked before it is read
+    and after its output is written) fails, and an output made from it is removed: the
+    manifest records the failure, so the next run redoes it.
+    """
     from railseg.segment import segment_file
 
     t0, notes = time.perf_counter(), []
+    planned = (job.size, job.mtime_ns)
+    if job.size >= 0 and _stat(job.src) != planned:
+        return TileResult(job.src, job.dst, False, error=_changed(job.src, "not read"))
     try:
         found, n = segment_file(job.src, job.dst, job.settings, job.method, job.neighbours, notes)
+        if job.size >= 0 and _stat(job.src) != planned:
+            job.dst.unlink(missing_ok=True)
+            return TileResult(job.src, job.dst, False, error=_changed(job.src, "output removed"))
     except RailsegError as exc:
         return TileResult(job.src, job.dst, False, error=str(exc), notes=notes)
     except MemoryError:
@@ -66,11 +85,20 @@ def process_tile(job: TileJob) -> TileResult:
     except OSError as exc:
         where = exc.filename or job.src
         return TileResult(job.src, job.dst, False, error=f"{where}: {os_problem(exc)}")
-    return TileResult(job.src, job.dst, True, found, n, time.perf_counter() - t0, notes=notes)
+    res = TileResult(job.src, job.dst, True, found, n, time.perf_counter() - t0, notes=notes)
+    res.size, res.mtime_ns = planned
+    return res
 
 
-def neighbour_table(tiles: list[Path], buffer: float) -> dict[Path, tuple[Path, ...]]:
-    """For each tile, the others whose header footprint comes within ``buffer`` m."""
+def _changed(src: Path, what: str) -> str:
+    return (
+        f"{src}: changed during the run (size or modification time differs from when the run "
+        f"was planned); {what}; run again to redo it"
+    )
+
+
+def tile_infos(tiles: list[Path]) -> list[TileInfo]:
+    """The header summaries of the tiles that can be read (the others report themselves)."""
     from railseg.catalog import tile_info
 
     infos = []
@@ -79,10 +107,37 @@ def neighbour_table(tiles: list[Path], buffer: float) -> dict[Path, tuple[Path, 
             infos.append(tile_info(t))
         except (RailsegError, OSError):
             continue  # the tile's own run reports it
-    return {
-        a.path: tuple(b.path for b in infos if b.path != a.path and a.overlaps(b, buffer))
-        for a in infos
-    }
+    return infos
+
+
+def neighbour_table(
+    tiles: list[Path], buffer: float, infos: list[TileInfo] | None = None
+) -> dict[Path, tuple[Path, ...]]:
+    """For each tile, the others whose header footprint comes within ``buffer`` m. Of tiles
+    that cover the same footprint (duplicates) one at most is a neighbour, and never a tile's
+    own duplicate, so no point is counted twice."""
+    infos = tile_infos(tiles) if infos is None else infos
+    table = {}
+    for a in infos:
+        keep: list[TileInfo] = []
+        for b in infos:
+            if b.path == a.path or not a.overlaps(b, buffer) or a.same_area(b):
+                continue
+            if not any(b.same_area(c) for c in keep):
+                keep.append(b)
+        table[a.path] = tuple(b.path for b in keep)
+    return table
+
+
+def duplicate_notes(infos: list[TileInfo]) -> list[str]:
+    """One line per pair of tiles that cover the same footprint."""
+    return [
+        f"duplicate tiles (same footprint): {a.path} and {b.path}; both are written, neither "
+        "is read as the other's context"
+        for i, a in enumerate(infos)
+        for b in infos[i + 1 :]
+        if a.same_area(b)
+    ]
 
 
 Executor = Callable[[list[TileJob]], Iterator[TileResult]]
@@ -112,7 +167,8 @@ def run_tiles(
     def say(label: str, style: str, msg: str) -> None:
         console.print(Text(f"{label}: ", style) + Text(msg), soft_wrap=True)
 
-    for note in plan.notes:
+    infos = tile_infos([s for s, _ in plan.pairs]) if plan.directory else []
+    for note in plan.notes + duplicate_notes(infos):
         say("note", "cyan", note)
     for path, why in plan.skipped:
         bad = (path, why) in plan.unreadable  # counts as a failed tile; a subfolder does not
@@ -128,8 +184,11 @@ def run_tiles(
         else:
             todo.append((src, dst))
     buffer = settings.run.buffer if plan.directory else 0.0
-    near = neighbour_table([s for s, _ in plan.pairs], buffer) if buffer > 0 else {}
-    jobs = [TileJob(s, d, settings, method, near.get(s, ())) for s, d in todo]
+    near = neighbour_table([], buffer, infos) if buffer > 0 else {}
+    known = {t.path: (t.size, t.mtime_ns) for t in infos}
+    jobs = [
+        TileJob(s, d, settings, method, near.get(s, ()), *known.get(s, _stat(s))) for s, d in todo
+    ]
     t0 = time.perf_counter()
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
     with Progress(*columns, console=console, disable=not progress, transient=True) as bar:
@@ -170,11 +229,16 @@ def _account(
         if print_failure:
             say("skipped", "red", res.error)
     if manifest is not None:
-        size, mtime = _stat(res.src)
+        size, mtime = (res.size, res.mtime_ns) if res.ok and res.size >= 0 else _stat(res.src)
         status = "done" if res.ok else "failed"
         entry = Entry(str(res.src), str(res.dst), size, mtime, *hashes, status, res.error)
         entry.seconds, entry.points = round(res.seconds, 3), res.points
-        manifest.record(entry)
+        try:
+            manifest.record(entry)
+        except RailsegError as exc:  # the outputs are whole; only the resume is lost
+            if not getattr(manifest, "unsaved", False):
+                manifest.unsaved = True
+                say("warning", "yellow", f"manifest not saved ({exc}); a rerun redoes tiles")
 
 
 def _stat(path: Path) -> tuple[int, int]:
