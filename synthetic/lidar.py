@@ -5,8 +5,8 @@ the pulse and passes the rest on. Wires are much thinner than the beam spacing, 
 cast as tubes of radius ``wire_radius_m``; a tube hit is kept where the beam footprint (its
 divergence times range) overlaps the real wire, the echo is put where the ray passes the wire
 axis, and the wire takes its share of the footprint from the surfaces behind it. Each ray thus
-has up to five echoes (own train, wire, three solid); the sensor reports the strongest, and in
-dual-return mode the second strongest or the last (synthetic.scan_effects). Each column is
+has up to three echoes (wire, two solid, or the own train); the sensor reports the strongest,
+and in dual-return mode the second strongest or the last (synthetic.scan_effects). Each column is
 cast from its own pose along the moving trajectory (motion distortion); ``deskewed`` writes the
 points in the sweep-end frame instead.
 """
@@ -196,10 +196,10 @@ class LidarScene:
                    REFLECTANCE[mat], POROSITY[mat])  # fmt: skip
 
     def _cast(self, o, d, rng, echo: dict, rays: np.ndarray) -> None:
-        """Solid echoes (rows 2-4 of ``echo``) of ``rays``: a porous hit (vegetation, fences)
+        """Solid echoes (rows 1-2 of ``echo``) of ``rays``: a porous hit (vegetation, fences)
         returns a share of the pulse drawn around ``1 - porosity`` and passes the rest on."""
         todo, start, left = rays, np.zeros(len(rays)), np.ones(len(rays))
-        for k in range(3):
+        for k in range(2):
             if not len(todo):
                 break
             cast = np.empty((len(todo), 6), np.float32)
@@ -209,42 +209,40 @@ class LidarScene:
             th = hit["t_hit"].numpy().astype(np.float64) + start
             pid = hit["primitive_ids"].numpy().astype(np.int64)
             ok = np.isfinite(th)
-            pid = np.where(ok, pid, 0)
+            pid = pid[ok]
             nrm = hit["primitive_normals"].numpy()
-            p = np.where(ok, self.porosity[pid], 0.0)
+            p = np.zeros(len(todo))
+            p[ok] = self.porosity[pid]
             share = np.ones(len(todo))
             por = ok & (p > 0) & (p < 1)
             share[por] = rng.beta(2 * (1 - p[por]), 2 * p[por])
-            row, idx = 2 + k, todo[ok]
+            row, idx = 1 + k, todo[ok]
             echo["t"][row, idx], echo["share"][row, idx] = th[ok], (left * share)[ok]
-            echo["code"][row, idx], echo["inst"][row, idx] = (
-                self.code[pid[ok]],
-                self.instance[pid[ok]],
-            )
-            echo["refl"][row, idx] = self.refl[pid[ok]]
+            echo["code"][row, idx], echo["inst"][row, idx] = self.code[pid], self.instance[pid]
+            echo["refl"][row, idx] = self.refl[pid]
             echo["cos"][row, idx] = np.abs(np.einsum("ij,ij->i", nrm[ok], d[idx]))
             go = por & (left * (1 - share) > 0.05)
             todo, start, left = todo[go], th[go] + 0.05, (left * (1 - share))[go]
 
     def _wires(self, o, d, echo: dict, rays: np.ndarray) -> None:
-        """Wire echoes (row 1) in front of the first solid echo; they take their share of the
+        """Wire echoes (row 0) in front of the first solid echo; they take their share of the
         footprint from the echoes behind."""
         if self.wire is None or not len(rays):
             return
         wh = self.wire.cast_rays(o3d.core.Tensor(np.hstack([o[rays], d[rays]]).astype(np.float32)))
         tw = wh["t_hit"].numpy().astype(np.float64)
         wp = wh["primitive_ids"].numpy().astype(np.int64)
-        c = np.flatnonzero(np.isfinite(tw) & (tw < echo["t"][2, rays]))
+        c = np.flatnonzero(np.isfinite(tw) & (tw < echo["t"][1, rays]))
         cand = rays[c]
         tc, dist = _closest_approach(o[cand], d[cand], self.wseg[wp[c]])
         foot = self.wdiam[wp[c]] / 2 + 0.5e-3 * self.cfg.divergence_mrad * tc
         hit = dist <= foot
         idx, prim = cand[hit], wp[c][hit]
         cover = np.minimum(1.0, self.wdiam[prim] / (2 * foot[hit]))
-        echo["t"][1, idx], echo["share"][1, idx], echo["cos"][1, idx] = tc[hit], cover, 1.0
-        echo["code"][1, idx], echo["inst"][1, idx] = self.wcode[prim], self.winst[prim]
-        echo["refl"][1, idx] = self.table[self.wcode[prim]]
-        echo["share"][2:, idx] *= 1.0 - cover
+        echo["t"][0, idx], echo["share"][0, idx], echo["cos"][0, idx] = tc[hit], cover, 1.0
+        echo["code"][0, idx], echo["inst"][0, idx] = self.wcode[prim], self.winst[prim]
+        echo["refl"][0, idx] = self.table[self.wcode[prim]]
+        echo["share"][1:, idx] *= 1.0 - cover
 
     def scan(
         self, poses: np.ndarray, rng: np.random.Generator, ref: np.ndarray | None = None
@@ -258,31 +256,35 @@ class LidarScene:
         cfg = self.cfg
         poses = np.asarray(poses).reshape(-1, 4, 4)
         moving = len(poses) > 1
-        col = np.tile(np.arange(self.n_columns), len(self.dirs) // self.n_columns) if moving else 0
-        rot, org = poses[col, :3, :3], poses[col, :3, 3]
-        sub = "nij,nj->ni" if moving else "ij,nj->ni"  # einsum: matmul with K=3 is slow
-        d = np.einsum(sub, rot, self.dirs)
-        o = np.broadcast_to(org, d.shape)
-        n = len(d)
-        echo = {"t": np.full((5, n), np.inf), "share": np.zeros((5, n)),
-                "code": np.zeros((5, n), np.uint8), "inst": np.zeros((5, n), np.uint32),
-                "refl": np.zeros((5, n)), "cos": np.ones((5, n))}  # fmt: skip
+        n = len(self.dirs)
+        if moving:  # one pose per column (einsum: matmul with K=3 is slow)
+            grid = self.dirs.reshape(-1, self.n_columns, 3)
+            d = np.einsum("cij,bcj->bci", poses[:, :3, :3], grid).reshape(n, 3)
+            o = np.broadcast_to(poses[:, :3, 3], grid.shape).reshape(n, 3)
+        else:
+            d = np.einsum("ij,nj->ni", poses[0, :3, :3], self.dirs)
+            o = np.broadcast_to(poses[0, :3, 3], d.shape)
+        # echoes per ray: row 0 wire, rows 1-2 solid (row 1 also the own train)
+        echo = {"t": np.full((3, n), np.inf), "share": np.zeros((3, n)),
+                "code": np.zeros((3, n), np.uint8), "inst": np.zeros((3, n), np.uint32),
+                "refl": np.zeros((3, n)), "cos": np.ones((3, n))}  # fmt: skip
         free = np.flatnonzero(~np.isfinite(self.ego_t))
         self._cast(o, d, rng, echo, free)
         self._wires(o, d, echo, free)
         ego = np.isfinite(self.ego_t)  # the own train: opaque, nothing cast behind it
-        echo["t"][0, ego], echo["cos"][0, ego] = self.ego_t[ego], self.ego_cos[ego]
-        echo["share"][0, ego], echo["code"][0, ego], echo["refl"][0, ego] = 1, EGO_CODE, _EGO_REFL
+        echo["t"][1, ego], echo["cos"][1, ego] = self.ego_t[ego], self.ego_cos[ego]
+        echo["share"][1, ego], echo["code"][1, ego], echo["refl"][1, ego] = 1, EGO_CODE, _EGO_REFL
         t = echo["t"]
         k = np.flatnonzero((t >= cfg.min_range_m) & (t <= cfg.max_range_m))  # flat (echo, ray)
         gain = self.beam_gain[k % n]
         sk = signal(echo["refl"].flat[k], echo["share"].flat[k], echo["cos"].flat[k], t.flat[k],
                     gain)  # fmt: skip
-        s = np.zeros((5, n))
+        s = np.zeros((3, n))
         s.flat[k] = np.where(rng.random(len(k)) < detect_probability(sk, cfg), sk, 0.0)
         e, ray = choose_returns(s, t, cfg.dual, cfg.dual_returns)
         if cfg.ego == "mask":
-            e, ray = e[e != 0], ray[e != 0]
+            keep = (e != 1) | ~ego[ray]
+            e, ray = e[keep], ray[keep]
         se, te = s[e, ray], t[e, ray]
         r = te + rng.normal(0.0, 1.0, len(ray)) * range_sigma(se, cfg)
         if cfg.deskewed and moving:
