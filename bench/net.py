@@ -111,22 +111,25 @@ def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
     from railseg.net.runtime import OnnxSegmenter
 
     seg = OnnxSegmenter(model, threads=threads, preset="als")
-    res: dict[str, list[float]] = {"classical": [], "net": [], "net_predict": []}
+    keys = ("classical", "net", "net_predict", "classical_cpu", "net_cpu")
+    res: dict[str, list[float]] = {k: [] for k in keys}
     n = 0
     for _ in range(2):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         t = read_tile(tile)
         idx, probs = classify(t.local_xyz(), t.classification, ClassicalConfig())
         write_prediction(t, out / "classical.las", idx, probs)
         res["classical"].append(time.perf_counter() - t0)
+        res["classical_cpu"].append(time.process_time() - c0)
         seg.timings = dict.fromkeys(seg.timings, 0.0)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         t = read_tile(tile)
         t1 = time.perf_counter()
         idx, probs = seg.predict_tile(t)
         res["net_predict"].append(time.perf_counter() - t1)
         write_prediction(t, out / "net.las", idx, probs)
         res["net"].append(time.perf_counter() - t0)
+        res["net_cpu"].append(time.process_time() - c0)
         n = len(t)
     stages = dict(seg.timings)
     return {"points": n, **{k: min(v) for k, v in res.items()}, "stages": stages}
@@ -147,7 +150,18 @@ def scan_latency(model: Path, scan: Path, threads: int, repeats: int = 20) -> di
         seg.predict(pts[:, :3], pts[:, 3])
         times.append(time.perf_counter() - t0)
     stages = {k: v / repeats * 1e3 for k, v in seg.timings.items()}
-    return {"points": len(pts), "median_ms": statistics.median(times) * 1e3, "stages_ms": stages}
+    one = OnnxSegmenter(model, threads=1, preset="scan")
+    cpu = []
+    for _ in range(5):
+        c0 = time.process_time()
+        one.predict(pts[:, :3], pts[:, 3])
+        cpu.append(time.process_time() - c0)
+    return {
+        "points": len(pts),
+        "median_ms": statistics.median(times) * 1e3,
+        "stages_ms": stages,
+        "cpu1_ms": min(cpu) * 1e3,
+    }
 
 
 def _vmhwm_mb() -> float:
@@ -231,12 +245,16 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
         f"({st['features']:.2f} / {st['tables']:.2f} / {st['onnx']:.2f} s) |",
         f"| classical pipeline end to end, same tile | {e2e['classical']:.2f} s, "
         f"{cl_rate / 1e3:.0f}k points/s |",
-        f"| net / classical throughput | **{net_rate / cl_rate:.2f}** |",
+        f"| net / classical throughput (wall) | **{net_rate / cl_rate:.2f}** |",
+        f"| CPU seconds, net / classical (load-independent) | {e2e['net_cpu']:.2f} / "
+        f"{e2e['classical_cpu']:.2f} s: throughput ratio "
+        f"**{e2e['classical_cpu'] / e2e['net_cpu']:.2f}** |",
         f"| one 64x1024 scan ({sc['points']:,} points), median of 20 | "
         f"**{sc['median_ms']:.1f} ms** (target <= 60) |",
         "| scan stages (features / tables / onnxruntime) | "
         + " / ".join(f"{sc['stages_ms'][k]:.1f}" for k in ("features", "tables", "onnx"))
         + " ms |",
+        f"| one scan at 1 thread, CPU time (best of 5) | {sc['cpu1_ms']:.1f} ms |",
     ]
     if mem:
         pts, secs, base, peak = mem

@@ -22,9 +22,9 @@ class NetConfig(Section):
 
     preset: Literal["als", "scan"] = "als"
     voxel_sizes: tuple[float, ...] = (0.2, 0.6, 1.8, 5.4)  # m, finest first, integer ratios
-    widths: tuple[int, ...] = (16, 32, 32, 32)  # voxel channels per scale
+    widths: tuple[int, ...] = (16, 24, 32, 32)  # voxel channels per scale
     blocks: tuple[int, ...] = (0, 1, 1, 1)  # submanifold conv blocks per scale
-    point_width: int = 32
+    point_width: int = 24
     max_per_voxel: int = 4  # points pooled per finest voxel (the rest still get its feature)
     num_features: int = len(FEATURES)
     num_classes: int = NUM_CLASSES
@@ -47,7 +47,10 @@ class NetConfig(Section):
 
 PRESETS: dict[str, NetConfig] = {
     "als": NetConfig(preset="als"),
-    "scan": NetConfig(preset="scan", max_per_voxel=16, block_m=400.0),
+    # scans are sparse far out (a voxel per point at every fine scale): coarser voxels
+    "scan": NetConfig(
+        preset="scan", voxel_sizes=(0.3, 0.9, 2.7, 8.1), max_per_voxel=8, block_m=400.0
+    ),
 }
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railseg.features import eigen_features, group_covariance, group_quantiles, occupied_cells
+from railseg.features import group_covariance, group_quantiles, occupied_cells
 from railseg.net.voxels import group_keys, pack_coords
 
 FEATURES: tuple[str, ...] = (
@@ -45,7 +45,6 @@ Z_SCALE = 10.0
 GROUND_CELL = 1.5  # m
 GROUND_QUANTILE = 0.05
 EIGEN_VOXEL = 1.0  # m
-_EIGEN = ("linearity", "planarity", "scattering", "verticality")
 
 
 def crop_offset(xyz: np.ndarray, preset: str) -> np.ndarray:
@@ -89,10 +88,47 @@ def eigen_point_features(xyz: np.ndarray, voxel: float = EIGEN_VOXEL) -> np.ndar
     key, _ = pack_coords(c - c.min(axis=0) + 1)
     _, gid, _ = group_keys(key)
     cnt, _, cov = group_covariance(gid, xyz)
-    ef = eigen_features(cov)
-    out = np.column_stack([ef[k] for k in _EIGEN]).astype(np.float32)
-    out[cnt < 3] = 0.0
+    out = np.zeros((len(cnt), 4), np.float32)
+    full = cnt >= 3
+    out[full] = shape_features(cov[full])
     return out[gid]
+
+
+def shape_features(cov: np.ndarray) -> np.ndarray:
+    """(G, 4) linearity, planarity, scattering, verticality of (G, 3, 3) covariances.
+
+    The same quantities as :func:`railseg.features.eigen_features`, from the closed-form
+    eigenvalues of a symmetric 3x3 matrix (trigonometric method) and the principal direction
+    as the widest cross product of two rows of (C - l1 I), on (G,) columns: faster than
+    batched ``eigh``.
+    """
+    a = np.asarray(cov, np.float64)
+    xx, yy, zz = a[:, 0, 0], a[:, 1, 1], a[:, 2, 2]
+    xy, xz, yz = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
+    q = (xx + yy + zz) / 3.0
+    dx, dy, dz = xx - q, yy - q, zz - q
+    p = np.sqrt((dx * dx + dy * dy + dz * dz + 2.0 * (xy * xy + xz * xz + yz * yz)) / 6.0)
+    det = dx * (dy * dz - yz * yz) - xy * (xy * dz - yz * xz) + xz * (xy * yz - dy * xz)
+    r = np.clip(det / (2.0 * np.where(p > 0, p, 1.0) ** 3), -1.0, 1.0)
+    phi = np.arccos(r) / 3.0
+    l1 = q + 2.0 * p * np.cos(phi)
+    l3 = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    l2 = 3.0 * q - l1 - l3
+    l1, l2, l3 = (np.maximum(v, 0.0) for v in (l1, l2, l3))
+    # rows of C - l1 I: (ax, xy, xz), (xy, by, yz), (xz, yz, cz); cross products of row pairs
+    ax, by, cz = xx - l1, yy - l1, zz - l1
+    best_n, best_z = np.zeros(len(a)), np.zeros(len(a))
+    for r0, r1 in (((ax, xy, xz), (xy, by, yz)), ((ax, xy, xz), (xz, yz, cz)),
+                   ((xy, by, yz), (xz, yz, cz))):  # fmt: skip
+        cx = r0[1] * r1[2] - r0[2] * r1[1]
+        cy = r0[2] * r1[0] - r0[0] * r1[2]
+        cz_ = r0[0] * r1[1] - r0[1] * r1[0]
+        n2 = cx * cx + cy * cy + cz_ * cz_
+        wider = n2 > best_n
+        best_n, best_z = np.where(wider, n2, best_n), np.where(wider, np.abs(cz_), best_z)
+    vert = np.where(best_n > 0, best_z / np.sqrt(np.where(best_n > 0, best_n, 1.0)), 0.0)
+    top = np.maximum(l1, 1e-12)
+    return np.column_stack([(l1 - l2) / top, (l2 - l3) / top, l3 / top, vert])
 
 
 def _intensity(v: np.ndarray | None, n: int) -> np.ndarray:

@@ -93,10 +93,13 @@ class OnnxSegmenter:
         """(N, K) float32 logits of one block of model-frame points and their features."""
         feeds = {"feats": np.ascontiguousarray(feats, np.float32)}
         cfg = self.cfg
-        feeds |= build_tables(
-            xyz_model, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg)
-        ).as_inputs()
-        return self.session.run(["logits"], feeds)[0]
+        t0 = time.perf_counter()
+        tables = build_tables(xyz_model, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg))
+        t1 = time.perf_counter()
+        out = self.session.run(["logits"], feeds | tables.as_inputs())[0]
+        self.timings["tables"] += t1 - t0
+        self.timings["onnx"] += time.perf_counter() - t1
+        return out
 
     def predict(
         self,

@@ -7,7 +7,8 @@ import pytest
 from netmodels import cloud
 
 from railseg.errors import RailsegError
-from railseg.net.inputs import FEATURES, point_features
+from railseg.features import eigen_features
+from railseg.net.inputs import FEATURES, point_features, shape_features
 from railseg.net.voxels import OFFSETS, build_tables, input_names
 
 SIZES = (0.4, 1.2, 3.6)
@@ -78,6 +79,20 @@ def test_point_features_shape_range_and_empty():
     assert 0.0 <= col["verticality"].min() and col["verticality"].max() <= 1.0
     assert (point_features(xyz)[:, 3:6] == 0).all()
     assert point_features(np.zeros((0, 3), np.float32)).shape == (0, len(FEATURES))
+
+
+def test_closed_form_shape_features_match_eigh():
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(300, 6, 3)) * [3.0, 1.0, 0.2]
+    cov = np.einsum("gki,gkj->gij", pts, pts)
+    cov[:3] = np.outer([0, 0, 1.0], [0, 0, 1.0])  # a vertical line
+    cov[3:6] = np.eye(3)  # isotropic
+    e = eigen_features(cov)
+    want = np.column_stack([e[k] for k in ("linearity", "planarity", "scattering", "verticality")])
+    got = shape_features(cov)
+    np.testing.assert_allclose(got[6:], want[6:], atol=1e-9)
+    np.testing.assert_allclose(got[:3], [[1, 0, 0, 1]] * 3, atol=1e-6)
+    np.testing.assert_allclose(got[3:6, :3], [[0, 0, 1]] * 3, atol=1e-9)
 
 
 def test_features_memory_follows_points_not_area():
