@@ -13,6 +13,9 @@ landmark_map:
   min_hits: 3            # detections a mapped pole needs
   max_range_m: 40.0      # m, detections farther from the sensor are not used
   compare_m: 1.5         # m, radius matching map poles to truth
+  deskew: true           # move each detection to the sweep end with the scan's motion
+  sweep_start_deg: 60.0  # azimuth of a sweep's first column (deg, +y left), clockwise
+  sweep_deg: 120.0       # azimuth swept in one scan period
 groundtruth:
   lookahead_m: 7.0       # m, distance to the look-ahead fix (seed IV-A)
   max_std_m: 10.0        # m, fixes reporting a larger std_m are dropped
@@ -31,10 +34,10 @@ landmarks:
   sigma_per_m: 0.006       # std growth per metre of range
   cluster_cell_m: 0.4      # column grid of NetPoles clustering
 odometry:
-  voxel_size_m: 1.0        # KISS-ICP voxel size (m)
-  max_range_m: 80.0        # points farther from the sensor unused (m)
+  voxel_size_m: 2.0        # KISS-ICP voxel size (m)
+  max_range_m: 60.0        # points farther from the sensor unused (m)
   min_range_m: 3.0         # points nearer unused (m; the own train)
-  max_iterations: 30       # ICP iterations per scan
+  max_iterations: 15       # ICP iterations per scan
   convergence: 0.001       # ICP convergence criterion
   threads: 2               # ICP threads (0: all cores)
   min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate

@@ -45,6 +45,13 @@ class LandmarkMapConfig(Section):
     min_hits: int = Field(3, ge=1, description="detections (scans) a mapped pole needs")
     max_range_m: float = Field(40.0, gt=0, description="detections farther from the sensor unused")
     compare_m: float = Field(1.5, gt=0, description="radius matching map poles to truth (m)")
+    deskew: bool = Field(
+        True, description="move each detection to the sweep end with the scan's motion"
+    )
+    sweep_start_deg: float = Field(
+        60.0, description="azimuth of the first column of a sweep (deg, +y left)"
+    )
+    sweep_deg: float = Field(120.0, gt=0, description="azimuth swept clockwise in one sweep")
 
 
 class GroundTruthConfig(Section):

@@ -61,6 +61,19 @@ class RailMap:
         return cls.from_osm_data(osm, frame, cfg, str(path))
 
     @classmethod
+    def for_trip(cls, trip_dir: Path | str, map_path: Path | str | None = None,
+                 cfg: RailMapConfig | None = None) -> RailMap:  # fmt: skip
+        """The map of a trip folder (``map.osm`` unless ``map_path``) in its ``frame.json``, or
+        in the configured ``epsg`` code when the trip has no frame.json."""
+        cfg, trip = cfg or RailMapConfig(), Path(trip_dir)
+        frame_path = trip / "frame.json"
+        if frame_path.exists() or cfg.epsg is None:
+            frame: Frame | int = as_frame(frame_path)
+        else:
+            frame = cfg.epsg
+        return cls.from_osm(map_path or trip / "map.osm", frame, cfg)
+
+    @classmethod
     def from_osm_data(cls, osm: OsmRail, frame: Frame, cfg: RailMapConfig | None = None,
                       source: str = "<map>") -> RailMap:  # fmt: skip
         """A RailMap from already-read OSM content."""

@@ -152,3 +152,11 @@ def test_bad_maps_are_one_line(tmp_path: Path, trip: Path) -> None:
         RailMap.from_osm(trip / "map.osm", "EPSG:999999")
     with pytest.raises(InputError, match="not a projected"):
         RailMap.from_osm(trip / "map.osm", 4326)
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "map.osm").write_bytes((trip / "map.osm").read_bytes())
+    with pytest.raises(InputError, match="frame file not found"):
+        RailMap.for_trip(bare)
+    utm = RailMap.for_trip(bare, cfg=RailMapConfig(epsg=25832))  # no frame.json: EPSG code
+    ref = RailMap.for_trip(trip)
+    assert np.allclose(utm.edges[0].xy - ref.frame.origin[:2], ref.edges[0].xy, atol=1e-6)
