@@ -6,6 +6,7 @@ import pytest
 
 from railseg.classes import semantic_kitti_split
 from synthetic.lidar import LidarConfig, LidarScene, column_azimuths, elevations
+from synthetic.limits import SettingError
 from synthetic.scan_effects import detect_probability, range_sigma, signal
 from synthetic.sensor_config import lidar_config
 from synthetic.sensors import EGO_CODE, PRESETS, RANDOM_RANGES, draw_sensor, preset_fields
@@ -69,6 +70,10 @@ def test_channels_keep_evenly_spread_beams():
     cfg, _ = lidar_config(np.random.default_rng(0), "os1-128", channels=32)
     el = elevations(cfg)
     assert cfg.channels == len(el) == 32 and el.max() - el.min() == pytest.approx(45.0)
+    with pytest.raises(SettingError, match="between 1 and 64 for --sensor hdl-64e"):
+        lidar_config(np.random.default_rng(0), "hdl-64e", channels=65)
+    generic, _ = lidar_config(np.random.default_rng(0), "generic", channels=200)
+    assert len(elevations(generic)) == 200 and elevations(generic)[0] == 15.0
 
 
 def test_detection_and_noise_follow_the_signal():
