@@ -12,6 +12,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from railseg.classical.config import ClassicalConfig
+from railseg.localization.config import LocalizationConfig
 from railseg.errors import InputError, os_problem
 from railseg.section import Section
 
@@ -31,6 +32,7 @@ class Settings(Section):
     io: IOConfig = IOConfig()
     run: RunConfig = RunConfig()
     classical: ClassicalConfig = ClassicalConfig()
+    localization: LocalizationConfig = LocalizationConfig()
 
 
 def load_yaml(path: Path | str | None) -> dict:

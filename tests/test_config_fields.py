@@ -3,7 +3,7 @@
 For each section of :class:`railseg.config.Settings` (found by walking its nested sections),
 every leaf field name must appear as an attribute access (``.name``) in a railseg module that
 refers to that section, by class name (``MastConfig``) or by the attribute it is nested under
-(``.mast``). Modules that only define sections do not count as readers.
+(``.mast``). Reads inside the section classes themselves do not count.
 """
 
 from __future__ import annotations
@@ -21,26 +21,31 @@ from railseg.section import Section
 ROOT = Path(railseg.__file__).parent
 
 
-def _is_definition_module(tree: ast.Module) -> bool:
-    """True for a module that defines config sections (pydantic models): not a reader."""
+def _outside_sections(tree: ast.Module) -> list[ast.AST]:
+    """Every node of a module except the bodies of config section classes (pydantic models),
+    so that a section reading its own fields (a property, a validator) does not count."""
     bases = {"Section", "BaseModel"}
-    return any(
-        isinstance(n, ast.ClassDef) and any(getattr(b, "id", None) in bases for b in n.bases)
-        for n in tree.body
-    )
+    keep, todo = [], [tree]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.ClassDef) and any(
+            getattr(b, "id", None) in bases for b in node.bases
+        ):
+            continue
+        keep.append(node)
+        todo.extend(ast.iter_child_nodes(node))
+    return keep
 
 
 @cache
 def _modules() -> dict[str, tuple[set[str], set[str]]]:
-    """Per reading module: (attribute names accessed, plain names used)."""
+    """Per module: (attribute names accessed, plain names used), outside section classes."""
     out = {}
     for path in sorted(ROOT.rglob("*.py")):
-        tree = ast.parse(path.read_text(), str(path))
-        if _is_definition_module(tree):
-            continue
-        attrs = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
-        names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
-        names |= {a.name.split(".")[-1] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+        nodes = _outside_sections(ast.parse(path.read_text(), str(path)))
+        attrs = {n.attr for n in nodes if isinstance(n, ast.Attribute)}
+        names = {n.id for n in nodes if isinstance(n, ast.Name)}
+        names |= {a.name.split(".")[-1] for n in nodes if isinstance(n, ast.ImportFrom)
                   for a in n.names}  # fmt: skip
         out[str(path.relative_to(ROOT))] = (attrs, names)
     return out
