@@ -110,11 +110,11 @@ class Scale(nn.Module):
     commute; projecting first makes the gather narrower), then BatchNorm and ReLU; the voxels
     go through ``blocks`` residual submanifold convolutions; the fusion adds a projection of
     each point's voxel feature (a gather by point->voxel id) to a mix of the point's own
-    features, so thin objects keep point-level detail at a coarse voxel; ``head`` classifies
-    the fused points (the network sums the heads of all scales).
+    features, so thin objects keep point-level detail at a coarse voxel. The network's head
+    classifies the fused point features of all scales together.
     """
 
-    def __init__(self, c_prev: int, width: int, blocks: int, point_width: int, k: int) -> None:
+    def __init__(self, c_prev: int, width: int, blocks: int, point_width: int) -> None:
         super().__init__()
         self.down = nn.Linear(c_prev, width, bias=False)
         self.down_norm: nn.Module = nn.BatchNorm1d(width)
@@ -122,18 +122,17 @@ class Scale(nn.Module):
         self.up = nn.Linear(width, point_width, bias=False)
         self.mix = nn.Linear(point_width, point_width, bias=False)
         self.norm: nn.Module = nn.BatchNorm1d(point_width)
-        self.head = nn.Linear(point_width, k)
 
     def forward(
         self, h: Tensor, src: Tensor, pool: Tensor, nbr: Tensor | None, p2v: Tensor
-    ) -> tuple[Tensor, Tensor, Tensor]:
-        """Points ``h`` (N, P), previous level ``src``; -> new points, voxels, point logits."""
+    ) -> tuple[Tensor, Tensor]:
+        """Points ``h`` (N, P), previous level ``src``; -> fused points, voxels."""
         v = torch.relu(self.down_norm(masked_mean(self.down(src), pool)))
         for block in self.blocks:
             assert nbr is not None, "a scale with convolutions needs its neighbour table"
             v = block(v, nbr)
         h = h + torch.relu(self.norm(self.mix(h) + take(self.up(v), p2v)))
-        return h, v, self.head(h)
+        return h, v
 
     def fold(self) -> None:
         """Fold the (eval-mode) BatchNorms into the Linears (norm(a + b) = a*s + t + b*s)."""

@@ -16,7 +16,8 @@ Interface (kept stable for the training code):
 Architecture: a point MLP; per scale (finest first) a masked-mean pooling of the previous
 level into voxels (points into the finest voxels, child voxels into their parents),
 ``blocks[s]`` residual submanifold 3x3x3 convolutions, and a point-voxel fusion that adds each
-point's voxel feature to its own features; a multi-scale head sums a point classifier per scale.
+point's voxel feature to its own features; a multi-scale head classifies the concatenated
+point features after every scale (one Linear).
 """
 
 from __future__ import annotations
@@ -45,19 +46,20 @@ class PointVoxelNet(nn.Module):
         self.point_in = nn.Sequential(Unit(cfg.num_features, p), Unit(p, p))
         prev = [p, *cfg.widths[:-1]]
         self.scales = nn.ModuleList(
-            Scale(c, w, b, p, k) for c, w, b in zip(prev, cfg.widths, cfg.blocks, strict=True)
+            Scale(c, w, b, p) for c, w, b in zip(prev, cfg.widths, cfg.blocks, strict=True)
         )
+        self.head = nn.Linear(p * len(cfg.widths), k)
 
     def forward(self, feats: Tensor, **tables: Tensor) -> Tensor:
         """(N, F) features and the named int64 tables -> (N, K) logits."""
         h = self.point_in(feats)
         src = h
-        out = None
+        per_scale = []
         for s, scale in enumerate(self.scales):
             pool = tables["members_0"] if s == 0 else tables[f"children_{s}"]
-            h, src, logits = scale(h, src, pool, tables.get(f"nbr_{s}"), tables[f"p2v_{s}"])
-            out = logits if out is None else out + logits
-        return out
+            h, src = scale(h, src, pool, tables.get(f"nbr_{s}"), tables[f"p2v_{s}"])
+            per_scale.append(h)
+        return self.head(torch.cat(per_scale, dim=1))
 
     def forward_positional(self, feats: Tensor, *tables: Tensor) -> Tensor:
         """:meth:`forward` with the tables in :func:`input_names` order (for export)."""

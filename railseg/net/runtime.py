@@ -129,18 +129,27 @@ class OnnxSegmenter:
         for a in extras:
             if a is not None and len(a) != n:
                 raise InputError(source, f"an attribute has {len(a)} values for {n} points")
+        blocks = list(self.blocks(xyz))
+        if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
+            probs = self._block(xyz, extras, None)
+            return probs.argmax(axis=1).astype(np.uint8), probs
         psum = np.zeros((n, NUM_CLASSES), np.float32)
         seen = np.zeros(n, np.float32)
-        for idx in self.blocks(xyz):
-            p = xyz[idx].astype(np.float64)
-            local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
-            t0 = time.perf_counter()
-            feats = point_features(local, *(None if a is None else a[idx] for a in extras))
-            self.timings["features"] += time.perf_counter() - t0
-            psum[idx] += softmax(self.logits(local, feats))
+        for idx in blocks:
+            psum[idx] += self._block(xyz, extras, idx)
             seen[idx] += 1.0
-        probs = psum / seen[:, None]
-        return probs.argmax(axis=1).astype(np.uint8), probs
+        psum /= seen[:, None]
+        return psum.argmax(axis=1).astype(np.uint8), psum
+
+    def _block(self, xyz: np.ndarray, extras: list, idx: np.ndarray | None) -> np.ndarray:
+        """Probabilities (M, K) of the points ``idx`` (None: all) of ``xyz``."""
+        p = (xyz if idx is None else xyz[idx]).astype(np.float64)
+        local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
+        t0 = time.perf_counter()
+        attrs = [a if a is None or idx is None else a[idx] for a in extras]
+        feats = point_features(local, *attrs)
+        self.timings["features"] += time.perf_counter() - t0
+        return softmax(self.logits(local, feats))
 
     def predict_tile(self, tile: Tile) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`predict` on a tile read by :func:`railseg.io.las.read_tile` (with records):
