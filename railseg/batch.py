@@ -129,15 +129,28 @@ def neighbour_table(
     return table
 
 
-def duplicate_notes(infos: list[TileInfo]) -> list[str]:
-    """One line per pair of tiles that cover the same footprint."""
-    return [
-        f"duplicate tiles (same footprint): {a.path} and {b.path}; both are written, neither "
-        "is read as the other's context"
-        for i, a in enumerate(infos)
-        for b in infos[i + 1 :]
-        if a.same_area(b)
-    ]
+def duplicate_notes(infos: list[TileInfo], most: int = 10) -> list[str]:
+    """One line per group of tiles that cover the same footprint (``most`` lines and names per
+    line at most; ``railseg catalog`` lists them all)."""
+    groups: list[list[TileInfo]] = []
+    for a in infos:
+        group = next((g for g in groups if g[0].same_area(a)), None)
+        if group is None:
+            groups.append([a])
+        else:
+            group.append(a)
+    groups = [g for g in groups if len(g) > 1]
+    lines = []
+    for g in groups[:most]:
+        names = ", ".join(t.path.name for t in g[:most])
+        more = f" and {len(g) - most} more" if len(g) > most else ""
+        lines.append(
+            f"duplicate tiles (same footprint): {names}{more}; all are written, none is read "
+            "as another's context"
+        )
+    if len(groups) > most:
+        lines.append(f"{len(groups) - most} more groups of duplicate tiles: railseg catalog")
+    return lines
 
 
 Executor = Callable[[list[TileJob]], Iterator[TileResult]]
