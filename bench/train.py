@@ -69,7 +69,7 @@ def plot(csv_path: Path, png: Path, title: str) -> None:
     for name in NAMES[1:]:
         a.plot(t, [float(r[f"val/iou_{name}"]) for r in val], "--", label=name)
     a.axhline(0.9, color="grey", lw=0.8)
-    a.set(xlabel="training minutes (2 CPU cores)", ylabel="validation IoU", ylim=(0, 1))
+    a.set(xlabel="training minutes (shared 2-core CPU)", ylabel="validation IoU", ylim=(0, 1))
     a.legend(fontsize=8)
     if loss:
         b.plot(*zip(*loss, strict=True), lw=0.8)
@@ -88,7 +88,7 @@ def main() -> None:
     ap.add_argument("--test-tiles", type=int, default=3)
     ap.add_argument("--name", default="train_als")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (1: see the report)")
-    a = ap.parse_args()
+    a, extra = ap.parse_known_args()  # the rest goes to ``train.py fit`` (e.g. --data.seed 1)
     torch.set_num_threads(a.threads)
     if not (a.data / "train").is_dir():
         subprocess.run([sys.executable, "train.py", "prepare", "--out", str(a.data)], check=True)
@@ -102,7 +102,7 @@ def main() -> None:
     t0 = time.perf_counter()
     cli = train_cli.main(["fit", "--config", a.config, "--trainer.max_time", limit,
                           "--data.train_truth", f"[{a.data / 'train'}]",
-                          "--data.val_truth", f"[{a.data / 'val'}]"])  # fmt: skip
+                          "--data.val_truth", f"[{a.data / 'val'}]", *extra])  # fmt: skip
     fit_s = time.perf_counter() - t0
     trainer = cli.trainer
     best = trainer.checkpoint_callback.best_model_path
@@ -118,8 +118,8 @@ def main() -> None:
     cls = classical_iou(test)
     rw = list(RAILWAY_INDICES)
     head = "| | " + " | ".join(NAMES) + " | mIoU (railway) |\n|" + "---|" * (len(NAMES) + 2)
-    lines = [f"# {a.name}", "",
-             f"`python bench/train.py --config {a.config} --minutes {a.minutes:g}`", "",
+    cmd = " ".join(["python bench/train.py", *sys.argv[1:]])
+    lines = [f"# {a.name}", "", f"`{cmd}`", "",
              f"- training: {fit_s / 60:.1f} min wall ({trainer.current_epoch} epochs, "
              f"{trainer.global_step} steps), run folder `{log_dir}`, best `{Path(best).name}`",
              f"- held-out test: {a.test_tiles} tiles of 100 m from seed {a.test_seed}, "

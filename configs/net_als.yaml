@@ -1,4 +1,5 @@
-# ALS preset: a short CPU training (2 cores: about 10 minutes) on synthetic truth tiles.
+# ALS preset: a short CPU training (12 epochs, 384 steps: 7 min on the shared 2-core machine,
+# one torch thread) on synthetic truth tiles (bench/results/train_als.md).
 # Data: python train.py prepare --out bench/data/net_als   (6 train tiles of 100 m, seed 7100;
 #       2 val tiles, seed 7200). Run:  python train.py fit --config configs/net_als.yaml
 # Each run writes runs/net_als/version_N/{config.yaml,metrics.csv,checkpoints/}.
@@ -46,15 +47,15 @@ data:
   train_truth: [bench/data/net_als/train]
   train_pseudo: []
   val_truth: [bench/data/net_als/val]
-  samples_per_epoch: 24
+  samples_per_epoch: 32
   batch_size: 1
   val_window_m: 50.0
   min_confidence: 0.5
   seed: 0
   augment:
     crop: square
-    crop_min: 40.0
-    crop_max: 60.0
+    crop_min: 25.0
+    crop_max: 40.0
     centre_railway: 0.7
     rotate_deg: 180.0
     flip: true
@@ -64,4 +65,4 @@ data:
     dropout: 0.1
     density_min: 0.5
     intensity_gain: 0.1
-    max_points: 30000
+    max_points: 40000  # a 40 m crop at 25 pts/m2: full density (rails need it)

@@ -32,8 +32,8 @@ class Augment:
     """
 
     crop: Literal["square", "range", "none"] = "square"
-    crop_min: float = 40.0
-    crop_max: float = 60.0
+    crop_min: float = 25.0
+    crop_max: float = 40.0
     centre_railway: float = 0.5
     rotate_deg: float = 180.0
     flip: bool = True
@@ -43,7 +43,7 @@ class Augment:
     dropout: float = 0.1
     density_min: float = 0.5
     intensity_gain: float = 0.1
-    max_points: int = 60_000
+    max_points: int = 40_000
     min_points: int = 64
 
 

@@ -73,7 +73,7 @@ def read_scan_pseudo(
 
 
 def default_augment(preset: str) -> Augment:
-    """ALS: 40-60 m square crops, any heading. Scans: 40-80 m range, ±10° about z."""
+    """ALS: 25-40 m square crops at full density, any heading. Scans: 40-80 m range, ±10°."""
     if preset == "scan":
         return Augment(crop="range", crop_min=40.0, crop_max=80.0, rotate_deg=10.0,
                        centre_railway=0.0, max_points=40_000)  # fmt: skip
