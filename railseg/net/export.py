@@ -1,6 +1,6 @@
 """Export a :class:`~railseg.net.model.PointVoxelNet` to ONNX with the metadata the runtime checks.
 
-``export_onnx(model, path, example_inputs)`` uses the dynamo exporter (opset 18): the
+``export_onnx(model, path, example_inputs(model.cfg))`` uses the dynamo exporter (opset 18): the
 TorchScript exporter silently miscompiles ``index_add`` (docs/architecture.md, "Traps measured
 on these machines"), and the graph holds gathers only. Inputs are ``feats`` (N, F) float32 and
 the int64 tables of :func:`railseg.net.voxels.input_names`; the output is ``logits`` (N, K).
@@ -26,8 +26,10 @@ import torch
 from torch import Tensor, nn
 
 from railseg.io.atomic import atomic_path
+from railseg.net.config import NetConfig
+from railseg.net.inputs import point_features
 from railseg.net.metadata import model_metadata
-from railseg.net.model import PointVoxelNet, folded
+from railseg.net.model import PointVoxelNet, folded, model_tables
 
 
 class _Positional(nn.Module):
@@ -60,17 +62,28 @@ def _tensor(a: np.ndarray | Tensor, dtype: torch.dtype) -> Tensor:
     return a.to(dtype) if isinstance(a, Tensor) else torch.from_numpy(np.asarray(a)).to(dtype)
 
 
+def example_inputs(cfg: NetConfig, n: int = 2000, seed: int = 0) -> dict[str, np.ndarray]:
+    """Feeds for tracing: ``n`` seeded random points in a 40 m box (several voxels per scale)."""
+    rng = np.random.default_rng(seed)
+    xyz = (rng.random((n, 3)) * [40.0, 40.0, 8.0] - [20.0, 20.0, 0.0]).astype(np.float32)
+    return {"feats": point_features(xyz), **model_tables(cfg, xyz)}
+
+
 def export_onnx(
     model: PointVoxelNet,
     path: Path | str,
     example_inputs: Mapping[str, np.ndarray | Tensor],
     metadata: Mapping[str, str] | None = None,
 ) -> None:
-    """Write ``model`` as ONNX to ``path`` (``example_inputs``: ``feats`` and the tables).
+    """Write ``model`` as ONNX to ``path`` (``example_inputs``: ``feats`` and the tables, as
+    :func:`example_inputs` gives; the exported axes stay dynamic).
 
     ``metadata`` adds entries (a model card, say) to the standard ``metadata_props``.
     """
     names = model.names
+    small = [k for k in ["feats", *names] if len(example_inputs[k]) < 2]
+    if small:  # torch.export specialises axes of size 0 or 1 (they would not stay dynamic)
+        raise ValueError(f"example inputs need >= 2 points and voxels per scale: {small}")
     args = (
         _tensor(example_inputs["feats"], torch.float32),
         *(_tensor(example_inputs[k], torch.int64) for k in names),

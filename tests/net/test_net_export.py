@@ -7,6 +7,7 @@ import json
 import numpy as np
 import onnx
 import onnxruntime as ort
+import pytest
 import torch
 from netmodels import TINY, cloud, tiny_onnx
 
@@ -51,6 +52,16 @@ def test_identical_outputs_over_runs_and_thread_counts():
             out = sess.run(["logits"], feeds)[0]
             ref = out if ref is None else ref
             assert np.array_equal(out, ref), threads
+
+
+def test_export_refuses_examples_that_would_fix_an_axis(tmp_path):
+    from railseg.net.export import example_inputs, export_onnx
+    from railseg.net.model import build_model
+
+    feeds = example_inputs(TINY, n=1)
+    with pytest.raises(ValueError, match=">= 2"):
+        export_onnx(build_model(TINY), tmp_path / "m.onnx", feeds)
+    assert not list(tmp_path.iterdir())
 
 
 def test_metadata_and_named_dynamic_inputs():
