@@ -12,8 +12,8 @@ import yaml
 from pydantic import Field, ValidationError
 
 from railseg.classical.config import ClassicalConfig
-from railseg.localization.config import LocalizationConfig
 from railseg.errors import InputError, os_problem
+from railseg.localization.config import LocalizationConfig
 from railseg.section import Section
 
 

@@ -29,7 +29,7 @@ def _one_error_line(capsys, *names: str) -> str:
     [
         (["als", "{tmp}/out", "--tiles", "0"], ["--tiles", "between 1 and 1000"]),
         (["als", "{tmp}/out", "--density", "-3"], ["--density"]),
-        (["als", "{tmp}/out", "--density", "1e-9"], ["--density", "between 1 and 60"]),
+        (["als", "{tmp}/out", "--density", "1e-9"], ["--density", "between 1 and 150"]),
         (["als", "{tmp}/out", "--seed", "-5"], ["--seed", "-5"]),
         (["als", "{tmp}/out", "--size", "1e9"], ["--size", "between 10 and 500 m"]),
         (["als", "{tmp}/out", "--size", "inf"], ["--size", "inf"]),
