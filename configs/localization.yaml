@@ -63,9 +63,11 @@ filter:
 measure:
   motion_scale_m: 0.3      # Cauchy scale of the position term (m)
   heading_scale_rad: 0.01  # Cauchy scale of the heading term
-  tau_m: 1.5               # landmark rejection threshold tau (m)
+  tau_m: 1.0               # landmark rejection threshold tau (m)
+  tau_spread: 0.5          # tau grows to this times the particle spread (initialisation)
+  tau_max_m: 4.0           # largest tau while the particles spread (m)
   map_sigma_m: 0.25        # std of map pole positions (m)
-  landmark_temper: 0.5     # power on the landmark likelihood (correlated detections)
+  landmark_temper: 0.4     # power on the landmark likelihood (correlated detections)
   gnss_bias_m: 2.0         # added to a fix's std (m)
   gnss_max_std_m: 3.0      # fixes with a larger std are not used
 evaluation:

@@ -106,6 +106,7 @@ class RailMcl:
         self.lat = np.zeros(n)
         self.logw = np.zeros(n)
         self.misses = 0
+        self.spread = 0.0  # particle spread of the last estimate (m)
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
@@ -145,6 +146,7 @@ class RailMcl:
         )
         self.logw = np.zeros(self.cfg.particles)
         self._cache = None
+        self.spread = radius
 
     # -- one scan ----------------------------------------------------------------------
     def predict(self, dx: float, dyaw: float, degenerate: bool) -> tuple[np.ndarray, ...]:
@@ -169,7 +171,7 @@ class RailMcl:
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
-        ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg)
+        ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         recovered = False
         if fix is not None:
             ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg)
@@ -181,6 +183,7 @@ class RailMcl:
             if recovered:
                 est = self.estimate()
         est.recovered = recovered
+        self.spread = est.spread_m
         self._resample_if_needed()
         return est
 
@@ -216,9 +219,11 @@ class RailMcl:
         best = int(np.argmax(mass_e))
         on = self.edge == best
         centre = (w[on, None] * xy[on]).sum(0) / w[on].sum()
-        near = np.hypot(*(xy - centre).T) <= self.cfg.group_radius_m
-        # heading of the pooled particles: circular mean, so both directions never average
         hb = h[on][np.argmax(w[on])]
+        rel = xy - centre
+        across = np.abs(-np.sin(hb) * rel[:, 0] + np.cos(hb) * rel[:, 1])
+        # pooled: near along the track, on this track only, travelling the same way
+        near = (np.hypot(*rel.T) <= self.cfg.group_radius_m) & (across <= self.cfg.lat_max_m + 0.5)
         near &= np.cos(h - hb) > 0
         ws = w[near] / w[near].sum()
         pos = (ws[:, None] * xy[near]).sum(0)

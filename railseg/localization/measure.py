@@ -20,10 +20,14 @@ from railseg.section import Section
 class MeasureConfig(Section):
     motion_scale_m: float = Field(0.3, gt=0, description="Cauchy scale of the position term (m)")
     heading_scale_rad: float = Field(0.01, gt=0, description="Cauchy scale of the heading term")
-    tau_m: float = Field(1.5, gt=0, description="landmark rejection threshold tau (m)")
+    tau_m: float = Field(1.0, gt=0, description="landmark rejection threshold tau (m)")
+    tau_spread: float = Field(
+        0.5, ge=0, description="tau grows to this times the particle spread (initialisation)"
+    )
+    tau_max_m: float = Field(4.0, gt=0, description="largest tau while the particles spread (m)")
     map_sigma_m: float = Field(0.25, ge=0, description="std of map pole positions (m)")
     landmark_temper: float = Field(
-        0.5, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
+        0.4, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
     )
     gnss_bias_m: float = Field(2.0, ge=0, description="added to a fix's std (m)")
     gnss_max_std_m: float = Field(3.0, gt=0, description="fixes with a larger std are not used")
@@ -46,9 +50,11 @@ def motion_loglik(old_xy: np.ndarray, old_h: np.ndarray, xy: np.ndarray, h: np.n
 
 
 def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.ndarray,
-                    poles: np.ndarray, cfg: MeasureConfig,
+                    poles: np.ndarray, cfg: MeasureConfig, spread: float = 0.0,
                     tree: cKDTree | None = None) -> np.ndarray:  # fmt: skip
-    """(b) per particle: sum over detections of -d^2 / (2 s^2), d = min(nearest pole, tau)."""
+    """(b) per particle: sum over detections of -d^2 / (2 s^2), d = min(nearest pole, tau);
+    tau is ``tau_m``, or up to ``tau_max_m`` while the particles spread (``spread``, m)."""
+    tau = float(np.clip(cfg.tau_spread * spread, cfg.tau_m, max(cfg.tau_m, cfg.tau_max_m)))
     n, p = len(xy), len(feet)
     if p == 0 or len(poles) == 0:
         return np.zeros(n)
@@ -57,8 +63,8 @@ def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.n
     wx = xy[:, 0, None] + c * feet[None, :, 0] - s * feet[None, :, 1]
     wy = xy[:, 1, None] + s * feet[None, :, 0] + c * feet[None, :, 1]
     d, _ = tree.query(np.column_stack([wx.ravel(), wy.ravel()]), k=1,
-                      distance_upper_bound=cfg.tau_m)  # fmt: skip
-    d = np.minimum(d, cfg.tau_m).reshape(n, p)
+                      distance_upper_bound=tau)  # fmt: skip
+    d = np.minimum(d, tau).reshape(n, p)
     var = sigma[None, :] ** 2 + cfg.map_sigma_m**2
     return -cfg.landmark_temper * (d**2 / (2.0 * var)).sum(1)
 

@@ -4,8 +4,8 @@ KISS-ICP loses forward motion on open straight corridors (docs/architecture.md, 
 ground, rails and wires all run along the track, so point-to-point ICP has nothing that fixes
 the position along it and returns its initial guess. Per scan we therefore report the
 information along the track direction: the point-to-plane normal-equation estimate
-``sum_i (n_i . x)^2`` over the registration keypoints (normals from their 10 nearest
-neighbours), divided by ``sum_i 1`` (0 = no constraint along x, 1 = every point faces forward).
+``sum_i (n_i . x)^2`` over the scan voxelised as the local map keeps it (normals from 10
+nearest neighbours), divided by ``sum_i 1`` (0: nothing fixes x; 1: every point faces forward).
 Below ``min_forward_info`` the scan is *degenerate* and the filter inflates its along-track
 noise. The caller may seed ICP's constant-velocity guess (``prior``) with a better motion, for
 example the filter's, so that a degenerate scan keeps that motion instead of drifting to zero.
@@ -27,10 +27,10 @@ from railseg.section import Section
 
 
 class OdometryConfig(Section):
-    voxel_size_m: float = Field(1.0, gt=0, description="KISS-ICP voxel size (m)")
-    max_range_m: float = Field(80.0, gt=0, description="points farther from the sensor unused (m)")
+    voxel_size_m: float = Field(2.0, gt=0, description="KISS-ICP voxel size (m)")
+    max_range_m: float = Field(60.0, gt=0, description="points farther from the sensor unused (m)")
     min_range_m: float = Field(3.0, ge=0, description="points nearer unused (m; the own train)")
-    max_iterations: int = Field(30, ge=1, description="ICP iterations per scan")
+    max_iterations: int = Field(15, ge=1, description="ICP iterations per scan")
     convergence: float = Field(1e-3, gt=0, description="ICP convergence criterion")
     threads: int = Field(2, ge=0, description="ICP threads (0: all cores)")
     min_forward_info: float = Field(
@@ -87,11 +87,13 @@ def deskew(xyz: np.ndarray, motion: tuple[float, float, float], cfg: OdometryCon
     return out
 
 
-def forward_information(points: np.ndarray, k: int = 10) -> float:
-    """Mean of (n . x)^2 over points, n the local plane normal (smallest covariance axis)."""
+def forward_information(points: np.ndarray, k: int = 10, most: int = 3000) -> float:
+    """Mean of (n . x)^2 over points (an even subsample of at most ``most``), n the local
+    plane normal (smallest covariance axis of the ``k`` nearest neighbours)."""
     if len(points) < k + 1:
         return 0.0
-    nb = points[cKDTree(points).query(points, k)[1]]
+    sub = points[:: max(1, len(points) // most)]
+    nb = points[cKDTree(points).query(sub, k)[1]]
     c = nb - nb.mean(1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", c, c)
     _, vec = np.linalg.eigh(cov)
@@ -104,7 +106,9 @@ class Odometry:
     def __init__(self, cfg: OdometryConfig | None = None) -> None:
         from kiss_icp.config import load_config
         from kiss_icp.kiss_icp import KissICP
+        from kiss_icp.voxelization import voxel_down_sample
 
+        self._down = voxel_down_sample
         self.cfg = cfg or OdometryConfig()
         kc = load_config(None)
         kc.data.deskew = False
@@ -125,7 +129,8 @@ class Odometry:
         pts = np.ascontiguousarray(xyz, np.float64)
         _, source = self.icp.register_frame(pts, np.zeros(len(pts)))
         rel = np.linalg.inv(before) @ self.icp.last_pose
-        info = forward_information(np.asarray(source))
+        fine = self._down(pts, 0.5 * self.cfg.voxel_size_m)  # what the local map keeps
+        info = forward_information(np.asarray(fine))
         first = not self.started
         self.started = True
         if first:
