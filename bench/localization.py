@@ -109,7 +109,8 @@ def run(trip: Path, out: Path, seed: int = 0) -> dict:
     res = replay(trip, out, seed=seed, progress=False)
     m = res.metrics
     print(f"{trip.name} -> {out.name}: ATE {m['ate_along']['rmse']:.2f} m, "
-          f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}",
+          f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}"
+          f" (CPU {m['real_time_factor_cpu']:.2f})",
           flush=True)  # fmt: skip
     return m
 
@@ -122,13 +123,13 @@ def _row(name: str, poles: str, m: dict, note: str = "") -> str:
              *(f"{r[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
              f"{m['cross_track']['rmse']:.2f}", f"{100 * m['on_correct_track']:.1f}",
              f"{1000 * t['landmarks']:.0f} / {1000 * t['odometry']:.0f} / {1000 * t['filter']:.0f}",
-             f"{m['real_time_factor']:.2f}", note]  # fmt: skip
+             f"{m['real_time_factor']:.2f} / {m['real_time_factor_cpu']:.2f}", note]  # fmt: skip
     return "| " + " | ".join(cells) + " |"
 
 
 HEADER = (
     "| #Poles | Trip | Length | ATE RMSE | ATE mean | ATE median | ATE std | RTE RMSE | RTE mean "
-    "| RTE median | RTE std | cross RMSE | on track % | ms/scan seg / odo / filter | RTF | note |\n"
+    "| RTE median | RTE std | cross RMSE | on track % | ms/scan seg / odo / filter | RTF wall / CPU | note |\n"
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
@@ -177,7 +178,8 @@ def main() -> None:
     text = ["# Localization benchmark (bench/localization.py)", "",
             "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
             "of scans on the correct track, wall time per scan (segmentation / odometry / "
-            "filter) and real-time factor at 10 Hz on this 2-core machine.", "",
+            "filter) and real-time factor at 10 Hz on this 2-core machine, by wall clock (the machine "
+            "is shared with other jobs) and by the process's CPU time.", "",
             f"Command: `python bench/localization.py {' '.join(sys.argv[1:])}`", "",
             HEADER, *rows, "", *extra, ""]  # fmt: skip
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -111,7 +111,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
     n_empty, n_det, n_recover, fi = 0, 0, 0, 1
     alt = np.interp(trip.times, trip.gnss.t, trip.gnss.alt - frame.origin[2])
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     for k in _progress(s, progress):
         t0 = time.perf_counter()
         scan = trip.scan(k)
@@ -151,13 +151,15 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
             c, sn = np.cos(head[k - 1]), np.sin(head[k - 1])
             dyaw_e = float(np.angle(np.exp(1j * (head[k] - head[k - 1]))))
             motion = (c * d[0] + sn * d[1], -sn * d[0] + c * d[1], dyaw_e)
-    wall = time.perf_counter() - wall0
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     files = {"estimate": out / "estimate.tum"}
     write_tum(files["estimate"], trip.times, xyz, head)
     truth = truth_of(trip, rmap, frame, cfg)
     counts = {"scans": s, "empty_scans": n_empty, "detections": n_det, "recoveries": n_recover,
               "degenerate_scans": int(degen.sum())}  # fmt: skip
-    metrics = score(trip, rmap, xyz, edges, truth, timing, wall, period, counts, cfg.evaluation)
+    metrics = score(
+        trip, rmap, xyz, edges, truth, timing, (wall, cpu), period, counts, cfg.evaluation
+    )
     if truth is not None:
         files["groundtruth"] = out / "groundtruth.tum"
         write_tum(files["groundtruth"], trip.times, truth[0], truth[1])

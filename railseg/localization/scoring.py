@@ -27,15 +27,18 @@ def on_track(rmap: RailMap, est_edge: np.ndarray, gt_xy: np.ndarray, tol: float)
 
 def score(trip: Trip, rmap: RailMap, xyz: np.ndarray, edges: np.ndarray,
           truth: tuple[np.ndarray, np.ndarray, str] | None, timing: dict[str, float],
-          wall: float, period: float, counts: dict[str, int],
+          clock: tuple[float, float], period: float, counts: dict[str, int],
           cfg: EvaluationConfig | None = None) -> dict:  # fmt: skip
-    """metrics.json: errors along the track, correct track, timing per scan, real-time factor."""
+    """metrics.json: errors along the track, correct track, timing per scan (wall), real-time
+    factor by wall clock and by CPU time (``clock`` = (wall, cpu) seconds of the loop)."""
     cfg = cfg or EvaluationConfig()
     s = len(xyz)
     span = float(trip.times[-1] - trip.times[0]) + period
     out: dict = {"counts": counts, "duration_s": span,
                  "time_per_scan_s": {k: v / max(s, 1) for k, v in timing.items()},
-                 "wall_s": wall, "real_time_factor": span / wall if wall > 0 else None}  # fmt: skip
+                 "wall_s": clock[0], "cpu_s": clock[1],
+                 "real_time_factor": span / clock[0] if clock[0] > 0 else None,
+                 "real_time_factor_cpu": span / clock[1] if clock[1] > 0 else None}  # fmt: skip
     if truth is None:
         out["truth"] = None
         return out
@@ -70,7 +73,9 @@ def summary_table(metrics: dict) -> object:
     for k, v in metrics["time_per_scan_s"].items():
         t.add_row(f"{k} per scan (ms)", f"{1000 * v:.1f}")
     rtf = metrics["real_time_factor"]
-    t.add_row("real-time factor", "-" if rtf is None else f"{rtf:.2f}")
+    t.add_row("real-time factor (wall)", "-" if rtf is None else f"{rtf:.2f}")
+    rtc = metrics.get("real_time_factor_cpu")
+    t.add_row("real-time factor (CPU time)", "-" if rtc is None else f"{rtc:.2f}")
     for k, v in metrics["counts"].items():
         t.add_row(k.replace("_", " "), str(v))
     return t
