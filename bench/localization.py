@@ -129,7 +129,8 @@ def _row(name: str, poles: str, m: dict, note: str = "") -> str:
 
 HEADER = (
     "| #Poles | Trip | Length | ATE RMSE | ATE mean | ATE median | ATE std | RTE RMSE | RTE mean "
-    "| RTE median | RTE std | cross RMSE | on track % | ms/scan seg / odo / filter | RTF wall / CPU | note |\n"
+    "| RTE median | RTE std | cross RMSE | on track % | ms/scan seg / odo / filter "
+    "| RTF wall / CPU | note |\n"
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
@@ -178,8 +179,8 @@ def main() -> None:
     text = ["# Localization benchmark (bench/localization.py)", "",
             "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
             "of scans on the correct track, wall time per scan (segmentation / odometry / "
-            "filter) and real-time factor at 10 Hz on this 2-core machine, by wall clock (the machine "
-            "is shared with other jobs) and by the process's CPU time.", "",
+            "filter) and real-time factor at 10 Hz on this 2-core machine, by wall clock "
+            "(the machine is shared with other jobs) and by the process's CPU time.", "",
             f"Command: `python bench/localization.py {' '.join(sys.argv[1:])}`", "",
             HEADER, *rows, "", *extra, ""]  # fmt: skip
     args.out.parent.mkdir(parents=True, exist_ok=True)
