@@ -16,6 +16,7 @@ not depend on the weights). Writes ``bench/results/net.md``.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import statistics
 import subprocess
@@ -60,9 +61,10 @@ def untrained(preset: str, data: Path) -> Path:
     from railseg.net.inputs import point_features
     from railseg.net.model import PRESETS, build_model, model_tables
 
-    path = data / f"{preset}_untrained.onnx"
+    cfg = PRESETS[preset]
+    digest = hashlib.sha1(cfg.model_dump_json().encode()).hexdigest()[:8]
+    path = data / f"{preset}_untrained_{digest}.onnx"  # a new file when the preset changes
     if not path.exists():
-        cfg = PRESETS[preset]
         x = np.random.default_rng(0).uniform(-10, 10, (2000, 3)).astype(np.float32)
         export_onnx(build_model(cfg), path, {"feats": point_features(x), **model_tables(cfg, x)})
     return path
@@ -263,6 +265,15 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
             f"**{peak / 1024:.2f} GB** "
             f"(inputs alone {base / 1024:.2f} GB; {secs:.1f} s, {pts / secs / 1e3:.0f}k points/s) |"
         )
+    lines += [
+        "",
+        "The machine is shared by several sessions, so wall times carry the load; the ratios "
+        "to the classical pipeline (run interleaved on the same tile) and the CPU times are "
+        "the stable figures. The classical pipeline reaches 1.46 M points/s end to end on a "
+        "quiet machine (README), so the net's quiet figure is about the throughput ratio times "
+        "that. Models are untrained unless `--als`/`--scan` are given (speed and "
+        "memory do not depend on the weights).",
+    ]
     text = "\n".join(lines) + "\n"
     out = _HERE / "results" / "net.md"
     out.write_text(text)
