@@ -60,6 +60,8 @@ filter:
   inject_fraction: 0.3     # particles re-drawn on recovery
   heading_window_m: 6.0    # half window of the smoothed heading
   group_radius_m: 10.0     # particles pooled into the estimate
+  motion_smoothing: 10.0   # scans over which the filter's speed is smoothed (replay)
+  max_jump_m: 3.0          # a larger change per scan is a mode jump
 measure:
   motion_scale_m: 0.3      # Cauchy scale of the position term (m)
   heading_scale_rad: 0.01  # Cauchy scale of the heading term

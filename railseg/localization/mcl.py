@@ -75,6 +75,10 @@ class FilterConfig(Section):
     inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
     heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
     group_radius_m: float = Field(10.0, gt=0, description="particles pooled into the estimate")
+    motion_smoothing: float = Field(
+        10.0, ge=1, description="scans over which the filter's speed is smoothed (replay)"
+    )
+    max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
 
 
 @dataclass

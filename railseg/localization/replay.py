@@ -6,7 +6,9 @@
 and the filter (:mod:`~railseg.localization.mcl`), and writes ``estimate.tum`` (local frame, one
 line per scan at the scan's time), ``groundtruth.tum`` (poses.txt, else GNSS matched to the
 map), ``metrics.json`` (:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point
-scan is counted and moved through by the last motion, with no detections.
+scan is counted and moved through by the last motion, with no detections. ``confidence.csv``
+holds per scan the particle spread, the weight share of the estimate's track, its edge, and the
+odometry's forward information and degeneracy.
 """
 
 from __future__ import annotations
@@ -72,6 +74,33 @@ def truth_of(
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
 
 
+def _next_motion(motion: tuple[float, float, float], v_est: float, step: object,
+                 xy: np.ndarray, head: np.ndarray, k: int,
+                 cfg: LocalizationConfig) -> tuple[tuple[float, float, float], float]:  # fmt: skip
+    """The motion assumed for scan k + 1 (deskew, ICP guess): the odometry's where it is
+    constrained; else the filter's forward motion, smoothed over ``motion_smoothing`` scans."""
+    if k == 0:
+        return motion, v_est
+    d = xy[k] - xy[k - 1]
+    c, sn = np.cos(head[k - 1]), np.sin(head[k - 1])
+    fwd = float(c * d[0] + sn * d[1])
+    if abs(fwd - v_est) < cfg.filter.max_jump_m:  # a jump of the mode is not a motion
+        v_est += (fwd - v_est) / cfg.filter.motion_smoothing
+    if step is not None and not step.degenerate:
+        return (step.dx, step.dy, step.dyaw), v_est
+    dy, dyaw = (0.0, 0.0) if step is None else (step.dy, step.dyaw)
+    return (v_est, dy, dyaw), v_est
+
+
+def _write_confidence(path: Path, t: np.ndarray, spread: np.ndarray, mass: np.ndarray,
+                      edge: np.ndarray, degen: np.ndarray, info: np.ndarray) -> None:  # fmt: skip
+    rows = ["t,spread_m,mass,edge,degenerate,forward_info"] + [
+        f"{a:.6f},{b:.3f},{c:.3f},{e},{int(g)},{i:.4f}"
+        for a, b, c, e, g, i in zip(t, spread, mass, edge, degen, info, strict=True)
+    ]
+    path.write_text("\n".join(rows) + "\n")
+
+
 def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plain range
     if not enabled:
         return range(n)
@@ -107,7 +136,8 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     motion = (_start_speed(ft, fxy) * period, 0.0, 0.0)
     xyz, head = np.zeros((s, 3)), np.zeros(s)
     spread, mass, degen = np.zeros(s), np.zeros(s), np.zeros(s, bool)
-    edges = np.zeros(s, np.int64)
+    edges, info = np.zeros(s, np.int64), np.zeros(s)
+    v_est = motion[0]
     timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
     n_empty, n_det, n_recover, fi = 0, 0, 0, 1
     alt = np.interp(trip.times, trip.gnss.t, trip.gnss.alt - frame.origin[2])
@@ -146,11 +176,10 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
         spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
         n_det += len(det)
         n_recover += est.recovered
-        if k:
-            d = xyz[k, :2] - xyz[k - 1, :2]
-            c, sn = np.cos(head[k - 1]), np.sin(head[k - 1])
-            dyaw_e = float(np.angle(np.exp(1j * (head[k] - head[k - 1]))))
-            motion = (c * d[0] + sn * d[1], -sn * d[0] + c * d[1], dyaw_e)
+        info[k] = np.nan if step is None else step.forward_info
+        n_det += len(det)
+        n_recover += est.recovered
+        motion, v_est = _next_motion(motion, v_est, step, xyz[:, :2], head, k, cfg)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     files = {"estimate": out / "estimate.tum"}
     write_tum(files["estimate"], trip.times, xyz, head)
@@ -163,6 +192,8 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     if truth is not None:
         files["groundtruth"] = out / "groundtruth.tum"
         write_tum(files["groundtruth"], trip.times, truth[0], truth[1])
+    files["confidence"] = out / "confidence.csv"
+    _write_confidence(files["confidence"], trip.times, spread, mass, edges, degen, info)
     files["metrics"] = out / "metrics.json"
     files["metrics"].write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     res = ReplayResult(trip.times, xyz, head, spread, mass, degen, metrics, files)
