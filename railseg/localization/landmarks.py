@@ -125,7 +125,8 @@ def cluster_columns(xyz: np.ndarray, is_pole: np.ndarray, cell: float) -> np.nda
 
 
 class NetPoles:
-    """Poles from the ``scan`` ONNX network: its mast points clustered into instances."""
+    """Poles from the ``scan`` ONNX network (a model of another preset is refused): its mast
+    points clustered into column instances, then :func:`check_instances`."""
 
     def __init__(self, model: Path | str | None, cfg: LandmarkConfig | None = None) -> None:
         self.cfg = cfg or LandmarkConfig()
@@ -137,7 +138,7 @@ class NetPoles:
             ) from None
         if model is None:
             raise RailsegError("--landmarks net needs --model scan.onnx (no scan model yet)")
-        self.segmenter = OnnxSegmenter(model, threads=2)
+        self.segmenter = OnnxSegmenter(model, threads=2, preset="scan")
 
     def detect(self, scan: np.ndarray) -> Detections:
         """Poles in ``scan`` (N, 4), sensor frame."""

@@ -69,3 +69,8 @@ def test_net_detector_without_model_is_a_clear_error() -> None:
         NetPoles(None)
     with pytest.raises(RailsegError, match="classical or net"):
         make_detector("magic", None, LandmarkConfig())
+
+
+def test_net_detector_refuses_a_missing_model(tmp_path) -> None:
+    with pytest.raises(RailsegError, match="model file not found"):
+        NetPoles(tmp_path / "scan.onnx")

@@ -36,7 +36,7 @@ def result(trip: Path, tmp_path_factory: pytest.TempPathFactory):
 
 def test_replay_writes_and_scores(result) -> None:
     res, out = result
-    for name in ("estimate.tum", "groundtruth.tum", "metrics.json", "replay.png"):
+    for name in ("estimate.tum", "groundtruth.tum", "metrics.json", "replay.png", "confidence.csv"):
         assert (out / name).stat().st_size > 0
     t, xyz, _ = read_tum(out / "estimate.tum")
     assert len(t) == 12 and np.allclose(t, 0.1 * np.arange(1, 13), atol=1e-6)
