@@ -103,12 +103,45 @@ def part_buffer(data: Path, work: Path, wait: float) -> dict:
         res[f"grid_b{b:g}"] = min(runs)
     res["grid_ratio"] = res["grid_b20"] / res["grid_b0"]
     res["grid_points_ratio"] = context_ratio(grid, 20.0)
+    res["breakdown"] = breakdown(grid / "t0_00.laz", 20.0)
     inputs = _gen(data / "als40", 40, 100.0, 77, 20.0)  # apart: only the headers are extra
     for b in (20.0, 0.0):
         res[f"als40_b{b:g}"] = timed(inputs, work / f"a{b:g}", buffer=b)[0]
     res["als40_ratio"] = res["als40_b20"] / res["als40_b0"]
     res["load_at_end"] = load()
     return res
+
+
+def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
+    """Seconds (best of ``reps``) of one tile's stages, without and with its neighbours."""
+    from railseg.batch import neighbour_table, tile_infos
+    from railseg.config import load_settings
+    from railseg.io.buffer import read_buffer
+    from railseg.io.las import read_tile
+    from railseg.segment import classify_points
+
+    near = neighbour_table([], buffer, tile_infos(sorted(src.parent.glob("*.laz"))))[src]
+    settings = load_settings(None)
+    times: dict = {}
+
+    def clock(key: str, fn: object, *args: object) -> object:
+        t0 = time.perf_counter()
+        out = fn(*args)
+        times[key] = min(times.get(key, 1e9), time.perf_counter() - t0)
+        return out
+
+    for _ in range(reps):
+        tile = clock("read_own", read_tile, src)
+        h = tile.header
+        xyz, codes = clock("read_neighbours", read_buffer, list(near), h.mins, h.maxs, buffer)
+        own, own_codes = tile.local_xyz(), tile.classification
+        ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
+        both = np.concatenate([own_codes, codes])
+        clock("classify_own", classify_points, own, own_codes, settings, "classical")
+        clock("classify_with_context", classify_points, ctx, both, settings, "classical")
+    times["own_points"], times["context_points"] = len(own), len(codes)
+    times["neighbours"] = len(near)
+    return times
 
 
 def context_ratio(folder: Path, buffer: float) -> float:
@@ -321,6 +354,16 @@ def markdown(r: dict) -> str:
             f"{b['als40_b0']:.1f} | {b['als40_ratio']:.2f}× | 1.00× |",
             "",
         ]
+        if "breakdown" in b:
+            k = b["breakdown"]
+            out += [
+                f"One sub-tile (t0_00, {k['own_points']:,} points, {k['neighbours']} neighbours, "
+                f"{k['context_points']:,} context points), best of 3: read own "
+                f"{k['read_own']:.2f} s, read neighbours {k['read_neighbours']:.2f} s (each "
+                f"neighbour is decoded whole), classify own {k['classify_own']:.2f} s, classify "
+                f"with context {k['classify_with_context']:.2f} s.",
+                "",
+            ]
     if "memory" in r:
         m = r["memory"]
         workers = ", ".join(f"{v:.0f}" for v in m["worker_peak_mb"])
