@@ -48,8 +48,8 @@ filter:
   particles: 800           # number of particles
   a0_m: 0.05               # along-track noise std per scan (m)
   a1: 0.05                 # along-track noise per metre moved
-  degenerate_a0_m: 0.3     # a0 while odometry is degenerate (m)
-  degenerate_a1: 0.25      # a1 while odometry is degenerate
+  degenerate_a0_m: 0.15    # a0 while odometry is degenerate (m)
+  degenerate_a1: 0.1       # a1 while odometry is degenerate
   lat_std_m: 0.03          # lateral random walk per scan (m)
   lat_max_m: 1.0           # largest lateral offset (m)
   init_radius_m: 15.0      # least radius around the first fix

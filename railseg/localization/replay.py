@@ -160,8 +160,10 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
         t3 = time.perf_counter()
         if step is None or k == 0:
             dx, dy, dyaw, bad = (*motion, True)
+        elif step.degenerate:  # ICP cannot see along the track: keep the assumed speed
+            dx, dy, dyaw, bad = motion[0], step.dy, step.dyaw, True
         else:
-            dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, step.degenerate
+            dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
         fix = None
         while fi < len(ft) and ft[fi] <= trip.times[k]:
             lag = trip.times[k] - ft[fi]
