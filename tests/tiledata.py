@@ -16,12 +16,20 @@ import numpy as np
 
 from railseg.io.las import read_tile, write_points
 
+#: Test tiles come from a fixed-wing survey without sensor errors, so that a failing stage test
+#: points at the stage's logic; realistic figures come from bench/eval_classical.py.
+CLEAN = {"survey": "fixed-wing", "ideal": True}
+#: ... and without turnouts, parked trains or catenary overlaps (tested in tests/synthetic).
+PLAIN = {"turnouts": 0, "parked_trains": 0, "overlap_prob": 0.0, "railway_bridge": False}
+
 
 def make_small_tile(out: Path) -> dict:
     """A 60 m, two-track synthetic tile: paths, local xyz, truth codes, json, input codes."""
     from synthetic.als import generate_tiles
 
-    truth, inp, js = generate_tiles(out, tiles=1, seed=7, size=60, n_tracks=2, progress=False)
+    truth, inp, js = generate_tiles(
+        out, tiles=1, seed=7, size=60, n_tracks=2, progress=False, scene_overrides=PLAIN, **CLEAN
+    )
     t = read_tile(truth)
     return {
         "dir": out,
@@ -42,7 +50,7 @@ def make_sparse_tile(out: Path, density: float = 11.0, seed: int = 401) -> dict:
     flat = {"curve_prob": 0.0, "max_grade": 0.0}
     truth, _, js = generate_tiles(
         out, tiles=1, seed=seed, size=100, n_tracks=1, density=density, progress=False,
-        ground_preclassified=True, corridor_overrides=flat,
+        ground_preclassified=True, corridor_overrides=flat, scene_overrides=PLAIN, **CLEAN,
     )  # fmt: skip
     t = read_tile(truth)
     return {"xyz": t.local_xyz(), "meta": json.loads(Path(js).read_text()), "origin": t.origin}

@@ -12,6 +12,11 @@ from railseg.classical.corridor import Corridor
 from railseg.classical.tracks import Track, tracks_from_truth
 
 SIZE = 60.0
+#: The stage tests run on a fixed-wing survey without sensor errors, so that a failure points at
+#: the stage's logic; the realistic figures come from bench/eval_classical.py.
+CLEAN = {"survey": "fixed-wing", "ideal": True}
+#: ... and without turnouts, parked trains or catenary overlaps (tested in tests/synthetic).
+PLAIN = {"turnouts": 0, "parked_trains": 0, "overlap_prob": 0.0, "railway_bridge": False}
 
 
 @dataclass
@@ -32,9 +37,9 @@ def wire_tile(seed: int = 5, n_tracks: int = 2, **overrides) -> WireTile:
     """One truth tile from ``synthetic.tiles.make_tile`` (no file I/O)."""
     from synthetic.tiles import _json_default, make_tile
 
-    scene = {"electrified": True, "electrified_fraction": 1.0, **overrides}
+    scene = {"electrified": True, "electrified_fraction": 1.0, **PLAIN, **overrides}
     pts, _, meta = make_tile(seed, 0, size=SIZE, density=30, n_tracks=n_tracks,
-                             scene_overrides=scene)  # fmt: skip
+                             scene_overrides=scene, **CLEAN)  # fmt: skip
     meta = json.loads(json.dumps(meta, default=_json_default))
     xyz = pts["xyz"] - np.asarray(meta["origin"])
     return WireTile(xyz, np.asarray(pts["classification"]), np.asarray(pts["instance"]), meta,

@@ -63,7 +63,7 @@ def _post(track, at: float, lateral: float, height: float, n: int = 40) -> np.nd
 def test_no_masts_on_unelectrified_track():
     """Signal and lamp posts beside track without an overhead line are not masts."""
     w = wire_tile(2, 1, electrified=False, n_signals=6)
-    assert ((w.codes == 1) & (w.instance > 0)).any()  # the tile has signal posts
+    assert ((w.codes == 66) & (w.instance > 0)).any()  # the tile has signal posts (code 66)
     assert not (w.codes == 15).any()
     # a tall signal post reaching wire height (what a mast looks like without its wire)
     post = _post(w.tracks[0], 0.5, 3.2, 7.0)
