@@ -47,9 +47,14 @@ class NetConfig(Section):
 
 PRESETS: dict[str, NetConfig] = {
     "als": NetConfig(preset="als"),
-    # scans are sparse far out (a voxel per point at every fine scale): coarser voxels
+    # scans are sparse far out (a voxel per point at every fine scale): coarser voxels and
+    # a narrower point branch keep one 64x1024 scan within the 10 Hz budget (bench/net.py)
     "scan": NetConfig(
-        preset="scan", voxel_sizes=(0.3, 0.9, 2.7, 8.1), max_per_voxel=8, block_m=400.0
+        preset="scan",
+        voxel_sizes=(0.3, 0.9, 2.7, 8.1),
+        widths=(16, 16, 32, 32),
+        point_width=16,
+        block_m=400.0,
     ),
 }
 
