@@ -11,13 +11,15 @@ from synthetic.tiles import make_tile
 HEAD = 0.072  # rail-head width: head centres lie gauge + HEAD apart
 STRAIGHT = {"curve_prob": 0.0, "max_grade": 0.0}
 BARE = {"electrified": False, "trees_per_ha": 0.0, "shrubs_per_ha": 0.0, "station": False,
-        "overbridge": False, "level_crossing": False, "tunnel": False}  # fmt: skip
+        "overbridge": False, "level_crossing": False, "tunnel": False, "turnouts": 0,
+        "parked_trains": 0}  # fmt: skip
 
 
 def _head_separation(gauge: float) -> tuple[float, dict]:
     """Distance between the two rail-head centre lines, from the truth rail points (code 10)."""
     pts, scene, meta = make_tile(8, 0, size=80.0, density=60.0, n_tracks=1, gauge=gauge,
-                                 scene_overrides=BARE, corridor_overrides=STRAIGHT)  # fmt: skip
+                                 scene_overrides=BARE, corridor_overrides=STRAIGHT,
+                                 ideal=True)  # fmt: skip  (the geometry, not the sensor)
     xyz = pts["xyz"] - np.asarray(meta["origin"])
     rail = xyz[pts["classification"] == 10]
     ax = scene.axes[0]
