@@ -54,10 +54,14 @@ def _fixes(trip: Trip, frame: Frame, max_std: float) -> tuple[np.ndarray, ...]:
     return trip.gnss.t[good], xy[good], trip.gnss.std[good], trip.gnss.alt - frame.origin[2]
 
 
-def _start_speed(t: np.ndarray, xy: np.ndarray) -> float:
-    if len(t) < 2:
+def _start_speed(t: np.ndarray, xy: np.ndarray, window_s: float = 3.0) -> float:
+    """Median speed between consecutive fixes of the first ``window_s`` (robust to one bad fix),
+    at most 100 m/s."""
+    sel = np.flatnonzero(t <= t[0] + window_s)
+    if len(sel) < 2:
         return 0.0
-    return float(np.hypot(*(xy[1] - xy[0])) / (t[1] - t[0]))
+    v = np.hypot(*np.diff(xy[sel], axis=0).T) / np.diff(t[sel])
+    return float(min(np.median(v), 100.0))
 
 
 def truth_of(
