@@ -42,8 +42,8 @@ odometry:
   threads: 2               # ICP threads (0: all cores)
   min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
   deskew: true             # undo the sweep's motion (constant velocity)
-  sweep_start_deg: 60.0    # azimuth of the first column (deg, +left)
-  sweep_deg: 120.0         # azimuth swept clockwise in one period
+  sweep_start_deg: 180.0   # azimuth of the first column (deg, +left; 180: behind, as Ouster)
+  sweep_deg: 360.0         # azimuth swept clockwise in one period
 filter:
   particles: 800           # number of particles
   a0_m: 0.05               # along-track noise std per scan (m)

@@ -12,7 +12,9 @@ example the filter's, so that a degenerate scan keeps that motion instead of dri
 
 :func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
 from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and
-the pose of the sweep end is the scan's pose (times.txt holds sweep ends).
+the pose of the sweep end is the scan's pose (times.txt holds sweep ends). The defaults are a
+360-degree unit whose frames start behind the sensor (Ouster; the synthetic sensor presets); a
+120-degree window swept from its left edge is ``sweep_start_deg: 60, sweep_deg: 120``.
 """
 
 from __future__ import annotations
@@ -37,8 +39,10 @@ class OdometryConfig(Section):
         0.02, ge=0, description="forward information per keypoint below which a scan is degenerate"
     )
     deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
-    sweep_start_deg: float = Field(60.0, description="azimuth of the first column (deg, +left)")
-    sweep_deg: float = Field(120.0, gt=0, description="azimuth swept clockwise in one period")
+    sweep_start_deg: float = Field(
+        180.0, description="azimuth of the first column (deg, +left; 180: behind, as Ouster)"
+    )
+    sweep_deg: float = Field(360.0, gt=0, description="azimuth swept clockwise in one period")
 
 
 @dataclass

@@ -17,15 +17,21 @@ from railseg.localization.odometry import (
 
 def test_sweep_fraction_runs_clockwise_over_the_window() -> None:
     xy = np.array([[1.0, 1.0 * np.tan(np.radians(60))], [1.0, 0.0], [1.0, -np.tan(np.radians(60))]])
-    assert np.allclose(sweep_fraction(xy, OdometryConfig()), [0.0, 0.5, 1.0], atol=1e-9)
+    assert np.allclose(
+        sweep_fraction(xy, OdometryConfig(sweep_start_deg=60, sweep_deg=120)),
+        [0.0, 0.5, 1.0],
+        atol=1e-9,
+    )
 
 
 def test_deskew_moves_early_points_back_by_the_motion_left() -> None:
-    cfg = OdometryConfig()
+    cfg = OdometryConfig(sweep_start_deg=60, sweep_deg=120)
     p = np.array([[10.0, 10.0 * np.tan(np.radians(60)), 0.0], [10.0, 0.0, 0.0]])
     out = deskew(p, (3.0, 0.0, 0.0), cfg)
     assert np.allclose(out[0], p[0] - [3.0, 0, 0]) and np.allclose(out[1], p[1] - [1.5, 0, 0])
     assert np.array_equal(deskew(p, (3.0, 0.0, 0.0), OdometryConfig(deskew=False)), p)
+    behind = deskew(np.array([[-10.0, 0.0, 0.0]]), (3.0, 0.0, 0.0), OdometryConfig())
+    assert np.allclose(behind, [[-13.0, 0.0, 0.0]])  # a 360-degree frame starts behind
 
 
 def test_forward_information_sees_walls_across_the_track() -> None:
