@@ -184,6 +184,15 @@ def catalog(
     Console(highlight=False).print(table)
 
 
+def _register() -> None:
+    from railseg import cli_trips
+
+    cli_trips.register(app)
+
+
+_register()
+
+
 def _say(label: str, style: str, message: object) -> None:
     console.print(Text(f"{label}: ", style) + Text(str(message)), soft_wrap=True)
 
