@@ -127,11 +127,40 @@ def segment(
             rich_help_panel="Survey runs",
         ),
     ] = None,
+    model: Annotated[
+        Path | None,
+        typer.Option(
+            help="ONNX model for --method net (default: the shipped als.onnx).",
+            rich_help_panel="Network",
+        ),
+    ] = None,
+    threads: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            max=256,
+            help="onnxruntime threads (default net.threads: 2).",
+            rich_help_panel="Network",
+        ),
+    ] = None,
 ) -> None:
     """Label rails, wires and masts. Example: railseg segment tiles/ out/ --workers 2"""
     from railseg.run import run_cli
 
-    run_cli(input, output, method, variant, config, progress, buffer, force, workers, scheduler)
+    run_cli(
+        input,
+        output,
+        method,
+        variant,
+        config,
+        progress,
+        buffer,
+        force,
+        workers,
+        scheduler,
+        model,
+        threads,
+    )
 
 
 @app.command()

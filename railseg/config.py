@@ -28,9 +28,18 @@ class RunConfig(Section):
     )
 
 
+class NetRunConfig(Section):
+    model: Path | None = Field(
+        None,
+        description="ONNX model of --method net (default: the shipped railseg/models/als.onnx)",
+    )
+    threads: int = Field(2, ge=1, le=256, description="onnxruntime intra-op threads")
+
+
 class Settings(Section):
     io: IOConfig = IOConfig()
     run: RunConfig = RunConfig()
+    net: NetRunConfig = NetRunConfig()
     classical: ClassicalConfig = ClassicalConfig()
     localization: LocalizationConfig = LocalizationConfig()
 

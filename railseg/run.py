@@ -12,7 +12,7 @@ from pathlib import Path
 from railseg.batch import RunReport, run_tiles
 from railseg.errors import RailsegError
 from railseg.runplan import plan
-from railseg.segment import Method, Variant
+from railseg.segment import Method, Variant, segmenter
 
 
 def run_cli(
@@ -26,6 +26,8 @@ def run_cli(
     force: bool = False,
     workers: int = 0,
     scheduler: str | None = None,
+    model: Path | None = None,
+    threads: int | None = None,
 ) -> RunReport:
     """What ``railseg segment`` and ``infer.py`` run: settings, paths, the run, a summary.
 
@@ -41,6 +43,11 @@ def run_cli(
         settings.classical = settings.classical.model_copy(update=update)
     if buffer is not None:
         settings.run = settings.run.model_validate({**settings.run.model_dump(), "buffer": buffer})
+    net = {k: v for k, v in (("model", model), ("threads", threads)) if v is not None}
+    if net:
+        settings.net = settings.net.model_validate({**settings.net.model_dump(), **net})
+    if method is Method.net:
+        segmenter(settings)  # the model is found, loaded and checked before any tile is read
     plan_ = plan(inp, out)
     if workers or scheduler:
         from railseg.dask_run import dask_executor

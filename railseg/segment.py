@@ -8,8 +8,10 @@ the command line's run in :mod:`railseg.run`.
 
 from __future__ import annotations
 
+import functools
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,11 +21,19 @@ from railseg.errors import RailsegError
 from railseg.io.buffer import read_buffer
 from railseg.io.las import Tile, read_tile, write_prediction
 
+if TYPE_CHECKING:
+    from railseg.net.runtime import OnnxSegmenter
+
 
 class Method(StrEnum):
-    """How tiles are segmented."""
+    """How tiles are segmented: the rules, or the point network (ONNX)."""
 
     classical = "classical"
+    net = "net"
+
+
+#: Where the trained default models ship (``railseg/models/<preset>.onnx``).
+MODELS = Path(__file__).resolve().parent / "models"
 
 
 class Variant(StrEnum):
@@ -51,20 +61,47 @@ def segment_file(
     """Segment one tile into ``dst``; returns (any railway class found, points).
 
     The file is opened and decoded once: the :class:`Tile` carries its records to the writer.
-    Points of ``neighbours`` within ``settings.run.buffer`` m of the tile are classified with
-    it as context, and only the tile's own points are written. A neighbour that cannot be read
-    is left out, with a line in ``notes``.
+    With the classical method, points of ``neighbours`` within ``settings.run.buffer`` m of
+    the tile are classified with it as context, and only the tile's own points are written (a
+    neighbour that cannot be read is left out, with a line in ``notes``). The network
+    classifies a tile in overlapping blocks of its own.
     """
     tile = read_tile(src, settings.io.chunk_size)
-    xyz, codes = tile.local_xyz(), tile.classification
-    if neighbours and settings.run.buffer > 0:
-        xyz, codes = _with_context(tile, neighbours, settings, notes)
-    indices, probs = classify_points(xyz, codes, settings, method)
+    if Method(method) is Method.net:
+        indices, probs = segmenter(settings).predict_tile(tile)
+    else:
+        xyz, codes = tile.local_xyz(), tile.classification
+        if neighbours and settings.run.buffer > 0:
+            xyz, codes = _with_context(tile, neighbours, settings, notes)
+        indices, probs = classify_points(xyz, codes, settings, method)
     n = len(tile)
     indices, probs = indices[:n], probs[:n]
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
     write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
     return found, n
+
+
+def model_path(settings: Settings, preset: str = "als") -> Path:
+    """The ONNX model of ``--method net``: the configured one, else the shipped default."""
+    from railseg.errors import InputError
+
+    path = settings.net.model or MODELS / f"{preset}.onnx"
+    if not Path(path).is_file():
+        why = "model file not found" if settings.net.model else "no shipped model; pass --model"
+        raise InputError(path, why)
+    return Path(path)
+
+
+@functools.cache
+def _segmenter(path: Path, threads: int, preset: str) -> OnnxSegmenter:
+    from railseg.net.runtime import OnnxSegmenter
+
+    return OnnxSegmenter(path, threads=threads, preset=preset)
+
+
+def segmenter(settings: Settings, preset: str = "als") -> OnnxSegmenter:
+    """The loaded (and checked) network of ``settings``, one per process."""
+    return _segmenter(model_path(settings, preset), settings.net.threads, preset)
 
 
 def _with_context(
@@ -91,7 +128,8 @@ def classify_points(
     xyz: np.ndarray, codes: np.ndarray, settings: Settings, method: Method | str
 ) -> tuple[np.ndarray, np.ndarray]:
     """(indices (N,) uint8, probs (N, K) float32) of local float32 points and their codes."""
-    Method(method)  # the only method today; the network joins here
+    if Method(method) is Method.net:
+        return segmenter(settings).predict(xyz)
     from railseg.classical import classify
 
     return classify(xyz, codes, settings.classical)
