@@ -1,4 +1,4 @@
-"""``railseg`` commands for train-LiDAR trips: landmark maps and (with the filter) replays.
+"""``railseg`` commands for trips and networks: landmark maps, scan labels, ONNX export.
 
 Registered on the app by :mod:`railseg.cli`; each command prints a rich table and raises
 :class:`~railseg.errors.RailsegError` for bad input (one line, exit 2).
@@ -59,6 +59,53 @@ def build_landmarks(
     Console(highlight=False).print(table)
 
 
+def segment_scans(
+    trip: Annotated[Path, typer.Argument(help="Trip folder with velodyne/NNNNNN.bin scans.")],
+    out: Annotated[Path, typer.Argument(help="Folder for the NNNNNN.label files.")],
+    method: Annotated[str, typer.Option(help="classical (pole detector) or net (ONNX).")] = (
+        "classical"
+    ),
+    model: Annotated[
+        Path | None, typer.Option(help="Scan ONNX model (default: the shipped scan.onnx).")
+    ] = None,
+    threads: Annotated[int, typer.Option(min=1, max=256, help="onnxruntime threads.")] = 2,
+) -> None:
+    """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
+    from railseg.errors import InputError
+    from railseg.scans import segment_scans as run
+
+    if method not in ("classical", "net"):
+        raise InputError(method, "unknown --method; use classical or net")
+    segmenter = None
+    if method == "net":
+        from railseg.net.runtime import OnnxSegmenter
+        from railseg.segment import MODELS
+
+        segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=threads, preset="scan")
+    n, poles = run(trip, out, method, segmenter)
+    Console(stderr=True, highlight=False).print(
+        Text(f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"), soft_wrap=True
+    )
+
+
+def export(
+    checkpoint: Annotated[Path, typer.Argument(help="train.py checkpoint (.ckpt).")],
+    out: Annotated[Path, typer.Argument(help="ONNX file to write.")],
+) -> None:
+    """Export a trained network to ONNX (opset 18). Example: railseg export best.ckpt als.onnx"""
+    from railseg.net.export import example_inputs, export_onnx
+    from railseg.net.module import model_from_checkpoint
+    from railseg.net.runtime import OnnxSegmenter
+
+    model = model_from_checkpoint(checkpoint)
+    export_onnx(model, out, example_inputs(model.cfg), {"checkpoint": checkpoint.name})
+    OnnxSegmenter(out, threads=1)  # reads back and checks what was written
+    msg = Text(f"wrote {out} ({model.cfg.preset})")
+    Console(stderr=True, highlight=False).print(msg, soft_wrap=True)
+
+
 def register(app: typer.Typer) -> None:
-    """Add the trip commands to the ``railseg`` app."""
+    """Add the trip and network commands to the ``railseg`` app."""
     app.command("build-landmarks")(build_landmarks)
+    app.command("segment-scans")(segment_scans)
+    app.command("export")(export)

@@ -36,3 +36,26 @@ def test_build_landmarks_bad_input(trip, tmp_path, capsys):
     assert _run(["build-landmarks", tmp_path / "nothing", tmp_path / "p.csv"]) == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 2 and all(ln.startswith("error:") for ln in err)
+
+
+def test_segment_scans_writes_one_label_file_per_scan(trip, tmp_path, capsys):
+    import numpy as np
+
+    out = tmp_path / "labels"
+    assert _run(["segment-scans", trip, out]) == 0
+    scans = sorted((trip / "velodyne").glob("*.bin"))
+    labels = sorted(out.glob("*.label"))
+    assert [p.stem for p in labels] == [p.stem for p in scans]
+    for scan, lab in zip(scans, labels, strict=True):
+        got = np.fromfile(lab, np.uint32)
+        assert len(got) == len(np.fromfile(scan, np.float32)) // 4
+        assert set(np.unique(got & 0xFFFF)) <= {1, 15}
+        assert ((got >> 16) > 0).sum() == ((got & 0xFFFF) == 15).sum()
+    assert "pole instance" in capsys.readouterr().err
+
+
+def test_segment_scans_refuses_a_bad_scan(tmp_path, capsys):
+    (tmp_path / "t" / "velodyne").mkdir(parents=True)
+    (tmp_path / "t" / "velodyne" / "000000.bin").write_bytes(b"\0" * 18)
+    assert _run(["segment-scans", tmp_path / "t", tmp_path / "o"]) == 2
+    assert "multiple of 16" in capsys.readouterr().err

@@ -54,6 +54,15 @@ def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_p
     )
     net = model_from_checkpoint(run / "checkpoints" / "last.ckpt")
     assert net.cfg.widths == (8, 8, 8, 8) and not net.training
+    # the tiny training feeds export and inference end to end, through the command line
+    from railseg.cli import main
+
+    onnx = tmp_path / "tiny.onnx"
+    main(["export", str(run / "checkpoints" / "last.ckpt"), str(onnx)])
+    out = tmp_path / "pred.laz"
+    main(["segment", str(small_tile["input"]), str(out), "--method", "net", "--model", str(onnx),
+          "--threads", "1", "--no-progress"])  # fmt: skip
+    assert out.is_file()
     (tmp_path / "bad.ckpt").write_text("not a checkpoint")
     with pytest.raises(InputError, match="not a railseg training checkpoint"):
         model_from_checkpoint(tmp_path / "bad.ckpt")

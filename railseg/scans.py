@@ -1,0 +1,87 @@
+"""Segment every scan of a trip folder: ``OUT/NNNNNN.label`` for ``TRIP/velodyne/NNNNNN.bin``.
+
+Labels are SemanticKITTI uint32: the LAS code in the low 16 bits (15 for a mast or pole,
+1 for everything else the methods do not name) and the pole instance id in the high 16 bits.
+The classical method is :func:`railseg.classical.poles.detect_poles`; the network labels
+points and its mast points are grouped into instances by connected 0.5 m cells.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from railseg import classes
+from railseg.errors import InputError
+from railseg.io.atomic import atomic_path
+
+CELL = 0.5  # m, grid of the instance grouping of network mast points
+
+
+def read_bin(path: Path) -> np.ndarray:
+    """A ``velodyne/*.bin`` scan (float32 x, y, z, intensity), checked."""
+    try:
+        size = path.stat().st_size
+        raw = np.fromfile(path, dtype=np.float32)
+    except OSError as exc:
+        raise InputError(path, f"cannot read the scan ({exc.strerror or exc})") from None
+    if size % 16:
+        raise InputError(path, f"size {size} bytes is not a multiple of 16 (x, y, z, i float32)")
+    pts = raw.reshape(-1, 4)
+    if not np.isfinite(pts[:, :3]).all():
+        raise InputError(path, "scan has NaN or infinite coordinates")
+    return pts
+
+
+def group_instances(xyz: np.ndarray, mask: np.ndarray, cell: float = CELL) -> np.ndarray:
+    """uint32 instance ids (1..K) of the ``mask`` points, by 8-connected occupied xy cells."""
+    inst = np.zeros(len(xyz), np.uint32)
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return inst
+    ij = np.floor(xyz[idx, :2] / cell).astype(np.int64)
+    ij -= ij.min(0)
+    if (ij.max(0) + 1).prod() > 50_000_000:  # far-flung points: bound the grid
+        return inst
+    occ = np.zeros(tuple(ij.max(0) + 1), bool)
+    occ[ij[:, 0], ij[:, 1]] = True
+    lab, _ = ndimage.label(occ, structure=np.ones((3, 3)))
+    inst[idx] = lab[ij[:, 0], ij[:, 1]].astype(np.uint32)
+    return inst
+
+
+def label_scan(points: np.ndarray, method: str, segmenter: object | None = None) -> np.ndarray:
+    """uint32 SemanticKITTI labels of one scan (N, 4)."""
+    if len(points) == 0:
+        return np.zeros(0, np.uint32)
+    if method == "net":
+        idx, _ = segmenter.predict(points[:, :3], points[:, 3])
+        inst = group_instances(points[:, :3], idx == classes.MAST)
+    else:
+        from railseg.classical.poles import detect_poles
+
+        poles = detect_poles(points)
+        idx, inst = poles.labels, poles.instance
+    codes = classes.indices_to_codes(idx, np.ones(len(idx), np.uint8)).astype(np.uint32)
+    return codes | (inst.astype(np.uint32) << 16)
+
+
+def segment_scans(
+    trip: Path, out: Path, method: str = "classical", segmenter: object | None = None
+) -> tuple[int, int]:
+    """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found)."""
+    scans = sorted((trip / "velodyne").glob("*.bin"))
+    if not scans:
+        raise InputError(trip / "velodyne", "no scans (*.bin) in the trip folder")
+    out.mkdir(parents=True, exist_ok=True)
+    poles = 0
+    from rich.progress import track
+
+    for scan in track(scans, description=f"{method} scan segmentation", transient=True):
+        labels = label_scan(read_bin(scan), method, segmenter)
+        poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
+        with atomic_path(out / f"{scan.stem}.label") as tmp:
+            labels.tofile(tmp)
+    return len(scans), poles
