@@ -31,6 +31,9 @@ class MeasureConfig(Section):
     )
     gnss_bias_m: float = Field(2.0, ge=0, description="added to a fix's std (m)")
     gnss_max_std_m: float = Field(3.0, gt=0, description="fixes with a larger std are not used")
+    gnss_interval_s: float = Field(
+        1.0, ge=0, description="least time between fixes used (their errors correlate)"
+    )
 
 
 def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:

@@ -143,7 +143,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     edges, info = np.zeros(s, np.int64), np.zeros(s)
     v_est = motion[0]
     timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
-    n_empty, n_det, n_recover, fi = 0, 0, 0, 1
+    n_empty, n_det, n_recover, fi, t_fix = 0, 0, 0, 1, ft[0]
     alt = np.interp(trip.times, trip.gnss.t, trip.gnss.alt - frame.origin[2])
     wall0, cpu0 = time.perf_counter(), time.process_time()
     for k in _progress(s, progress):
@@ -170,10 +170,11 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
             dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
         fix = None
         while fi < len(ft) and ft[fi] <= trip.times[k]:
-            lag = trip.times[k] - ft[fi]
-            c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
-            ahead = motion[0] / period * lag if k else 0.0
-            fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi]))
+            if ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:  # GNSS errors correlate
+                lag = trip.times[k] - ft[fi]
+                c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
+                ahead = motion[0] / period * lag if k else 0.0
+                fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
             fi += 1
         est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix)
         timing["filter"] += time.perf_counter() - t3
