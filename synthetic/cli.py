@@ -123,6 +123,13 @@ class Sensor(StrEnum):
     hdl_64e = "hdl-64e"
 
 
+class Trains(StrEnum):
+    none = "none"
+    parked = "parked"
+    passing = "passing"
+    both = "both"
+
+
 class Ego(StrEnum):
     label = "label"
     mask = "mask"
@@ -144,6 +151,10 @@ def trip(
         help="many: electrified, urban; few: mostly unelectrified. Example: --poles few",
         rich_help_panel=_SCENE)] = Poles.many,
     gauge: Annotated[float | None, _GAUGE] = None,
+    trains: Annotated[Trains, typer.Option(
+        help="Other trains: parked (1-2 on free track beside the route), passing (one on the "
+        "other main track at 80-160 km/h, oncoming in 75 %, seen with its motion), both or "
+        "none. Example: --trains none", rich_help_panel=_SCENE)] = Trains.both,
     sensor: Annotated[Sensor | None, typer.Option(
         help="Sensor preset from its datasheet: os1-64, os1-128 (Ouster OS1, 45 deg; default), "
         "os2-128 (Ouster OS2, 22.5 deg), hdl-64e (Velodyne, +2..-24.9 deg), generic (seed "
@@ -212,7 +223,7 @@ def trip(
              "dual_returns": dual_returns or None}  # fmt: skip
     out = generate_trip(
         outdir, seed, duration, poles.value, gnss=gnss, gauge=gauge, progress=progress,
-        overwrite=overwrite, sensor=name, randomise=randomise,
+        overwrite=overwrite, sensor=name, randomise=randomise, trains=trains.value,
         motion_distortion=motion_distortion, deskewed=deskewed,
         **{k: v for k, v in given.items() if v is not None},
     )  # fmt: skip

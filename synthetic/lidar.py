@@ -1,14 +1,11 @@
 """Train LiDAR, ray-cast with open3d's RaycastingScene; sensor presets in synthetic.sensors.
 
-Solid surfaces are cast as they are; a porous surface (vegetation, fences) returns a share of
-the pulse and passes the rest on. Wires are much thinner than the beam spacing, so they are
-cast as tubes of radius ``wire_radius_m``; a tube hit is kept where the beam footprint (its
-divergence times range) overlaps the real wire, the echo is put where the ray passes the wire
-axis, and the wire takes its share of the footprint from the surfaces behind it. Each ray thus
-has up to three echoes (wire, two solid, or the own train); the sensor reports the strongest,
-and in dual-return mode the second strongest or the last (synthetic.scan_effects). Each column is
-cast from its own pose along the moving trajectory (motion distortion); ``deskewed`` writes the
-points in the sweep-end frame instead.
+A porous surface (vegetation, fences) returns a share of the pulse and passes the rest on.
+Wires are cast as tubes of radius ``wire_radius_m``, kept where the beam footprint (divergence
+x range) overlaps the real wire, which takes its share from the surfaces behind. Up to three
+echoes per ray (wire, two solid, or the own train); synthetic.scan_effects picks the reported
+ones. Each column is cast from its own pose (motion distortion); ``deskewed`` writes the points
+in the sweep-end frame.
 """
 
 from __future__ import annotations
@@ -25,17 +22,19 @@ from synthetic.scan_effects import (
     choose_returns,
     detect_probability,
     ego_hits,
+    merge_solid,
     range_sigma,
     signal,
 )
 from synthetic.sensors import EGO_CODE
 from synthetic.wire import Wire
 
-#: Diffuse reflectivity per LAS code (1 = bright); codes not listed use ``_DEFAULT_REFL``.
+#: Diffuse reflectivity per LAS code (1 = bright; 65 pole, 66 signal, 67 cabinet, 68 trough,
+#: 69 train and 99 own roof painted metal); codes not listed use ``_DEFAULT_REFL``.
 _REFL = {1: 0.3, 2: 0.2, 3: 0.4, 4: 0.45, 5: 0.5, 6: 0.3, 10: 0.6, 13: 0.35, 14: 0.45,
-         15: 0.35, 17: 0.25, 64: 0.4}  # fmt: skip
+         15: 0.35, 17: 0.25, 64: 0.4, 65: 0.35, 66: 0.4, 67: 0.35, 68: 0.3, 69: 0.3,
+         99: 0.3}  # fmt: skip
 _DEFAULT_REFL = 0.3
-_EGO_REFL = 0.3  # painted roof
 
 
 class LidarConfig(BaseModel):
@@ -170,13 +169,11 @@ class LidarScene:
         self.code = np.asarray(tri_code, np.uint8)
         self.instance = np.asarray(tri_instance, np.uint32)
         self.table = np.full(256, _DEFAULT_REFL)
-        for c, r in _REFL.items():
-            self.table[c] = r
+        self.table[list(_REFL)] = list(_REFL.values())
         self.refl = self.table[self.code] if reflectance is None else np.asarray(reflectance, float)
         self.porosity = np.zeros(len(self.code)) if porosity is None else np.asarray(porosity)
-        wv, wt, self.wcode, self.winst, self.wdiam, self.wseg = tube_mesh(
-            list(wires), self.cfg.wire_radius_m
-        )
+        tubes = tube_mesh(list(wires), self.cfg.wire_radius_m)
+        wv, wt, self.wcode, self.winst, self.wdiam, self.wseg = tubes
         self.wire = _raycaster(wv, wt) if len(wt) else None
         self.dirs = ray_directions(self.cfg)
         self.col_frac = column_azimuths(self.cfg)[1]
@@ -244,14 +241,14 @@ class LidarScene:
         echo["refl"][0, idx] = self.table[self.wcode[prim]]
         echo["share"][1:, idx] *= 1.0 - cover
 
-    def scan(
-        self, poses: np.ndarray, rng: np.random.Generator, ref: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def scan(self, poses: np.ndarray, rng: np.random.Generator, ref: np.ndarray | None = None,
+             extra=None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """One scan: float32 (N, 4) x, y, z, intensity in the sensor frame, uint32 labels.
 
         ``poses`` is (4, 4) or (columns, 4, 4): one pose per cast column (motion distortion).
         Each point is where the sensor saw it at its column's time, as a real unit reports it;
         with ``cfg.deskewed`` points are given in the frame of ``ref`` (default: the last pose).
+        ``extra(o, d, rays)``: range (inf: none), code, instance, cos of hits off the scene.
         """
         cfg = self.cfg
         poses = np.asarray(poses).reshape(-1, 4, 4)
@@ -270,10 +267,14 @@ class LidarScene:
                 "refl": np.zeros((3, n)), "cos": np.ones((3, n))}  # fmt: skip
         free = np.flatnonzero(~np.isfinite(self.ego_t))
         self._cast(o, d, rng, echo, free)
+        if extra is not None:  # nearest hit wins (before the wires, which a train hides)
+            hit = extra(o, d, free)
+            merge_solid(echo, free, *hit, self.table[hit[1]])
         self._wires(o, d, echo, free)
         ego = np.isfinite(self.ego_t)  # the own train: opaque, nothing cast behind it
         echo["t"][1, ego], echo["cos"][1, ego] = self.ego_t[ego], self.ego_cos[ego]
-        echo["share"][1, ego], echo["code"][1, ego], echo["refl"][1, ego] = 1, EGO_CODE, _EGO_REFL
+        echo["share"][1, ego], echo["code"][1, ego] = 1, EGO_CODE
+        echo["refl"][1, ego] = self.table[EGO_CODE]
         t = echo["t"]
         k = np.flatnonzero((t >= cfg.min_range_m) & (t <= cfg.max_range_m))  # flat (echo, ray)
         gain = self.beam_gain[k % n]

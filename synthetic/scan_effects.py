@@ -89,3 +89,20 @@ def choose_returns(strength: np.ndarray, rng_t: np.ndarray, dual: str, want_dual
         e_idx.append(second[ok])
         r_idx.append(ray[ok])
     return np.concatenate(e_idx), np.concatenate(r_idx)
+
+
+def merge_solid(echo: dict, rays: np.ndarray, t, code, inst, cos, refl) -> None:
+    """Merge opaque hits (range ``t``, inf: none) of ``rays`` into the solid rows 1-2 of
+    ``echo``, nearest hit wins: in front of the first solid echo the hit takes the whole pulse
+    and hides what was behind; behind a porous first echo it takes what passed it."""
+    t1, t2, share1 = echo["t"][1, rays], echo["t"][2, rays], echo["share"][1, rays]
+    front = t < t1
+    behind = ~front & (t < t2) & (share1 < 1.0)
+    for row, sel, share in ((1, front, 1.0), (2, behind, 1.0 - share1)):
+        idx = rays[sel]
+        echo["t"][row, idx], echo["code"][row, idx], echo["inst"][row, idx] = (
+            t[sel], code[sel], inst[sel])  # fmt: skip
+        echo["cos"][row, idx], echo["refl"][row, idx] = cos[sel], refl[sel]
+        echo["share"][row, idx] = share if row == 1 else share[sel]
+    hid = rays[front]
+    echo["t"][2, hid], echo["share"][2, hid] = np.inf, 0.0

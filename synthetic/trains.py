@@ -107,13 +107,60 @@ def _car(ctx, i: int, s0: float, ln: float, z0: float, z1: float, hw: float, ins
     fr = np.stack([t, sd, u])
     mid = 0.5 * (ends[0] + ends[1])
     steel = mat("steel")
-    parts = [  # (centre up, half length, half width, half height)
+    for zc, a, b, c in _parts(ln, z0, z1, hw):
+        ctx.mesh.boxes(mid + zc * u, fr, [a, b, c], TRAIN, inst, steel)
+    for e in ends:  # bogies: frame over the wheels, which stand on the rails
+        for zc, half in BOGIE:
+            ctx.mesh.boxes(e + zc * u, fr, half, TRAIN, inst, steel)
+
+
+#: bogie boxes: (centre above the rail top, half sizes): frame, then wheel sets
+BOGIE = ((0.55, [1.35, 1.05, 0.35]), (0.45, [0.45, 0.78, 0.44]))
+
+
+def _parts(ln: float, z0: float, z1: float, hw: float) -> list[tuple[float, ...]]:
+    """Car body boxes: (centre up, half length, half width, half height)."""
+    return [
         ((z0 + z1 - 0.25) / 2, ln / 2, hw, (z1 - 0.25 - z0) / 2),  # body
         (z1 - 0.125, ln / 2 - 1.0, hw - 0.35, 0.125),  # roof
         (z0 - 0.25, ln / 2 - 5.0, hw - 0.3, 0.25),  # underframe equipment
     ]
-    for zc, a, b, c in parts:
-        ctx.mesh.boxes(mid + zc * u, fr, [a, b, c], TRAIN, inst, steel)
-    for e in ends:  # bogies: frame over the wheels, which stand on the rails
-        ctx.mesh.boxes(e + 0.55 * u, fr, [1.35, 1.05, 0.35], TRAIN, inst, steel)
-        ctx.mesh.boxes(e + 0.45 * u, fr, [0.45, 0.78, 0.44], TRAIN, inst, steel)
+
+
+def car_mesh(kind: str, ln: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and triangles of one car of ``kind``, ``ln`` m long, in its own frame: x along
+    the chord between the bogie centres, y left, z up, origin on the rail top midway."""
+    from synthetic.mesh import MeshBuilder
+
+    _, z0, z1, hw = KINDS[kind]
+    mb, eye = MeshBuilder(), np.eye(3)
+    for zc, a, b, c in _parts(ln, z0, z1, hw):
+        mb.boxes([0.0, 0.0, zc], eye, [a, b, c], TRAIN)
+    for x in (-(ln / 2 - 2.5), ln / 2 - 2.5):
+        for zc, half in BOGIE:
+            mb.boxes([x, 0.0, zc], eye, half, TRAIN)
+    m = mb.build()
+    return m.vertices, m.triangles
+
+
+def car_frames(ax, s0: np.ndarray, ln: float, gauge: float, side: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Frames of cars ``ln`` m long starting at arc lengths ``s0`` (K,) of axis ``ax``, placed
+    as :func:`add_parked` places them: centres (K, 3) and rotations (K, 3, 3) whose columns are
+    the car's x (chord), y (left, rolled by the cant) and z (up). ``side``: the axis's side
+    vectors (:func:`synthetic.track.track_frames`), if already known."""
+    s = ax.s
+    if side is None:
+        _, side, _ = track_frames(ax.xyz, ax.cant, ax.normals(), cant_base(gauge))
+
+    def at(q, arr):
+        return np.stack([np.interp(q, s, arr[:, k]) for k in range(3)], -1)
+
+    e0, e1 = at(s0 + 2.5, ax.xyz), at(s0 + ln - 2.5, ax.xyz)
+    t = _unit(e1 - e0)
+    u = _unit(np.cross(t, at(s0 + ln / 2, side)))
+    return 0.5 * (e0 + e1), np.stack([t, np.cross(u, t), u], -1)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)

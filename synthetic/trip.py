@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from synthetic import trip_trains
 from synthetic.gnss import (
     GnssConfig,
     draw_gnss_config,
@@ -67,7 +68,7 @@ class World:
 
 
 def _rngs(seed: int) -> dict[str, np.random.Generator]:
-    names = ("speed", "net", "route", "scene", "frame", "osm", "gnss", "scan", "sensor")
+    names = ("speed", "net", "route", "scene", "frame", "osm", "gnss", "scan", "sensor", "trains")
     return {n: np.random.default_rng([seed, i]) for i, n in enumerate(names)}
 
 
@@ -164,6 +165,7 @@ def generate_trip(
     randomise: bool = False,
     gnss: GnssConfig | None = None,
     gauge: float | None = None,
+    trains: str = "none",
     progress: bool = True,
     overwrite: bool | None = None,
     **options,
@@ -176,6 +178,8 @@ def generate_trip(
     or the generic sensor); ``randomise`` draws the sensor and line speeds across their
     documented ranges (:data:`synthetic.sensors.RANDOM_RANGES`). ``gauge`` (m, default 1.435)
     sets the rails, sleepers, the OSM ``gauge`` tag and the roll the cant gives the train.
+    ``trains``: none, parked (beside the route), passing (on the other main track) or both
+    (:mod:`synthetic.trip_trains`).
     Settings are checked against :data:`synthetic.limits.RANGES` first. ``overwrite``: None
     writes into ``outdir`` as it is; False refuses a non-empty folder; True first removes the
     trip files there (:func:`synthetic.outdir.prepare_outdir`).
@@ -189,7 +193,7 @@ def generate_trip(
         scene_opts["gauge"] = float(check("gauge", gauge, "gauge"))
     check("seed", seed, "seed")
     cfg, v_range = lidar_config(_rngs(seed)["sensor"], sensor, randomise, lidar, **lidar_opts)
-    check_settings(seed, duration, poles, cfg, gnss)
+    check_settings(seed, duration, poles, cfg, gnss, trains)
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
     world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
     r = _rngs(seed)
@@ -197,11 +201,15 @@ def generate_trip(
     period = 1.0 / cfg.rate_hz
     times = (np.arange(int(round(duration * cfg.rate_hz))) + 1) * period  # sweep ends
     poses = world.traj.poses(times)
+    caster, train_rec = trip_trains.draw(world, r["trains"], trains, duration, LOOKAHEAD_M)
     counts: dict[int, int] = {}
     for k in _progress(range(len(times)), progress, "ray-casting scans"):
         col_t = times[k] - period + world.lidar.col_frac * period
         p = world.traj.poses(col_t) if cfg.motion_distortion else poses[k]
-        pts, lab = world.lidar.scan(p, np.random.default_rng([seed, 1000 + k]), ref=poses[k])
+        ct = col_t if cfg.motion_distortion else np.full_like(col_t, times[k])
+        extra = caster.at(ct, p[..., :3, 3])  # trains at the columns' times
+        pts, lab = world.lidar.scan(p, np.random.default_rng([seed, 1000 + k]), ref=poses[k],
+                                    extra=extra)  # fmt: skip
         pts.tofile(outdir / "velodyne" / f"{k:06d}.bin")
         lab.tofile(outdir / "labels" / f"{k:06d}.label")
         for c, n in zip(*np.unique(lab & 0xFFFF, return_counts=True), strict=True):
@@ -231,13 +239,14 @@ def generate_trip(
         "masts": [{"instance": m["instance"], "xy": m["xy"], "portal": m.get("portal", False)}
                   for m in truth.get("masts", [])],
         "map_errors": map_err, "counts": {"scans": len(times), "points_per_code": counts},
+        "trains": train_rec, "turnouts": truth.get("turnouts", []),
     }  # fmt: skip
     (outdir / "trip.json").write_text(json.dumps(_plain(meta), indent=1, sort_keys=True) + "\n")
     return outdir
 
 
 def check_settings(seed: int, duration: float, poles: str, cfg: LidarConfig,
-                   gnss: GnssConfig | None = None) -> None:  # fmt: skip
+                   gnss: GnssConfig | None = None, trains: str = "none") -> None:  # fmt: skip
     """Raise :class:`synthetic.limits.SettingError` for a setting outside its range."""
     check("seed", seed, "seed")
     for name in ("rate_hz", "channels", "columns", "hfov_deg", "max_range_m"):
@@ -247,6 +256,8 @@ def check_settings(seed: int, duration: float, poles: str, cfg: LidarConfig,
         check("gnss-rate-hz", gnss.rate_hz, "gnss rate_hz")
     if poles not in ("many", "few"):
         raise SettingError(f"poles must be 'many' or 'few' (got {poles!r})")
+    if trains not in trip_trains.MODES:
+        raise SettingError(f"trains must be one of {', '.join(trip_trains.MODES)} (got {trains!r})")
 
 
 def _plain(x):
