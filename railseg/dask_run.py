@@ -30,13 +30,21 @@ def dask_executor(workers: int = 0, scheduler: str | None = None) -> Iterator[Ex
                     f"{scheduler}: cannot reach the Dask scheduler ({exc})"
                 ) from None
         else:
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=40,
-            )
+            import dask
+
+            # Dask sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's dynamic
+            # mmap threshold: every large array is then mapped and unmapped afresh, and a tile
+            # ran 1.6x slower than in-process. Unset (None) here, it is not set at all.
+            with dask.config.set(
+                {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+            ):
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
             client = Client(cluster)
     except RailsegError:
         raise
