@@ -73,5 +73,6 @@ measure:
   gnss_bias_m: 2.0         # added to a fix's std (m)
   gnss_max_std_m: 3.0      # fixes with a larger std are not used
   gnss_interval_s: 1.0     # least time between fixes used (their errors correlate)
+  gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
 evaluation:
   track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

@@ -216,19 +216,21 @@ class RailMcl:
         return w / w.sum()
 
     def estimate(self) -> Estimate:
-        """The mode: particles near the weighted mean of the heaviest edge, pooled."""
+        """The mode: particles near the heaviest particle of the heaviest edge, on its track
+        and heading its way, pooled (weighted mean)."""
         w = self.weights()
         xy, h = self.poses()
         mass_e = np.bincount(self.edge, w, minlength=len(self.map.edges))
         best = int(np.argmax(mass_e))
-        on = self.edge == best
-        centre = (w[on, None] * xy[on]).sum(0) / w[on].sum()
-        hb = h[on][np.argmax(w[on])]
+        on = np.flatnonzero(self.edge == best)
+        top = on[np.argmax(w[on])]  # the heaviest particle of that edge: always pooled
+        centre, hb = xy[top], h[top]
         rel = xy - centre
         across = np.abs(-np.sin(hb) * rel[:, 0] + np.cos(hb) * rel[:, 1])
         # pooled: near along the track, on this track only, travelling the same way
         near = (np.hypot(*rel.T) <= self.cfg.group_radius_m) & (across <= self.cfg.lat_max_m + 0.5)
         near &= np.cos(h - hb) > 0
+        near[top] = True
         ws = w[near] / w[near].sum()
         pos = (ws[:, None] * xy[near]).sum(0)
         head = float(np.arctan2((ws * np.sin(h[near])).sum(), (ws * np.cos(h[near])).sum()))

@@ -34,6 +34,9 @@ class MeasureConfig(Section):
     gnss_interval_s: float = Field(
         1.0, ge=0, description="least time between fixes used (their errors correlate)"
     )
+    gnss_dense_spread_m: float = Field(
+        3.0, gt=0, description="while the particles spread wider, every fix is used (m)"
+    )
 
 
 def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:

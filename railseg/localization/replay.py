@@ -170,7 +170,8 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
             dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
         fix = None
         while fi < len(ft) and ft[fi] <= trip.times[k]:
-            if ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:  # GNSS errors correlate
+            dense = mcl.spread > cfg.measure.gnss_dense_spread_m  # not converged: every fix
+            if dense or ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:  # errors correlate
                 lag = trip.times[k] - ft[fi]
                 c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
                 ahead = motion[0] / period * lag if k else 0.0
