@@ -17,6 +17,7 @@ app = typer.Typer(
 
 TILES = Range(1, 100, integer=True)  # each 200 m tile takes seconds to draw and to segment
 TRIP_SECONDS = Range(0.1, 60, "s")
+TRAIN_MINUTES = Range(0, 60, "min")
 
 
 @app.command()
@@ -31,6 +32,10 @@ def demo(
     trip_seconds: Annotated[float, typer.Option(
         help=f"Length of the train-LiDAR trip, {TRIP_SECONDS.text()}. Example: --trip-seconds 3"
     )] = 3.0,
+    train_minutes: Annotated[float, typer.Option(
+        help=f"Minutes of the short network training, {TRAIN_MINUTES.text()} (0: skip). "
+        "Example: --train-minutes 1.5"
+    )] = 1.5,
 ) -> None:  # fmt: skip
     """Run the end-to-end demo on synthetic data: ALS tiles, classical segmentation (robust
     and seed), IoU, figures, a train-LiDAR trip with pole pseudo-labels, summary.md.
@@ -38,13 +43,14 @@ def demo(
     Example: python -m demo --out demo_out --seed 7 --tiles 2
     """
     check("seed", seed)
-    for name, r, value in (("--tiles", TILES, tiles), ("--trip-seconds", TRIP_SECONDS,
-                                                       trip_seconds)):  # fmt: skip
+    checks = (("--tiles", TILES, tiles), ("--trip-seconds", TRIP_SECONDS, trip_seconds),
+              ("--train-minutes", TRAIN_MINUTES, train_minutes))  # fmt: skip
+    for name, r, value in checks:
         if not (r.lo <= value <= r.hi):  # NaN fails too
             raise SettingError(f"{name} must be {r.text()} (got {value:g})")
     from demo.pipeline import run
 
-    run(out, seed=seed, tiles=tiles, trip_s=trip_seconds)
+    run(out, seed=seed, tiles=tiles, trip_s=trip_seconds, train_minutes=train_minutes)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,7 +71,46 @@ def _poles(trip: Path) -> dict:
     return {"scans": len(scans), "poles_per_scan": float(np.mean(n_poles)), "mast_iou": iou[4]}
 
 
-def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: float = 3.0) -> Path:
+def _network(
+    als: Path, inputs: list[Path], out: Path, seed: int, minutes: float, results: dict
+) -> list[str]:
+    """Train briefly, export, segment with the fresh and the shipped model; summary lines."""
+    from demo.network import pooled, segment_net, shipped_model, train_short
+
+    lines = ["", "## Network (`railseg.net`, onnxruntime)", ""]
+    models = {}
+    if minutes > 0:
+        models["net, trained here"] = train_short(als, out / "net", minutes, seed)
+    if (shipped := shipped_model()) is not None:
+        models["net, shipped model"] = shipped
+    if not models:
+        return [*lines, "No training asked (--train-minutes 0) and no shipped model found."]
+    head = "| model | " + " | ".join(classes.NAMES[k] for k in classes.RAILWAY_INDICES) + " |"
+    rows = [head, "|---|" + "---|" * len(classes.RAILWAY_INDICES)]
+    for name, model in models.items():
+        pred = out / ("pred_net_here" if "here" in name else "pred_net_shipped")
+        segment_net(inputs, pred, model)
+        results[name] = pooled(pred, als)
+    for name, iou in results.items():
+        rows.append(
+            f"| {name} | " + " | ".join(f"{iou[k]:.3f}" for k in classes.RAILWAY_INDICES) + " |"
+        )
+    note = (
+        f"The model trained here saw these very tiles for {minutes:g} min: it shows the "
+        "pipeline (train.py → railseg export → --method net), not a usable model. The shipped "
+        "model (`railseg/models/als.onnx`, model card beside it) was trained by `train.py` on "
+        "other seeds."
+    )
+    return [*lines, "Pooled IoU on the demo tiles:", "", *rows, "", note]
+
+
+def run(
+    out: Path | str = "demo_out",
+    seed: int = 7,
+    tiles: int = 2,
+    trip_s: float = 3.0,
+    train_minutes: float = 1.5,
+) -> Path:
     """Run the demo into ``out`` and return the path of ``summary.md``."""
     from rich.console import Console
 
@@ -104,7 +143,9 @@ def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: flo
     _iou_figure(results, out / "iou.png")
     render(als / "tile_000.laz", out / "truth_tile_000.png")
     render(out / "pred_robust" / "tile_000_input.laz", out / "robust_tile_000.png")
-    console.rule(f"4. train-LiDAR trip ({trip_s:.0f} s) and pole pseudo-labels")
+    console.rule("4. network: short training, ONNX export, inference")
+    net_lines = _network(als, inputs, out, seed, train_minutes, results)
+    console.rule(f"5. train-LiDAR trip ({trip_s:.0f} s) and pole pseudo-labels")
     trip = generate_trip(
         out / "trip", seed=seed, duration=trip_s, poles="many", channels=32, overwrite=True
     )
@@ -137,7 +178,7 @@ def run(out: Path | str = "demo_out", seed: int = 7, tiles: int = 2, trip_s: flo
         f"Pole detector: {poles['poles_per_scan']:.1f} poles per scan; point IoU of the "
         f"mast pseudo-labels against truth: {poles['mast_iou']:.3f}.",
         "",
-        "Network training, ONNX export and the localization replay are not part of the demo yet.",
+        *net_lines,
     ]
     summary.write_text("\n".join(lines) + "\n")
     (out / "summary.json").write_text(

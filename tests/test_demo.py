@@ -1,18 +1,32 @@
 """The end-to-end demo on its smallest setting: every stage runs and the summary holds figures."""
 
 import json
+from pathlib import Path
 
 import demo
 
 
 def test_demo_end_to_end(tmp_path, capsys):
     out = tmp_path / "demo"
-    argv = ["--out", str(out), "--seed", "3", "--tiles", "1", "--trip-seconds", "1"]
+    argv = [
+        "--out",
+        str(out),
+        "--seed",
+        "3",
+        "--tiles",
+        "1",
+        "--trip-seconds",
+        "1",
+        "--train-minutes",
+        "0",
+    ]  # fmt: skip  (the tiny training is tested in tests/net)
     assert demo.main(argv) == 0
     text = (out / "summary.md").read_text()
     assert "IoU, classical robust" in text and "IoU, classical seed" in text
     data = json.loads((out / "summary.json").read_text())
-    assert set(data["iou"]) == {"robust", "seed"}
+    assert {"robust", "seed"} <= set(data["iou"])
+    if (Path(demo.__file__).parents[1] / "railseg" / "models" / "als.onnx").is_file():
+        assert "net, shipped model" in data["iou"] and "Network" in text
     assert data["throughput_pts_s"]["robust"] > 0
     for png in ("iou.png", "truth_tile_000.png", "robust_tile_000.png"):
         assert (out / png).stat().st_size > 10_000
