@@ -181,6 +181,10 @@ class Ctx:
         self._ids = np.concatenate([np.full(len(p), i) for i, p in enumerate(pts)])
         self._vix = np.concatenate([np.arange(len(p)) for p in pts])
         self._tree = cKDTree(np.concatenate(pts))
+        # distances only: an unbalanced tree answers far-off points (a trip's terrain) 4-5x
+        # faster, with the same distances (ties between shared switch vertices aside)
+        self._fast = cKDTree(np.concatenate(pts), balanced_tree=False, compact_nodes=False)
+        self._z = np.concatenate([a.xyz[:, 2] for a in self.axes])
 
     def instance(self) -> int:
         self.next_instance += 1
@@ -191,11 +195,16 @@ class Ctx:
         d, i = self._tree.query(np.asarray(xy, float).reshape(-1, 2))
         return d, self._ids[i], self._vix[i]
 
+    def track_distance(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance to the nearest track vertex and that vertex's height."""
+        d, i = self._fast.query(np.asarray(xy, float).reshape(-1, 2))
+        return d, self._z[i]
+
     def free(self, xy: np.ndarray, clearance: float) -> np.ndarray:
         """True where no track centre line and no keep-out zone lies within ``clearance``
         (nor the tunnel, if any)."""
         xy = np.asarray(xy, float).reshape(-1, 2)
-        ok = self.nearest_track(xy)[0] >= clearance
+        ok = self.track_distance(xy)[0] >= clearance
         for x, y, r in self.keepout:
             ok &= np.hypot(xy[:, 0] - x, xy[:, 1] - y) >= r
         if self.tunnel is not None:

@@ -22,12 +22,11 @@ def terrain(ctx):
     ph = rng.uniform(0, 2 * np.pi, k)
     amp = p.terrain_relief * rng.uniform(0.3, 1.0, k) / np.sqrt(k / 2)
     wave = np.column_stack([np.cos(ang), np.sin(ang)]) * (2 * np.pi / wl)[:, None]
-    z_axes = [a.xyz[:, 2] for a in ctx.axes]
 
     def height(xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, float).reshape(-1, 2)
-        d, ai, vi = ctx.nearest_track(xy)
-        zf = np.array([z_axes[a][v] for a, v in zip(ai, vi, strict=False)]) - depth
+        d, zf = ctx.track_distance(xy)
+        zf = zf - depth
         nat = zf + p.terrain_offset + (np.sin(xy @ wave.T + ph) * amp).sum(1)
         run = np.maximum(d - flat, 0.0) * (1.0 / p.embankment_slope)
         return np.where(nat < zf, np.maximum(nat, zf - run), np.minimum(nat, zf + run))

@@ -79,12 +79,12 @@ def scattered(ctx) -> None:
     ha = (x1 - x0) * (y1 - y0) / 1e4
     xy = _random_xy(ctx, int(rng.poisson(p.trees_per_ha * ha)))
     crown = rng.uniform(1.5, 4.5, len(xy))
-    keep = ctx.free(xy, 1.0) & (ctx.nearest_track(xy)[0] > 5.0 + crown)
+    keep = ctx.free(xy, 1.0) & (ctx.track_distance(xy)[0] > 5.0 + crown)
     xy, crown = xy[keep], crown[keep]
     trees(ctx, xy, crown, rng.uniform(2.0, 8.0, len(xy)))
     xy = _random_xy(ctx, int(rng.poisson(p.shrubs_per_ha * ha)))
     r = rng.uniform(0.4, 1.8, len(xy))
-    keep = ctx.free(xy, 1.0) & (ctx.nearest_track(xy)[0] > 3.8 + r)
+    keep = ctx.free(xy, 1.0) & (ctx.track_distance(xy)[0] > 3.8 + r)
     shrubs(ctx, xy[keep], r[keep])
 
 
