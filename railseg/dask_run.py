@@ -34,10 +34,13 @@ def dask_executor(workers: int = 0, scheduler: str | None = None) -> Iterator[Ex
 
             # Dask sets MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's dynamic
             # mmap threshold: every large array is then mapped and unmapped afresh, and a tile
-            # ran 1.6x slower than in-process. Unset (None) here, it is not set at all.
-            with dask.config.set(
-                {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-            ):
+            # ran 1.6x slower than in-process. Unset (None) here, it is not set at all. The
+            # statistical profiler (for a dashboard that is off) cost about 10 % more.
+            quiet = {
+                "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                "distributed.worker.profile.enabled": False,
+            }
+            with dask.config.set(quiet):
                 cluster = LocalCluster(
                     n_workers=workers,
                     threads_per_worker=1,
