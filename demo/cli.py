@@ -18,6 +18,7 @@ app = typer.Typer(
 TILES = Range(1, 100, integer=True)  # each 200 m tile takes seconds to draw and to segment
 TRIP_SECONDS = Range(0.1, 60, "s")
 TRAIN_MINUTES = Range(0, 60, "min")
+TILE_M = Range(40, 300, "m")
 
 
 @app.command()
@@ -36,6 +37,9 @@ def demo(
         help=f"Minutes of the short network training, {TRAIN_MINUTES.text()} (0: skip). "
         "Example: --train-minutes 1.5"
     )] = 1.5,
+    tile_size: Annotated[float, typer.Option(
+        help=f"Edge of each ALS tile, {TILE_M.text()}. Example: --tile-size 200"
+    )] = 200.0,
 ) -> None:  # fmt: skip
     """Run the end-to-end demo on synthetic data: ALS tiles, classical segmentation (robust
     and seed), IoU, figures, a train-LiDAR trip with pole pseudo-labels, summary.md.
@@ -44,13 +48,15 @@ def demo(
     """
     check("seed", seed)
     checks = (("--tiles", TILES, tiles), ("--trip-seconds", TRIP_SECONDS, trip_seconds),
-              ("--train-minutes", TRAIN_MINUTES, train_minutes))  # fmt: skip
+              ("--train-minutes", TRAIN_MINUTES, train_minutes),
+              ("--tile-size", TILE_M, tile_size))  # fmt: skip
     for name, r, value in checks:
         if not (r.lo <= value <= r.hi):  # NaN fails too
             raise SettingError(f"{name} must be {r.text()} (got {value:g})")
     from demo.pipeline import run
 
-    run(out, seed=seed, tiles=tiles, trip_s=trip_seconds, train_minutes=train_minutes)
+    run(out, seed=seed, tiles=tiles, trip_s=trip_seconds, train_minutes=train_minutes,
+        tile_m=tile_size)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -110,6 +110,7 @@ def run(
     tiles: int = 2,
     trip_s: float = 3.0,
     train_minutes: float = 1.5,
+    tile_m: float = 200.0,
 ) -> Path:
     """Run the demo into ``out`` and return the path of ``summary.md``."""
     from rich.console import Console
@@ -127,7 +128,7 @@ def run(
         raise OutputError(f"{out}: exists and is not a folder")
     als = out / "als"
     console.rule(f"1. synthetic ALS: {tiles} tiles, seed {seed}")
-    generate_tiles(als, tiles=tiles, seed=seed, overwrite=True)
+    generate_tiles(als, tiles=tiles, seed=seed, size=tile_m, overwrite=True)
     inputs = sorted(als.glob("tile_*_input.laz"))
     results, sections, rates = {}, [], {}
     for variant in ("robust", "seed"):
