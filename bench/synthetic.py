@@ -2,12 +2,14 @@
 
 Prints the stages side by side (scene, ray casting, LAZ writes), the time of one train-LiDAR
 scan per sensor preset (target <= 0.2 s; ``--scans-only`` skips the ALS part) and, with
-``--trip 60``, of a whole 60 s os1-128 trip at 10 Hz (target < 3 min). Appends to
-``bench/results/synthetic.txt``.
+``--trip 60``, of a whole 60 s os1-128 trip at 10 Hz with the command line's default trains
+(parked and passing; target < 3 min). Writes ``bench/results/synthetic.txt`` afresh, with the
+load average before and after (``--append`` adds to it instead).
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import time
@@ -54,14 +56,14 @@ def bench_als(
     }  # fmt: skip
 
 
-def bench_trip(duration: float, seed: int = 9) -> float:
+def bench_trip(duration: float, seed: int = 9, trains: str = "both") -> float:
     """Seconds to write a whole trip (scene, scans, labels, poses, GNSS, map), os1-128."""
     from synthetic.trip import generate_trip
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         generate_trip(Path(tmp) / "trip", seed=seed, duration=duration, progress=False,
-                      sensor="os1-128")  # fmt: skip
+                      sensor="os1-128", trains=trains)  # fmt: skip
         return time.perf_counter() - t0
 
 
@@ -90,8 +92,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trip", type=float, default=0.0, help="also time a trip of this many s")
     ap.add_argument("--scans-only", action="store_true", help="time the train-LiDAR part only")
+    ap.add_argument("--trains", default="both", help="trains of the --trip trip (default both)")
+    ap.add_argument("--append", action="store_true", help="append to the results file")
     args = ap.parse_args()
-    lines = []
+    load0, lines = os.getloadavg(), []
     for ideal in () if args.scans_only else (True, False):  # side by side: the error model's cost
         r = bench_als(ideal=ideal)
         tag = "ideal" if ideal else "error model"
@@ -107,13 +111,17 @@ def main() -> None:
         lines.append(f"train-LiDAR scan, {sensor}: {dt:.3f} s, {pts / 1e3:.1f} k points "
                      "(target <= 0.2 s)")  # fmt: skip
     if args.trip:
-        t = bench_trip(args.trip)
-        lines.append(f"trip of {args.trip:.0f} s at 10 Hz: {t:.1f} s (target < 180 s for 60 s)")
+        t = bench_trip(args.trip, trains=args.trains)
+        lines.append(f"trip of {args.trip:.0f} s at 10 Hz, os1-128, trains {args.trains}: "
+                     f"{t:.1f} s (target < 180 s for 60 s)")  # fmt: skip
+    load = "load average (1/5/15 min) {:.2f} {:.2f} {:.2f}"
+    lines.append(f"{os.cpu_count()} cores; before: {load.format(*load0)}; after: "
+                 f"{load.format(*os.getloadavg())}")  # fmt: skip
     text = "\n".join(lines)
     print(text)
     out = _HERE / "results" / "synthetic.txt"
     out.parent.mkdir(exist_ok=True)
-    with out.open("a") as f:
+    with out.open("a" if args.append else "w") as f:
         f.write(time.strftime("%Y-%m-%d %H:%M ") + text.replace("\n", "\n  ") + "\n")
 
 

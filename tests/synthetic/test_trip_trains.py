@@ -8,6 +8,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation, Slerp
 
 from railseg.classes import semantic_kitti_split
+from synthetic.lidar import LidarScene
 from synthetic.limits import SettingError
 from synthetic.sensor_config import lidar_config
 from synthetic.trip import generate_trip, prepare_world
@@ -122,3 +123,9 @@ def test_trains_option_is_checked(tmp_path):
     with pytest.raises(SettingError, match="trains must be one of"):
         generate_trip(tmp_path / "x", seed=0, duration=0.1, trains="many", progress=False)
     assert not (tmp_path / "x").exists()
+
+
+def test_reflectivity_per_code():
+    table = LidarScene(np.zeros((0, 3)), np.zeros((0, 3), np.int32), [], []).table
+    want = {65: 0.35, 66: 0.4, 67: 0.35, 68: 0.3, 69: 0.3, 99: 0.3, 10: 0.6}
+    assert {c: table[c] for c in want} == want
