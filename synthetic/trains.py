@@ -8,7 +8,8 @@ underframe and two bogies. Everything of one train carries LAS code :data:`TRAIN
 user code, not a railway class) and one instance id. The train hides the rails beneath it
 from the air. Trains stand only on tracks named in ``SceneParams.train_tracks`` (default:
 corridor tracks and sidings, never a trip network's tracks, where the train runs), clear of
-turnouts and level crossings.
+turnouts and level crossings. Trips place their parked and passing trains themselves, from
+:func:`car_mesh` and :func:`car_frames` (:mod:`synthetic.trip_trains`).
 """
 
 from __future__ import annotations
