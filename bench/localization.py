@@ -7,7 +7,8 @@ Trips are written with ``python -m synthetic trip`` (seeds never used for tuning
 are already in ``--work``. Each is replayed with the classical detector; ``--variants`` adds, on
 the first ``many`` trip: a 60 s GNSS outage, a map with 10 % of the masts missing and the rest
 0.3 m off, a first fix 30 m off, and one on the parallel track. ``--scans`` replays only the
-first N scans of every trip (a folder of links). Times per scan are wall-clock on this machine.
+first N scans of every trip (a folder of links), ``--variant-scans`` of each variant. Times per
+scan are wall-clock on this machine.
 """
 
 from __future__ import annotations
@@ -143,12 +144,13 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=130.0)
     ap.add_argument("--scans", type=int, default=None)
     ap.add_argument("--variants", action="store_true")
+    ap.add_argument("--variant-scans", type=int, default=None, help="scans of each variant run")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "localization.md")
     args = ap.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
     rows, extra = [], []
     trips = [("many", s) for s in args.many] + [("few", s) for s in args.few]
-    first_many = None
+    first_many, vs = None, args.variant_scans or args.scans
     for poles, seed in trips:
         src = make_trip(args.work, seed, poles, args.duration)
         trip = linked_copy(src, args.work / f"run_{poles}{seed}", args.scans)
@@ -158,10 +160,10 @@ def main() -> None:
         (args.work / f"res_{poles}{seed}" / "trip").write_text(str(src))
     if args.variants and first_many is not None:
         rng = np.random.default_rng(7)
-        v = linked_copy(first_many, args.work / "v_outage", args.scans)
+        v = linked_copy(first_many, args.work / "v_outage", vs)
         gnss_outage(v, 10.0, 70.0)
         rows.append(_row("outage", "Many", run(v, args.work / "r_outage"), "GNSS off 10-70 s"))
-        v = linked_copy(first_many, args.work / "v_masts", args.scans)
+        v = linked_copy(first_many, args.work / "v_masts", vs)
         degrade_masts(v, rng, 0.10, 0.3)
         rows.append(_row("masts", "Many", run(v, args.work / "r_masts"), "10 % missing, 0.3 m"))
         meta = json.loads((first_many / "trip.json").read_text())
@@ -169,7 +171,7 @@ def main() -> None:
         gt = np.loadtxt(first_many / "poses.txt")[0].reshape(3, 4)
         fwd, left = gt[:2, 0], np.array([-gt[1, 0], gt[0, 0]])
         for name, d in (("fix30", 30.0 * fwd), ("parallel", track_gap * left)):
-            v = linked_copy(first_many, args.work / f"v_{name}", args.scans)
+            v = linked_copy(first_many, args.work / f"v_{name}", vs)
             shift_first_fix(v, d)
             m = run(v, args.work / f"r_{name}")
             rec = recovery_m(args.work / f"r_{name}", v)
