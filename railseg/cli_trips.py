@@ -104,8 +104,37 @@ def export(
     Console(stderr=True, highlight=False).print(msg, soft_wrap=True)
 
 
+def replay(
+    trip: Annotated[
+        Path, typer.Argument(help="Trip folder (velodyne/, times.txt, gnss.csv, map).")
+    ],
+    out: Annotated[Path, typer.Option(help="Folder for estimate.tum, metrics.json, the plot.")],
+    map: Annotated[
+        Path | None, typer.Option(help="OSM map (XML or PBF); default TRIP/map.osm.")
+    ] = None,
+    landmarks: Annotated[
+        str, typer.Option(help="Pole detector: classical, or net (a scan ONNX model).")
+    ] = "classical",
+    model: Annotated[Path | None, typer.Option(help="Scan ONNX model for --landmarks net.")] = None,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the particle filter.")] = 0,
+    config: Annotated[Path | None, _CONFIG] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar over scans.")] = True,
+) -> None:
+    """Localize a trip on its rail map. Example: railseg replay trip/ --out trip_result"""
+    from railseg.errors import InputError
+    from railseg.localization.replay import replay as run
+    from railseg.localization.scoring import summary_table
+
+    if landmarks not in ("classical", "net"):
+        raise InputError(landmarks, "unknown --landmarks; use classical or net")
+    loc = _settings(config).localization
+    res = run(trip, out, map, landmarks, model, loc, seed, progress)
+    Console(highlight=False).print(summary_table(res.metrics))
+
+
 def register(app: typer.Typer) -> None:
     """Add the trip and network commands to the ``railseg`` app."""
     app.command("build-landmarks")(build_landmarks)
     app.command("segment-scans")(segment_scans)
     app.command("export")(export)
+    app.command("replay")(replay)

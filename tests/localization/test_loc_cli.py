@@ -59,3 +59,14 @@ def test_segment_scans_refuses_a_bad_scan(tmp_path, capsys):
     (tmp_path / "t" / "velodyne" / "000000.bin").write_bytes(b"\0" * 18)
     assert _run(["segment-scans", tmp_path / "t", tmp_path / "o"]) == 2
     assert "multiple of 16" in capsys.readouterr().err
+
+
+def test_replay_command_writes_the_trajectory_and_metrics(tmp_path, capsys):
+    from loc_trips import make_trip
+
+    trip = make_trip(tmp_path / "trip")
+    out = tmp_path / "result"
+    assert _run(["replay", trip, "--out", out, "--no-progress"]) == 0
+    for name in ("estimate.tum", "groundtruth.tum", "metrics.json"):
+        assert (out / name).is_file(), name
+    assert _run(["replay", trip, "--out", out, "--landmarks", "lidar"]) == 2
