@@ -81,13 +81,17 @@ def same_bytes(a: Path, b: Path) -> bool:
 def part_speed(data: Path, work: Path, wait: float) -> dict:
     inputs = _gen(data / "als40", 40, 100.0, 77, 20.0)
     res: dict = {"tiles": 40, **wait_quiet(wait)}
-    for name, kw, reps in (("serial", {}, 2), ("workers1", {"workers": 1}, 1),
-                           ("workers2", {"workers": 2}, 2)):  # fmt: skip
-        runs = [timed(inputs, work / name, **kw) for _ in range(reps)]
-        res[name] = min(w for w, _ in runs)
-        res[name + "_in_run"] = min(r.seconds for _, r in runs)  # without the cluster's start
-        res["points"] = runs[0][1].points
-        print(name, [round(w, 2) for w, _ in runs], flush=True)
+    configs = {"serial": {}, "workers1": {"workers": 1}, "workers2": {"workers": 2}}
+    runs: dict = {name: [] for name in configs}
+    for _ in range(2):  # interleaved, so that each configuration sees the same load
+        for name, kw in configs.items():
+            runs[name].append(timed(inputs, work / name, **kw))
+    for name in configs:
+        res[name] = min(w for w, _ in runs[name])
+        res[name + "_in_run"] = min(r.seconds for _, r in runs[name])  # no cluster start
+        res[name + "_all"] = [round(w, 2) for w, _ in runs[name]]
+        res["points"] = runs[name][0][1].points
+        print(name, res[name + "_all"], flush=True)
     res["speedup"] = res["serial"] / res["workers2"]
     res["speedup_in_run"] = res["serial_in_run"] / res["workers2_in_run"]
     res["identical"] = same_bytes(work / "serial", work / "workers2")
