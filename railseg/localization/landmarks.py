@@ -136,8 +136,8 @@ class NetPoles:
             raise RailsegError(
                 "no scan model yet: railseg.net.runtime is not available; use --landmarks classical"
             ) from None
-        if model is None:
-            raise RailsegError("--landmarks net needs --model scan.onnx (no scan model yet)")
+        if model is None:  # the shipped scan model (railseg/models/scan.json is its card)
+            model = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
         self.segmenter = OnnxSegmenter(model, threads=2, preset="scan")
 
     def detect(self, scan: np.ndarray) -> Detections:

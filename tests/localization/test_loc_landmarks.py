@@ -64,9 +64,9 @@ def test_cluster_columns_joins_neighbouring_cells() -> None:
     assert len(np.unique(inst)) == 2 and (inst > 0).all()
 
 
-def test_net_detector_without_model_is_a_clear_error() -> None:
-    with pytest.raises(RailsegError, match="scan"):
-        NetPoles(None)
+def test_net_detector_defaults_to_the_shipped_scan_model() -> None:
+    det = NetPoles(None)
+    assert det.segmenter.preset == "scan"
     with pytest.raises(RailsegError, match="classical or net"):
         make_detector("magic", None, LandmarkConfig())
 
