@@ -71,6 +71,25 @@ def _poles(trip: Path) -> dict:
     return {"scans": len(scans), "poles_per_scan": float(np.mean(n_poles)), "mast_iou": iou[4]}
 
 
+def _replay(trip: Path, out: Path, seed: int) -> list[str]:
+    """Replay the trip (classical pole landmarks, KISS-ICP, the filter); summary lines."""
+    from railseg.localization.replay import replay
+
+    m = replay(trip, out, seed=seed, progress=False).metrics
+    ate, cross = m["ate_along"], m["cross_track"]
+    return [
+        "",
+        f"## Localization replay (`replay/`, {m['counts']['scans']} scans, {m['length_m']:.0f} m)",
+        "",
+        "| ATE along track RMSE | mean | cross-track RMSE | correct track | real-time factor |",
+        "|---|---|---|---|---|",
+        f"| {ate['rmse']:.2f} m | {ate['mean']:.2f} m | {cross['rmse']:.2f} m | "
+        f"{100 * m['on_correct_track']:.1f} % | {m['real_time_factor']:.2f} |",
+        "",
+        "![replay](replay/replay.png)",
+    ]
+
+
 def _network(
     als: Path, inputs: list[Path], out: Path, seed: int, minutes: float, results: dict
 ) -> list[str]:
@@ -151,6 +170,8 @@ def run(
         out / "trip", seed=seed, duration=trip_s, poles="many", channels=32, overwrite=True
     )
     poles = _poles(trip)
+    console.rule("6. localization replay of the trip on its OSM map")
+    replay_lines = _replay(trip, out / "replay", seed)
     summary = out / "summary.md"
     lines = [
         "# railseg demo",
@@ -180,6 +201,7 @@ def run(
         f"mast pseudo-labels against truth: {poles['mast_iou']:.3f}.",
         "",
         *net_lines,
+        *replay_lines,
     ]
     summary.write_text("\n".join(lines) + "\n")
     (out / "summary.json").write_text(

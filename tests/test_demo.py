@@ -31,6 +31,7 @@ def test_demo_end_to_end(tmp_path, capsys):
     for png in ("iou.png", "truth_tile_000.png", "robust_tile_000.png"):
         assert (out / png).stat().st_size > 10_000
     assert data["poles"]["scans"] == 10
+    assert "Localization replay" in text and (out / "replay" / "estimate.tum").is_file()
 
 
 def test_demo_bad_arguments(tmp_path, capsys):
