@@ -23,6 +23,8 @@ FORBIDDEN = {
     "railseg.runplan": ("railseg.segment", "railseg.cli"),
     "railseg.manifest": ("railseg.segment", "railseg.cli"),
     "railseg.catalog": ("railseg.segment", "railseg.cli"),
+    "railseg.net": ("railseg.segment", "railseg.batch", "railseg.run", "railseg.cli"),
+    "railseg.localization": ("railseg.segment", "railseg.batch", "railseg.run", "railseg.cli"),
 }
 #: The only parts of railseg that the synthetic generators may use.
 SYNTHETIC_MAY_USE = ("railseg.io.las", "railseg.classes", "railseg.errors")
