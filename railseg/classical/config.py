@@ -27,6 +27,9 @@ class RailsConfig(Section):
     gauge_warn: float = Field(
         0.03, gt=0, description="warn when the measured gauge is off by more than this (m)"
     )
+    gauge_warn_length: float = Field(
+        40.0, ge=0, description="track length (m) the gauge warning needs (short cuts are noisy)"
+    )
     max_cant: float = Field(0.17, gt=0, description="largest rail-top height difference (m)")
     min_spacing: float = Field(2.5, gt=0, description="closest two track axes may come (m)")
     seed_min_score: float = Field(15.0, gt=0, description="points a seed's weaker rail needs")

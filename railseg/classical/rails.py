@@ -232,7 +232,7 @@ def check_gauge(tracks: list[Track], cfg: RailsConfig) -> None:
     """Warn when the measured gauge is off the setting by > ``gauge_warn`` on most track."""
     total = sum(t.length for t in tracks)
     off = [t for t in tracks if abs(t.gauge - cfg.gauge) > cfg.gauge_warn]
-    if total > 0 and sum(t.length for t in off) > 0.5 * total:
+    if total >= max(cfg.gauge_warn_length, 1e-9) and sum(t.length for t in off) > 0.5 * total:
         measured = float(np.median([t.gauge for t in off]))
         warnings.warn(
             f"measured track gauge {measured:.3f} m differs from the setting "

@@ -17,9 +17,10 @@ BARE = {"electrified": False, "trees_per_ha": 0.0, "shrubs_per_ha": 0.0, "statio
 
 def _head_separation(gauge: float) -> tuple[float, dict]:
     """Distance between the two rail-head centre lines, from the truth rail points (code 10)."""
+    # an ideal tile: the generator's geometry is measured here, not the sensor
     pts, scene, meta = make_tile(8, 0, size=80.0, density=60.0, n_tracks=1, gauge=gauge,
                                  scene_overrides=BARE, corridor_overrides=STRAIGHT,
-                                 ideal=True)  # fmt: skip  (the geometry, not the sensor)
+                                 ideal=True)  # fmt: skip
     xyz = pts["xyz"] - np.asarray(meta["origin"])
     rail = xyz[pts["classification"] == 10]
     ax = scene.axes[0]
