@@ -32,7 +32,7 @@ lint: setup
 	$(VENV)/bin/ruff format --check .
 
 test: lint
-	$(VENV)/bin/pytest
+	$(VENV)/bin/pytest -n 2  # both cores (pytest-xdist): the suite takes about half as long
 
 demo: setup
 	$(PY) -m demo --out $(DEMO)
