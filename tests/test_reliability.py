@@ -15,17 +15,8 @@ from pathlib import Path
 
 import laspy
 import pytest
+from cliruns import run_cli as _run
 from lasfiles import make_las
-
-from railseg.cli import main
-
-
-def _run(args: list[str]) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
 
 
 def _err_lines(capsys) -> list[str]:

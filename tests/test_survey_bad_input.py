@@ -15,25 +15,17 @@ import shutil
 import laspy
 import numpy as np
 import pytest
+from cliruns import run_cli as _run
 from tiledata import small_tile_data
 
 import railseg.batch
 import railseg.manifest
 import railseg.segment
-from railseg.cli import main
 from railseg.errors import OutputError
 from railseg.io.las import write_points
 from railseg.manifest import NAME
 
 SUBS = ["sub_00.laz", "sub_01.laz", "sub_10.laz", "sub_11.laz"]
-
-
-def _run(args: list) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
 
 
 def _cut(folder):

@@ -18,22 +18,14 @@ from pathlib import Path
 
 import laspy
 import numpy as np
+from cliruns import run_cli as _run
 from tiledata import small_tile_data
 
-from railseg.cli import main
 from railseg.io.atomic import is_temp_name
 from railseg.io.las import write_points
 from railseg.manifest import NAME
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _run(args: list) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
 
 
 def _cut8(folder: Path) -> list[str]:

@@ -8,18 +8,10 @@ import os
 import laspy
 import numpy as np
 import pytest
+from cliruns import run_cli as _run
 
-from railseg.cli import main
 from railseg.io.las import write_points
 from railseg.manifest import NAME
-
-
-def _run(args: list) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
 
 
 def _cut(small_tile, folder):

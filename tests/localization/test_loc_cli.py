@@ -3,16 +3,7 @@
 from __future__ import annotations
 
 import pytest
-
-from railseg.cli import main
-
-
-def _run(args: list) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
+from cliruns import run_cli as _run
 
 
 @pytest.fixture(scope="module")

@@ -4,18 +4,9 @@ from __future__ import annotations
 
 import laspy
 import numpy as np
+from cliruns import run_cli as _run
 from lasfiles import make_las
 from netmodels import tiny_onnx
-
-from railseg.cli import main
-
-
-def _run(args: list) -> int:
-    try:
-        main([str(a) for a in args])
-    except SystemExit as exc:
-        return exc.code
-    return 0
 
 
 def test_net_method_writes_every_point(tmp_path, capsys):
