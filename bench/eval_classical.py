@@ -47,6 +47,9 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 sys.path.insert(0, str(_HERE.parent))
 
 import numpy as np  # noqa: E402
+
+sys.path.append(str(_HERE))  # after the standard library: bench/io.py must not shadow io
+from eval_report import NOTES, PAPER_NOTES, describe, spread  # noqa: E402
 from rich.progress import track  # noqa: E402
 
 from railseg import classes  # noqa: E402
@@ -137,28 +140,6 @@ def segment_cropped(src: Path, dst: Path, settings: Settings) -> None:
     corridor = truth_corridor(src.with_name(src.name.replace("_input.laz", ".json")), tile.origin)
     indices, probs = classify(tile.local_xyz(), tile.classification, settings.classical, corridor)
     write_prediction(src, dst, indices, probs if settings.io.write_probabilities else None)
-
-
-def describe(data: Path) -> str:
-    rows = []
-    for js in sorted(data.glob("tile_*.json")):
-        m = json.loads(js.read_text())
-        c = m["corridor"]
-        curved = any(e.get("type", "") != "straight" for e in c["elements"])
-        rows.append(
-            f"{js.stem}: {c['n_tracks']} track(s), {m['n_points'] / 1e6:.2f} M pts, "
-            f"max grade {100 * c['max_abs_grade']:.1f} %, {'curved' if curved else 'straight'}"
-        )
-    return "\n".join(f"- {r}" for r in rows)
-
-
-def spread(ev) -> str:
-    cells = []
-    for k in REPORTED:
-        v = np.array([iou[k] for _, iou in ev.tiles], float)
-        v = v[~np.isnan(v)]
-        cells.append(f"{v.min():.3f}-{v.max():.3f}" if len(v) else "-")
-    return "| per-tile min-max | " + " | ".join(cells) + " |"
 
 
 def run_row(row: str, data: Path, seed: int, gauge: float | None = None, tag: str = "") -> tuple:
@@ -308,24 +289,6 @@ def with_section(old: str, title: str, text: str) -> str:
     at = next((i for i, c in enumerate(chunks) if c.startswith(PAPER_HEAD)), len(chunks))
     chunks.insert(at, text.rstrip("\n") + "\n\n")
     return "".join(c if c.endswith("\n") else c + "\n" for c in chunks).rstrip("\n") + "\n"
-
-
-NOTES = (
-    "IoU over every point of every tile. seed-crop: seed 000 on the truth track axes ± 5 m "
-    "(the paper's hand-cut 10 m corridor) with ground (class 2: terrain, ballast, sleepers) "
-    "removed, points outside the crop predicted other. Seed 000 published rail 0.45-0.52 and "
-    "contact 0.63-0.81 on two hand-cut straight Dutch corridors, and no catenary rule."
-)
-
-PAPER_NOTES = (
-    "The paper's setting: straight (no curves) and flat (grade 0) corridors, 1 track on even and "
-    "2 on odd tile indices, everything else (scene, ALS) drawn as in the main set. IoU over every "
-    "point of every tile. seed-crop: hand crop (truth axes ± 5 m), ground (class 2: terrain, "
-    "ballast, sleepers) removed; seed-crop-ground: the same crop with ground kept "
-    "(`seed_method.remove_ground = False`), as the paper's track bed survived its ground filter "
-    "(its figures show the bed among the unclassified points). Published: rail 0.45-0.52, "
-    "contact 0.63-0.81, no catenary or mast rule."
-)
 
 
 if __name__ == "__main__":
