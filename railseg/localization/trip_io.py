@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from railseg.errors import InputError
+from railseg.localization.tripfiles import read_poses, read_times
 
 GNSS_COLUMNS = ("t", "lat", "lon", "alt", "std_m")
 
@@ -75,40 +76,23 @@ def _scans(root: Path) -> list[Path]:
     return scans
 
 
-def _floats(path: Path, width: int) -> np.ndarray:
-    try:
-        rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip()]
-        arr = np.array(rows, dtype=np.float64)
-    except (ValueError, UnicodeDecodeError):
-        raise InputError(path, f"expected {width} numbers per line") from None
-    if arr.ndim != 2 or arr.shape[1] != width:
-        raise InputError(path, f"expected {width} numbers per line")
-    if not np.isfinite(arr).all():
-        raise InputError(path, "holds a non-finite number")
-    return arr
-
-
 def _times(path: Path, n: int) -> np.ndarray:
     if not path.is_file():
         raise InputError(path, "times.txt is missing")
-    t = _floats(path, 1)[:, 0] if path.stat().st_size else np.zeros(0)
+    t = read_times(path)
     if len(t) != n:
         raise InputError(path, f"{len(t)} times for {n} scans in velodyne/")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if len(bad):
-        i = int(bad[0])
-        raise InputError(path, f"times not strictly increasing at line {i + 2} ({t[i + 1]!r})")
     return t
 
 
 def _poses(path: Path, n: int) -> np.ndarray | None:
     if not path.is_file():
         return None
-    rows = _floats(path, 12)
+    rows = read_poses(path)
     if len(rows) != n:
         raise InputError(path, f"{len(rows)} poses for {n} scans")
     out = np.tile(np.eye(4), (n, 1, 1))
-    out[:, :3, :] = rows.reshape(n, 3, 4)
+    out[:, :3, :] = rows
     return out
 
 

@@ -74,8 +74,12 @@ def read_times(path: Path | str) -> np.ndarray:
     t = _numbers(path, lines, 1, "times file")[:, 0]
     if not len(t):
         raise InputError(path, "times file is empty")
-    if not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
-        raise InputError(path, "scan times are not finite and strictly increasing")
+    if not np.isfinite(t).all():
+        raise InputError(path, "times file holds NaN or infinite times")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if len(bad):
+        i = int(bad[0])
+        raise InputError(path, f"scan times not strictly increasing at line {i + 2} ({t[i + 1]!r})")
     return t
 
 
