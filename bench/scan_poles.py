@@ -1,0 +1,108 @@
+"""Scan quality of the pole landmark sources: the network beside the classical detector.
+
+On held-out synthetic trips (seeds never used for training or selection), every scan is
+labelled by ``railseg.scans.label_scan`` with ``--method classical`` and with the network
+(``--model``, the shipped ``railseg/models/scan.onnx`` by default), and scored against the
+trip's ``labels/``:
+
+- mast/pole point IoU, pooled over all scans (lamp and signal posts are not masts);
+- per pole (``railseg.pole_scores``: an instance with >= 10 points within 60 m): precision and
+  recall, with the counts;
+- median milliseconds per scan of each method (one process, side by side).
+
+    python bench/scan_poles.py --seeds 7600 7601 --duration 4
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))
+
+import numpy as np  # noqa: E402
+
+from railseg.net.runtime import OnnxSegmenter  # noqa: E402
+from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles  # noqa: E402
+from railseg.scans import label_scan, read_bin  # noqa: E402
+
+RESULTS = _HERE / "results"
+SHIPPED = _HERE.parent / "railseg" / "models" / "scan.onnx"
+
+
+def trip_dir(root: Path, seed: int, duration: float, poles: str) -> Path:
+    """A held-out trip folder, generated once (``python -m synthetic trip``)."""
+    out = root / f"trip_{seed}_{poles}_{duration:g}s"
+    if not (out / "velodyne").is_dir():
+        subprocess.run([sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed),
+                        "--duration", str(duration), "--poles", poles, "--no-progress"],
+                       check=True)  # fmt: skip
+    return out
+
+
+class Score:
+    """Pooled mast point IoU, per-pole counts and per-scan times of one method."""
+
+    def __init__(self) -> None:
+        self.inter = self.union = 0
+        self.poles = PoleCounts()
+        self.ms: list[float] = []
+
+    def add(self, xyz: np.ndarray, truth: np.ndarray, pred: np.ndarray, ms: float) -> None:
+        t, p = (truth & 0xFFFF) == MAST_CODE, (pred & 0xFFFF) == MAST_CODE
+        self.inter += int((t & p).sum())
+        self.union += int((t | p).sum())
+        self.poles += score_poles(xyz, truth, pred)
+        self.ms.append(ms)
+
+    def row(self, name: str) -> str:
+        c = self.poles
+        iou = self.inter / self.union if self.union else float("nan")
+        counts = f"{c.true_pos} / {c.predicted} / {c.truth}"
+        head = f"| {name} | {iou:.3f} | {c.precision:.3f} | {c.recall:.3f} | {counts} |"
+        return f"{head} {np.median(self.ms):.1f} |"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", type=Path, default=SHIPPED)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[7600, 7601])
+    ap.add_argument("--duration", type=float, default=4.0, help="seconds of each trip")
+    ap.add_argument("--poles", choices=["many", "few"], default="many")
+    ap.add_argument("--data", type=Path, default=_HERE / "data" / "scan_poles")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--name", default="scan_poles")
+    a = ap.parse_args()
+    net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
+    scores = {"classical": Score(), "net": Score()}
+    trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
+    for trip in trips:
+        for scan in sorted((trip / "velodyne").glob("*.bin")):
+            pts = read_bin(scan)
+            truth = np.fromfile(trip / "labels" / f"{scan.stem}.label", dtype=np.uint32)
+            for name, seg in (("classical", None), ("net", net)):
+                t0 = time.perf_counter()
+                pred = label_scan(pts, name, seg)
+                scores[name].add(pts[:, :3], truth, pred, 1e3 * (time.perf_counter() - t0))
+    n = len(scores["net"].ms)
+    lines = [f"# {a.name}", "", f"`python bench/scan_poles.py {' '.join(sys.argv[1:])}`", "",
+             f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
+             f"(held out; --poles {a.poles}); {a.threads} onnxruntime threads",
+             "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
+             f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts", "",
+             "| method | mast point IoU | pole precision | pole recall | TP / predicted / truth "
+             "| ms per scan (median) |", "|---|---|---|---|---|---|",
+             scores["classical"].row("classical detector"), scores["net"].row("network"),
+             ""]  # fmt: skip
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{a.name}.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
