@@ -11,6 +11,17 @@
 module's preset too (linked). ``prepare`` writes synthetic data with the generator's own CLI
 (``python -m synthetic als|trip``, one subprocess per folder): ``train/`` and ``val/`` from
 different seeds.
+
+Several processes (DDP, gloo on CPU; docs/survey-scale.md)::
+
+    python train.py fit --config configs/net_als.yaml \
+        --trainer.accelerator cpu --trainer.strategy ddp --trainer.devices 2
+
+Lightning starts ranks 1.. by running this command line again, so start DDP from the shell
+(or torchrun, or srun with ``--trainer.num_nodes N``), not through :func:`main` with ``args``
+from inside another program (the other ranks would run that program's command line). Each
+rank draws its own disjoint share of ``data.samples_per_epoch`` crops; ``data.batch_size`` is
+per process, so a step trains on ``batch_size × devices × num_nodes`` crops.
 """
 
 from __future__ import annotations
@@ -72,7 +83,8 @@ def prepare(argv: list[str]) -> int:
 
 
 def main(args: list[str] | None = None) -> RailCLI | None:
-    """Run the CLI on ``args`` (default: the command line); the CLI object after ``fit``."""
+    """Run the CLI on ``args`` (default: the command line); the CLI object after ``fit``.
+    With ``--trainer.strategy ddp`` use the command line itself (module docstring)."""
     argv = sys.argv[1:] if args is None else list(args)
     if argv[:1] == ["prepare"]:
         raise SystemExit(prepare(argv[1:]))

@@ -13,6 +13,14 @@ features are computed before the shift, so they are exactly those of the sample 
 Sampling: :class:`EpochSampler` yields ``(epoch, k)`` keys; the sample for a key is drawn
 from ``numpy.random.default_rng([seed, epoch, k])``, so the same seed gives the same batches
 in any worker and in any order (Lightning calls ``set_epoch`` on the sampler every epoch).
+
+Several processes (DDP): the epoch's permutation of the keys depends on the seed and the
+epoch only, so every rank computes the same one; rank ``r`` of ``world`` takes every
+``world``-th key from position ``r``. The shards are disjoint and their union is the
+single-process epoch; when ``world`` does not divide the number of samples, the last
+``n % world`` keys of the permutation are left out that epoch (rather than repeated), so that
+every rank takes the same number of steps. Step ``j`` of all ranks together holds the keys of
+steps ``2j`` and ``2j + 1`` of one process (``world = 2``, batch size 1).
 """
 
 from __future__ import annotations
@@ -21,8 +29,9 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 import torch
-from torch.utils.data import Dataset, Sampler
+from torch.utils.data import Dataset, DistributedSampler
 
+from railseg.errors import RailsegError
 from railseg.net.augment import NO_AUGMENT, Augment, augment
 from railseg.net.config import NetConfig
 from railseg.net.inputs import crop_offset, point_features
@@ -40,24 +49,38 @@ def make_sample(cloud: Cloud, preset: str) -> Sample:
     return {"feats": feats, "xyz": xyz, "labels": cloud.labels, "weights": cloud.weights}
 
 
-class EpochSampler(Sampler):
-    """``(epoch, k)`` keys for ``k`` in a seeded permutation of ``range(n)`` (or in order)."""
+class EpochSampler(DistributedSampler):
+    """``(epoch, k)`` keys for ``k`` in a seeded permutation of ``range(n)`` (or in order);
+    with ``world > 1`` only rank ``rank``'s shard of them (module docstring).
 
-    def __init__(self, n: int, seed: int = 0, shuffle: bool = True) -> None:
-        self.n, self.seed, self.shuffle, self.epoch = n, seed, shuffle, 0
+    A :class:`~torch.utils.data.DistributedSampler`, so that Lightning leaves it in place
+    under DDP instead of wrapping it in its own (which would reshuffle the keys with another
+    seed and repeat some to even out the shards).
+    """
 
-    def set_epoch(self, epoch: int) -> None:
-        """Called by Lightning at the start of every epoch."""
-        self.epoch = int(epoch)
+    def __init__(
+        self, n: int, seed: int = 0, shuffle: bool = True, rank: int = 0, world: int = 1
+    ) -> None:
+        if world < 1 or not 0 <= rank < world:
+            raise ValueError(f"rank {rank} is not one of {world} processes")
+        if n < world:
+            raise RailsegError(f"samples_per_epoch ({n}) is below the number of processes "
+                               f"({world}): every process needs at least one sample")  # fmt: skip
+        super().__init__(range(n), num_replicas=world, rank=rank, shuffle=shuffle, seed=seed)
+        self.n, self.world = n, world
+
+    def epoch_keys(self) -> np.ndarray:
+        """The epoch's order of all ``n`` sample indices (the same on every rank)."""
+        if not self.shuffle:
+            return np.arange(self.n)
+        return np.random.default_rng([self.seed, self.epoch, 1 << 20]).permutation(self.n)
 
     def __iter__(self) -> Iterator[tuple[int, int]]:
-        ks = np.arange(self.n)
-        if self.shuffle:
-            ks = np.random.default_rng([self.seed, self.epoch, 1 << 20]).permutation(self.n)
+        ks = self.epoch_keys()[: len(self) * self.world][self.rank :: self.world]
         return iter([(self.epoch, int(k)) for k in ks])
 
     def __len__(self) -> int:
-        return self.n
+        return self.n // self.world
 
 
 class CropDataset(Dataset):

@@ -146,15 +146,26 @@ class RailDataModule(L.LightningDataModule):
 
     def collate(self) -> Collate:
         """The batch builder, with the voxel sizes of the model being trained."""
-        trainer = getattr(self, "_trainer", None)
-        cfg = getattr(getattr(trainer, "lightning_module", None), "net_cfg", None)
+        cfg = getattr(getattr(self.trainer, "lightning_module", None), "net_cfg", None)
         return Collate(cfg if cfg is not None else PRESETS[self.preset])
 
+    def shard(self) -> tuple[int, int]:
+        """``(rank, world)``: this process's place among the trainer's processes (DDP:
+        ``devices × num_nodes``); ``(0, 1)`` without a trainer."""
+        trainer = self.trainer
+        if trainer is None:
+            return 0, 1
+        return int(trainer.global_rank), int(trainer.world_size)
+
     def train_dataloader(self) -> DataLoader:
-        """Seeded crops; ``set_epoch`` on the sampler gives every epoch new ones."""
+        """Seeded crops; ``set_epoch`` on the sampler gives every epoch new ones. Under DDP
+        each rank draws its own disjoint shard of the epoch's ``samples_per_epoch`` crops
+        (:class:`~railseg.net.batches.EpochSampler`); ``batch_size`` is per process."""
         ds = CropDataset(self.train_clouds, self.augment, self.preset, self.seed,
                          self.samples_per_epoch)  # fmt: skip
-        return DataLoader(ds, batch_size=self.batch_size, sampler=EpochSampler(len(ds), self.seed),
+        rank, world = self.shard()
+        sampler = EpochSampler(len(ds), self.seed, rank=rank, world=world)
+        return DataLoader(ds, batch_size=self.batch_size, sampler=sampler,
                           collate_fn=self.collate(), num_workers=self.num_workers)  # fmt: skip
 
     def val_dataloader(self) -> DataLoader | list:
