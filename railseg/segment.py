@@ -46,7 +46,10 @@ class Variant(StrEnum):
 def classify_tile(
     tile: Tile, settings: Settings, method: Method | str = Method.classical
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read."""
+    """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read (the network
+    sees the tile's intensity and return numbers too)."""
+    if Method(method) is Method.net:
+        return segmenter(settings).predict_tile(tile)
     return classify_points(tile.local_xyz(), tile.classification, settings, method)
 
 

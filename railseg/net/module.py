@@ -79,16 +79,17 @@ class RailSegModule(L.LightningModule):
         """One optimisation step; logs ``train/loss``, ``train/ce``, ``train/lovasz``."""
         _, parts = self._losses(batch)
         n = int(batch["labels"].numel())
-        for k, v in parts.items():
+        for k, v in parts.items():  # sync_dist: under DDP the mean over ranks
             self.log(f"train/{k}", v, on_step=True, on_epoch=True, batch_size=n,
-                     prog_bar=k == "loss")  # fmt: skip
+                     prog_bar=k == "loss", sync_dist=True)  # fmt: skip
         return parts["loss"]
 
     def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:
         """Accumulates the IoU of every validation point; logs ``val/loss``."""
         logits, parts = self._losses(batch)
         self.val_iou.update(logits.argmax(dim=1), batch["labels"])
-        self.log("val/loss", parts["loss"], on_epoch=True, batch_size=int(batch["labels"].numel()))
+        n = int(batch["labels"].numel())
+        self.log("val/loss", parts["loss"], on_epoch=True, batch_size=n, sync_dist=True)
 
     def on_validation_epoch_end(self) -> None:
         """Per-class IoU by name and ``val/miou`` over the railway classes."""

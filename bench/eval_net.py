@@ -1,0 +1,101 @@
+"""Held-out ALS quality of trained checkpoints through the shipped path, beside the teacher.
+
+Each checkpoint is exported to ONNX (``railseg.net.export``) and run by onnxruntime on the
+``*_input`` copy of every tile of each ``--tiles`` folder (the file a user would hold), the
+way ``railseg segment --method net`` runs it: blocks with overlap, probabilities averaged.
+The classical robust pipeline labels the same input files. Both are scored, every point once,
+against the truth tile; IoU is pooled per folder.
+
+    python bench/eval_net.py --ckpt a=runs/net_als/version_3/checkpoints/best.ckpt \\
+        --tiles bench/data/exp16_test_7400 bench/data/heldout_7410_d10 --name exp_abc
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))
+
+import numpy as np  # noqa: E402
+
+from railseg.classes import NAMES, RAILWAY_INDICES  # noqa: E402
+from railseg.classical import classify  # noqa: E402
+from railseg.classical.config import ClassicalConfig  # noqa: E402
+from railseg.io.las import read_tile  # noqa: E402
+from railseg.metrics import new_metric  # noqa: E402
+from railseg.net.runtime import OnnxSegmenter  # noqa: E402
+from railseg.net.sources import list_tiles, read_als_truth  # noqa: E402
+
+RESULTS = _HERE / "results"
+
+
+def export_ckpt(ckpt: Path, out: Path) -> Path:
+    """``ckpt`` exported to ONNX at ``out`` (the module's own model and config)."""
+    from railseg.net.export import example_inputs, export_onnx
+    from railseg.net.module import RailSegModule
+
+    model = RailSegModule.load_from_checkpoint(str(ckpt), map_location="cpu").model
+    export_onnx(model, out, example_inputs(model.cfg))
+    return out
+
+
+def pooled(folder: Path, label: object) -> np.ndarray:
+    """Per-class IoU (K,) of ``label(tile) -> indices`` over every tile of ``folder``."""
+    import torch
+
+    metric = new_metric()
+    for truth_path in list_tiles(folder, truth=True):
+        inp = truth_path.with_name(truth_path.name.replace(".laz", "_input.laz"))
+        tile = read_tile(inp if inp.exists() else truth_path, keep_records=True)
+        pred = label(tile)
+        truth = read_als_truth(truth_path).labels
+        metric.update(torch.from_numpy(pred.astype(np.int64)),
+                      torch.from_numpy(truth.astype(np.int64)))  # fmt: skip
+    return metric.compute().numpy()
+
+
+def classical_label(tile: object) -> np.ndarray:
+    """Indices of the classical robust pipeline on a tile's own classification."""
+    return classify(tile.local_xyz(), tile.classification, ClassicalConfig())[0]
+
+
+def row(name: str, iou: np.ndarray) -> str:
+    rw = list(RAILWAY_INDICES)
+    return f"| {name} | " + " | ".join(f"{v:.3f}" for v in iou) + f" | {iou[rw].mean():.3f} |"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ckpt", nargs="+", default=[], help="NAME=CHECKPOINT (or NAME=MODEL.onnx)")
+    ap.add_argument("--tiles", type=Path, nargs="+", required=True, help="held-out folders")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--name", default="eval_net")
+    a = ap.parse_args()
+    head = "| | " + " | ".join(NAMES) + " | mIoU (railway) |\n|" + "---|" * (len(NAMES) + 2)
+    lines = [f"# {a.name}", "", f"`python bench/eval_net.py {' '.join(sys.argv[1:])}`", ""]
+    with tempfile.TemporaryDirectory() as tmp:
+        models = {}
+        for spec in a.ckpt:
+            name, _, path = spec.partition("=")
+            p = Path(path)
+            onnx = p if p.suffix == ".onnx" else export_ckpt(p, Path(tmp) / f"{name}.onnx")
+            models[name] = OnnxSegmenter(onnx, threads=a.threads, preset="als")
+        for folder in a.tiles:
+            lines += [f"## {folder.name}", "", head,
+                      row("classical robust", pooled(folder, classical_label))]  # fmt: skip
+            for name, seg in models.items():
+                lines.append(row(name, pooled(folder, lambda t, s=seg: s.predict_tile(t)[0])))
+            lines.append("")
+            print("\n".join(lines[-len(models) - 4 :]), flush=True)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{a.name}.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
