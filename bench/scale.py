@@ -7,8 +7,10 @@
 Data (generated once under ``--data``, default ``bench/data/scale``): 40 synthetic tiles of
 100 m at 20 pts/m² (seed 77) for the speed and resume parts; one 200 m tile at 50 pts/m²
 (seed 78) for memory; three held-out 200 m tiles (seed 2040, never used for tuning) cut into
-2 x 2 sub-tiles for the edge study and the buffer overhead. Timed parts first wait (up to
-``--wait`` minutes, polling every 60 s) for a 1-minute load average below 2.5, and record it.
+2 x 2 sub-tiles for the edge study and the buffer overhead; 10,000 tiles of 500 m with 20
+points each for the catalogue. Timed parts first wait (up to ``--wait`` minutes, polling every
+60 s) for a 1-minute load average below 2.5, and record it; ``--reps`` runs of each setting are
+interleaved and the best is kept, with the load after every run.
 """
 
 from __future__ import annotations
@@ -21,15 +23,18 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
-from scale_common import ROOT, gen_tiles, timed
+from scale_common import ROOT, gen_tiles, part_catalog, timed
 from scale_edges import edge_grid, part_edges
 from scale_report import markdown
 
-PARTS = ("edges", "memory", "speed", "buffer", "resume")
+PARTS = ("edges", "memory", "speed", "buffer", "resume", "catalog")
 
 
 def load() -> float:
@@ -53,20 +58,31 @@ def same_bytes(a: Path, b: Path) -> bool:
     )
 
 
-def part_speed(data: Path, work: Path, wait: float) -> dict:
+def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
     inputs = gen_tiles(data / "als40", 40, 100.0, 77, 20.0)
     res: dict = {"tiles": 40, **wait_quiet(wait)}
     configs = {"serial": {}, "workers1": {"workers": 1}, "workers2": {"workers": 2}}
     runs: dict = {name: [] for name in configs}
-    for _ in range(2):  # interleaved, so that each configuration sees the same load
+    for _ in range(reps):  # interleaved, so that each configuration sees the same load
         for name, kw in configs.items():
-            runs[name].append(timed(inputs, work / name, **kw))
+            runs[name].append((*timed(inputs, work / name, **kw), load()))
     for name in configs:
-        res[name] = min(w for w, _ in runs[name])
-        res[name + "_in_run"] = min(r.seconds for _, r in runs[name])  # no cluster start
-        res[name + "_all"] = [round(w, 2) for w, _ in runs[name]]
+        res[name] = min(w for w, _, _ in runs[name])
+        res[name + "_in_run"] = min(r.seconds for _, r, _ in runs[name])  # no cluster start
+        res[name + "_all"] = [round(w, 2) for w, _, _ in runs[name]]
+        res[name + "_loads"] = [ld for _, _, ld in runs[name]]  # 1-minute load after each run
         res["points"] = runs[name][0][1].points
-        print(name, res[name + "_all"], flush=True)
+        print(name, res[name + "_all"], "load after each", res[name + "_loads"], flush=True)
+    cli: dict = {"cli_serial": (), "cli_workers2": ("--workers", "2")}  # fresh processes
+    for _ in range(reps):
+        for name, extra in cli.items():
+            shutil.rmtree(work / name, ignore_errors=True)
+            res.setdefault(name + "_all", []).append(
+                round(_subrun(inputs, work / name, 0, *extra)[0], 2)
+            )
+            res.setdefault(name + "_loads", []).append(load())
+    for name in cli:
+        res[name] = min(res[name + "_all"])
     res["speedup"] = res["serial"] / res["workers2"]
     res["speedup_in_run"] = res["serial_in_run"] / res["workers2_in_run"]
     res["identical"] = same_bytes(work / "serial", work / "workers2")
@@ -74,12 +90,16 @@ def part_speed(data: Path, work: Path, wait: float) -> dict:
     return res
 
 
-def part_buffer(data: Path, work: Path, wait: float) -> dict:
+def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
     grid = edge_grid(data)["grid"]
     res: dict = {**wait_quiet(wait)}
-    for b in (20.0, 0.0):
-        runs = [timed(grid, work / f"b{b:g}", buffer=b)[0] for _ in range(2)]
-        res[f"grid_b{b:g}"] = min(runs)
+    runs: dict = {20.0: [], 0.0: []}
+    for _ in range(reps):  # interleaved, so that both see the same load
+        for b in runs:
+            runs[b].append(timed(grid, work / f"b{b:g}", buffer=b)[0])
+    for b in runs:
+        res[f"grid_b{b:g}"] = min(runs[b])
+        res[f"grid_b{b:g}_all"] = [round(w, 2) for w in runs[b]]
     res["grid_ratio"] = res["grid_b20"] / res["grid_b0"]
     res["grid_points_ratio"] = context_ratio(grid, 20.0)
     res["breakdown"] = breakdown(grid / "t0_00.laz", 20.0)
@@ -95,29 +115,35 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
     """Seconds (best of ``reps``) of one tile's stages, without and with its neighbours."""
     from railseg.batch import neighbour_table, tile_infos
     from railseg.config import load_settings
-    from railseg.io.buffer import read_buffer
-    from railseg.io.las import read_tile
+    from railseg.io.buffer import StripCache, read_buffer
+    from railseg.io.las import read_tile, write_prediction
     from railseg.segment import classify_points
 
     near = neighbour_table([], buffer, tile_infos(sorted(src.parent.glob("*.laz"))))[src]
     settings = load_settings(None)
     times: dict = {}
 
-    def clock(key: str, fn: object, *args: object) -> object:
+    def clock(key: str, fn: Callable, *args: object) -> object:
         t0 = time.perf_counter()
         out = fn(*args)
         times[key] = min(times.get(key, 1e9), time.perf_counter() - t0)
         return out
 
+    tmp = tempfile.mkdtemp()
     for _ in range(reps):
         tile = clock("read_own", read_tile, src)
-        h = tile.header
-        xyz, codes = clock("read_neighbours", read_buffer, list(near), h.mins, h.maxs, buffer)
+        h, strips = tile.header, StripCache()
+        box = (list(near), h.mins, h.maxs, buffer)
+        clock("read_neighbours", partial(read_buffer, cache=None), *box)  # each decoded
+        clock("read_neighbours_first", partial(read_buffer, cache=strips), *box)  # strips kept
+        xyz, codes = clock("read_neighbours_held", partial(read_buffer, cache=strips), *box)
         own, own_codes = tile.local_xyz(), tile.classification
         ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
         both = np.concatenate([own_codes, codes])
-        clock("classify_own", classify_points, own, own_codes, settings, "classical")
+        idx, probs = clock("classify_own", classify_points, own, own_codes, settings, "classical")
         clock("classify_with_context", classify_points, ctx, both, settings, "classical")
+        clock("write", write_prediction, tile, Path(tmp) / src.name, idx, probs)
+    shutil.rmtree(tmp)
     times["own_points"], times["context_points"] = len(own), len(codes)
     times["neighbours"] = len(near)
     return times
@@ -181,9 +207,9 @@ def part_memory(data: Path, work: Path) -> dict:
     return res
 
 
-def _subrun(inp: Path, out: Path, kill_at: int = 0) -> tuple[float, str]:
-    """Wall seconds of ``python -m railseg segment`` in a fresh process (SIGKILL at
-    ``kill_at`` tiles recorded as done, when given) and its stderr."""
+def _subrun(inp: Path, out: Path, kill_at: int = 0, *extra: str) -> tuple[float, str]:
+    """Wall seconds of ``python -m railseg segment`` (with ``extra`` options) in a fresh
+    process (SIGKILL at ``kill_at`` tiles recorded as done, when given) and its stderr."""
     from railseg.manifest import NAME
 
     def done() -> int:
@@ -193,7 +219,7 @@ def _subrun(inp: Path, out: Path, kill_at: int = 0) -> tuple[float, str]:
             return 0
         return sum(v["status"] == "done" for v in tiles.values())
 
-    cmd = [sys.executable, "-m", "railseg", "segment", str(inp), str(out), "--no-progress"]
+    cmd = [sys.executable, "-m", "railseg", "segment", str(inp), str(out), "--no-progress", *extra]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)  # fmt: skip
@@ -226,6 +252,7 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=ROOT / "bench" / "data" / "scale")
     ap.add_argument("--parts", default=",".join(PARTS))
     ap.add_argument("--wait", type=float, default=20.0, help="minutes to wait for a quiet machine")
+    ap.add_argument("--reps", type=int, default=2, help="interleaved runs of each timed setting")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "scale.md")
     args = ap.parse_args()
     work = args.data / "work"
@@ -237,9 +264,13 @@ def main() -> None:
             results[part] = part_edges(args.data, work / "edges")
         elif part == "memory":
             results[part] = part_memory(args.data, work / "memory")
-        elif part in ("speed", "buffer", "resume"):
-            fn = {"speed": part_speed, "buffer": part_buffer, "resume": part_resume}[part]
-            results[part] = fn(args.data, work / part, args.wait)
+        elif part in ("speed", "buffer"):
+            fn = {"speed": part_speed, "buffer": part_buffer}[part]
+            results[part] = fn(args.data, work / part, args.wait, args.reps)
+        elif part == "resume":
+            results[part] = part_resume(args.data, work / part, args.wait)
+        elif part == "catalog":
+            results[part] = part_catalog(args.data)
         else:
             raise SystemExit(f"unknown part {part!r}; choose from {', '.join(PARTS)}")
         store.write_text(json.dumps(results, indent=1))

@@ -1,4 +1,5 @@
-"""Helpers shared by ``bench/scale.py`` and its parts: synthetic tile folders, timed runs."""
+"""Helpers shared by ``bench/scale.py`` and its parts: synthetic tile folders, timed runs, and
+the catalogue part (10,000 tiles, headers only)."""
 
 from __future__ import annotations
 
@@ -35,3 +36,75 @@ def timed(inp: Path, out: Path, **kw: object) -> tuple[float, object]:
     t0 = time.perf_counter()
     report = run_cli(inp, out, progress=False, **kw)
     return time.perf_counter() - t0, report
+
+
+def catalog_tiles(folder: Path, side: int = 100, size: float = 500.0) -> Path:
+    """``side`` x ``side`` tiles of ``size`` m (20 points each, one CRS), made once."""
+    import laspy
+    import numpy as np
+    import pyproj
+
+    last = folder / f"t_{side - 1:03d}_{side - 1:03d}.laz"
+    if last.is_file():
+        return folder
+    folder.mkdir(parents=True, exist_ok=True)
+    crs, rng = pyproj.CRS.from_epsg(28992), np.random.default_rng(5)
+    for i in range(side):
+        for j in range(side):
+            header = laspy.LasHeader(point_format=6, version="1.4")
+            header.scales, header.offsets = [0.001] * 3, [85000.0, 446000.0, 0.0]
+            header.add_crs(crs)
+            las = laspy.LasData(header)
+            lo = np.array([85000 + i * size, 446000 + j * size, 0.0])
+            xyz = lo + rng.uniform([0, 0, 0], [size, size, 10], (20, 3))
+            xyz[0, :2], xyz[1, :2] = lo[:2], lo[:2] + size - 0.001  # the whole footprint
+            las.x, las.y, las.z = xyz.T
+            las.write(folder / f"t_{i:03d}_{j:03d}.laz")
+    return folder
+
+
+def part_catalog(data: Path, buffer: float = 20.0, brute_upto: int = 2500) -> dict:
+    """Seconds to catalogue 10,000 tiles (headers, CRS check) and to find every tile's
+    neighbours and the duplicates, against the former all-pairs search on the first
+    ``brute_upto`` tiles (it grows with the square of the count)."""
+    from railseg.batch import duplicate_notes, neighbour_table
+    from railseg.catalog import index
+
+    folder = catalog_tiles(data / "catalog10k")
+    t0 = time.perf_counter()
+    cat = index(folder)
+    res: dict = {"tiles": len(cat.tiles), "index_s": time.perf_counter() - t0}
+    t0 = time.perf_counter()
+    table = neighbour_table([], buffer, cat.tiles)
+    res["neighbours_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res["duplicates"] = len(cat.duplicates()) + len(duplicate_notes(cat.tiles))
+    res["duplicates_s"] = time.perf_counter() - t0
+    res["most_neighbours"] = max(len(v) for v in table.values())
+    sub = cat.tiles[:brute_upto]
+    for name, fn in (
+        ("grid", lambda: neighbour_table([], buffer, sub)),
+        ("brute", lambda: _brute(sub, buffer)),
+    ):
+        t0 = time.perf_counter()
+        out = fn()
+        res[f"{name}_{len(sub)}_s"] = time.perf_counter() - t0
+        res[f"{name}_table"] = out
+    res["same_answer"] = res.pop("grid_table") == res.pop("brute_table")
+    res["brute_n"] = len(sub)
+    res["load"] = round(os.getloadavg()[0], 2)
+    return res
+
+
+def _brute(infos: list, buffer: float) -> dict:
+    """The all-pairs neighbour search that ``railseg.batch.neighbour_table`` replaced."""
+    table = {}
+    for a in infos:
+        keep: list = []
+        for b in infos:
+            if b.path == a.path or not a.overlaps(b, buffer) or a.same_area(b):
+                continue
+            if not any(b.same_area(c) for c in keep):
+                keep.append(b)
+        table[a.path] = tuple(b.path for b in keep)
+    return table

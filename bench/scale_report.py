@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+_RUNS = ("serial", "workers1", "workers2")
 CLASSES = {"rail": 10, "contact": 14, "catenary": 64, "mast": 15}  # name -> LAS code scored
 
 
@@ -23,6 +24,17 @@ def markdown(r: dict) -> str:
                          ("workers2", "`--workers 2`")):  # fmt: skip
             out.append(f"| {label} | {s[k]:.1f} | {s[k + '_in_run']:.1f} | "
                        f"{s['serial'] / s[k]:.2f}× |")  # fmt: skip
+        if "serial_loads" in s:
+            pairs = {k: zip(s[k + "_all"], s[k + "_loads"], strict=True) for k in _RUNS}
+            runs = [f"{k} " + ", ".join(f"{w} ({ld})" for w, ld in v) for k, v in pairs.items()]
+            out += ["", "Every run, wall s (1-minute load after it): " + "; ".join(runs) + "."]
+        if "cli_serial" in s:
+            cli = {k: ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
+                   strict=True)) for k in ("cli_serial", "cli_workers2")}  # fmt: skip
+            out += ["", f"`railseg segment` in a fresh process each time: serial "
+                    f"{s['cli_serial']:.1f} s, `--workers 2` {s['cli_workers2']:.1f} s: "
+                    f"**{s['cli_serial'] / s['cli_workers2']:.2f}×** (every run: serial "
+                    f"{cli['cli_serial']}; `--workers 2` {cli['cli_workers2']})."]  # fmt: skip
         out += ["", f"Speed-up on 2 workers: **{s['speedup']:.2f}×** wall "
                 f"({s['speedup_in_run']:.2f}× without the cluster's start; target ≥ 1.7×); "
                 f"outputs byte-identical to serial: {s['identical']}.", ""]  # fmt: skip
@@ -41,16 +53,51 @@ def markdown(r: dict) -> str:
             f"{b['als40_b0']:.1f} | {b['als40_ratio']:.2f}× | 1.00× |",
             "",
         ]
+        if "grid_b20_all" in b:
+            out += [
+                f"Every run (s): buffered {b['grid_b20_all']}, unbuffered {b['grid_b0_all']}.",
+                "",
+            ]
         if "breakdown" in b:
             k = b["breakdown"]
             out += [
                 f"One sub-tile (t0_00, {k['own_points']:,} points, {k['neighbours']} neighbours, "
                 f"{k['context_points']:,} context points), best of 3: read own "
-                f"{k['read_own']:.2f} s, read neighbours {k['read_neighbours']:.2f} s (each "
-                f"neighbour is decoded whole), classify own {k['classify_own']:.2f} s, classify "
-                f"with context {k['classify_with_context']:.2f} s.",
-                "",
+                f"{k['read_own']:.2f} s, read neighbours {k['read_neighbours']:.2f} s decoding "
+                "each",
             ]
+            if "read_neighbours_held" in k:
+                own = k["read_own"] + k["classify_own"] + k["write"]
+                floor = (k["read_own"] + k["classify_with_context"] + k["write"]) / own
+                out[-1] += (
+                    f" ({k['read_neighbours_first']:.2f} s keeping their border strips, "
+                    f"{k['read_neighbours_held']:.2f} s from strips already held)"
+                )
+                tail = (
+                    f", write {k['write']:.2f} s. With the neighbours' points free, the buffered "
+                    f"tile would still take {floor:.2f}× the unbuffered one (the classification "
+                    "of the context points alone)."
+                )
+            else:
+                tail = "."
+            out[-1] += (
+                f", classify own {k['classify_own']:.2f} s, classify with context "
+                f"{k['classify_with_context']:.2f} s{tail}"
+            )
+            out.append("")
+    if "catalog" in r:
+        c = r["catalog"]
+        n = c["brute_n"]
+        out += [
+            f"## Catalogue: {c['tiles']:,} tiles of 500 m (headers only), load {c['load']}",
+            "",
+            f"`railseg.catalog.index` {c['index_s']:.1f} s (every header read, one CRS checked); "
+            f"every tile's neighbours within 20 m {c['neighbours_s']:.2f} s (at most "
+            f"{c['most_neighbours']}); duplicates {c['duplicates_s']:.2f} s. On the first {n:,} "
+            f"tiles: grid index {c[f'grid_{n}_s']:.2f} s against {c[f'brute_{n}_s']:.1f} s for "
+            f"the former all-pairs search (same answer: {c['same_answer']}).",
+            "",
+        ]
     if "memory" in r:
         m = r["memory"]
         workers = ", ".join(f"{v:.0f}" for v in m["worker_peak_mb"])

@@ -9,6 +9,7 @@ out, errors returned rather than raised), so a Dask cluster can map it. The driv
 from __future__ import annotations
 
 import time
+import uuid
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from railseg.config import Settings, dump_settings
 from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
+from railseg.io.buffer import STRIPS, begin_run
 from railseg.manifest import Entry, Manifest, digest
 from railseg.runplan import Plan
 
@@ -34,6 +36,7 @@ class TileJob:
     neighbours: tuple[Path, ...] = ()
     size: int = -1  # the input's size and mtime when the run was planned (-1: not checked)
     mtime_ns: int = -1
+    run: str = ""  # the run's token: a worker keeps neighbours' border strips for one run
 
 
 @dataclass
@@ -69,6 +72,7 @@ def process_tile(job: TileJob) -> TileResult:
     """
     from railseg.segment import segment_file
 
+    begin_run(job.run)
     t0, notes = time.perf_counter(), []
     planned = (job.size, job.mtime_ns)
     if job.size >= 0 and _stat(job.src) != planned:
@@ -116,12 +120,15 @@ def neighbour_table(
     """For each tile, the others whose header footprint comes within ``buffer`` m. Of tiles
     that cover the same footprint (duplicates) one at most is a neighbour, and never a tile's
     own duplicate, so no point is counted twice."""
+    from railseg.catalog import FootprintIndex
+
     infos = tile_infos(tiles) if infos is None else infos
+    grid = FootprintIndex(infos)
     table = {}
     for a in infos:
         keep: list[TileInfo] = []
-        for b in infos:
-            if b.path == a.path or not a.overlaps(b, buffer) or a.same_area(b):
+        for b in (infos[i] for i in grid.near(a, buffer)):
+            if b.path == a.path or a.same_area(b):
                 continue
             if not any(b.same_area(c) for c in keep):
                 keep.append(b)
@@ -132,13 +139,18 @@ def neighbour_table(
 def duplicate_notes(infos: list[TileInfo], most: int = 10) -> list[str]:
     """One line per group of tiles that cover the same footprint (``most`` lines and names per
     line at most; ``railseg catalog`` lists them all)."""
-    groups: list[list[TileInfo]] = []
-    for a in infos:
-        group = next((g for g in groups if g[0].same_area(a)), None)
-        if group is None:
-            groups.append([a])
+    from railseg.catalog import SAME_AREA_TOL, FootprintIndex
+
+    grid, by_head, groups = FootprintIndex(infos), {}, []
+    for i, a in enumerate(infos):
+        # the first group (by its first tile) whose first tile covers the same footprint
+        heads = (j for j in grid.candidates(a, SAME_AREA_TOL) if j in by_head)
+        head = next((j for j in heads if infos[j].same_area(a)), None)
+        if head is None:
+            by_head[i] = [a]
+            groups.append(by_head[i])
         else:
-            group.append(a)
+            by_head[head].append(a)
     groups = [g for g in groups if len(g) > 1]
     lines = []
     for g in groups[:most]:
@@ -199,8 +211,10 @@ def run_tiles(
     buffer = settings.run.buffer if plan.directory else 0.0
     near = neighbour_table([], buffer, infos) if buffer > 0 else {}
     known = {t.path: (t.size, t.mtime_ns) for t in infos}
+    run = uuid.uuid4().hex
     jobs = [
-        TileJob(s, d, settings, method, near.get(s, ()), *known.get(s, _stat(s))) for s, d in todo
+        TileJob(s, d, settings, method, near.get(s, ()), *known.get(s, _stat(s)), run=run)
+        for s, d in todo
     ]
     t0 = time.perf_counter()
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
@@ -214,7 +228,10 @@ def run_tiles(
         except KeyboardInterrupt as exc:
             interrupt = exc if isinstance(exc, Interrupted) else Interrupted(2)
             _close(results)
+            _flush(manifest, say)
             raise _stopped(interrupt, report, len(plan.pairs)) from None
+    _flush(manifest, say)
+    STRIPS.clear()  # the neighbours' strips this process kept (a serial run's)
     report.seconds = time.perf_counter() - t0
     return report
 
@@ -246,12 +263,13 @@ def _account(
         status = "done" if res.ok else "failed"
         entry = Entry(str(res.src), str(res.dst), size, mtime, *hashes, status, res.error)
         entry.seconds, entry.points = round(res.seconds, 3), res.points
-        try:
-            manifest.record(entry)
-        except RailsegError as exc:  # the outputs are whole; only the resume is lost
-            if not getattr(manifest, "unsaved", False):
-                manifest.unsaved = True
-                say("warning", "yellow", f"manifest not saved ({exc}); a rerun redoes tiles")
+        manifest.record_or_warn(entry, lambda msg: say("warning", "yellow", msg))
+
+
+def _flush(manifest: Manifest | None, say: Callable[[str, str, str], None]) -> None:
+    """Save the manifest entries recorded since its last save."""
+    if manifest is not None:
+        manifest.flush_or_warn(lambda msg: say("warning", "yellow", msg))
 
 
 def _stat(path: Path) -> tuple[int, int]:

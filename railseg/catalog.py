@@ -9,7 +9,9 @@ carry different CRSs is refused with one line. ``write_index`` saves the footpri
 from __future__ import annotations
 
 import json
+import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +19,8 @@ from railseg.errors import InputError, RailsegError
 from railseg.io.atomic import atomic_path
 from railseg.io.las import read_header
 from railseg.io.paths import tile_suffix
+
+SAME_AREA_TOL = 0.01  # m: footprints this close are the same area (duplicates)
 
 
 @dataclass(frozen=True)
@@ -40,12 +44,81 @@ class TileInfo:
             for k in (0, 1)
         )
 
-    def same_area(self, other: TileInfo, tol: float = 0.01) -> bool:
+    def same_area(self, other: TileInfo, tol: float = SAME_AREA_TOL) -> bool:
         """Whether two tiles cover the same footprint (within ``tol`` m): a duplicate."""
         return all(
             abs(a - b) <= tol
             for a, b in zip(self.mins + self.maxs, other.mins + other.maxs, strict=True)
         )
+
+
+class FootprintIndex:
+    """A uniform grid over tile footprints (xy) for finding the tiles near a box.
+
+    Cells are one median footprint side wide; each tile is filed in the cells its footprint
+    covers, so a query reads a few cells instead of every tile (building O(n), a query O(1) for
+    tiles of similar size). A tile over very many cells (huge, inverted or unbounded) is checked
+    by every query. Answers are exact (:meth:`TileInfo.overlaps`), in the order of ``tiles``.
+    """
+
+    MOST_CELLS = 64  # a tile covering more cells is checked by every query
+
+    def __init__(self, tiles: Sequence[TileInfo]) -> None:
+        self.tiles = list(tiles)
+        sides = sorted(
+            max(t.maxs[0] - t.mins[0], t.maxs[1] - t.mins[1]) for t in self.tiles if _finite(t)
+        )
+        self.cell = sides[len(sides) // 2] if sides and sides[len(sides) // 2] > 0 else 1.0
+        self.x0, self.y0 = next(((t.mins[0], t.mins[1]) for t in self.tiles if _finite(t)), (0, 0))
+        self.cells: dict[tuple[int, int], list[int]] = {}
+        self.large: list[int] = []
+        for i, t in enumerate(self.tiles):
+            span = self._span(t.mins, t.maxs, 0.0)
+            if span is None:
+                self.large.append(i)
+                continue
+            (i0, i1), (j0, j1) = span
+            for ci in range(i0, i1 + 1):
+                for cj in range(j0, j1 + 1):
+                    self.cells.setdefault((ci, cj), []).append(i)
+
+    def _span(
+        self, mins: Sequence[float], maxs: Sequence[float], buffer: float
+    ) -> tuple[tuple[int, int], tuple[int, int]] | None:
+        """The cell ranges of a box grown by ``buffer``; None when it covers too many."""
+        spans = []
+        for k, origin in ((0, self.x0), (1, self.y0)):
+            lo = (mins[k] - buffer - origin) / self.cell
+            hi = (maxs[k] + buffer - origin) / self.cell
+            if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+                return None  # inverted or unbounded: checked against every tile
+            spans.append((math.floor(lo), math.floor(hi)))
+        (i0, i1), (j0, j1) = spans
+        if (i1 - i0 + 1) * (j1 - j0 + 1) > self.MOST_CELLS:
+            return None
+        return (i0, i1), (j0, j1)
+
+    def candidates(self, tile: TileInfo, buffer: float) -> list[int]:
+        """Indices (ascending) of every tile whose footprint may come within ``buffer`` m of
+        ``tile``'s: those filed in the cells the grown footprint covers, and the large ones."""
+        span = self._span(tile.mins, tile.maxs, buffer)
+        if span is None or len(self.large) >= len(self.tiles):
+            return list(range(len(self.tiles)))
+        (i0, i1), (j0, j1) = span
+        seen = set(self.large)
+        for ci in range(i0, i1 + 1):
+            for cj in range(j0, j1 + 1):
+                seen.update(self.cells.get((ci, cj), ()))
+        return sorted(seen)
+
+    def near(self, tile: TileInfo, buffer: float) -> list[int]:
+        """Indices (ascending) of the tiles whose footprint comes within ``buffer`` m of
+        ``tile``'s (``tile`` itself included when it is one of them)."""
+        return [i for i in self.candidates(tile, buffer) if tile.overlaps(self.tiles[i], buffer)]
+
+
+def _finite(t: TileInfo) -> bool:
+    return all(math.isfinite(v) for v in t.mins[:2] + t.maxs[:2])
 
 
 @dataclass
@@ -55,6 +128,15 @@ class Catalog:
     root: Path
     tiles: list[TileInfo] = field(default_factory=list)
     skipped: list[tuple[Path, str]] = field(default_factory=list)
+    _index: tuple = field(default=(), repr=False, compare=False)  # (key, FootprintIndex)
+
+    def footprints(self) -> FootprintIndex:
+        """The footprint index of :attr:`tiles` (rebuilt when the list is replaced, changes
+        length, or its first or last tile changes)."""
+        key = (id(self.tiles), len(self.tiles), *map(id, self.tiles[:1] + self.tiles[-1:]))
+        if not self._index or self._index[0] != key:
+            self._index = (key, FootprintIndex(self.tiles))
+        return self._index[1]
 
     @property
     def points(self) -> int:
@@ -66,14 +148,12 @@ class Catalog:
 
     def neighbours(self, tile: TileInfo, buffer: float) -> list[TileInfo]:
         """The other tiles whose footprint comes within ``buffer`` m of ``tile``'s."""
-        return [t for t in self.tiles if t.path != tile.path and tile.overlaps(t, buffer)]
+        near = self.footprints().near(tile, buffer)
+        return [self.tiles[i] for i in near if self.tiles[i].path != tile.path]
 
     def duplicates(self) -> list[tuple[TileInfo, TileInfo]]:
         """Pairs of tiles that cover the same footprint (a copied or re-delivered tile)."""
-        out = []
-        for i, a in enumerate(self.tiles):
-            out += [(a, b) for b in self.tiles[i + 1 :] if a.same_area(b)]
-        return out
+        return duplicate_pairs(self.tiles, self.footprints())
 
     def to_geojson(self) -> dict:
         """The footprints as a GeoJSON FeatureCollection in the tiles' CRS."""
@@ -98,29 +178,73 @@ class Catalog:
         return out
 
 
+def duplicate_pairs(
+    tiles: Sequence[TileInfo], grid: FootprintIndex | None = None
+) -> list[tuple[TileInfo, TileInfo]]:
+    """Pairs ``(a, b)``, ``a`` before ``b`` in ``tiles``, that cover the same footprint."""
+    grid = FootprintIndex(tiles) if grid is None else grid
+    out = []
+    for i, a in enumerate(tiles):
+        near = (j for j in grid.candidates(a, SAME_AREA_TOL) if j > i)
+        out += [(a, tiles[j]) for j in near if a.same_area(tiles[j])]
+    return out
+
+
 def tile_info(path: Path) -> TileInfo:
     """A tile's header summary (the header alone is read and checked)."""
     header = read_header(path)
     st = path.stat()
-    crs = _crs(path, header)
+    wkt, epsg = _crs(path, header)
     return TileInfo(
         path=path,
         mins=tuple(float(v) for v in header.mins),
         maxs=tuple(float(v) for v in header.maxs),
         points=int(header.point_count),
         point_format=int(header.point_format.id),
-        crs=crs.to_wkt() if crs is not None else None,
-        epsg=crs.to_epsg() if crs is not None else None,
+        crs=wkt,
+        epsg=epsg,
         size=st.st_size,
         mtime_ns=st.st_mtime_ns,
     )
 
 
-def _crs(path: Path, header: object) -> object | None:
+def _crs(path: Path, header: object) -> _ParsedCrs:
+    """The header's CRS as (WKT, EPSG) or (None, None); parsed once per distinct CRS record,
+    since a survey's tiles all carry the same one and parsing costs about 0.5 ms a tile."""
     try:
-        return header.parse_crs()
-    except Exception as exc:  # noqa: BLE001 - a broken CRS record is the file's fault
-        raise InputError(path, f"unreadable CRS record ({exc})") from None
+        key = _crs_key(header)
+    except Exception:  # noqa: BLE001 - an odd record: parse it afresh
+        key = None
+    found = _CRS_SEEN.get(key) if key is not None else None
+    if found is None:
+        try:
+            crs = header.parse_crs()
+            found = (crs.to_wkt(), crs.to_epsg()) if crs is not None else (None, None)
+        except Exception as exc:  # noqa: BLE001 - a broken CRS record is the file's fault
+            found = f"unreadable CRS record ({exc})"
+        if key is not None and len(_CRS_SEEN) < 256:
+            _CRS_SEEN[key] = found
+    if isinstance(found, str):
+        raise InputError(path, found) from None
+    return found
+
+
+_ParsedCrs = tuple[str | None, int | None]
+_CRS_SEEN: dict[tuple, _ParsedCrs | str] = {}
+
+
+def _crs_key(header: object) -> tuple:
+    """What laspy's ``parse_crs`` reads: the WKT and GeoTIFF key records."""
+    from laspy.vlrs.known import GeoKeyDirectoryVlr, WktCoordinateSystemVlr
+
+    records = list(header.vlrs.get_by_id("LASF_Projection"))
+    if header.evlrs is not None:
+        records += header.evlrs.get_by_id("LASF_Projection")
+    return tuple(
+        ("wkt", r.string) if isinstance(r, WktCoordinateSystemVlr) else
+        ("geokeys", tuple((k.id, k.value_offset) for k in r.geo_keys))
+        for r in records if isinstance(r, WktCoordinateSystemVlr | GeoKeyDirectoryVlr)
+    )  # fmt: skip
 
 
 def tile_files(root: Path, recursive: bool = True) -> list[Path]:

@@ -74,3 +74,115 @@ def test_catalog_command(tmp_path, capsys, monkeypatch):
     out = capsys.readouterr().out
     assert "510" in out and "EPSG:28992" in out and "duplicate" in out
     assert (tmp_path / "s_catalog.geojson").is_file()
+
+
+# --- the footprint index against the brute-force answers ---------------------------------
+
+from pathlib import Path  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from railseg.batch import duplicate_notes, neighbour_table  # noqa: E402
+from railseg.catalog import Catalog, FootprintIndex, TileInfo, duplicate_pairs  # noqa: E402
+
+
+def _info(k, x0, y0, w, h):
+    return TileInfo(Path(f"/s/t{k:04d}.laz"), (x0, y0, 0.0), (x0 + w, y0 + h, 1.0), 1, 6,
+                    None, None, 1, 1)  # fmt: skip
+
+
+@st.composite
+def _layouts(draw):
+    """Tiles on a jittered grid, some copied (duplicates, within 1 cm), some odd: larger,
+    overlapping, of zero size, inverted, unbounded."""
+    n = draw(st.integers(0, 40))
+    side = draw(st.sampled_from([1.0, 50.0, 100.0, 500.0]))
+    coord = st.floats(-3 * side, 3 * side, allow_nan=False)
+    tiles = []
+    for k in range(n):
+        kind = draw(st.sampled_from(["grid"] * 6 + ["copy", "big", "point", "inverted", "inf"]))
+        if kind == "copy" and tiles:
+            src = draw(st.sampled_from(tiles))
+            d = draw(st.floats(-0.012, 0.012))
+            tiles.append(_info(k, src.mins[0] + d, src.mins[1], src.maxs[0] - src.mins[0],
+                               src.maxs[1] - src.mins[1]))  # fmt: skip
+            continue
+        x, y = draw(coord), draw(coord)
+        if kind == "grid":
+            i, j = draw(st.integers(-3, 3)), draw(st.integers(-3, 3))
+            x, y = i * side + draw(st.floats(-1, 1)), j * side + draw(st.floats(-1, 1))
+            w = h = side
+        elif kind == "big":
+            w, h = draw(st.floats(0, 20 * side)), draw(st.floats(0, 20 * side))
+        elif kind == "point":
+            w = h = 0.0
+        elif kind == "inverted":
+            w, h = -draw(st.floats(0, side)), draw(st.floats(-side, side))
+        else:
+            x, w, h = float("-inf"), float("inf"), side
+        tiles.append(_info(k, x, y, w, h))
+    return tiles
+
+
+def _brute_neighbours(infos, buffer):
+    table = {}
+    for a in infos:
+        keep = []
+        for b in infos:
+            if b.path == a.path or not a.overlaps(b, buffer) or a.same_area(b):
+                continue
+            if not any(b.same_area(c) for c in keep):
+                keep.append(b)
+        table[a.path] = tuple(b.path for b in keep)
+    return table
+
+
+def _brute_groups(infos):
+    groups = []
+    for a in infos:
+        group = next((g for g in groups if g[0].same_area(a)), None)
+        if group is None:
+            groups.append([a])
+        else:
+            group.append(a)
+    return [[t.path.name for t in g] for g in groups if len(g) > 1]
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(_layouts(), st.sampled_from([0.0, 0.005, 1.0, 20.0, 120.0, 5000.0]))
+def test_footprint_index_matches_brute_force(infos, buffer):
+    assert neighbour_table([], buffer, infos) == _brute_neighbours(infos, buffer)
+    grid = FootprintIndex(infos)
+    for a in infos:
+        want = [i for i, b in enumerate(infos) if a.overlaps(b, buffer)]
+        assert grid.near(a, buffer) == want
+    pairs = [(a, b) for i, a in enumerate(infos) for b in infos[i + 1 :] if a.same_area(b)]
+    assert duplicate_pairs(infos) == pairs
+    cat = Catalog(Path("/s"), list(infos))
+    assert cat.duplicates() == pairs
+    for a in infos[:5]:
+        brute = [b for b in infos if b.path != a.path and a.overlaps(b, buffer)]
+        assert cat.neighbours(a, buffer) == brute
+    groups = _brute_groups(infos)
+    notes = duplicate_notes(infos, most=1000)
+    assert notes == [
+        f"duplicate tiles (same footprint): {', '.join(g)}; all are written, none is read "
+        "as another's context"
+        for g in groups
+    ]
+
+
+def test_footprint_index_is_fast_on_10000_tiles():
+    """A 100 x 100 block of 500 m tiles: the neighbour table in well under a second or two
+    (the brute force took minutes)."""
+    import time
+
+    infos = [_info(i * 100 + j, i * 500.0, j * 500.0, 500.0, 500.0)
+             for i in range(100) for j in range(100)]  # fmt: skip
+    t0 = time.perf_counter()
+    table = neighbour_table([], 20.0, infos)
+    dups = duplicate_pairs(infos)
+    seconds = time.perf_counter() - t0
+    assert len(table[infos[0].path]) == 3 and len(table[infos[5050].path]) == 8 and not dups
+    assert seconds < 10, seconds

@@ -90,3 +90,31 @@ def test_a_run_killed_half_way_resumes_to_the_same_bytes(tmp_path, capsys):
     for n in names:
         assert (out / n).read_bytes() == (ref / n).read_bytes(), n
     assert _done(out) == sorted(names)
+
+
+def test_manifest_saves_at_most_a_share_of_the_time_and_flush_writes_the_rest(tmp_path):
+    """Every record is saved while saving is cheap; once saves cost more than SAVE_SHARE of
+    the time, records wait for the next save, and flush writes them."""
+    from railseg.manifest import Entry, Manifest
+
+    def entry(k: int) -> Entry:
+        return Entry(f"/in/t{k}.laz", str(tmp_path / f"t{k}.laz"), 1, 1, "s", "m", "done")
+
+    def saved() -> set:
+        return set(json.loads((tmp_path / NAME).read_text())["tiles"])
+
+    m = Manifest(tmp_path)
+    m.record(entry(0))
+    assert saved() == {"t0.laz"} and m.pending == 0
+    m._due = time.perf_counter() + 60  # as after a slow save
+    m.record(entry(1))
+    m.record(entry(2))
+    assert saved() == {"t0.laz"} and m.pending == 2
+    m.flush()
+    assert saved() == {"t0.laz", "t1.laz", "t2.laz"} and m.pending == 0
+    loaded = Manifest.load(tmp_path)
+    assert loaded.entries == m.entries
+    m.entries["t1.laz"].error = 'a "quoted"\nerror'
+    m.record(m.entries["t1.laz"])
+    m.flush()
+    assert Manifest.load(tmp_path).entries["t1.laz"].error == 'a "quoted"\nerror'
