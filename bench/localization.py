@@ -1,20 +1,23 @@
 """Localization benchmark: replays of synthetic trips, in the layout of the seed's Table I.
 
-    python bench/localization.py --work /tmp/locbench --many 101 102 --few 201 202 \
-        --duration 130 [--scans N] [--variants] [--out bench/results/localization.md]
+    python bench/localization.py --work /tmp/locbench --many 101 --few 201:170 202:160 \
+        --duration 130 [--scans N] [--variants] [--config YAML] [--out bench/results/x.md]
 
-Trips are written with ``python -m synthetic trip`` (seeds never used for tuning) unless they
-are already in ``--work``. Each is replayed with the classical detector; ``--variants`` adds, on
-the first ``many`` trip: a 60 s GNSS outage, a map with 10 % of the masts missing and the rest
-0.3 m off, a first fix 30 m off, and one on the parallel track. ``--scans`` replays only the
-first N scans of every trip (a folder of links), ``--variant-scans`` of each variant. Times per
-scan are wall-clock on this machine.
+Trips (``SEED`` or ``SEED:DURATION`` seconds) are written with ``python -m synthetic trip``
+(seeds never used for tuning) unless they are already in ``--work``. Each is replayed with the
+classical detector; ``--variants`` adds, on the first ``many`` trip: a 60 s GNSS outage, a map
+with 10 % of the masts missing and the rest 0.3 m off, a first fix 30 m off, a first fix on the
+parallel track, and that fix with an initial spread of 2 m, so that every particle starts on the
+wrong track (``parallel-locked``). ``--scans`` replays only the first N scans of every trip (a
+folder of links), ``--variant-scans`` of each variant. Times per scan are wall-clock on this
+machine; every row notes the 1-minute load average before and after its run.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -26,8 +29,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from railseg.config import load_settings  # noqa: E402
+from railseg.localization.config import LocalizationConfig  # noqa: E402
 from railseg.localization.frame import read_frame  # noqa: E402
+from railseg.localization.railmap import RailMap  # noqa: E402
 from railseg.localization.replay import replay  # noqa: E402
+from railseg.localization.scoring import on_track  # noqa: E402
 
 
 def make_trip(work: Path, seed: int, poles: str, duration: float) -> Path:
@@ -63,13 +70,15 @@ def gnss_outage(trip: Path, t0: float, t1: float) -> None:
     (trip / "gnss.csv").write_text("\n".join(keep) + "\n")
 
 
-def shift_first_fix(trip: Path, dxy: np.ndarray) -> None:
+def shift_first_fix(trip: Path, dxy: np.ndarray, max_std: float = 3.0) -> None:
+    """Move the first fix the filter starts from (std_m <= ``max_std``) by ``dxy`` (m)."""
     frame = read_frame(trip / "frame.json")
     lines = (trip / "gnss.csv").read_text().splitlines()
-    t, lat, lon, alt, std = lines[1].split(",")
+    i = next(i for i, ln in enumerate(lines[1:], 1) if float(ln.split(",")[4]) <= max_std)
+    t, lat, lon, alt, std = lines[i].split(",")
     xy = frame.to_local(np.array([float(lon)]), np.array([float(lat)]))[0] + dxy
     lo, la = frame.to_wgs84(xy[None])
-    lines[1] = f"{t},{la[0]:.9f},{lo[0]:.9f},{alt},{std}"
+    lines[i] = f"{t},{la[0]:.9f},{lo[0]:.9f},{alt},{std}"
     (trip / "gnss.csv").write_text("\n".join(lines) + "\n")
 
 
@@ -93,25 +102,45 @@ def degrade_masts(trip: Path, rng: np.random.Generator, missing: float, off_m: f
     (trip / "map.osm").write_text(new)
 
 
-def recovery_m(res_dir: Path, trip: Path, ok_m: float = 2.0) -> float | None:
-    """Travel (m) until the 2D error stays below ``ok_m``; None if it never does."""
+def recovery_m(res_dir: Path, trip: Path, ok_m: float = 2.0) -> tuple[float | None, ...]:
+    """Travel (m) until the 2D error stays below ``ok_m``, and until the estimate stays on the
+    correct track (scoring's criterion); None where it never does."""
     est = np.loadtxt(res_dir / "estimate.tum")[:, 1:3]
     gt = np.loadtxt(res_dir / "groundtruth.tum")[:, 1:3]
-    bad = np.flatnonzero(np.hypot(*(est - gt).T) > ok_m)
+    edge = np.loadtxt(res_dir / "confidence.csv", delimiter=",", skiprows=1)[:, 3].astype(int)
+    tol = LocalizationConfig().evaluation.track_tolerance_m
+    good = on_track(RailMap.for_trip(trip), edge, gt, tol)
     travel = np.r_[0.0, np.cumsum(np.hypot(*np.diff(gt, axis=0).T))]
-    if len(bad) == 0:
-        return 0.0
-    if bad[-1] == len(gt) - 1:
-        return None
-    return float(travel[bad[-1] + 1])
+    out = []
+    for bad in (np.flatnonzero(np.hypot(*(est - gt).T) > ok_m), np.flatnonzero(~good)):
+        out.append(0.0 if not len(bad) else None if bad[-1] == len(gt) - 1 else
+                   float(travel[bad[-1] + 1]))  # fmt: skip
+    return tuple(out)
 
 
-def run(trip: Path, out: Path, seed: int = 0) -> dict:
-    res = replay(trip, out, seed=seed, progress=False)
-    m = res.metrics
+def parallel_offset(trip: Path) -> np.ndarray | None:
+    """The move (2,) of the train's first position onto the track beside it, or None."""
+    meta = json.loads((trip / "trip.json").read_text())
+    gap = float(meta["network"].get("track_distance_m", 4.5))
+    gt = np.loadtxt(trip / "poses.txt")[0].reshape(3, 4)
+    left = np.array([-gt[1, 0], gt[0, 0]])
+    rmap = RailMap.for_trip(trip)
+    way = np.array([e.way_id for e in rmap.edges])
+    e0 = rmap.nearest(gt[:2, 3][None])[0][0]
+    for side in (1.0, -1.0):
+        e, _, d, _ = rmap.nearest((gt[:2, 3] + side * gap * left)[None])
+        if d[0] < 1.0 and way[e[0]] != way[e0]:
+            return side * gap * left
+    return None
+
+
+def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0) -> dict:
+    load0 = os.getloadavg()[0]
+    m = replay(trip, out, cfg=cfg, seed=seed, progress=False).metrics
+    m["load"] = (load0, os.getloadavg()[0])
     print(f"{trip.name} -> {out.name}: ATE {m['ate_along']['rmse']:.2f} m, "
           f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}"
-          f" (CPU {m['real_time_factor_cpu']:.2f})",
+          f" (CPU {m['real_time_factor_cpu']:.2f}), load {m['load'][0]:.1f}-{m['load'][1]:.1f}",
           flush=True)  # fmt: skip
     return m
 
@@ -124,66 +153,88 @@ def _row(name: str, poles: str, m: dict, note: str = "") -> str:
              *(f"{r[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
              f"{m['cross_track']['rmse']:.2f}", f"{100 * m['on_correct_track']:.1f}",
              f"{1000 * t['landmarks']:.0f} / {1000 * t['odometry']:.0f} / {1000 * t['filter']:.0f}",
-             f"{m['real_time_factor']:.2f} / {m['real_time_factor_cpu']:.2f}", note]  # fmt: skip
+             f"{m['real_time_factor']:.2f} / {m['real_time_factor_cpu']:.2f}",
+             "{:.1f}-{:.1f}".format(*m["load"]), note]  # fmt: skip
     return "| " + " | ".join(cells) + " |"
 
 
 HEADER = (
     "| #Poles | Trip | Length | ATE RMSE | ATE mean | ATE median | ATE std | RTE RMSE | RTE mean "
     "| RTE median | RTE std | cross RMSE | on track % | ms/scan seg / odo / filter "
-    "| RTF wall / CPU | note |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    "| RTF wall / CPU | load | note |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
+
+
+def _spec(text: str) -> tuple[int, float | None]:
+    seed, _, dur = text.partition(":")
+    return int(seed), float(dur) if dur else None
+
+
+def variants(first: Path, work: Path, scans: int | None, cfg: LocalizationConfig,
+             rows: list[str], extra: list[str]) -> None:  # fmt: skip
+    """The robustness rows on the first ``many`` trip (module docstring)."""
+    rng = np.random.default_rng(7)
+    v = linked_copy(first, work / "v_outage", scans)
+    gnss_outage(v, 10.0, 70.0)
+    rows.append(_row("outage", "Many", run(v, work / "r_outage", cfg), "GNSS off 10-70 s"))
+    v = linked_copy(first, work / "v_masts", scans)
+    degrade_masts(v, rng, 0.10, 0.3)
+    rows.append(_row("masts", "Many", run(v, work / "r_masts", cfg), "10 % missing, 0.3 m"))
+    gt = np.loadtxt(first / "poses.txt")[0].reshape(3, 4)
+    side = parallel_offset(first)
+    locked = cfg.model_copy(deep=True)
+    locked.filter.init_radius_m = 2.0  # every particle starts on the parallel track
+    cases = [("fix30", 30.0 * gt[:2, 0], cfg)]
+    if side is None:
+        extra.append("- parallel: no track beside the train at the start; not run")
+    else:
+        cases += [("parallel", side, cfg), ("parallel-locked", side, locked)]
+    for name, d, c in cases:
+        v = linked_copy(first, work / f"v_{name}", scans)
+        shift_first_fix(v, d)
+        m = run(v, work / f"r_{name}", c)
+        err_m, track_m = recovery_m(work / f"r_{name}", v)
+        note = ("2D error never below 2 m" if err_m is None else f"error < 2 m after {err_m:.0f} m"
+                ) + ("; never on the correct track" if track_m is None else
+                     f"; on the correct track after {track_m:.0f} m")  # fmt: skip
+        rows.append(_row(name, "Many", m, note))
+        extra.append(f"- {name}: first fix moved by {np.hypot(*d):.1f} m (initial spread "
+                     f"{c.filter.init_radius_m:g} m); {note}")  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--work", type=Path, required=True)
-    ap.add_argument("--many", type=int, nargs="*", default=[101])
-    ap.add_argument("--few", type=int, nargs="*", default=[201])
-    ap.add_argument("--duration", type=float, default=130.0)
+    ap.add_argument("--many", type=_spec, nargs="*", default=[(101, None)])
+    ap.add_argument("--few", type=_spec, nargs="*", default=[(201, None)])
+    ap.add_argument("--duration", type=float, default=130.0, help="seconds, unless SEED:DURATION")
     ap.add_argument("--scans", type=int, default=None)
     ap.add_argument("--variants", action="store_true")
     ap.add_argument("--variant-scans", type=int, default=None, help="scans of each variant run")
+    ap.add_argument("--config", type=Path, default=None, help="settings YAML (railseg's)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "localization.md")
     args = ap.parse_args()
+    cfg = load_settings(args.config).localization
     args.work.mkdir(parents=True, exist_ok=True)
     rows, extra = [], []
-    trips = [("many", s) for s in args.many] + [("few", s) for s in args.few]
-    first_many, vs = None, args.variant_scans or args.scans
-    for poles, seed in trips:
-        src = make_trip(args.work, seed, poles, args.duration)
+    trips = [("many", *s) for s in args.many] + [("few", *s) for s in args.few]
+    first_many = None
+    for poles, seed, dur in trips:
+        src = make_trip(args.work, seed, poles, dur or args.duration)
         trip = linked_copy(src, args.work / f"run_{poles}{seed}", args.scans)
         first_many = first_many or (trip if poles == "many" else None)
-        m = run(trip, args.work / f"res_{poles}{seed}")
+        m = run(trip, args.work / f"res_{poles}{seed}", cfg)
         rows.append(_row(f"seed {seed}", poles.capitalize(), m))
         (args.work / f"res_{poles}{seed}" / "trip").write_text(str(src))
     if args.variants and first_many is not None:
-        rng = np.random.default_rng(7)
-        v = linked_copy(first_many, args.work / "v_outage", vs)
-        gnss_outage(v, 10.0, 70.0)
-        rows.append(_row("outage", "Many", run(v, args.work / "r_outage"), "GNSS off 10-70 s"))
-        v = linked_copy(first_many, args.work / "v_masts", vs)
-        degrade_masts(v, rng, 0.10, 0.3)
-        rows.append(_row("masts", "Many", run(v, args.work / "r_masts"), "10 % missing, 0.3 m"))
-        meta = json.loads((first_many / "trip.json").read_text())
-        track_gap = float(meta["network"].get("track_distance_m", 4.5))
-        gt = np.loadtxt(first_many / "poses.txt")[0].reshape(3, 4)
-        fwd, left = gt[:2, 0], np.array([-gt[1, 0], gt[0, 0]])
-        for name, d in (("fix30", 30.0 * fwd), ("parallel", track_gap * left)):
-            v = linked_copy(first_many, args.work / f"v_{name}", vs)
-            shift_first_fix(v, d)
-            m = run(v, args.work / f"r_{name}")
-            rec = recovery_m(args.work / f"r_{name}", v)
-            note = "never" if rec is None else f"recovered after {rec:.0f} m"
-            rows.append(_row(name, "Many", m, note))
-            extra.append(f"- {name}: first fix moved by {np.hypot(*d):.1f} m; {note}")
+        variants(first_many, args.work, args.variant_scans or args.scans, cfg, rows, extra)
     text = ["# Localization benchmark (bench/localization.py)", "",
             "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
             "of scans on the correct track, wall time per scan (segmentation / odometry / "
-            "filter) and real-time factor at 10 Hz on this 2-core machine, by wall clock "
-            "(the machine is shared with other jobs) and by the process's CPU time.", "",
-            f"Command: `python bench/localization.py {' '.join(sys.argv[1:])}`", "",
+            "filter), real-time factor at 10 Hz on this 2-core machine by wall clock and by "
+            "the process's CPU time, and the 1-minute load average before and after each run.",
+            "", f"Command: `python bench/localization.py {' '.join(sys.argv[1:])}`", "",
             HEADER, *rows, "", *extra, ""]  # fmt: skip
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(text))

@@ -1,78 +1,84 @@
 # Train localization settings (defaults in railseg/localization/config.py); every key optional.
-railmap:
-  railway: [rail]        # railway=* ways read; add tram, light_rail, subway for city networks
-  exclude_service: []    # service=* values left out, e.g. [yard, spur]
-  epsg: null             # EPSG code of the local frame when a trip has no frame.json
-  densify_m: 1.0         # m, longest polyline segment of an edge
-  max_turn_deg: 30.0     # largest heading change of a move at a node (switch legs never join)
-  tangent_m: 4.0         # m, length over which an edge's end heading is measured
-  branch: uniform        # successor at a switch: uniform | straight
-  near_m: 50.0           # m, a first fix farther than this from every rail is an error
-landmark_map:
-  cluster_m: 0.8         # m, pole detections closer than this are one pole
-  min_hits: 3            # detections a mapped pole needs
-  max_range_m: 40.0      # m, detections farther from the sensor are not used
-  compare_m: 1.5         # m, radius matching map poles to truth
-  deskew: true           # move each detection to the sweep end with the scan's motion
-  sweep_start_deg: 60.0  # azimuth of a sweep's first column (deg, +y left), clockwise
-  sweep_deg: 120.0       # azimuth swept in one scan period
-groundtruth:
-  lookahead_m: 7.0       # m, distance to the look-ahead fix (seed IV-A)
-  max_std_m: 10.0        # m, fixes reporting a larger std_m are dropped
-  max_offset_m: 15.0     # m, fixes farther than this from the matched path are dropped
-  target_slack_m: 1.5    # m, look-ahead targets: edges this much farther than the nearest
-  rewind_offset_m: 3.0   # m, rms offset of the fixes a rewound path must keep
-  rewind_fixes: 30       # anchors the matching may rewind when a fix is unreachable
-  max_path_factor: 3.0   # longest path searched: this times the straight distance + 100 m
-landmarks:
-  min_points: 8            # fewest points of a pole instance
-  min_height_m: 2.0        # smallest height extent of a pole (m)
-  max_diameter_m: 1.2      # largest horizontal extent (m)
-  min_verticality: 0.85    # |z| of the instance's main axis, at least
-  max_range_m: 60.0        # farther instances are dropped (m)
-  sigma0_m: 0.15           # foot point std at zero range (m)
-  sigma_per_m: 0.006       # std growth per metre of range
-  cluster_cell_m: 0.4      # column grid of NetPoles clustering
-odometry:
-  voxel_size_m: 2.0        # KISS-ICP voxel size (m)
-  max_range_m: 60.0        # points farther from the sensor unused (m)
-  min_range_m: 3.0         # points nearer unused (m; the own train)
-  max_iterations: 15       # ICP iterations per scan
-  convergence: 0.001       # ICP convergence criterion
-  threads: 2               # ICP threads (0: all cores)
-  min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
-  deskew: true             # undo the sweep's motion (constant velocity)
-  sweep_start_deg: 180.0   # azimuth of the first column (deg, +left; 180: behind, as Ouster)
-  sweep_deg: 360.0         # azimuth swept clockwise in one period
-filter:
-  particles: 800           # number of particles
-  a0_m: 0.05               # along-track noise std per scan (m)
-  a1: 0.05                 # along-track noise per metre moved
-  degenerate_a0_m: 0.15    # a0 while odometry is degenerate (m)
-  degenerate_a1: 0.1       # a1 while odometry is degenerate
-  lat_std_m: 0.03          # lateral random walk per scan (m)
-  lat_max_m: 1.0           # largest lateral offset (m)
-  init_radius_m: 15.0      # least radius around the first fix
-  init_sigmas: 3.0         # radius in fix std when larger
-  resample_ratio: 0.5      # resample when N_eff/N is below
-  recover_after: 3         # disagreeing good fixes before re-injecting
-  recover_gate_m: 12.0     # a fix this far disagrees (m)
-  inject_fraction: 0.3     # particles re-drawn on recovery
-  heading_window_m: 6.0    # half window of the smoothed heading
-  group_radius_m: 10.0     # particles pooled into the estimate
-  motion_smoothing: 10.0   # scans over which the filter's speed is smoothed (replay)
-  max_jump_m: 3.0          # a larger change per scan is a mode jump
-measure:
-  motion_scale_m: 0.3      # Cauchy scale of the position term (m)
-  heading_scale_rad: 0.01  # Cauchy scale of the heading term
-  tau_m: 1.0               # landmark rejection threshold tau (m)
-  tau_spread: 0.5          # tau grows to this times the particle spread (initialisation)
-  tau_max_m: 4.0           # largest tau while the particles spread (m)
-  map_sigma_m: 0.25        # std of map pole positions (m)
-  landmark_temper: 0.4     # power on the landmark likelihood (correlated detections)
-  gnss_bias_m: 2.0         # added to a fix's std (m)
-  gnss_max_std_m: 3.0      # fixes with a larger std are not used
-  gnss_interval_s: 1.0     # least time between fixes used (their errors correlate)
-  gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
-evaluation:
-  track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)
+# Use: railseg replay TRIP --out RESULT -c configs/localization.yaml
+localization:
+  railmap:
+    railway: [rail]        # railway=* ways read; add tram, light_rail, subway for city networks
+    exclude_service: []    # service=* values left out, e.g. [yard, spur]
+    epsg: null             # EPSG code of the local frame when a trip has no frame.json
+    densify_m: 1.0         # m, longest polyline segment of an edge
+    max_turn_deg: 30.0     # largest heading change of a move at a node (switch legs never join)
+    tangent_m: 4.0         # m, length over which an edge's end heading is measured
+    branch: uniform        # successor at a switch: uniform | straight
+    near_m: 50.0           # m, a first fix farther than this from every rail is an error
+  landmark_map:
+    cluster_m: 0.8         # m, pole detections closer than this are one pole
+    min_hits: 3            # detections a mapped pole needs
+    max_range_m: 40.0      # m, detections farther from the sensor are not used
+    compare_m: 1.5         # m, radius matching map poles to truth
+    deskew: true           # move each detection to the sweep end with the scan's motion
+    sweep_start_deg: null  # azimuth of a sweep's first column (deg, +y left), clockwise;
+    sweep_deg: null        #   azimuth swept per period; null: the trip's trip.json lidar, else 180 / 360
+  groundtruth:
+    lookahead_m: 7.0       # m, distance to the look-ahead fix (seed IV-A)
+    max_std_m: 10.0        # m, fixes reporting a larger std_m are dropped
+    max_offset_m: 15.0     # m, fixes farther than this from the matched path are dropped
+    target_slack_m: 1.5    # m, look-ahead targets: edges this much farther than the nearest
+    rewind_offset_m: 3.0   # m, rms offset of the fixes a rewound path must keep
+    rewind_fixes: 30       # anchors the matching may rewind when a fix is unreachable
+    max_path_factor: 3.0   # longest path searched: this times the straight distance + 100 m
+  landmarks:
+    min_points: 8            # fewest points of a pole instance
+    min_height_m: 2.0        # smallest height extent of a pole (m)
+    max_diameter_m: 1.2      # largest horizontal extent (m)
+    min_verticality: 0.85    # |z| of the instance's main axis, at least
+    max_range_m: 60.0        # farther instances are dropped (m)
+    min_range_m: 2.5         # nearer points are not searched (m, horizontal; the own train)
+    sigma0_m: 0.15           # foot point std at zero range (m)
+    sigma_per_m: 0.006       # std growth per metre of range
+    cluster_cell_m: 0.4      # column grid of NetPoles clustering
+  odometry:
+    voxel_size_m: 2.0        # KISS-ICP voxel size (m)
+    max_range_m: 60.0        # points farther from the sensor unused (m)
+    min_range_m: 3.0         # points nearer unused (m; the own train)
+    max_iterations: 8        # ICP iterations per scan (15 cost 13 % more CPU, same ATE)
+    convergence: 0.001       # ICP convergence criterion
+    threads: 2               # ICP threads (0: all cores)
+    min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
+    deskew: true             # undo the sweep's motion (constant velocity)
+    sweep_start_deg: null    # azimuth of the first column (deg, +left; 180: behind, as Ouster);
+    sweep_deg: null          #   azimuth swept clockwise per period; null: the trip's sensor, else 180 / 360
+  filter:
+    particles: 800           # number of particles
+    a0_m: 0.05               # along-track noise std per scan (m)
+    a1: 0.05                 # along-track noise per metre moved
+    degenerate_a0_m: 0.15    # a0 while odometry is degenerate (m)
+    degenerate_a1: 0.1       # a1 while odometry is degenerate
+    lat_std_m: 0.03          # lateral random walk per scan (m)
+    lat_max_m: 1.0           # largest lateral offset (m)
+    init_radius_m: 15.0      # least radius around the first fix
+    init_sigmas: 3.0         # radius in fix std when larger
+    resample_ratio: 0.5      # resample when N_eff/N is below
+    recover_after: 3         # disagreeing good fixes before re-injecting
+    recover_gate_m: 12.0     # a fix this far disagrees (m)
+    inject_fraction: 0.3     # particles re-drawn on recovery
+    heading_window_m: 6.0    # half window of the smoothed heading
+    group_radius_m: 10.0     # particles pooled into the estimate
+    motion_smoothing: 10.0   # scans over which the filter's speed is smoothed (replay)
+    max_jump_m: 3.0          # a larger change per scan is a mode jump
+    hop_fraction: 0.01       # share of particles offered a parallel track per scan (leaves a wrong track)
+    hop_min_m: 2.5           # nearest parallel track offered (m)
+    hop_max_m: 8.0           # farthest parallel track offered (m)
+  measure:
+    motion_scale_m: 0.3      # Cauchy scale of the position term (m)
+    heading_scale_rad: 0.01  # Cauchy scale of the heading term
+    tau_m: 1.0               # landmark rejection threshold tau (m)
+    tau_spread: 0.5          # tau grows to this times the particle spread (initialisation)
+    tau_max_m: 4.0           # largest tau while the particles spread (m)
+    map_sigma_m: 0.25        # std of map pole positions (m)
+    landmark_temper: 0.4     # power on the landmark likelihood (correlated detections)
+    gnss_bias_m: 2.0         # added to a fix's std (m)
+    gnss_max_std_m: 3.0      # fixes with a larger std are not used
+    gnss_interval_s: 1.0     # least time between fixes used (their errors correlate)
+    gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
+  evaluation:
+    track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

@@ -48,10 +48,12 @@ class LandmarkMapConfig(Section):
     deskew: bool = Field(
         True, description="move each detection to the sweep end with the scan's motion"
     )
-    sweep_start_deg: float = Field(
-        60.0, description="azimuth of the first column of a sweep (deg, +y left)"
+    sweep_start_deg: float | None = Field(
+        None, description="azimuth of a sweep's first column (deg, +y left); null: the trip's"
     )
-    sweep_deg: float = Field(120.0, gt=0, description="azimuth swept clockwise in one sweep")
+    sweep_deg: float | None = Field(
+        None, gt=0, le=360, description="azimuth swept clockwise per sweep; null: the trip's"
+    )
 
 
 class GroundTruthConfig(Section):

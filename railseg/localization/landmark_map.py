@@ -27,6 +27,7 @@ from railseg.localization.frame import Frame, read_frame
 from railseg.localization.groundtruth import ground_truth_for_trip
 from railseg.localization.osm import read_osm
 from railseg.localization.railmap import RailMap
+from railseg.localization.sweep import column_fraction, resolve_sweep
 from railseg.localization.tripfiles import read_poses, read_times
 
 Detector = Callable[[np.ndarray], np.ndarray]  # scan (N, 4) float32 -> feet (P, 2), sensor frame
@@ -128,6 +129,7 @@ def build_landmarks(trip_dir: Path | str, out_path: Path | str | None = None,
     step = np.diff(pos, axis=0) / np.diff(times)[:, None]  # velocity (m/s) over each period
     vel = np.vstack([step[:1], step]) if len(step) else np.zeros((1, 2))
     period = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+    sweep = resolve_sweep(lm.sweep_start_deg, lm.sweep_deg, trip)  # the trip's sensor
     found, which = [], []
     for k, path in enumerate(scans):
         if path.stat().st_size % 16:
@@ -137,8 +139,7 @@ def build_landmarks(trip_dir: Path | str, out_path: Path | str | None = None,
         c, s = np.cos(yaw[k]), np.sin(yaw[k])
         world = feet @ np.array([[c, s], [-s, c]]) + pos[k]
         if lm.deskew:  # a column seen before the sweep end: the sensor was behind pos[k]
-            az = np.degrees(np.arctan2(feet[:, 1], feet[:, 0]))
-            frac = np.clip(((lm.sweep_start_deg - az) % 360.0) / lm.sweep_deg, 0.0, 1.0)
+            frac = column_fraction(feet, *sweep)
             world -= (1.0 - frac)[:, None] * vel[k] * period
         found.append(world)
         which.append(np.full(len(feet), k))

@@ -33,9 +33,22 @@ class LandmarkConfig(Section):
         0.85, ge=0, le=1, description="|z| of the instance's main axis, at least"
     )
     max_range_m: float = Field(60.0, gt=0, description="farther instances are dropped (m)")
+    min_range_m: float = Field(
+        2.5, ge=0, description="nearer points are not searched (m, horizontal; the own train)"
+    )
     sigma0_m: float = Field(0.15, gt=0, description="foot point std at zero range (m)")
     sigma_per_m: float = Field(0.006, ge=0, description="std growth per metre of range")
     cluster_cell_m: float = Field(0.4, gt=0, description="column grid of NetPoles clustering")
+
+
+#: m beyond ``max_range_m`` still searched, so that a pole at the limit keeps its far side
+SEARCH_MARGIN_M = 2.0
+
+
+def in_range(xyz: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Mask of the points (N, >=2) with a horizontal range in [lo, hi]."""
+    r2 = xyz[:, 0] ** 2 + xyz[:, 1] ** 2
+    return (r2 >= lo * lo) & (r2 <= hi * hi)
 
 
 @dataclass
@@ -64,34 +77,43 @@ class PoleDetector(Protocol):
         ...
 
 
+def _percentile90(r: np.ndarray, g: np.ndarray, start: np.ndarray, cnt: np.ndarray) -> np.ndarray:
+    """Per group: the 90th percentile of ``r`` (numpy's linear method); ``g`` sorted groups."""
+    rs = r[np.lexsort((r, g))]
+    q = 0.9 * (cnt - 1)
+    lo = np.floor(q).astype(np.int64)
+    hi = np.minimum(lo + 1, cnt - 1)
+    return rs[start + lo] + (q - lo) * (rs[start + hi] - rs[start + lo])
+
+
 def check_instances(xyz: np.ndarray, inst: np.ndarray, cfg: LandmarkConfig) -> Detections:
-    """Detections from per-point instance ids (0 = none), unlikely instances rejected."""
-    on = inst > 0
-    if not on.any():
+    """Detections from per-point instance ids (0 = none), unlikely instances rejected; every
+    instance at once (sums per instance, one batched eigen-decomposition)."""
+    on = np.flatnonzero(inst > 0)
+    if not len(on):
         return no_detections()
-    ids, idx = np.unique(inst[on], return_inverse=True)
-    p = xyz[on]
-    feet, sig, npts, hgt = [], [], [], []
-    for k in range(len(ids)):
-        q = p[idx == k]
-        if len(q) < cfg.min_points:
-            continue
-        h = float(q[:, 2].max() - q[:, 2].min())
-        c = q[:, :2].mean(0)
-        rng = float(np.hypot(*c))
-        diam = 2.0 * float(np.percentile(np.linalg.norm(q[:, :2] - c, axis=1), 90))
-        if h < cfg.min_height_m or diam > cfg.max_diameter_m or rng > cfg.max_range_m:
-            continue
-        w, v = np.linalg.eigh(np.cov((q - q.mean(0)).T))
-        if abs(v[2, -1]) < cfg.min_verticality:
-            continue
-        feet.append(c)
-        sig.append(cfg.sigma0_m + cfg.sigma_per_m * rng)
-        npts.append(len(q))
-        hgt.append(h)
-    if not feet:
+    order = on[np.argsort(inst[on], kind="stable")]
+    _, g, cnt = np.unique(inst[order], return_inverse=True, return_counts=True)
+    p = np.asarray(xyz[order, :3], np.float64)
+    start = np.r_[0, np.cumsum(cnt)[:-1]]
+    h = np.maximum.reduceat(p[:, 2], start) - np.minimum.reduceat(p[:, 2], start)
+    mean = np.add.reduceat(p, start, axis=0) / cnt[:, None]
+    c = mean[:, :2]
+    rng = np.hypot(c[:, 0], c[:, 1])
+    diam = 2.0 * _percentile90(np.linalg.norm(p[:, :2] - c[g], axis=1), g, start, cnt)
+    good = (cnt >= cfg.min_points) & (h >= cfg.min_height_m) & (diam <= cfg.max_diameter_m)
+    good &= rng <= cfg.max_range_m
+    d = p - mean[g]
+    cov = np.empty((len(cnt), 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[:, i, j] = cov[:, j, i] = np.bincount(g, d[:, i] * d[:, j], len(cnt))
+    _, vec = np.linalg.eigh(cov)
+    good &= np.abs(vec[:, 2, -1]) >= cfg.min_verticality  # the main axis stands upright
+    if not good.any():
         return no_detections()
-    return Detections(np.array(feet), np.array(sig), np.array(npts, np.int64), np.array(hgt))
+    sigma = cfg.sigma0_m + cfg.sigma_per_m * rng[good]
+    return Detections(c[good], sigma, cnt[good].astype(np.int64), h[good])
 
 
 class ClassicalPoles:
@@ -101,11 +123,13 @@ class ClassicalPoles:
         self.cfg = cfg or LandmarkConfig()
 
     def detect(self, scan: np.ndarray) -> Detections:
-        """Poles in ``scan`` (N, 4), sensor frame."""
-        if len(scan) == 0:
+        """Poles in ``scan`` (N, >=3), sensor frame: among the points between ``min_range_m``
+        and ``max_range_m`` + SEARCH_MARGIN_M horizontally (nearer ones are the own train)."""
+        xyz = np.asarray(scan[:, :3], np.float64)
+        xyz = xyz[in_range(xyz, self.cfg.min_range_m, self.cfg.max_range_m + SEARCH_MARGIN_M)]
+        if len(xyz) == 0:
             return no_detections()
-        poles = detect_poles(scan)
-        return check_instances(np.asarray(scan[:, :3], np.float64), poles.instance, self.cfg)
+        return check_instances(xyz, detect_poles(xyz).instance, self.cfg)
 
 
 def cluster_columns(xyz: np.ndarray, is_pole: np.ndarray, cell: float) -> np.ndarray:

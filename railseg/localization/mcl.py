@@ -15,8 +15,11 @@ Per scan:
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
 directions. Recovery: while good fixes disagree with the estimate for ``recover_after`` fixes
-in a row, ``inject_fraction`` of the particles are drawn anew around the fix. Every draw comes
-from one seeded ``numpy`` Generator, so the same seed gives the same trajectory bit for bit.
+in a row, ``inject_fraction`` of the particles are drawn anew around the fix; and after every
+scan ``hop_fraction`` of them are offered the same place on a parallel track
+(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back.
+Every draw comes from one seeded ``numpy`` Generator, so the same seed gives the same
+trajectory bit for bit.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from typing import Protocol
 import numpy as np
 from pydantic import Field
 
+from railseg.localization.hop import parallel_hops
 from railseg.localization.measure import (
     MeasureConfig,
     gnss_loglik,
@@ -79,6 +83,11 @@ class FilterConfig(Section):
         10.0, ge=1, description="scans over which the filter's speed is smoothed (replay)"
     )
     max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
+    hop_fraction: float = Field(
+        0.01, ge=0, le=1, description="share of particles offered a parallel track per scan"
+    )
+    hop_min_m: float = Field(2.5, gt=0, description="nearest parallel track offered (m)")
+    hop_max_m: float = Field(8.0, gt=0, description="farthest parallel track offered (m)")
 
 
 @dataclass
@@ -189,7 +198,26 @@ class RailMcl:
         est.recovered = recovered
         self.spread = est.spread_m
         self._resample_if_needed()
+        self._hop()
         return est
+
+    def _hop(self) -> None:
+        """Offer ``hop_fraction`` of the particles the same place on a parallel track
+        (:mod:`railseg.localization.hop`), after the scan's weights, so that no motion term
+        sees the jump."""
+        c, n = self.cfg, len(self.edge)
+        k = int(self.rng.binomial(n, c.hop_fraction)) if c.hop_fraction > 0 else 0
+        if k == 0:
+            return
+        idx = np.sort(self.rng.choice(n, k, replace=False))
+        xy, h = self.poses()
+        ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m)
+        idx = idx[ok]
+        if not len(idx):
+            return
+        self.edge[idx], self.frac[idx], self.dirn[idx] = e[ok], f[ok], d[ok]
+        moved = self._poses(self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx])
+        self._cache[0][idx], self._cache[1][idx] = moved
 
     def _check_fix(self, est: Estimate, fix: tuple[np.ndarray, float]) -> bool:
         gate = max(self.cfg.recover_gate_m, 3.0 * fix[1])

@@ -12,8 +12,9 @@ example the filter's, so that a degenerate scan keeps that motion instead of dri
 
 :func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
 from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and
-the pose of the sweep end is the scan's pose (times.txt holds sweep ends). The defaults are a
-360-degree unit whose frames start behind the sensor (Ouster; the synthetic sensor presets); a
+the pose of the sweep end is the scan's pose (times.txt holds sweep ends). Left at ``null``, the
+replay takes the sweep the trip declares (:mod:`railseg.localization.sweep`), else a
+360-degree unit whose frames start behind the sensor (Ouster; the synthetic CLI's os1-128); a
 120-degree window swept from its left edge is ``sweep_start_deg: 60, sweep_deg: 120``.
 """
 
@@ -25,6 +26,7 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import cKDTree
 
+from railseg.localization.sweep import column_fraction, resolve_sweep
 from railseg.section import Section
 
 
@@ -32,17 +34,19 @@ class OdometryConfig(Section):
     voxel_size_m: float = Field(2.0, gt=0, description="KISS-ICP voxel size (m)")
     max_range_m: float = Field(60.0, gt=0, description="points farther from the sensor unused (m)")
     min_range_m: float = Field(3.0, ge=0, description="points nearer unused (m; the own train)")
-    max_iterations: int = Field(15, ge=1, description="ICP iterations per scan")
+    max_iterations: int = Field(8, ge=1, description="ICP iterations per scan")
     convergence: float = Field(1e-3, gt=0, description="ICP convergence criterion")
     threads: int = Field(2, ge=0, description="ICP threads (0: all cores)")
     min_forward_info: float = Field(
         0.02, ge=0, description="forward information per keypoint below which a scan is degenerate"
     )
     deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
-    sweep_start_deg: float = Field(
-        180.0, description="azimuth of the first column (deg, +left; 180: behind, as Ouster)"
+    sweep_start_deg: float | None = Field(
+        None, description="azimuth of the first column (deg, +left); null: the trip's sensor"
     )
-    sweep_deg: float = Field(360.0, gt=0, description="azimuth swept clockwise in one period")
+    sweep_deg: float | None = Field(
+        None, gt=0, le=360, description="azimuth swept clockwise per period; null: the trip's"
+    )
 
 
 @dataclass
@@ -72,13 +76,13 @@ def se2(dx: float, dy: float, dyaw: float) -> np.ndarray:
 
 
 def sweep_fraction(xy: np.ndarray, cfg: OdometryConfig) -> np.ndarray:
-    """Time of each point as a fraction of the sweep (0 first column, 1 sweep end)."""
-    az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
-    return np.clip(((cfg.sweep_start_deg - az) % 360.0) / cfg.sweep_deg, 0.0, 1.0)
+    """Time of each point as a fraction of the sweep (0 first column, 1 sweep end); a sweep
+    setting left at null is the default 360-degree one here (the replay resolves it first)."""
+    return column_fraction(xy, *resolve_sweep(cfg.sweep_start_deg, cfg.sweep_deg, None))
 
 
 def deskew(xyz: np.ndarray, motion: tuple[float, float, float], cfg: OdometryConfig) -> np.ndarray:
-    """Points (N, 3) moved to the sweep end, for a constant motion ``(dx, dy, dyaw)`` per sweep
+    """Points (N, >=3) moved to the sweep end, for a constant motion ``(dx, dy, dyaw)`` per sweep
     (first order: the rotation about z and the translation both scale with the time left)."""
     if not cfg.deskew or len(xyz) == 0:
         return xyz
@@ -91,12 +95,14 @@ def deskew(xyz: np.ndarray, motion: tuple[float, float, float], cfg: OdometryCon
     return out
 
 
-def forward_information(points: np.ndarray, k: int = 10, most: int = 3000) -> float:
+def forward_information(points: np.ndarray, k: int = 10, most: int = 1000) -> float:
     """Mean of (n . x)^2 over points (an even subsample of at most ``most``), n the local
-    plane normal (smallest covariance axis of the ``k`` nearest neighbours)."""
+    plane normal (smallest covariance axis of the ``k`` nearest neighbours). On the trips of
+    bench/localization.py (values 0.07-0.18 against the 0.02 threshold) 1,000 samples differ
+    from 3,000 by 0.007 on average and 0.026 at most, at a third of the time."""
     if len(points) < k + 1:
         return 0.0
-    sub = points[:: max(1, len(points) // most)]
+    sub = points[:: max(1, -(-len(points) // most))]
     nb = points[cKDTree(points).query(sub, k)[1]]
     c = nb - nb.mean(1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", c, c)
@@ -110,9 +116,7 @@ class Odometry:
     def __init__(self, cfg: OdometryConfig | None = None) -> None:
         from kiss_icp.config import load_config
         from kiss_icp.kiss_icp import KissICP
-        from kiss_icp.voxelization import voxel_down_sample
 
-        self._down = voxel_down_sample
         self.cfg = cfg or OdometryConfig()
         kc = load_config(None)
         kc.data.deskew = False
@@ -124,6 +128,15 @@ class Odometry:
         kc.registration.max_num_threads = self.cfg.threads
         self.icp = KissICP(kc)
         self.started = False
+        self._fine: np.ndarray | None = None
+        voxelize = self.icp.voxelize
+
+        def keep_fine(frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            source, fine = voxelize(frame)
+            self._fine = fine  # the cloud at the local map's resolution, range-cropped
+            return source, fine
+
+        self.icp.voxelize = keep_fine
 
     def step(self, xyz: np.ndarray, prior: np.ndarray | None = None) -> OdomStep:
         """Register points (N, 3) of the next scan; ``prior`` (4x4) replaces ICP's guess."""
@@ -133,8 +146,7 @@ class Odometry:
         pts = np.ascontiguousarray(xyz, np.float64)
         _, source = self.icp.register_frame(pts, np.zeros(len(pts)))
         rel = np.linalg.inv(before) @ self.icp.last_pose
-        fine = self._down(pts, 0.5 * self.cfg.voxel_size_m)  # what the local map keeps
-        info = forward_information(np.asarray(fine))
+        info = forward_information(np.asarray(self._fine))  # what the local map keeps
         first = not self.started
         self.started = True
         if first:

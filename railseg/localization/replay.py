@@ -22,16 +22,16 @@ import numpy as np
 
 from railseg.errors import InputError, OutputError
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.frame import Frame, read_frame
+from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
-from railseg.localization.landmarks import make_detector, no_detections
+from railseg.localization.landmarks import SEARCH_MARGIN_M, in_range, make_detector, no_detections
 from railseg.localization.mcl import RailMcl
 from railseg.localization.odometry import Odometry, deskew, se2
 from railseg.localization.railmap import RailMap
 from railseg.localization.scoring import score
+from railseg.localization.sweep import resolve_sweep
 from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
 from railseg.localization.trip_io import Trip, read_trip
-from railseg.localization.tripfiles import GnssFixes
 
 
 @dataclass
@@ -48,10 +48,10 @@ class ReplayResult:
     files: dict[str, Path] = field(default_factory=dict)
 
 
-def _fixes(trip: Trip, frame: Frame, max_std: float) -> tuple[np.ndarray, ...]:
-    xy = frame.to_local(trip.gnss.lon, trip.gnss.lat)
-    good = trip.gnss.std <= max_std
-    return trip.gnss.t[good], xy[good], trip.gnss.std[good], trip.gnss.alt - frame.origin[2]
+def _fixes(trip: Trip, max_std: float) -> tuple[np.ndarray, ...]:
+    g = trip.gnss
+    good = g.std <= max_std
+    return g.t[good], g.xy[good], g.std[good]
 
 
 def _start_speed(t: np.ndarray, xy: np.ndarray, window_s: float = 3.0) -> float:
@@ -71,10 +71,7 @@ def truth_of(
     if trip.poses is not None:
         xyz, yaw = poses_to_xyz_yaw(trip.poses)
         return xyz, yaw, "poses.txt"
-    g = trip.gnss
-    fixes = GnssFixes(g.t, frame.to_local(g.lon, g.lat), g.alt - frame.origin[2], g.std,
-                      str(trip.root / "gnss.csv"))  # fmt: skip
-    gt = ground_truth_from_gnss(rmap, fixes, trip.times, cfg.groundtruth)
+    gt = ground_truth_from_gnss(rmap, trip.gnss, trip.times, cfg.groundtruth)
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
 
 
@@ -120,9 +117,9 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     """Localize every scan of a trip (module docstring); writes into ``out_dir``."""
     cfg = cfg or LocalizationConfig()
     trip = read_trip(trip_dir, map_path)
-    frame = read_frame(trip.frame_path)
+    frame = trip.frame
     rmap = RailMap.from_osm(trip.map_path, frame, cfg.railmap)
-    ft, fxy, fstd, _ = _fixes(trip, frame, cfg.measure.gnss_max_std_m)
+    ft, fxy, fstd = _fixes(trip, cfg.measure.gnss_max_std_m)
     if len(ft) == 0:
         raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
     rmap.check_near(fxy[0])
@@ -132,7 +129,10 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"{out}: cannot make the output folder ({exc.strerror})") from None
-    odo = Odometry(cfg.odometry)
+    ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
+    start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
+    ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
+    odo = Odometry(ocfg)
     mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed)
     mcl.start(fxy[0], float(fstd[0]))
     s = len(trip)
@@ -144,7 +144,9 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     v_est = motion[0]
     timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
     n_empty, n_det, n_recover, fi, t_fix = 0, 0, 0, 1, ft[0]
-    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.alt - frame.origin[2])
+    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.z)
+    lo = min(ocfg.min_range_m, cfg.landmarks.min_range_m)
+    hi = max(ocfg.max_range_m, cfg.landmarks.max_range_m + SEARCH_MARGIN_M)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     for k in _progress(s, progress):
         t0 = time.perf_counter()
@@ -153,11 +155,12 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
         if len(scan) == 0:
             n_empty += 1
             step, det = None, no_detections()
-        else:
-            xyz_s = deskew(np.asarray(scan[:, :3], np.float64), motion, cfg.odometry)
-            step = odo.step(xyz_s, se2(*motion))
+        else:  # what no stage uses goes first (deskew moves points by at most the motion)
+            pts = scan[in_range(scan, lo, hi + abs(motion[0]))].astype(np.float64)
+            pts = deskew(pts, motion, ocfg)
+            step = odo.step(pts[:, :3], se2(*motion))
             t2 = time.perf_counter()
-            det = detector.detect(np.column_stack([xyz_s, scan[:, 3]]).astype(np.float32))
+            det = detector.detect(pts)
             t3 = time.perf_counter()
             timing["odometry"] += t2 - t1
             timing["landmarks"] += t3 - t2
@@ -182,8 +185,6 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
         timing["read"] += t1 - t0
         xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
         spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
-        n_det += len(det)
-        n_recover += est.recovered
         info[k] = np.nan if step is None else step.forward_info
         n_det += len(det)
         n_recover += est.recovered
@@ -197,6 +198,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     metrics = score(
         trip, rmap, xyz, edges, truth, timing, (wall, cpu), period, counts, cfg.evaluation
     )
+    metrics["sweep_deg"] = [start, sweep]  # first column and azimuth swept, as deskewed
     if truth is not None:
         files["groundtruth"] = out / "groundtruth.tum"
         write_tum(files["groundtruth"], trip.times, truth[0], truth[1])

@@ -3,7 +3,8 @@
 Any folder in that layout is accepted, not only synthetic ones: ``velodyne/*.bin`` (float32
 x, y, z, intensity; the size must be a multiple of 16 bytes), ``times.txt`` (one time per scan,
 strictly increasing), optional ``labels/`` and ``poses.txt`` (KITTI 3x4 sensor-to-local),
-``gnss.csv`` (``t,lat,lon,alt,std_m``), ``frame.json`` and ``map.osm``. Everything is checked
+``gnss.csv`` (``t,lat,lon,alt,std_m``, read by :func:`~railseg.localization.tripfiles.read_gnss`
+into the local frame), ``frame.json`` and ``map.osm``. Everything is checked
 before the first scan is used; a problem is an :class:`~railseg.errors.InputError` naming the
 file. Scans with zero points are allowed: :meth:`Trip.scan` returns an empty array and the
 replay counts and skips them.
@@ -11,27 +12,14 @@ replay counts and skips them.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from railseg.errors import InputError
-from railseg.localization.tripfiles import read_poses, read_times
-
-GNSS_COLUMNS = ("t", "lat", "lon", "alt", "std_m")
-
-
-@dataclass
-class Gnss:
-    """GNSS fixes as read (degrees, metres); rows missing in outages are simply absent."""
-
-    t: np.ndarray  # (G,) seconds, same clock as times.txt
-    lat: np.ndarray
-    lon: np.ndarray
-    alt: np.ndarray
-    std: np.ndarray  # (G,) reported horizontal std (m)
+from railseg.localization.frame import Frame, read_frame
+from railseg.localization.tripfiles import GnssFixes, read_gnss, read_poses, read_times
 
 
 @dataclass
@@ -42,7 +30,8 @@ class Trip:
     scans: list[Path]
     times: np.ndarray  # (S,) float64
     poses: np.ndarray | None  # (S, 4, 4) sensor-to-local, or None without poses.txt
-    gnss: Gnss
+    gnss: GnssFixes  # in the local frame of frame.json
+    frame: Frame
     frame_path: Path
     map_path: Path | None
     labels: list[Path] | None
@@ -96,31 +85,6 @@ def _poses(path: Path, n: int) -> np.ndarray | None:
     return out
 
 
-def read_gnss(path: Path) -> Gnss:
-    """``gnss.csv`` with columns ``t,lat,lon,alt,std_m``; at least one fix."""
-    if not path.is_file():
-        raise InputError(path, "gnss.csv is missing (the filter starts from the first fix)")
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, f"cannot read ({exc})") from None
-    if not rows or tuple(c.strip() for c in rows[0]) != GNSS_COLUMNS:
-        raise InputError(path, f"header must be {','.join(GNSS_COLUMNS)}")
-    body = [r for r in rows[1:] if r]
-    if not body:
-        raise InputError(path, "no GNSS fix at all")
-    try:
-        arr = np.array(body, dtype=np.float64)
-    except ValueError:
-        raise InputError(path, "a row is not 5 numbers") from None
-    if arr.ndim != 2 or arr.shape[1] != 5 or not np.isfinite(arr).all():
-        raise InputError(path, "a row is not 5 finite numbers")
-    if np.any(np.diff(arr[:, 0]) <= 0):
-        raise InputError(path, "fix times not strictly increasing")
-    return Gnss(*(arr[:, i] for i in range(5)))
-
-
 def read_trip(root: Path | str, map_path: Path | str | None = None) -> Trip:
     """Check and index a trip folder (module docstring); ``map_path`` overrides map.osm."""
     root = Path(root)
@@ -129,10 +93,11 @@ def read_trip(root: Path | str, map_path: Path | str | None = None) -> Trip:
     scans = _scans(root)
     times = _times(root / "times.txt", len(scans))
     poses = _poses(root / "poses.txt", len(scans))
-    gnss = read_gnss(root / "gnss.csv")
-    frame = root / "frame.json"
-    if not frame.is_file():
-        raise InputError(frame, "frame.json is missing (CRS and origin of the local frame)")
+    frame_path = root / "frame.json"
+    if not frame_path.is_file():
+        raise InputError(frame_path, "frame.json is missing (CRS and origin of the local frame)")
+    frame = read_frame(frame_path)
+    gnss = read_gnss(root / "gnss.csv", frame)  # the filter starts from the first fix
     mp = Path(map_path) if map_path is not None else root / "map.osm"
     if not mp.is_file():
         raise InputError(mp, "map not found")
@@ -142,4 +107,4 @@ def read_trip(root: Path | str, map_path: Path | str | None = None) -> Trip:
     labels = sorted(lab_dir.glob("*.label")) if lab_dir.is_dir() else None
     if labels is not None and len(labels) != len(scans):
         labels = None  # labels are optional and never used by the filter
-    return Trip(root, scans, times, poses, gnss, frame, mp, labels)
+    return Trip(root, scans, times, poses, gnss, frame, frame_path, mp, labels)

@@ -1,4 +1,6 @@
-"""Readers of a trip folder's text files: ``gnss.csv``, ``times.txt`` and ``poses.txt``.
+"""Readers of a trip folder's text files: ``gnss.csv``, ``times.txt`` and ``poses.txt``, the
+only ones in railseg (:mod:`~railseg.localization.trip_io`, the ground truth and the landmark
+map all read through them).
 
 Layouts in docs/architecture.md ("File formats"). Every problem is a one-line InputError.
 """
@@ -50,19 +52,38 @@ def _numbers(path: Path, rows: list[str], width: int, what: str) -> np.ndarray:
 
 
 def read_gnss(path: Path | str, frame: Frame) -> GnssFixes:
-    """``gnss.csv`` (t,lat,lon,alt,std_m); rows with NaN are outages and are left out."""
+    """``gnss.csv`` (header ``t,lat,lon,alt,std_m``), projected into ``frame``: the one reader
+    of GNSS files (trips, replay, ground truth). Rows with NaN are outages and are left out;
+    a file without any fix, a bad header or row, unordered times or a latitude / longitude
+    out of range is a one-line InputError naming the line."""
     path = Path(path)
-    lines = [ln for ln in _read_text(path, "GNSS file").splitlines() if ln.strip()]
-    if not lines or tuple(c.strip() for c in lines[0].split(",")) != GNSS_COLUMNS:
+    lines = [(i, ln) for i, ln in enumerate(_read_text(path, "GNSS file").splitlines(), 1)
+             if ln.strip()]  # fmt: skip
+    if not lines or tuple(c.strip() for c in lines[0][1].split(",")) != GNSS_COLUMNS:
         raise InputError(path, f"GNSS file needs the header {','.join(GNSS_COLUMNS)}")
-    a = _numbers(path, lines[1:], 5, "GNSS file")
-    a = a[np.isfinite(a).all(axis=1)]
+    rows = []
+    for i, ln in lines[1:]:
+        try:
+            row = [float(v) for v in ln.split(",")]
+        except ValueError:
+            raise InputError(path, f"line {i} of the GNSS file holds a value that is not a "
+                             "number") from None  # fmt: skip
+        if len(row) != 5:
+            raise InputError(path, f"line {i} of the GNSS file has {len(row)} values, not 5")
+        rows.append(row)
+    a = np.asarray(rows, np.float64).reshape(-1, 5)
+    line = np.array([i for i, _ in lines[1:]], np.int64)
+    fix = np.isfinite(a).all(axis=1)
+    a, line = a[fix], line[fix]
     if not len(a):
-        raise InputError(path, "GNSS file has no fix at all")
-    if np.any(np.diff(a[:, 0]) <= 0):
-        raise InputError(path, "GNSS times are not strictly increasing")
-    if np.any(np.abs(a[:, 1]) > 90) or np.any(np.abs(a[:, 2]) > 180):
-        raise InputError(path, "GNSS latitude or longitude out of range")
+        raise InputError(path, "no GNSS fix at all (every row is empty or an outage)")
+    bad = np.flatnonzero(np.diff(a[:, 0]) <= 0)
+    if len(bad):
+        raise InputError(path, f"GNSS times are not strictly increasing at line {line[bad[0] + 1]}")
+    bad = np.flatnonzero((np.abs(a[:, 1]) > 90) | (np.abs(a[:, 2]) > 180) | (a[:, 4] < 0))
+    if len(bad):
+        raise InputError(path, f"line {line[bad[0]]} of the GNSS file: latitude, longitude or "
+                         "std_m out of range")  # fmt: skip
     xy = frame.to_local(a[:, 2], a[:, 1])
     return GnssFixes(a[:, 0], xy, a[:, 3] - frame.origin[2], a[:, 4], str(path))
 

@@ -61,3 +61,25 @@ def test_replay_command_writes_the_trajectory_and_metrics(tmp_path, capsys):
     for name in ("estimate.tum", "groundtruth.tum", "metrics.json"):
         assert (out / name).is_file(), name
     assert _run(["replay", trip, "--out", out, "--landmarks", "lidar"]) == 2
+
+
+@pytest.mark.parametrize("body", ["", "0,nan,nan,nan,nan\n"])
+def test_a_gnss_file_without_any_fix_is_one_line_and_exit_2(tmp_path, capsys, body):
+    from loc_trips import make_trip
+
+    trip = make_trip(tmp_path / "trip", scans=3)
+    (trip / "gnss.csv").write_text("t,lat,lon,alt,std_m\n" + body)
+    assert _run(["replay", trip, "--out", tmp_path / "r", "--no-progress"]) == 2
+    assert _run(["build-landmarks", trip, tmp_path / "p.csv", "--source", "gnss"]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 2 and all("gnss.csv: no GNSS fix at all" in ln for ln in err)
+
+
+def test_the_shipped_localization_yaml_loads_and_holds_the_defaults():
+    from pathlib import Path
+
+    from railseg.config import load_settings
+    from railseg.localization.config import LocalizationConfig
+
+    path = Path(__file__).resolve().parents[2] / "configs" / "localization.yaml"
+    assert load_settings(path).localization == LocalizationConfig()  # --config takes it

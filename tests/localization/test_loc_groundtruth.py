@@ -95,16 +95,22 @@ def test_bad_gnss_is_one_line(tmp_path: Path, trip: Path) -> None:
     with pytest.raises(InputError, match="GNSS file not found"):
         read_gnss(tmp_path / "gnss.csv", frame)
     (tmp_path / "gnss.csv").write_text("t,lat,lon,alt,std_m\n")
-    with pytest.raises(InputError, match="no fix at all"):
+    with pytest.raises(InputError, match="no GNSS fix at all"):
         read_gnss(tmp_path / "gnss.csv", frame)
     (tmp_path / "gnss.csv").write_text("t,lat,lon,alt,std_m\n0,nan,nan,nan,nan\n")
-    with pytest.raises(InputError, match="no fix at all"):
+    with pytest.raises(InputError, match="no GNSS fix at all"):
+        read_gnss(tmp_path / "gnss.csv", frame)
+    (tmp_path / "gnss.csv").write_text("t,lat,lon,alt,std_m\n0,52,10,40,0.1\n\n1,52,10\n")
+    with pytest.raises(InputError, match="line 4 of the GNSS file has 3 values"):
+        read_gnss(tmp_path / "gnss.csv", frame)
+    (tmp_path / "gnss.csv").write_text("t,lat,lon,alt,std_m\n0,52,10,40,x\n")
+    with pytest.raises(InputError, match="line 2 of the GNSS file holds a value that is not"):
         read_gnss(tmp_path / "gnss.csv", frame)
     (tmp_path / "gnss.csv").write_text("time,x\n0,1\n")
     with pytest.raises(InputError, match="header"):
         read_gnss(tmp_path / "gnss.csv", frame)
     (tmp_path / "gnss.csv").write_text("t,lat,lon,alt,std_m\n1,52,10,40,0.1\n0,52,10,40,0.1\n")
-    with pytest.raises(InputError, match="not strictly increasing"):
+    with pytest.raises(InputError, match="not strictly increasing at line 3"):
         read_gnss(tmp_path / "gnss.csv", frame)
     m = RailMap.from_osm(trip / "map.osm", frame)
     far = GnssFixes(np.array([0.0]), np.array([[1e5, 1e5]]), np.zeros(1), np.ones(1), "g.csv")
