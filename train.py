@@ -46,20 +46,34 @@ class RailCLI(LightningCLI):
 
 
 def prepare_commands(
-    out: Path, kind: str, train_seed: int, val_seed: int, count: int, val_count: int, size: float
+    out: Path,
+    kind: str,
+    train_seed: int,
+    val_seed: int,
+    count: int,
+    val_count: int,
+    size: float,
+    trips: int = 1,
 ) -> list[list[str]]:
-    """The generator command lines that ``prepare`` runs (train and val folders)."""
+    """The generator command lines that ``prepare`` runs (train and val folders).
+
+    ``als``: ``count`` tiles into ``train/``, ``val_count`` into ``val/``. ``scan``: one trip
+    of ``count`` s into ``train/``, or with ``trips`` > 1 that many trips (seeds
+    ``train_seed + k``, every fourth one with ``--poles few``) into ``train/trip_K/`` (the data
+    module reads a folder of trips); a trip of ``val_count`` s into ``val/``.
+    """
     py = [sys.executable, "-m", "synthetic"]
-    cmds = []
-    for sub, seed, n in (("train", train_seed, count), ("val", val_seed, val_count)):
-        target = str(out / sub)
-        if kind == "als":
-            cmds.append([*py, "als", target, "--tiles", str(n), "--seed", str(seed),
-                         "--size", str(size), "--no-progress", "--overwrite"])  # fmt: skip
-        else:
-            cmds.append([*py, "trip", target, "--seed", str(seed), "--duration", str(n),
-                         "--no-progress", "--overwrite"])  # fmt: skip
-    return cmds
+    if kind == "als":
+        sets = (("train", train_seed, count), ("val", val_seed, val_count))
+        return [[*py, "als", str(out / sub), "--tiles", str(n), "--seed", str(seed),
+                 "--size", str(size), "--no-progress", "--overwrite"]
+                for sub, seed, n in sets]  # fmt: skip
+    runs = [(out / "train", train_seed, count, "many")] if trips <= 1 else [
+        (out / "train" / f"trip_{k}", train_seed + k, count, "few" if k % 4 == 2 else "many")
+        for k in range(trips)]  # fmt: skip
+    runs.append((out / "val", val_seed, val_count, "many"))
+    return [[*py, "trip", str(target), "--seed", str(seed), "--duration", str(n), "--poles",
+             poles, "--no-progress", "--overwrite"] for target, seed, n, poles in runs]  # fmt: skip
 
 
 def prepare(argv: list[str]) -> int:
@@ -69,12 +83,13 @@ def prepare(argv: list[str]) -> int:
     ap.add_argument("--kind", choices=("als", "scan"), default="als")
     ap.add_argument("--train-seed", type=int, default=7100)
     ap.add_argument("--val-seed", type=int, default=7200)
-    ap.add_argument("--count", type=int, default=6, help="tiles (als) or seconds of trip (scan)")
-    ap.add_argument("--val-count", type=int, default=2)
+    ap.add_argument("--count", type=int, default=16, help="tiles (als) or seconds per trip (scan)")
+    ap.add_argument("--val-count", type=int, default=3)
+    ap.add_argument("--trips", type=int, default=4, help="training trips (scan)")
     ap.add_argument("--size", type=float, default=100.0, help="tile edge in m (als)")
     a = ap.parse_args(argv)
     for cmd in prepare_commands(a.out, a.kind, a.train_seed, a.val_seed, a.count, a.val_count,
-                                a.size):  # fmt: skip
+                                a.size, a.trips):  # fmt: skip
         print(" ".join(cmd[1:]), flush=True)
         rc = subprocess.run(cmd, check=False).returncode
         if rc:

@@ -64,11 +64,17 @@ def list_tiles(folder: Path | str, truth: bool) -> list[Path]:
 
 
 def list_scans(folder: Path | str) -> list[Path]:
-    """``velodyne/*.bin`` scans of a trip folder, sorted."""
-    vel = Path(folder) / "velodyne"
-    if not vel.is_dir():
-        raise InputError(folder, "not a trip folder (no velodyne/)")
-    return sorted(vel.glob("*.bin"))
+    """``velodyne/*.bin`` scans of a trip folder, or of every trip folder in ``folder``
+    (its sub-folders with a ``velodyne/``, in name order), sorted."""
+    folder = Path(folder)
+    vel = folder / "velodyne"
+    if vel.is_dir():
+        return sorted(vel.glob("*.bin"))
+    subs = folder.iterdir() if folder.is_dir() else iter(())
+    trips = sorted(p for p in subs if (p / "velodyne").is_dir())
+    if not trips:
+        raise InputError(folder, "not a trip folder (no velodyne/) nor a folder of trips")
+    return [scan for trip in trips for scan in sorted((trip / "velodyne").glob("*.bin"))]
 
 
 def read_als(path: Path | str) -> tuple[Cloud, np.ndarray]:

@@ -157,3 +157,17 @@ def test_validation_windows_cover_every_point_once(small_tile):
     sizes = [len(b["labels"]) for b in dm.val_dataloader()]
     assert sum(sizes) == len(cloud) and len(sizes) == len(parts)
     assert isinstance(dm.collate(), Collate)
+
+
+def test_list_scans_reads_a_trip_or_a_folder_of_trips(tmp_path):
+    from railseg.net.sources import list_scans
+
+    for trip, n in (("trip_1", 2), ("trip_0", 1)):
+        (tmp_path / trip / "velodyne").mkdir(parents=True)
+        for k in range(n):
+            (tmp_path / trip / "velodyne" / f"{k:06d}.bin").write_bytes(b"")
+    assert [p.parent.parent.name + "/" + p.name for p in list_scans(tmp_path)] == [
+        "trip_0/000000.bin", "trip_1/000000.bin", "trip_1/000001.bin"]  # fmt: skip
+    assert len(list_scans(tmp_path / "trip_1")) == 2
+    with pytest.raises(InputError, match="nor a folder of trips"):
+        list_scans(tmp_path / "trip_0" / "velodyne")

@@ -76,6 +76,12 @@ def test_prepare_runs_the_generator_cli_for_train_and_val(tmp_path):
     ]
     scan = _train_cli().prepare_commands(tmp_path, "scan", 1, 2, 6, 2, 80.0)
     assert scan[0][3:9] == ["trip", str(tmp_path / "train"), "--seed", "1", "--duration", "6"]
+    trips = _train_cli().prepare_commands(tmp_path, "scan", 1, 2, 6, 2, 80.0, trips=4)
+    assert [c[4] for c in trips] == [str(tmp_path / "train" / f"trip_{k}") for k in range(4)] + [
+        str(tmp_path / "val")
+    ]
+    assert [c[6] for c in trips] == ["1", "2", "3", "4", "2"]  # seeds: train_seed + k, val
+    assert [c[c.index("--poles") + 1] for c in trips] == ["many", "many", "few", "many", "many"]
 
 
 def test_missing_training_data_is_one_line_and_exit_2(tmp_path, capsys):
