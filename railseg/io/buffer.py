@@ -135,6 +135,11 @@ def _inside(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.
     return (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])
 
 
+def _edge(x: np.ndarray, y: np.ndarray, inner_lo: np.ndarray, inner_hi: np.ndarray) -> np.ndarray:
+    """The points not strictly inside the inner box: the border strip."""
+    return ~((x > inner_lo[0]) & (x < inner_hi[0]) & (y > inner_lo[1]) & (y < inner_hi[1]))
+
+
 def _read(
     path: Path,
     lo: np.ndarray,
@@ -155,8 +160,7 @@ def _read(
             keep = _inside(x, y, lo, hi)
             edge = None
             if keep_strip:
-                edge = ~((x > inner_lo[0]) & (x < inner_hi[0]))
-                edge |= ~((y > inner_lo[1]) & (y < inner_hi[1]))
+                edge = _edge(x, y, inner_lo, inner_hi)
                 ring_bytes += 25 * int(np.count_nonzero(edge))
                 keep_strip = cache is not None and ring_bytes <= cache.limit
                 if not keep_strip:
