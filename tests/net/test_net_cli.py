@@ -35,3 +35,28 @@ def test_a_bad_model_is_refused_before_reading(tmp_path, capsys, monkeypatch):
         assert _run(["segment", src, tmp_path / "o.las", "--method", "net", "--model", model]) == 2
         lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
         assert len(lines) == 1 and str(model) in lines[0]
+
+
+def _infer_module():
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("infer_script", root / "infer.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_infer_py_runs_the_network_unless_told_otherwise(tmp_path, capsys):
+    infer = _infer_module()
+    assert infer.segment_args(["a", "b"]) == ["segment", "--method", "net", "a", "b"]
+    assert infer.segment_args(["a", "b", "--method", "classical"])[1:4] == ["a", "b", "--method"]
+    assert infer.segment_args(["--method=classical", "a", "b"]) == [
+        "segment", "--method=classical", "a", "b"]  # fmt: skip
+    path, _ = tiny_onnx()
+    src, dst = tmp_path / "t.las", tmp_path / "o.las"
+    make_las(src, n=300)
+    args = infer.segment_args([str(src), str(dst), "--model", str(path), "--threads", "1"])
+    assert _run(args) == 0, capsys.readouterr().err
+    assert "prob_rail" in laspy.read(dst).point_format.dimension_names
