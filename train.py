@@ -50,8 +50,8 @@ def prepare_commands(
     kind: str,
     train_seed: int,
     val_seed: int,
-    count: int,
-    val_count: int,
+    count: float,
+    val_count: float,
     size: float,
     trips: int = 1,
 ) -> list[list[str]]:
@@ -60,19 +60,19 @@ def prepare_commands(
     ``als``: ``count`` tiles into ``train/``, ``val_count`` into ``val/``. ``scan``: one trip
     of ``count`` s into ``train/``, or with ``trips`` > 1 that many trips (seeds
     ``train_seed + k``, every fourth one with ``--poles few``) into ``train/trip_K/`` (the data
-    module reads a folder of trips); a trip of ``val_count`` s into ``val/``.
+    module reads a folder of trips); a trip of ``val_count`` s into ``val/`` (none for 0).
     """
     py = [sys.executable, "-m", "synthetic"]
     if kind == "als":
         sets = (("train", train_seed, count), ("val", val_seed, val_count))
-        return [[*py, "als", str(out / sub), "--tiles", str(n), "--seed", str(seed),
+        return [[*py, "als", str(out / sub), "--tiles", str(int(n)), "--seed", str(seed),
                  "--size", str(size), "--no-progress", "--overwrite"]
-                for sub, seed, n in sets]  # fmt: skip
+                for sub, seed, n in sets if n > 0]  # fmt: skip
     runs = [(out / "train", train_seed, count, "many")] if trips <= 1 else [
         (out / "train" / f"trip_{k}", train_seed + k, count, "few" if k % 4 == 2 else "many")
         for k in range(trips)]  # fmt: skip
-    runs.append((out / "val", val_seed, val_count, "many"))
-    return [[*py, "trip", str(target), "--seed", str(seed), "--duration", str(n), "--poles",
+    runs += [(out / "val", val_seed, val_count, "many")] if val_count > 0 else []
+    return [[*py, "trip", str(target), "--seed", str(seed), "--duration", f"{n:g}", "--poles",
              poles, "--no-progress", "--overwrite"] for target, seed, n, poles in runs]  # fmt: skip
 
 
@@ -83,8 +83,8 @@ def prepare(argv: list[str]) -> int:
     ap.add_argument("--kind", choices=("als", "scan"), default="als")
     ap.add_argument("--train-seed", type=int, default=7100)
     ap.add_argument("--val-seed", type=int, default=7200)
-    ap.add_argument("--count", type=int, default=16, help="tiles (als) or seconds per trip (scan)")
-    ap.add_argument("--val-count", type=int, default=3)
+    ap.add_argument("--count", type=float, default=16, help="tiles (als) or s per trip (scan)")
+    ap.add_argument("--val-count", type=float, default=3, help="0: no validation set")
     ap.add_argument("--trips", type=int, default=4, help="training trips (scan)")
     ap.add_argument("--size", type=float, default=100.0, help="tile edge in m (als)")
     a = ap.parse_args(argv)

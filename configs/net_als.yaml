@@ -1,14 +1,15 @@
-# ALS preset: a short CPU training (12 epochs, 384 steps: 7 min on the shared 2-core machine,
-# one torch thread) on synthetic truth tiles (bench/results/train_als.md).
-# Data: python train.py prepare --out bench/data/net_als   (6 train tiles of 100 m, seed 7100;
-#       2 val tiles, seed 7200). Run:  python train.py fit --config configs/net_als.yaml
+# ALS preset: the recipe of the shipped railseg/models/als.onnx (model card als.json): 30 epochs
+# x 32 crops, one-cycle lr, on 16 synthetic truth tiles (20 min on the shared 2-core machine at
+# load 7-11, one torch thread; bench/results/exp_c_feat.md has the learning curve).
+# Data: python train.py prepare --out bench/data/net_als   (16 train tiles of 100 m, seed 7100;
+#       3 val tiles, seed 7200). Run:  python train.py fit --config configs/net_als.yaml
 # Each run writes runs/net_als/version_N/{config.yaml,metrics.csv,checkpoints/}.
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 12
+  max_epochs: 30
   max_time: "00:00:20:00"
   log_every_n_steps: 5
   num_sanity_val_steps: 0
@@ -30,7 +31,7 @@ trainer:
       init_args:
         monitor: val/miou
         mode: max
-        patience: 4
+        patience: 10
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step

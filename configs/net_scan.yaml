@@ -1,6 +1,12 @@
-# Scan preset: a short CPU training (2 cores) on synthetic train-LiDAR trips with exact truth.
-# Data: python train.py prepare --kind scan --out bench/data/net_scan --count 6 --val-count 2
-#       (a 6 s training trip from seed 7100 and a 2 s validation trip from seed 7200).
+# Scan preset: the recipe of the shipped railseg/models/scan.onnx (model card scan.json), on
+# synthetic train-LiDAR trips with exact truth; checkpoints and early stopping follow the
+# validation mast/pole IoU (the landmarks), not the railway mean.
+# Data: python train.py prepare --kind scan --out bench/data/net_scan --count 8 --trips 4 \
+#         --train-seed 7110 --val-seed 7210 --val-count 3
+#       python train.py prepare --kind scan --out bench/data/net_scan_short --count 2.5 \
+#         --trips 14 --train-seed 7120 --val-count 0
+#       (four 8 s trips, seeds 7110-7113, and fourteen 2.5 s trips, seeds 7120-7133, every
+#       fourth with few poles: many places rather than long drives; a 3 s validation trip)
 # Run:  python train.py fit --config configs/net_scan.yaml
 # Each run writes runs/net_scan/version_N/{config.yaml,metrics.csv,checkpoints/}.
 seed_everything: 0
@@ -8,7 +14,7 @@ trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 10
+  max_epochs: 7
   max_time: "00:00:20:00"
   log_every_n_steps: 5
   num_sanity_val_steps: 0
@@ -21,16 +27,16 @@ trainer:
   callbacks:
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint
       init_args:
-        monitor: val/miou
+        monitor: val/iou_mast
         mode: max
         save_last: true
-        filename: "best-{epoch:03d}-{val/miou:.3f}"
+        filename: "best-{epoch:03d}-{val/iou_mast:.3f}"
         auto_insert_metric_name: false
     - class_path: lightning.pytorch.callbacks.EarlyStopping
       init_args:
-        monitor: val/miou
+        monitor: val/iou_mast
         mode: max
-        patience: 4
+        patience: 10
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step
@@ -44,10 +50,10 @@ model:
   class_weights: [1.0, 2.0, 2.0, 2.0, 4.0]
   lovasz_weight: 1.0
 data:
-  train_truth: [bench/data/net_scan/train]
+  train_truth: [bench/data/net_scan/train, bench/data/net_scan_short/train]
   train_pseudo: []
   val_truth: [bench/data/net_scan/val]
-  samples_per_epoch: 24
+  samples_per_epoch: 40
   batch_size: 1
   scan_stride: 2
   min_confidence: 0.5

@@ -25,16 +25,23 @@ def train_short(als: Path, out: Path, minutes: float, seed: int) -> Path:
         sys.executable, str(ROOT / "train.py"), "fit",
         "--config", str(ROOT / "configs" / "net_als.yaml"),
         "--seed_everything", str(seed), "--trainer.max_time", _hms(minutes),
-        "--trainer.max_epochs", "1000", "--trainer.enable_progress_bar", "false",
+        "--trainer.max_epochs", str(epochs_for(minutes)), "--trainer.enable_progress_bar", "false",
         "--trainer.logger.init_args.save_dir", str(runs),
         "--data.train_truth", f"[{als}]", "--data.val_truth", f"[{als}]",
-        "--data.samples_per_epoch", "8", "--data.augment.max_points", "20000",
+        "--data.samples_per_epoch", "16", "--data.augment.max_points", "20000",
     ]  # fmt: skip
     subprocess.run(args, check=True, cwd=ROOT)
     ckpt = max((runs / "net_als").glob("version_*/checkpoints/last.ckpt"), key=_mtime)
     onnx = out / "demo_als.onnx"
     subprocess.run([sys.executable, "-m", "railseg", "export", str(ckpt), str(onnx)], check=True)
     return onnx
+
+
+def epochs_for(minutes: float) -> int:
+    """Epochs that fit ``minutes`` on a quiet 2-core machine (about 15 s an epoch of 16
+    crops and the validation), so that the one-cycle schedule warms up and anneals inside the
+    time cap rather than being cut at its peak."""
+    return max(2, round(minutes * 4))
 
 
 def _mtime(p: Path) -> float:

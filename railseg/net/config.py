@@ -29,8 +29,12 @@ class NetConfig(Section):
     num_features: int = len(FEATURES)
     num_classes: int = NUM_CLASSES
     seed: int = 0  # initial weights
-    block_m: float = 100.0  # inference block edge (m) for large inputs
-    overlap_m: float = 5.0  # overlap on each side of a block; probabilities are averaged
+    # inference block edge (m) and overlap on each side (probabilities averaged): a block of
+    # 45 + 2 x 2.5 m spans the 50 m that training crops (25-40 m) and validation windows come
+    # near; 110 m blocks put the model at coordinates it never saw in training and cost 0.05
+    # mIoU on held-out tiles (bench/results/net_blocks.md)
+    block_m: float = 45.0
+    overlap_m: float = 2.5
 
     @model_validator(mode="after")
     def _consistent(self) -> NetConfig:

@@ -15,6 +15,10 @@ in the order of :data:`FEATURES`:
   (rail heads stand 0.15-0.2 m above the bed). The ground is the low quantile of each
   occupied ``GROUND_CELL`` cell, then the minimum over its 3x3 occupied neighbours (sparse
   cells from :mod:`railseg.features`: memory follows the points, not the area).
+- ``height_cell``: height above the low quantile of the point's ``COLUMN_CELL`` xy cell,
+  tanh(h / 0.3): a rail head stands out of the ballast of its own cell;
+  ``column_span``: the cell's high minus low quantile, tanh(span / 5): a mast is a tall,
+  narrow column (the wires above a track are one too, but with a gap below them).
 - ``linearity``, ``planarity``, ``scattering``, ``verticality``: eigenvalue features of the
   points in the same ``EIGEN_VOXEL`` voxel (zeros where a voxel holds fewer than 3 points).
 """
@@ -35,6 +39,8 @@ FEATURES: tuple[str, ...] = (
     "number_of_returns",
     "height",
     "height_near",
+    "height_cell",
+    "column_span",
     "linearity",
     "planarity",
     "scattering",
@@ -45,6 +51,8 @@ Z_SCALE = 10.0
 GROUND_CELL = 1.5  # m
 GROUND_QUANTILE = 0.05
 EIGEN_VOXEL = 1.0  # m
+COLUMN_CELL = 1.0  # m
+COLUMN_QUANTILES = [0.1, 0.9]
 
 
 def crop_offset(xyz: np.ndarray, preset: str) -> np.ndarray:
@@ -80,6 +88,14 @@ def ground_height(xyz: np.ndarray, cell: float = GROUND_CELL) -> np.ndarray:
                 best, np.where(hit, low[order[np.minimum(pos, len(order) - 1)]], np.inf), out=best
             )
     return best[ids].astype(np.float32)
+
+
+def column_features(xyz: np.ndarray, cell: float = COLUMN_CELL) -> np.ndarray:
+    """(N, 2) float32 ``height_cell`` and ``column_span`` of each point's xy cell."""
+    ids, _, _ = occupied_cells(xyz[:, :2], cell)
+    q = group_quantiles(ids, xyz[:, 2], COLUMN_QUANTILES)[ids]
+    return np.column_stack([np.tanh((xyz[:, 2] - q[:, 0]) / 0.3),
+                            np.tanh((q[:, 1] - q[:, 0]) / 5.0)]).astype(np.float32)  # fmt: skip
 
 
 def eigen_point_features(xyz: np.ndarray, voxel: float = EIGEN_VOXEL) -> np.ndarray:
@@ -168,5 +184,6 @@ def point_features(
     h = xyz[:, 2] - ground_height(xyz)
     out[:, 6] = np.tanh(h / 10.0)
     out[:, 7] = np.tanh(h / 0.5)
-    out[:, 8:12] = eigen_point_features(xyz)
+    out[:, 8:10] = column_features(xyz)
+    out[:, 10:14] = eigen_point_features(xyz)
     return out

@@ -82,6 +82,8 @@ def test_prepare_runs_the_generator_cli_for_train_and_val(tmp_path):
     ]
     assert [c[6] for c in trips] == ["1", "2", "3", "4", "2"]  # seeds: train_seed + k, val
     assert [c[c.index("--poles") + 1] for c in trips] == ["many", "many", "few", "many", "many"]
+    short = _train_cli().prepare_commands(tmp_path, "scan", 1, 2, 2.5, 0, 80.0, trips=2)
+    assert [c[8] for c in short] == ["2.5", "2.5"]  # no validation trip for --val-count 0
 
 
 def test_missing_training_data_is_one_line_and_exit_2(tmp_path, capsys):
