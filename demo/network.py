@@ -21,14 +21,16 @@ ROOT = Path(__file__).resolve().parents[1]
 def train_short(als: Path, out: Path, minutes: float, seed: int) -> Path:
     """Train the ``als`` preset for at most ``minutes`` on the tiles in ``als``; the ONNX path."""
     runs = out / "runs"
+    epochs = epochs_for(minutes)  # validation once, at the end: it costs as much as an epoch
     args = [
         sys.executable, str(ROOT / "train.py"), "fit",
         "--config", str(ROOT / "configs" / "net_als.yaml"),
         "--seed_everything", str(seed), "--trainer.max_time", _hms(minutes),
-        "--trainer.max_epochs", str(epochs_for(minutes)), "--trainer.enable_progress_bar", "false",
+        "--trainer.max_epochs", str(epochs), "--trainer.check_val_every_n_epoch", str(epochs),
+        "--trainer.enable_progress_bar", "false",
         "--trainer.logger.init_args.save_dir", str(runs),
         "--data.train_truth", f"[{als}]", "--data.val_truth", f"[{als}]",
-        "--data.samples_per_epoch", "16", "--data.augment.max_points", "20000",
+        "--data.samples_per_epoch", "32", "--data.augment.max_points", "20000",
     ]  # fmt: skip
     subprocess.run(args, check=True, cwd=ROOT)
     ckpt = max((runs / "net_als").glob("version_*/checkpoints/last.ckpt"), key=_mtime)
@@ -38,9 +40,9 @@ def train_short(als: Path, out: Path, minutes: float, seed: int) -> Path:
 
 
 def epochs_for(minutes: float) -> int:
-    """Epochs that fit ``minutes`` on a quiet 2-core machine (about 15 s an epoch of 16
-    crops and the validation), so that the one-cycle schedule warms up and anneals inside the
-    time cap rather than being cut at its peak."""
+    """Epochs of 32 crops of 20k points that fit ``minutes`` on a quiet 2-core machine (about
+    15 s each), so that the one-cycle schedule warms up and anneals inside the time cap rather
+    than being cut at its peak."""
     return max(2, round(minutes * 4))
 
 
