@@ -1,16 +1,20 @@
 """Localization benchmark: replays of synthetic trips, in the layout of the seed's Table I.
 
-    python bench/localization.py --work /tmp/locbench --many 101 --few 201:170 202:160 \
-        --duration 130 [--scans N] [--variants] [--config YAML] [--out bench/results/x.md]
+    python bench/localization.py --work /tmp/locbench --many 104:150 107:150 \
+        --few 203:150 208:150 [--scans N] [--variants --variant-start 300 --variant-scans 800] \
+        [--config YAML] [--out bench/results/x.md]
 
-Trips (``SEED`` or ``SEED:DURATION`` seconds) are written with ``python -m synthetic trip``
-(seeds never used for tuning) unless they are already in ``--work``. Each is replayed with the
-classical detector; ``--variants`` adds, on the first ``many`` trip: a 60 s GNSS outage, a map
-with 10 % of the masts missing and the rest 0.3 m off, a first fix 30 m off, a first fix on the
-parallel track, and that fix with an initial spread of 2 m, so that every particle starts on the
-wrong track (``parallel-locked``). ``--scans`` replays only the first N scans of every trip (a
-folder of links), ``--variant-scans`` of each variant. Times per scan are wall-clock on this
-machine; every row notes the 1-minute load average before and after its run.
+Trips (``SEED`` or ``SEED:DURATION`` seconds, default ``--duration``) are written with
+``python -m synthetic trip`` (seeds never used for tuning) unless they are already in
+``--work``. Each is replayed with the classical detector; ``--variants`` adds, on the first
+``many`` trip: a 60 s GNSS outage, a map with 10 % of the masts missing and the rest 0.3 m off,
+a first fix 30 m off; and on the first ``many`` and every ``few`` trip a first fix on the parallel
+track (the true position moved by the track distance), that fix with an initial spread of 2 m
+so that every particle starts on the wrong track (``parallel-locked``), and the same without
+parallel-track hops. ``--scans`` replays only the first N scans of every trip (a folder of
+links), ``--variant-scans`` of each variant, from scan ``--variant-start`` (a start at speed,
+not at a standstill). Times per scan are wall-clock on this machine; every row notes the
+1-minute load average before and after its run.
 """
 
 from __future__ import annotations
@@ -47,20 +51,26 @@ def make_trip(work: Path, seed: int, poles: str, duration: float) -> Path:
     return out
 
 
-def linked_copy(src: Path, dst: Path, scans: int | None = None) -> Path:
-    """A trip folder of links to ``src``'s files (the first ``scans`` scans only)."""
+def linked_copy(src: Path, dst: Path, scans: int | None = None, start: int = 0) -> Path:
+    """A trip folder of links to ``src``'s files: ``scans`` scans (all) from scan ``start``; the
+    GNSS rows from the last fix at or before the first scan's time."""
     if dst.exists():
         shutil.rmtree(dst)
     (dst / "velodyne").mkdir(parents=True)
-    bins = sorted((src / "velodyne").glob("*.bin"))[:scans]
+    bins = sorted((src / "velodyne").glob("*.bin"))
+    bins = bins[start : None if scans is None else start + scans]
     for b in bins:
         (dst / "velodyne" / b.name).symlink_to(b)
     n = len(bins)
     for name in ("times.txt", "poses.txt"):
-        lines = (src / name).read_text().splitlines()[:n]
+        lines = (src / name).read_text().splitlines()[start : start + n]
         (dst / name).write_text("\n".join(lines) + "\n")
-    for name in ("gnss.csv", "frame.json", "map.osm", "trip.json"):
+    for name in ("frame.json", "map.osm", "trip.json"):
         shutil.copy(src / name, dst / name)
+    rows = (src / "gnss.csv").read_text().splitlines()
+    t0 = float((dst / "times.txt").read_text().split()[0])
+    first = max([1] + [i for i, r in enumerate(rows[1:], 1) if float(r.split(",")[0]) <= t0])
+    (dst / "gnss.csv").write_text("\n".join([rows[0], *rows[first:]]) + "\n")
     return dst
 
 
@@ -70,14 +80,21 @@ def gnss_outage(trip: Path, t0: float, t1: float) -> None:
     (trip / "gnss.csv").write_text("\n".join(keep) + "\n")
 
 
-def shift_first_fix(trip: Path, dxy: np.ndarray, max_std: float = 3.0) -> None:
-    """Move the first fix the filter starts from (std_m <= ``max_std``) by ``dxy`` (m)."""
+def shift_first_fix(trip: Path, dxy: np.ndarray, truth: Path | None = None,
+                    max_std: float = 3.0) -> None:  # fmt: skip
+    """Move the first fix the filter starts from (std_m <= ``max_std``) by ``dxy`` (m): from
+    where it is, or with ``truth`` (a trip with poses.txt and times.txt) from the true
+    position at the fix's time, so that its own error does not matter."""
     frame = read_frame(trip / "frame.json")
     lines = (trip / "gnss.csv").read_text().splitlines()
     i = next(i for i, ln in enumerate(lines[1:], 1) if float(ln.split(",")[4]) <= max_std)
     t, lat, lon, alt, std = lines[i].split(",")
-    xy = frame.to_local(np.array([float(lon)]), np.array([float(lat)]))[0] + dxy
-    lo, la = frame.to_wgs84(xy[None])
+    xy = frame.to_local(np.array([float(lon)]), np.array([float(lat)]))[0]
+    if truth is not None:
+        p = np.loadtxt(truth / "poses.txt").reshape(-1, 3, 4)[:, :2, 3]
+        tt = np.loadtxt(truth / "times.txt")
+        xy = np.array([np.interp(float(t), tt, p[:, 0]), np.interp(float(t), tt, p[:, 1])])
+    lo, la = frame.to_wgs84((xy + dxy)[None])
     lines[i] = f"{t},{la[0]:.9f},{lo[0]:.9f},{alt},{std}"
     (trip / "gnss.csv").write_text("\n".join(lines) + "\n")
 
@@ -102,27 +119,31 @@ def degrade_masts(trip: Path, rng: np.random.Generator, missing: float, off_m: f
     (trip / "map.osm").write_text(new)
 
 
-def recovery_m(res_dir: Path, trip: Path, ok_m: float = 2.0) -> tuple[float | None, ...]:
-    """Travel (m) until the 2D error stays below ``ok_m``, and until the estimate stays on the
-    correct track (scoring's criterion); None where it never does."""
-    est = np.loadtxt(res_dir / "estimate.tum")[:, 1:3]
+def recovery(res_dir: Path, trip: Path, ok_m: float = 2.0) -> list[str]:
+    """Travel (m) and time (s) until the 2D error stays below ``ok_m``, and until the estimate
+    stays on the correct track (scoring's criterion)."""
+    est = np.loadtxt(res_dir / "estimate.tum")[:, :3]
     gt = np.loadtxt(res_dir / "groundtruth.tum")[:, 1:3]
     edge = np.loadtxt(res_dir / "confidence.csv", delimiter=",", skiprows=1)[:, 3].astype(int)
     tol = LocalizationConfig().evaluation.track_tolerance_m
     good = on_track(RailMap.for_trip(trip), edge, gt, tol)
     travel = np.r_[0.0, np.cumsum(np.hypot(*np.diff(gt, axis=0).T))]
     out = []
-    for bad in (np.flatnonzero(np.hypot(*(est - gt).T) > ok_m), np.flatnonzero(~good)):
-        out.append(0.0 if not len(bad) else None if bad[-1] == len(gt) - 1 else
-                   float(travel[bad[-1] + 1]))  # fmt: skip
-    return tuple(out)
+    for what, bad in (("error < 2 m", np.flatnonzero(np.hypot(*(est[:, 1:] - gt).T) > ok_m)),
+                      ("on the correct track", np.flatnonzero(~good))):  # fmt: skip
+        if len(bad) and bad[-1] == len(gt) - 1:
+            out.append(f"{what}: never")
+        else:
+            k = bad[-1] + 1 if len(bad) else 0
+            out.append(f"{what} after {travel[k]:.0f} m ({est[k, 0] - est[0, 0]:.1f} s)")
+    return out
 
 
 def parallel_offset(trip: Path) -> np.ndarray | None:
     """The move (2,) of the train's first position onto the track beside it, or None."""
     meta = json.loads((trip / "trip.json").read_text())
     gap = float(meta["network"].get("track_distance_m", 4.5))
-    gt = np.loadtxt(trip / "poses.txt")[0].reshape(3, 4)
+    gt = np.loadtxt(trip / "poses.txt", ndmin=2)[0].reshape(3, 4)
     left = np.array([-gt[1, 0], gt[0, 0]])
     rmap = RailMap.for_trip(trip)
     way = np.array([e.way_id for e in rmap.edges])
@@ -171,36 +192,42 @@ def _spec(text: str) -> tuple[int, float | None]:
     return int(seed), float(dur) if dur else None
 
 
-def variants(first: Path, work: Path, scans: int | None, cfg: LocalizationConfig,
-             rows: list[str], extra: list[str]) -> None:  # fmt: skip
-    """The robustness rows on the first ``many`` trip (module docstring)."""
+def variants(first: Path, few: list[Path], work: Path, scans: int | None, start: int,
+             cfg: LocalizationConfig, rows: list[str], extra: list[str]) -> None:  # fmt: skip
+    """The robustness rows on the first ``many`` trip from scan ``start`` (module docstring);
+    the parallel-track starts also on every ``few`` trip, and without hops."""
     rng = np.random.default_rng(7)
-    v = linked_copy(first, work / "v_outage", scans)
-    gnss_outage(v, 10.0, 70.0)
+    v = linked_copy(first, work / "v_outage", scans, start)
+    t0 = float((v / "times.txt").read_text().split()[0])
+    gnss_outage(v, t0 + 10.0, t0 + 70.0)
     rows.append(_row("outage", "Many", run(v, work / "r_outage", cfg), "GNSS off 10-70 s"))
-    v = linked_copy(first, work / "v_masts", scans)
+    v = linked_copy(first, work / "v_masts", scans, start)
     degrade_masts(v, rng, 0.10, 0.3)
     rows.append(_row("masts", "Many", run(v, work / "r_masts", cfg), "10 % missing, 0.3 m"))
-    gt = np.loadtxt(first / "poses.txt")[0].reshape(3, 4)
-    side = parallel_offset(first)
+    gt = np.loadtxt(v / "poses.txt")[0].reshape(3, 4)
     locked = cfg.model_copy(deep=True)
     locked.filter.init_radius_m = 2.0  # every particle starts on the parallel track
-    cases = [("fix30", 30.0 * gt[:2, 0], cfg)]
-    if side is None:
-        extra.append("- parallel: no track beside the train at the start; not run")
-    else:
-        cases += [("parallel", side, cfg), ("parallel-locked", side, locked)]
-    for name, d, c in cases:
-        v = linked_copy(first, work / f"v_{name}", scans)
-        shift_first_fix(v, d)
-        m = run(v, work / f"r_{name}", c)
-        err_m, track_m = recovery_m(work / f"r_{name}", v)
-        note = ("2D error never below 2 m" if err_m is None else f"error < 2 m after {err_m:.0f} m"
-                ) + ("; never on the correct track" if track_m is None else
-                     f"; on the correct track after {track_m:.0f} m")  # fmt: skip
-        rows.append(_row(name, "Many", m, note))
-        extra.append(f"- {name}: first fix moved by {np.hypot(*d):.1f} m (initial spread "
-                     f"{c.filter.init_radius_m:g} m); {note}")  # fmt: skip
+    no_hops = locked.model_copy(deep=True)
+    no_hops.filter.hop_fraction = 0.0
+    cases = [("fix30", "Many", first, 30.0 * gt[:2, 0], cfg)]
+    for poles, trip in [("Many", first)] + [("Few", t) for t in few]:
+        side = parallel_offset(linked_copy(trip, work / "v_p", 1, start))
+        if side is None:
+            extra.append(f"- parallel ({trip.name}): no track beside the train at the start")
+            continue
+        cases += [("parallel", poles, trip, side, cfg),
+                  ("parallel-locked", poles, trip, side, locked),
+                  ("locked, no hops", poles, trip, side, no_hops)]  # fmt: skip
+    for name, poles, trip, d, c in cases:
+        tag = f"{name}_{trip.name}".replace(" ", "").replace(",", "")
+        v = linked_copy(trip, work / f"v_{tag}", scans, start)
+        shift_first_fix(v, d, None if name == "fix30" else trip)  # on the parallel track itself
+        m = run(v, work / f"r_{tag}", c)
+        note = "; ".join(recovery(work / f"r_{tag}", v))
+        rows.append(_row(f"{name} ({trip.name})", poles, m, note))
+        extra.append(f"- {name} ({trip.name}): first fix moved by {np.hypot(*d):.1f} m (initial "
+                     f"spread {c.filter.init_radius_m:g} m, hops {c.filter.hop_fraction:g}); "
+                     f"{note}")  # fmt: skip
 
 
 def main() -> None:
@@ -212,6 +239,7 @@ def main() -> None:
     ap.add_argument("--scans", type=int, default=None)
     ap.add_argument("--variants", action="store_true")
     ap.add_argument("--variant-scans", type=int, default=None, help="scans of each variant run")
+    ap.add_argument("--variant-start", type=int, default=0, help="first scan of each variant")
     ap.add_argument("--config", type=Path, default=None, help="settings YAML (railseg's)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "localization.md")
     args = ap.parse_args()
@@ -219,16 +247,18 @@ def main() -> None:
     args.work.mkdir(parents=True, exist_ok=True)
     rows, extra = [], []
     trips = [("many", *s) for s in args.many] + [("few", *s) for s in args.few]
-    first_many = None
+    made: dict[str, list[Path]] = {"many": [], "few": []}
     for poles, seed, dur in trips:
         src = make_trip(args.work, seed, poles, dur or args.duration)
         trip = linked_copy(src, args.work / f"run_{poles}{seed}", args.scans)
-        first_many = first_many or (trip if poles == "many" else None)
+        made[poles].append(src)
         m = run(trip, args.work / f"res_{poles}{seed}", cfg)
         rows.append(_row(f"seed {seed}", poles.capitalize(), m))
         (args.work / f"res_{poles}{seed}" / "trip").write_text(str(src))
-    if args.variants and first_many is not None:
-        variants(first_many, args.work, args.variant_scans or args.scans, cfg, rows, extra)
+    if args.variants and made["many"]:
+        vs = args.variant_scans or args.scans
+        variants(made["many"][0], made["few"], args.work, vs, args.variant_start, cfg, rows,
+                 extra)  # fmt: skip
     text = ["# Localization benchmark (bench/localization.py)", "",
             "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
             "of scans on the correct track, wall time per scan (segmentation / odometry / "

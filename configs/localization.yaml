@@ -42,7 +42,7 @@ localization:
     min_range_m: 3.0         # points nearer unused (m; the own train)
     max_iterations: 8        # ICP iterations per scan (15 cost 13 % more CPU, same ATE)
     convergence: 0.001       # ICP convergence criterion
-    threads: 2               # ICP threads (0: all cores)
+    threads: 1               # ICP threads (0: all cores); 2 were no faster on 2 shared cores, same trajectory
     min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
     deskew: true             # undo the sweep's motion (constant velocity)
     sweep_start_deg: null    # azimuth of the first column (deg, +left; 180: behind, as Ouster);

@@ -36,7 +36,7 @@ class OdometryConfig(Section):
     min_range_m: float = Field(3.0, ge=0, description="points nearer unused (m; the own train)")
     max_iterations: int = Field(8, ge=1, description="ICP iterations per scan")
     convergence: float = Field(1e-3, gt=0, description="ICP convergence criterion")
-    threads: int = Field(2, ge=0, description="ICP threads (0: all cores)")
+    threads: int = Field(1, ge=0, description="ICP threads (0: all cores; 2 were no faster)")
     min_forward_info: float = Field(
         0.02, ge=0, description="forward information per keypoint below which a scan is degenerate"
     )
