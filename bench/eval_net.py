@@ -24,12 +24,12 @@ sys.path.insert(0, str(_HERE.parent))
 import numpy as np  # noqa: E402
 
 from railseg.classes import NAMES, RAILWAY_INDICES  # noqa: E402
-from railseg.classical import classify  # noqa: E402
-from railseg.classical.config import ClassicalConfig  # noqa: E402
+from railseg.config import Settings  # noqa: E402
 from railseg.io.las import read_tile  # noqa: E402
 from railseg.metrics import new_metric  # noqa: E402
 from railseg.net.runtime import OnnxSegmenter  # noqa: E402
 from railseg.net.sources import list_tiles, read_als_truth  # noqa: E402
+from railseg.segment import classify_tile  # noqa: E402
 
 RESULTS = _HERE / "results"
 
@@ -37,9 +37,9 @@ RESULTS = _HERE / "results"
 def export_ckpt(ckpt: Path, out: Path) -> Path:
     """``ckpt`` exported to ONNX at ``out`` (the module's own model and config)."""
     from railseg.net.export import example_inputs, export_onnx
-    from railseg.net.module import RailSegModule
+    from railseg.net.module import model_from_checkpoint
 
-    model = RailSegModule.load_from_checkpoint(str(ckpt), map_location="cpu").model
+    model = model_from_checkpoint(ckpt)
     export_onnx(model, out, example_inputs(model.cfg))
     return out
 
@@ -60,8 +60,8 @@ def pooled(folder: Path, label: object) -> np.ndarray:
 
 
 def classical_label(tile: object) -> np.ndarray:
-    """Indices of the classical robust pipeline on a tile's own classification."""
-    return classify(tile.local_xyz(), tile.classification, ClassicalConfig())[0]
+    """Indices of the classical robust pipeline (default settings) on a tile as read."""
+    return classify_tile(tile, Settings())[0]
 
 
 def row(name: str, iou: np.ndarray) -> str:

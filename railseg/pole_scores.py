@@ -51,10 +51,10 @@ class PoleCounts:
 
 
 def _poles(labels: np.ndarray, near: np.ndarray, min_points: int) -> tuple[np.ndarray, ...]:
-    """(instance id per point or 0, the ids that qualify as poles, all mast ids)."""
+    """(instance id per point or 0, the ids that qualify as poles)."""
     inst = np.where((labels & 0xFFFF) == MAST_CODE, labels >> 16, 0).astype(np.int64)
     ids, counts = np.unique(inst[near & (inst > 0)], return_counts=True)
-    return inst, ids[counts >= min_points], np.unique(inst[inst > 0])
+    return inst, ids[counts >= min_points]
 
 
 def score_poles(
@@ -67,8 +67,8 @@ def score_poles(
 ) -> PoleCounts:
     """Per-pole counts of one scan: ``truth`` and ``pred`` uint32 labels of the ``xyz`` points."""
     near = np.hypot(xyz[:, 0], xyz[:, 1]) <= max_range
-    t_inst, t_poles, _ = _poles(np.asarray(truth, np.uint32), near, min_points)
-    p_inst, p_poles, _ = _poles(np.asarray(pred, np.uint32), near, min_points)
+    t_inst, t_poles = _poles(np.asarray(truth, np.uint32), near, min_points)
+    p_inst, p_poles = _poles(np.asarray(pred, np.uint32), near, min_points)
     out = PoleCounts(truth=len(t_poles))
     pairs = []
     for pid in p_poles:
