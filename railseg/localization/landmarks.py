@@ -39,6 +39,13 @@ class LandmarkConfig(Section):
     sigma0_m: float = Field(0.15, gt=0, description="foot point std at zero range (m)")
     sigma_per_m: float = Field(0.006, ge=0, description="std growth per metre of range")
     cluster_cell_m: float = Field(0.4, gt=0, description="column grid of NetPoles clustering")
+    net_threads: int = Field(
+        1, ge=1, description="onnxruntime threads of NetPoles (the replay runs it beside ICP)"
+    )
+    beside_odometry: bool = Field(
+        True,
+        description="detect poles in a thread beside odometry (the same result, less wall time)",
+    )
 
 
 #: m beyond ``max_range_m`` still searched, so that a pole at the limit keeps its far side
@@ -162,7 +169,7 @@ class NetPoles:
             ) from None
         if model is None:  # the shipped scan model (railseg/models/scan.json is its card)
             model = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
-        self.segmenter = OnnxSegmenter(model, threads=2, preset="scan")
+        self.segmenter = OnnxSegmenter(model, threads=self.cfg.net_threads, preset="scan")
 
     def detect(self, scan: np.ndarray) -> Detections:
         """Poles in ``scan`` (N, 4), sensor frame."""

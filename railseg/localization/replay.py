@@ -8,13 +8,17 @@ line per scan at the scan's time), ``groundtruth.tum`` (poses.txt, else GNSS mat
 map), ``metrics.json`` (:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point
 scan is counted and moved through by the last motion, with no detections. ``confidence.csv``
 holds per scan the particle spread, the weight share of the estimate's track, its edge, and the
-odometry's forward information and degeneracy.
+odometry's forward information and degeneracy. Pole detection runs in a thread beside ICP
+(``landmarks.beside_odometry``, default on): onnxruntime and numpy release the GIL, so on two
+cores the two stages overlap; the trajectory is the same bit for bit either way, and the stage
+times in ``metrics.json`` are each stage's own wall time (beside each other, they overlap).
 """
 
 from __future__ import annotations
 
 import json
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -102,6 +106,25 @@ def _write_confidence(path: Path, t: np.ndarray, spread: np.ndarray, mass: np.nd
     path.write_text("\n".join(rows) + "\n")
 
 
+def _odometry_and_poles(odo: Odometry, detector, pts: np.ndarray, prior: np.ndarray,
+                        pool: ThreadPoolExecutor | None, timing: dict):  # fmt: skip
+    """ICP and pole detection of one scan: with ``pool``, the detection runs in its thread
+    while ICP runs here (onnxruntime and numpy release the GIL; the results are the same).
+    Adds each stage's own wall time to ``timing`` (beside each other, they overlap)."""
+
+    def detect():
+        t = time.perf_counter()
+        return detector.detect(pts), time.perf_counter() - t
+
+    job = pool.submit(detect) if pool is not None else None
+    t = time.perf_counter()
+    step = odo.step(pts[:, :3], prior)
+    timing["odometry"] += time.perf_counter() - t
+    det, spent = job.result() if job is not None else detect()
+    timing["landmarks"] += spent
+    return step, det
+
+
 def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plain range
     if not enabled:
         return range(n)
@@ -147,48 +170,49 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     alt = np.interp(trip.times, trip.gnss.t, trip.gnss.z)
     lo = min(ocfg.min_range_m, cfg.landmarks.min_range_m)
     hi = max(ocfg.max_range_m, cfg.landmarks.max_range_m + SEARCH_MARGIN_M)
+    pool = ThreadPoolExecutor(1, "railseg-poles") if cfg.landmarks.beside_odometry else None
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    for k in _progress(s, progress):
-        t0 = time.perf_counter()
-        scan = trip.scan(k)
-        t1 = time.perf_counter()
-        if len(scan) == 0:
-            n_empty += 1
-            step, det = None, no_detections()
-        else:  # what no stage uses goes first (deskew moves points by at most the motion)
-            pts = scan[in_range(scan, lo, hi + abs(motion[0]))].astype(np.float64)
-            pts = deskew(pts, motion, ocfg)
-            step = odo.step(pts[:, :3], se2(*motion))
-            t2 = time.perf_counter()
-            det = detector.detect(pts)
+    try:
+        for k in _progress(s, progress):
+            t0 = time.perf_counter()
+            scan = trip.scan(k)
+            t1 = time.perf_counter()
+            if len(scan) == 0:
+                n_empty += 1
+                step, det = None, no_detections()
+            else:  # what no stage uses goes first (deskew moves points by at most the motion)
+                pts = scan[in_range(scan, lo, hi + abs(motion[0]))].astype(np.float64)
+                pts = deskew(pts, motion, ocfg)
+                step, det = _odometry_and_poles(odo, detector, pts, se2(*motion), pool, timing)
             t3 = time.perf_counter()
-            timing["odometry"] += t2 - t1
-            timing["landmarks"] += t3 - t2
-        t3 = time.perf_counter()
-        if step is None or k == 0:
-            dx, dy, dyaw, bad = (*motion, True)
-        elif step.degenerate:  # ICP cannot see along the track: keep the assumed speed
-            dx, dy, dyaw, bad = motion[0], step.dy, step.dyaw, True
-        else:
-            dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
-        fix = None
-        while fi < len(ft) and ft[fi] <= trip.times[k]:
-            dense = mcl.spread > cfg.measure.gnss_dense_spread_m  # not converged: every fix
-            if dense or ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:  # errors correlate
-                lag = trip.times[k] - ft[fi]
-                c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
-                ahead = motion[0] / period * lag if k else 0.0
-                fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
-            fi += 1
-        est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix)
-        timing["filter"] += time.perf_counter() - t3
-        timing["read"] += t1 - t0
-        xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
-        spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
-        info[k] = np.nan if step is None else step.forward_info
-        n_det += len(det)
-        n_recover += est.recovered
-        motion, v_est = _next_motion(motion, v_est, step, xyz[:, :2], head, k, cfg)
+            if step is None or k == 0:
+                dx, dy, dyaw, bad = (*motion, True)
+            elif step.degenerate:  # ICP cannot see along the track: keep the assumed speed
+                dx, dy, dyaw, bad = motion[0], step.dy, step.dyaw, True
+            else:
+                dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
+            fix = None
+            while fi < len(ft) and ft[fi] <= trip.times[k]:
+                # every fix while not converged, else one per interval (their errors correlate)
+                dense = mcl.spread > cfg.measure.gnss_dense_spread_m
+                if dense or ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:
+                    lag = trip.times[k] - ft[fi]
+                    c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
+                    ahead = motion[0] / period * lag if k else 0.0
+                    fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
+                fi += 1
+            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix)
+            timing["filter"] += time.perf_counter() - t3
+            timing["read"] += t1 - t0
+            xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
+            spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
+            info[k] = np.nan if step is None else step.forward_info
+            n_det += len(det)
+            n_recover += est.recovered
+            motion, v_est = _next_motion(motion, v_est, step, xyz[:, :2], head, k, cfg)
+    finally:
+        if pool is not None:
+            pool.shutdown()
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     files = {"estimate": out / "estimate.tum"}
     write_tum(files["estimate"], trip.times, xyz, head)

@@ -53,6 +53,21 @@ def test_same_seed_same_trajectory_bit_for_bit(trip: Path, result, tmp_path: Pat
     assert (tmp_path / "estimate.tum").read_bytes() == (out / "estimate.tum").read_bytes()
 
 
+@pytest.mark.parametrize("landmarks", ["classical", "net"])
+def test_poles_beside_odometry_give_the_same_trajectory(trip: Path, tmp_path: Path,
+                                                         landmarks: str) -> None:  # fmt: skip
+    """Detection in a thread beside ICP (the default) changes wall time only."""
+    files = []
+    for beside in (True, False):
+        cfg = _cfg()
+        cfg.landmarks.beside_odometry = beside
+        out = tmp_path / str(beside)
+        res = replay(trip, out, landmarks=landmarks, cfg=cfg, seed=1, progress=False)
+        assert res.metrics["counts"]["scans"] == 12
+        files.append((out / "estimate.tum").read_bytes())
+    assert files[0] == files[1]
+
+
 def test_no_poses_no_labels_truth_from_gnss_and_empty_scans(trip: Path, tmp_path: Path) -> None:
     t2 = tmp_path / "trip"
     shutil.copytree(trip, t2)
