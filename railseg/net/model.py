@@ -17,7 +17,7 @@ Architecture: a point MLP; per scale (finest first) a masked-mean pooling of the
 level into voxels (points into the finest voxels, child voxels into their parents),
 ``blocks[s]`` residual submanifold 3x3x3 convolutions, and a point-voxel fusion that adds each
 point's voxel feature to its own features; a multi-scale head classifies the concatenated
-point features after every scale (one Linear).
+point features after every scale (one Linear, computed as a sum over the scales).
 """
 
 from __future__ import annotations
@@ -54,12 +54,17 @@ class PointVoxelNet(nn.Module):
         """(N, F) features and the named int64 tables -> (N, K) logits."""
         h = self.point_in(feats)
         src = h
-        per_scale = []
+        p = self.cfg.point_width
+        w = self.head.weight
+        logits = None
         for s, scale in enumerate(self.scales):
             pool = tables["members_0"] if s == 0 else tables[f"children_{s}"]
             h, src = scale(h, src, pool, tables.get(f"nbr_{s}"), tables[f"p2v_{s}"])
-            per_scale.append(h)
-        return self.head(torch.cat(per_scale, dim=1))
+            # the head over the concatenated scales, as a sum of one product per scale: the
+            # (N, P * S) concatenation was a sixth of onnxruntime's time on a scan
+            part = h @ w[:, s * p : (s + 1) * p].T
+            logits = part if logits is None else logits + part
+        return logits + self.head.bias
 
     def forward_positional(self, feats: Tensor, *tables: Tensor) -> Tensor:
         """:meth:`forward` with the tables in :func:`input_names` order (for export)."""
