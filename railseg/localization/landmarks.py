@@ -17,11 +17,11 @@ from typing import Protocol
 
 import numpy as np
 from pydantic import Field
-from scipy import ndimage
 
 from railseg.classes import MAST
 from railseg.classical.poles import detect_poles
 from railseg.errors import RailsegError
+from railseg.scans import group_instances
 from railseg.section import Section
 
 
@@ -139,22 +139,6 @@ class ClassicalPoles:
         return check_instances(xyz, detect_poles(xyz).instance, self.cfg)
 
 
-def cluster_columns(xyz: np.ndarray, is_pole: np.ndarray, cell: float) -> np.ndarray:
-    """Instance ids (N,) of pole points joined through 8-connected ``cell`` xy columns."""
-    inst = np.zeros(len(xyz), np.int64)
-    sel = np.flatnonzero(is_pole)
-    if len(sel) == 0:
-        return inst
-    ij = np.floor(xyz[sel, :2] / cell).astype(np.int64)
-    lo = ij.min(0)
-    ij -= lo
-    occ = np.zeros(tuple(ij.max(0) + 1), bool)
-    occ[ij[:, 0], ij[:, 1]] = True
-    comp, _ = ndimage.label(occ, structure=np.ones((3, 3)))
-    inst[sel] = comp[ij[:, 0], ij[:, 1]]
-    return inst
-
-
 class NetPoles:
     """Poles from the ``scan`` ONNX network (a model of another preset is refused): its mast
     points clustered into column instances, then :func:`check_instances`."""
@@ -177,7 +161,7 @@ class NetPoles:
             return no_detections()
         xyz = np.asarray(scan[:, :3], np.float64)
         idx, _ = self.segmenter.predict(xyz, intensity=scan[:, 3])
-        inst = cluster_columns(xyz, idx == MAST, self.cfg.cluster_cell_m)
+        inst = group_instances(xyz, idx == MAST, self.cfg.cluster_cell_m).astype(np.int64)
         return check_instances(xyz, inst, self.cfg)
 
 

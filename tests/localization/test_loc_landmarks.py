@@ -11,9 +11,9 @@ from railseg.localization.landmarks import (
     LandmarkConfig,
     NetPoles,
     check_instances,
-    cluster_columns,
     make_detector,
 )
+from railseg.scans import group_instances
 
 
 def _column(x: float, y: float, h: float = 6.0, r: float = 0.12, n: int = 40) -> np.ndarray:
@@ -58,9 +58,9 @@ def test_classical_detector_finds_poles_on_ground() -> None:
     assert len(ClassicalPoles().detect(np.zeros((0, 4), np.float32))) == 0
 
 
-def test_cluster_columns_joins_neighbouring_cells() -> None:
+def test_net_pole_instances_join_neighbouring_cells() -> None:
     pts = np.vstack([_column(10, 3), _column(30, 3)])
-    inst = cluster_columns(pts, np.ones(len(pts), bool), 0.4)
+    inst = group_instances(pts, np.ones(len(pts), bool), LandmarkConfig().cluster_cell_m)
     assert len(np.unique(inst)) == 2 and (inst > 0).all()
 
 
