@@ -1,18 +1,73 @@
-"""Tiles on Dask: a LocalCluster the run starts and stops, or an existing cluster.
+"""Tiles on many processes: a local process pool (``--workers N``), a Dask LocalCluster
+(``--scheduler local``) or an existing Dask cluster (``--scheduler ADDRESS``).
 
-The per-tile function is :func:`railseg.batch.process_tile`; results come back as they finish.
-Each worker is one process with one thread, so its memory is that of one tile at a time.
+The per-tile function is :func:`railseg.batch.process_tile`; results come back as they finish,
+the largest tiles (by file size) sent first so that no big tile is left for the end. Each
+worker is one process running one tile at a time, so its memory is that of one tile.
 """
 
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 from collections.abc import Iterator
 
 from railseg.batch import Executor, TileJob, TileResult, process_tile
 from railseg.errors import RailsegError
 
-#: Dask settings of the LocalCluster that ``--workers N`` starts. Dask sets
+#: What the process pool's fork server imports once; each worker is a fork of it.
+PRELOAD = ["railseg.batch", "railseg.segment", "railseg.classical"]
+
+
+def largest_first(jobs: list[TileJob]) -> list[TileJob]:
+    """The jobs by decreasing input size (stable: equal sizes keep their order)."""
+    return sorted(jobs, key=lambda j: -j.size)
+
+
+@contextlib.contextmanager
+def pool_executor(workers: int) -> Iterator[Executor]:
+    """An executor over ``workers`` local processes (``concurrent.futures``, fork server).
+
+    Unlike a Dask LocalCluster it has no scheduler, nanny or event loop in the driver: it
+    starts in about 0.1 s after the fork server has imported railseg once. A worker that dies
+    (killed, out of memory) stops the run with one line; a rerun resumes it.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(PRELOAD)
+    pool = ProcessPoolExecutor(workers, mp_context=ctx)
+
+    def run(jobs: list[TileJob]) -> Iterator[TileResult]:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        futures = [pool.submit(process_tile, job) for job in largest_first(jobs)]
+        try:
+            for fut in as_completed(futures):
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    raise RailsegError(
+                        "a worker process died (killed, or out of memory?); run the same "
+                        "command again to finish"
+                    ) from None
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+    stopped = True
+    try:
+        yield run
+        stopped = False
+    finally:
+        if stopped:  # an interrupt or an error: the tiles running now are not waited for
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()  # a temporary it leaves is removed by the next run
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+#: Dask settings of the LocalCluster that ``--scheduler local`` starts. Dask sets
 #: MALLOC_TRIM_THRESHOLD_ in its workers, which turns off glibc's dynamic mmap threshold: every
 #: large array is then mapped and unmapped afresh, and a tile ran 1.6x slower than in-process.
 #: Unset (None) here, it is not set at all. The statistical profiler (for a dashboard that is
@@ -68,7 +123,7 @@ def dask_executor(workers: int = 0, scheduler: str | None = None) -> Iterator[Ex
     def run(jobs: list[TileJob]) -> Iterator[TileResult]:
         from dask.distributed import as_completed
 
-        futures = client.map(process_tile, jobs, pure=False)
+        futures = client.map(process_tile, largest_first(jobs), pure=False)
         try:
             for fut in as_completed(futures):
                 yield fut.result()

@@ -7,9 +7,10 @@ directory run a bad tile is reported and the others go on; the run then fails wi
 
 from __future__ import annotations
 
+from contextlib import AbstractContextManager
 from pathlib import Path
 
-from railseg.batch import RunReport, run_tiles
+from railseg.batch import Executor, RunReport, run_tiles
 from railseg.errors import RailsegError
 from railseg.runplan import plan
 from railseg.segment import Method, Variant, segmenter
@@ -31,8 +32,9 @@ def run_cli(
 ) -> RunReport:
     """What ``railseg segment`` and ``infer.py`` run: settings, paths, the run, a summary.
 
-    ``workers`` > 0 runs a Dask LocalCluster of that many processes, ``scheduler`` an existing
-    Dask cluster; neither: in this process.
+    ``workers`` > 0 runs a pool of that many local processes, ``scheduler`` an existing Dask
+    cluster (``"local"``: a Dask LocalCluster of ``workers`` processes, 2 if 0); neither: in
+    this process.
     """
     from railseg.config import load_settings
 
@@ -50,9 +52,7 @@ def run_cli(
         segmenter(settings)  # the model is found, loaded and checked before any tile is read
     plan_ = plan(inp, out)
     if workers or scheduler:
-        from railseg.dask_run import dask_executor
-
-        with dask_executor(workers, scheduler) as executor:
+        with executor_for(workers, scheduler) as executor:
             report = run_tiles(plan_, settings, method.value, executor, force, progress)
     else:
         report = run_tiles(plan_, settings, method.value, force=force, progress=progress)
@@ -64,6 +64,17 @@ def run_cli(
         total = len(plan_.pairs) + len(plan_.unreadable)
         raise RailsegError(f"{len(report.failed)} of {total} tiles failed: {names}")
     return report
+
+
+def executor_for(workers: int, scheduler: str | None) -> AbstractContextManager[Executor]:
+    """The executor of ``--workers`` / ``--scheduler`` (see :func:`run_cli`)."""
+    from railseg import dask_run
+
+    if scheduler == "local":
+        return dask_run.dask_executor(workers or 2)
+    if scheduler:
+        return dask_run.dask_executor(0, scheduler)
+    return dask_run.pool_executor(workers)
 
 
 def print_summary(report: RunReport, total: int) -> None:

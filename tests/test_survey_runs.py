@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import laspy
 import numpy as np
@@ -65,13 +66,31 @@ def test_buffer_keeps_own_points_in_order_and_helps_edges(small_tile, tmp_path):
     assert rail(tmp_path / "b20") >= rail(tmp_path / "b0")
 
 
-def test_dask_local_cluster_matches_serial_byte_for_byte(small_tile, tmp_path):
-    pytest.importorskip("dask.distributed")
+@pytest.mark.parametrize(
+    "extra", [("--workers", "2"), ("--workers", "2", "--scheduler", "local")], ids=["pool", "dask"]
+)
+def test_two_workers_match_serial_byte_for_byte(small_tile, tmp_path, extra):
+    """A process pool of 2 (``--workers 2``) and a Dask LocalCluster of 2 (``--scheduler
+    local``) write what the serial run writes, byte for byte."""
+    if "local" in extra:
+        pytest.importorskip("dask.distributed")
     inp = _cut(small_tile, tmp_path / "in")
     assert _run(["segment", inp, tmp_path / "serial", "--no-progress"]) == 0
-    assert _run(["segment", inp, tmp_path / "dask", "--no-progress", "--workers", "2"]) == 0
-    for p in (tmp_path / "serial").glob("*.laz"):
-        assert p.read_bytes() == (tmp_path / "dask" / p.name).read_bytes(), p.name
+    assert _run(["segment", inp, tmp_path / "two", "--no-progress", *extra]) == 0
+    names = sorted(p.name for p in (tmp_path / "serial").glob("*.laz"))
+    assert names == sorted(p.name for p in (tmp_path / "two").glob("*.laz")) and len(names) == 4
+    for name in names:
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "two" / name).read_bytes()
+
+
+def test_largest_tiles_go_first():
+    from railseg.batch import TileJob
+    from railseg.config import Settings
+    from railseg.dask_run import largest_first
+
+    jobs = [TileJob(Path(f"{k}.laz"), Path("o"), Settings(), "classical", size=s)
+            for k, s in enumerate((5, 9, 5, 1))]  # fmt: skip
+    assert [j.src.name for j in largest_first(jobs)] == ["1.laz", "0.laz", "2.laz", "3.laz"]
 
 
 def test_unreachable_scheduler_is_one_line(small_tile, tmp_path, capsys):
