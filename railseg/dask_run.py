@@ -25,18 +25,21 @@ def largest_first(jobs: list[TileJob]) -> list[TileJob]:
 
 
 @contextlib.contextmanager
-def pool_executor(workers: int) -> Iterator[Executor]:
+def pool_executor(workers: int, threads: int | None = 1) -> Iterator[Executor]:
     """An executor over ``workers`` local processes (``concurrent.futures``, fork server).
 
     Unlike a Dask LocalCluster it has no scheduler, nanny or event loop in the driver: it
     starts in about 0.1 s after the fork server has imported railseg once. A worker that dies
-    (killed, out of memory) stops the run with one line; a rerun resumes it.
+    (killed, out of memory) stops the run with one line; a rerun resumes it. ``threads``
+    caps the BLAS and LAZ codec threads of each worker (None: the libraries' defaults): the
+    workers are the parallelism, and idle BLAS threads spin on the cores the others need.
     """
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(PRELOAD)
-    pool = ProcessPoolExecutor(workers, mp_context=ctx)
+    init = (_limit_threads, (threads,)) if threads else (None, ())
+    pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init[0], initargs=init[1])
 
     def run(jobs: list[TileJob]) -> Iterator[TileResult]:
         from concurrent.futures import as_completed
@@ -65,6 +68,20 @@ def pool_executor(workers: int) -> Iterator[Executor]:
             for proc in list(getattr(pool, "_processes", {}).values()):
                 proc.terminate()  # a temporary it leaves is removed by the next run
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _limit_threads(threads: int) -> None:
+    """In a pool worker, before its first tile: at most ``threads`` threads in OpenBLAS (and
+    any OpenMP library) and in the LAZ codec (lazrs's rayon pool reads RAYON_NUM_THREADS when
+    it first decodes). Outputs do not depend on these counts."""
+    import os
+
+    os.environ["RAYON_NUM_THREADS"] = str(threads)
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - scikit-learn brings it
+        return
+    threadpool_limits(threads)
 
 
 #: Dask settings of the LocalCluster that ``--scheduler local`` starts. Dask sets
