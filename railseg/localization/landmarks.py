@@ -5,7 +5,8 @@ A :class:`PoleDetector` turns a scan (N, 4) float32 in the sensor frame into
 in the method of docs/architecture.md), an uncertainty ``sigma`` that grows with range, the
 point count and the height extent. :class:`ClassicalPoles` runs
 :func:`railseg.classical.poles.detect_poles`; :class:`NetPoles` runs the ``scan`` ONNX model
-(:mod:`railseg.net.runtime`) and clusters its mast points. Both reject unlikely instances by
+(:mod:`railseg.net.runtime`), clusters its mast points and keeps each cluster's upright trunk
+(:func:`trunks`: the network's masts carry their cantilever arms). Both reject unlikely instances by
 point count, height extent, diameter and verticality (:func:`check_instances`).
 """
 
@@ -39,6 +40,9 @@ class LandmarkConfig(Section):
     sigma0_m: float = Field(0.15, gt=0, description="foot point std at zero range (m)")
     sigma_per_m: float = Field(0.006, ge=0, description="std growth per metre of range")
     cluster_cell_m: float = Field(0.4, gt=0, description="column grid of NetPoles clustering")
+    trunk_radius_m: float = Field(
+        0.5, gt=0, description="NetPoles: keep the points this near (xy) the lower half's mean"
+    )
     net_threads: int = Field(
         1, ge=1, description="onnxruntime threads of NetPoles (the replay runs it beside ICP)"
     )
@@ -139,6 +143,30 @@ class ClassicalPoles:
         return check_instances(xyz, detect_poles(xyz).instance, self.cfg)
 
 
+def trunks(xyz: np.ndarray, inst: np.ndarray, radius: float) -> np.ndarray:
+    """Instance ids (N,) kept only on each instance's upright trunk: the points within
+    ``radius`` (xy) of the mean of the instance's lower half. A network labels a mast's
+    cantilever arms and brackets as mast too; they reach a metre or more out at the top, so
+    they would widen the instance past ``max_diameter_m``, tilt its axis and pull the foot
+    point toward the track."""
+    out = np.zeros_like(inst)
+    on = np.flatnonzero(inst > 0)
+    if not len(on):
+        return out
+    _, g = np.unique(inst[on], return_inverse=True)
+    z = xyz[on, 2]
+    n = int(g.max()) + 1
+    lo, hi = np.full(n, np.inf), np.full(n, -np.inf)
+    np.minimum.at(lo, g, z)
+    np.maximum.at(hi, g, z)
+    low = z <= (lo + 0.5 * (hi - lo))[g]
+    cnt = np.maximum(np.bincount(g[low], minlength=n), 1)
+    c = np.column_stack([np.bincount(g[low], xyz[on[low], k], n) / cnt for k in range(2)])
+    near = np.hypot(*(xyz[on, :2] - c[g]).T) <= radius
+    out[on[near]] = inst[on[near]]
+    return out
+
+
 class NetPoles:
     """Poles from the ``scan`` ONNX network (a model of another preset is refused): its mast
     points clustered into column instances, then :func:`check_instances`."""
@@ -162,6 +190,7 @@ class NetPoles:
         xyz = np.asarray(scan[:, :3], np.float64)
         idx, _ = self.segmenter.predict(xyz, intensity=scan[:, 3])
         inst = group_instances(xyz, idx == MAST, self.cfg.cluster_cell_m).astype(np.int64)
+        inst = trunks(xyz, inst, self.cfg.trunk_radius_m)
         return check_instances(xyz, inst, self.cfg)
 
 

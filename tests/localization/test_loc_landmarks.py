@@ -12,6 +12,7 @@ from railseg.localization.landmarks import (
     NetPoles,
     check_instances,
     make_detector,
+    trunks,
 )
 from railseg.scans import group_instances
 
@@ -56,6 +57,22 @@ def test_classical_detector_finds_poles_on_ground() -> None:
     assert len(d) == 2
     assert np.allclose(np.sort(d.foot_xy[:, 0]), [20, 35], atol=0.2)
     assert len(ClassicalPoles().detect(np.zeros((0, 4), np.float32))) == 0
+
+
+def test_the_trunk_of_a_mast_with_its_cantilever_arm_is_a_pole_at_the_trunk() -> None:
+    """A network labels the arm as mast too: whole, the instance is too wide and tilted."""
+    trunk = _column(20, 3)
+    arm = np.column_stack([np.linspace(20.2, 22.5, 30), np.full(30, 3.0), np.full(30, 1.6)])
+    pts = np.vstack([trunk, arm])
+    inst = np.ones(len(pts), np.int64)
+    cfg = LandmarkConfig()
+    assert len(check_instances(pts, inst, cfg)) == 0
+    kept = trunks(pts, inst, cfg.trunk_radius_m)
+    out = arm[:, 0] - 20.0 > cfg.trunk_radius_m + 0.15  # beyond the radius, trunk mean jitter
+    assert (kept[:40] == 1).all() and (kept[40:][out] == 0).all()
+    d = check_instances(pts, kept, cfg)
+    assert len(d) == 1 and np.allclose(d.foot_xy, [[20, 3]], atol=0.05)
+    assert (trunks(pts, np.zeros(len(pts), np.int64), 0.5) == 0).all()
 
 
 def test_net_pole_instances_join_neighbouring_cells() -> None:
