@@ -30,11 +30,11 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
-from scale_common import ROOT, gen_tiles, part_catalog, timed
-from scale_edges import edge_grid, part_edges
+from scale_common import ROOT, context_ratio, gen_tiles, part_catalog, timed, timed_cpu
+from scale_edges import edge_grid, part_edges, part_sweep
 from scale_report import markdown
 
-PARTS = ("edges", "memory", "speed", "buffer", "resume", "catalog")
+PARTS = ("edges", "memory", "speed", "buffer", "resume", "catalog", "sweep")
 
 
 def load() -> float:
@@ -61,18 +61,24 @@ def same_bytes(a: Path, b: Path) -> bool:
 def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
     inputs = gen_tiles(data / "als40", 40, 100.0, 77, 20.0)
     res: dict = {"tiles": 40, **wait_quiet(wait)}
-    configs = {"serial": {}, "workers1": {"workers": 1}, "workers2": {"workers": 2}}
+    configs: dict = {"serial": {}, "serial_1core": {"one_core": True}}
+    configs.update(workers1={"workers": 1}, workers2={"workers": 2})
+    configs["dask2"] = {"workers": 2, "scheduler": "local"}
     runs: dict = {name: [] for name in configs}
     for _ in range(reps):  # interleaved, so that each configuration sees the same load
         for name, kw in configs.items():
-            runs[name].append((*timed(inputs, work / name, **kw), load()))
+            runs[name].append(timed_cpu(inputs, work / name, **kw))
     for name in configs:
-        res[name] = min(w for w, _, _ in runs[name])
-        res[name + "_in_run"] = min(r.seconds for _, r, _ in runs[name])  # no cluster start
-        res[name + "_all"] = [round(w, 2) for w, _, _ in runs[name]]
-        res[name + "_loads"] = [ld for _, _, ld in runs[name]]  # 1-minute load after each run
-        res["points"] = runs[name][0][1].points
-        print(name, res[name + "_all"], "load after each", res[name + "_loads"], flush=True)
+        best = min(runs[name], key=lambda r: r["wall"])
+        res[name] = best["wall"]
+        res[name + "_in_run"] = min(r["in_run"] for r in runs[name])  # no pool/cluster start
+        res[name + "_cpu"] = min(r["cpu"] for r in runs[name])
+        res[name + "_all"] = [round(r["wall"], 2) for r in runs[name]]
+        res[name + "_cpu_all"] = [round(r["cpu"], 2) for r in runs[name]]
+        res[name + "_loads"] = [r["load"] for r in runs[name]]  # 1-minute load after each run
+        res["points"] = best["points"]
+        print(name, res[name + "_all"], "cpu", res[name + "_cpu_all"], "load after each",
+              res[name + "_loads"], flush=True)  # fmt: skip
     cli: dict = {"cli_serial": (), "cli_workers2": ("--workers", "2")}  # fresh processes
     for _ in range(reps):
         for name, extra in cli.items():
@@ -85,28 +91,34 @@ def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
         res[name] = min(res[name + "_all"])
     res["speedup"] = res["serial"] / res["workers2"]
     res["speedup_in_run"] = res["serial_in_run"] / res["workers2_in_run"]
-    res["identical"] = same_bytes(work / "serial", work / "workers2")
+    res["identical"] = all(same_bytes(work / "serial", work / k) for k in configs)
     res["load_at_end"] = load()
     return res
 
 
 def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
-    grid = edge_grid(data)["grid"]
-    res: dict = {**wait_quiet(wait)}
-    runs: dict = {20.0: [], 0.0: []}
-    for _ in range(reps):  # interleaved, so that both see the same load
+    """The default buffer (and the former 20 m) against ``--buffer 0``, serial, wall and CPU."""
+    from railseg.config import RunConfig
+
+    grid, default = edge_grid(data)["grid"], RunConfig().buffer
+    res: dict = {"buffer": default, **wait_quiet(wait)}
+    runs: dict = {default: [], 20.0: [], 0.0: []}
+    for _ in range(reps):  # interleaved, so that all see the same load
         for b in runs:
-            runs[b].append(timed(grid, work / f"b{b:g}", buffer=b)[0])
+            runs[b].append(timed_cpu(grid, work / f"b{b:g}", buffer=b))
     for b in runs:
-        res[f"grid_b{b:g}"] = min(runs[b])
-        res[f"grid_b{b:g}_all"] = [round(w, 2) for w in runs[b]]
-    res["grid_ratio"] = res["grid_b20"] / res["grid_b0"]
-    res["grid_points_ratio"] = context_ratio(grid, 20.0)
-    res["breakdown"] = breakdown(grid / "t0_00.laz", 20.0)
+        res[f"grid_b{b:g}"] = min(r["wall"] for r in runs[b])
+        res[f"grid_cpu_b{b:g}"] = min(r["cpu"] for r in runs[b])
+        res[f"grid_b{b:g}_all"] = [round(r["wall"], 2) for r in runs[b]]
+        res[f"grid_points_b{b:g}"] = context_ratio(grid, b) if b else 1.0
+    res["grid_ratio"] = res[f"grid_b{default:g}"] / res["grid_b0"]
+    res["grid_cpu_ratio"] = res[f"grid_cpu_b{default:g}"] / res["grid_cpu_b0"]
+    res["grid_points_ratio"] = res[f"grid_points_b{default:g}"]
+    res["breakdown"] = breakdown(grid / "t0_00.laz", default)
     inputs = gen_tiles(data / "als40", 40, 100.0, 77, 20.0)  # apart: only the headers are extra
-    for b in (20.0, 0.0):
+    for b in (default, 0.0):
         res[f"als40_b{b:g}"] = timed(inputs, work / f"a{b:g}", buffer=b)[0]
-    res["als40_ratio"] = res["als40_b20"] / res["als40_b0"]
+    res["als40_ratio"] = res[f"als40_b{default:g}"] / res["als40_b0"]
     res["load_at_end"] = load()
     return res
 
@@ -147,18 +159,6 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
     times["own_points"], times["context_points"] = len(own), len(codes)
     times["neighbours"] = len(near)
     return times
-
-
-def context_ratio(folder: Path, buffer: float) -> float:
-    """(own + neighbours' points within ``buffer``) / own points, over a folder's tiles."""
-    from railseg.batch import neighbour_table, tile_infos
-    from railseg.io.buffer import read_buffer
-
-    infos = tile_infos(sorted(folder.glob("*.laz")))
-    near = neighbour_table([], buffer, infos)
-    own = sum(t.points for t in infos)
-    ctx = sum(len(read_buffer(list(near[t.path]), t.mins, t.maxs, buffer)[1]) for t in infos)
-    return (own + ctx) / own
 
 
 _PEAK = """
@@ -271,6 +271,8 @@ def main() -> None:
             results[part] = part_resume(args.data, work / part, args.wait)
         elif part == "catalog":
             results[part] = part_catalog(args.data)
+        elif part == "sweep":
+            results[part] = part_sweep(args.data, work / "sweep", reps=args.reps)
         else:
             raise SystemExit(f"unknown part {part!r}; choose from {', '.join(PARTS)}")
         store.write_text(json.dumps(results, indent=1))

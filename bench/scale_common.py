@@ -38,6 +38,49 @@ def timed(inp: Path, out: Path, **kw: object) -> tuple[float, object]:
     return time.perf_counter() - t0, report
 
 
+def cpu_seconds() -> float:
+    """CPU seconds of this process and its children so far, the workers of the process pool
+    included (they are children of the fork server, which reaps them)."""
+    from multiprocessing import forkserver
+
+    t = os.times()
+    cpu = t.user + t.system + t.children_user + t.children_system
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rpartition(")")[2].split()
+        cpu += sum(int(v) for v in fields[11:15]) / os.sysconf("SC_CLK_TCK")  # its own, reaped
+    return cpu
+
+
+def timed_cpu(inp: Path, out: Path, one_core: bool = False, **kw: object) -> dict:
+    """Wall and CPU seconds (driver and workers) of ``railseg segment inp out`` in this
+    process; ``one_core``: pinned to one CPU (threads included) for the run."""
+    cores = os.sched_getaffinity(0)
+    if one_core:
+        os.sched_setaffinity(0, {min(cores)})
+    try:
+        c0 = cpu_seconds()
+        wall, report = timed(inp, out, **kw)
+        cpu = cpu_seconds() - c0
+    finally:
+        os.sched_setaffinity(0, cores)
+    return {"wall": wall, "in_run": report.seconds, "cpu": cpu, "points": report.points,
+            "load": round(os.getloadavg()[0], 2)}  # fmt: skip
+
+
+def context_ratio(folder: Path, buffer: float) -> float:
+    """(own + neighbours' points within ``buffer``) / own points, over a folder's tiles."""
+    from railseg.batch import neighbour_table, tile_infos
+    from railseg.io.buffer import read_buffer
+
+    infos = tile_infos(sorted(folder.glob("*.laz")))
+    near = neighbour_table([], buffer, infos)
+    own = sum(t.points for t in infos)
+    ctx = sum(len(read_buffer(list(near[t.path]), t.mins, t.maxs, buffer)[1]) for t in infos)
+    return (own + ctx) / own
+
+
 def catalog_tiles(folder: Path, side: int = 100, size: float = 500.0) -> Path:
     """``side`` x ``side`` tiles of ``size`` m (20 points each, one CRS), made once."""
     import laspy

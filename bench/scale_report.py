@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-_RUNS = ("serial", "workers1", "workers2")
+_RUNS = {
+    "serial": "serial, in-process",
+    "serial_1core": "serial, pinned to 1 core",
+    "workers1": "`--workers 1` (process pool)",
+    "workers2": "`--workers 2` (process pool)",
+    "dask2": "`--workers 2 --scheduler local` (Dask LocalCluster)",
+}
 CLASSES = {"rail": 10, "contact": 14, "catenary": 64, "mast": 15}  # name -> LAS code scored
 
 
@@ -10,58 +16,42 @@ def markdown(r: dict) -> str:
     """The figures as markdown (parts not run yet are left out)."""
     out = ["# Survey scale (`python bench/scale.py`)", ""]
     if "speed" in r:
-        s = r["speed"]
-        out += [
-            f"## Speed-up: {s['tiles']} tiles of 100 m at 20 pts/m², {s['points']:,} points",
-            "",
-            f"1-minute load average {s['load_at_start']} at the start (waited "
-            f"{s['waited_min']} min), {s['load_at_end']} at the end; best of the runs.",
-            "",
-            "| run | wall s | s in the run (no cluster start) | speed-up (wall) |",
-            "|---|---|---|---|",
-        ]
-        for k, label in (("serial", "serial, in-process"), ("workers1", "`--workers 1`"),
-                         ("workers2", "`--workers 2`")):  # fmt: skip
-            out.append(f"| {label} | {s[k]:.1f} | {s[k + '_in_run']:.1f} | "
-                       f"{s['serial'] / s[k]:.2f}× |")  # fmt: skip
-        if "serial_loads" in s:
-            pairs = {k: zip(s[k + "_all"], s[k + "_loads"], strict=True) for k in _RUNS}
-            runs = [f"{k} " + ", ".join(f"{w} ({ld})" for w, ld in v) for k, v in pairs.items()]
-            out += ["", "Every run, wall s (1-minute load after it): " + "; ".join(runs) + "."]
-        if "cli_serial" in s:
-            cli = {k: ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
-                   strict=True)) for k in ("cli_serial", "cli_workers2")}  # fmt: skip
-            out += ["", f"`railseg segment` in a fresh process each time: serial "
-                    f"{s['cli_serial']:.1f} s, `--workers 2` {s['cli_workers2']:.1f} s: "
-                    f"**{s['cli_serial'] / s['cli_workers2']:.2f}×** (every run: serial "
-                    f"{cli['cli_serial']}; `--workers 2` {cli['cli_workers2']})."]  # fmt: skip
-        out += ["", f"Speed-up on 2 workers: **{s['speedup']:.2f}×** wall "
-                f"({s['speedup_in_run']:.2f}× without the cluster's start; target ≥ 1.7×); "
-                f"outputs byte-identical to serial: {s['identical']}.", ""]  # fmt: skip
+        out += _speed(r["speed"])
     if "buffer" in r:
         b = r["buffer"]
+        d = b.get("buffer", 20.0)
         out += [
-            "## Buffer overhead (20 m against `--buffer 0`, serial)",
+            f"## Buffer overhead ({d:g} m, the default, against `--buffer 0`, serial)",
             "",
-            f"Load {b['load_at_start']} → {b['load_at_end']}.",
+            f"Load {b['load_at_start']} → {b['load_at_end']}; best of the runs.",
             "",
-            "| tiles | buffered s | unbuffered s | ratio | points classified, ratio |",
-            "|---|---|---|---|---|",
-            f"| 12 sub-tiles of 100 m (3 tiles of 200 m cut 2 × 2) | {b['grid_b20']:.1f} | "
-            f"{b['grid_b0']:.1f} | **{b['grid_ratio']:.2f}×** | {b['grid_points_ratio']:.2f}× |",
-            f"| 40 tiles of 100 m with no neighbours (headers only) | {b['als40_b20']:.1f} | "
-            f"{b['als40_b0']:.1f} | {b['als40_ratio']:.2f}× | 1.00× |",
+            "| tiles | buffer m | wall s | ratio | CPU s | ratio | points classified, ratio |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for w in sorted({d, 20.0, 0.0}, reverse=True):
+            if f"grid_cpu_b{w:g}" not in b:
+                continue
+            k, bold = f"b{w:g}", "**" if w == d else ""
+            out.append(
+                f"| 12 sub-tiles of 100 m (3 tiles of 200 m cut 2 × 2) | {w:g} | "
+                f"{b['grid_' + k]:.1f} | {bold}{b['grid_' + k] / b['grid_b0']:.2f}×{bold} | "
+                f"{b['grid_cpu_' + k]:.1f} | "
+                f"{b['grid_cpu_' + k] / b['grid_cpu_b0']:.2f}× | {b['grid_points_' + k]:.2f}× |"
+            )
+        out += [
+            f"| 40 tiles of 100 m with no neighbours (headers only) | {d:g} | "
+            f"{b[f'als40_b{d:g}']:.1f} | {b['als40_ratio']:.2f}× | | | 1.00× |",
             "",
         ]
-        if "grid_b20_all" in b:
-            out += [
-                f"Every run (s): buffered {b['grid_b20_all']}, unbuffered {b['grid_b0_all']}.",
-                "",
-            ]
+        runs = [
+            f"{w:g} m {b[f'grid_b{w:g}_all']}" for w in (d, 20.0, 0.0) if f"grid_b{w:g}_all" in b
+        ]
+        out += ["Every run, wall s: " + "; ".join(runs) + ".", ""]
         if "breakdown" in b:
             k = b["breakdown"]
             out += [
-                f"One sub-tile (t0_00, {k['own_points']:,} points, {k['neighbours']} neighbours, "
+                f"One sub-tile at {d:g} m (t0_00, {k['own_points']:,} points, {k['neighbours']} "
+                "neighbours, "
                 f"{k['context_points']:,} context points), best of 3: read own "
                 f"{k['read_own']:.2f} s, read neighbours {k['read_neighbours']:.2f} s decoding "
                 "each",
@@ -85,6 +75,8 @@ def markdown(r: dict) -> str:
                 f"{k['classify_with_context']:.2f} s{tail}"
             )
             out.append("")
+    if "sweep" in r:
+        out += _sweep(r["sweep"])
     if "catalog" in r:
         c = r["catalog"]
         n = c["brute_n"]
@@ -122,39 +114,105 @@ def markdown(r: dict) -> str:
             "",
         ]
     if "edges" in r:
-        e = r["edges"]
-        out += [
-            "## Edge IoU: 3 held-out tiles of 200 m (seed 2040) cut 2 × 2",
-            "",
-            f"Points within 10 m of a cut line ({e['points_near_cut']:,}), truth code 0 "
-            "ignored, pooled over the tiles.",
-            "",
-            "| run | " + " | ".join(CLASSES) + " |",
-            "|---|" + "---|" * len(CLASSES),
-        ]
-        for k, label in (("uncut", "uncut tiles"), ("b20", "grid, `--buffer 20`"),
-                         ("b0", "grid, `--buffer 0`")):  # fmt: skip
-            cells = [_num(e[k][c]) for c in CLASSES]
-            out.append(f"| {label} | " + " | ".join(cells) + " |")
-        truth = e.get("truth_near_cut", {})
-        out.append(
-            "| truth points there | "
-            + " | ".join(f"{truth[c]:,}" if c in truth else "?" for c in CLASSES)
-            + " |"
-        )
-        have = [c for c in CLASSES if e["uncut"][c] is not None]
-        d20 = max(abs(e["b20"][c] - e["uncut"][c]) for c in have)
-        d0 = {c: e["b0"][c] - e["uncut"][c] for c in have}
-        out += [
-            "",
-            f"Buffered against uncut: largest difference **{d20:.3f}** (target ≤ 0.01); same "
-            f"label as the uncut run on {100 * e['agree_b20']:.2f} % of these points. "
-            "Unbuffered against uncut: "
-            + ", ".join(f"{c} {v:+.3f}" for c, v in d0.items())
-            + f"; same label on {100 * e['agree_b0']:.2f} %.",
-            "",
-        ]
+        out += _edges(r["edges"])
     return "\n".join(out)
+
+
+def _speed(s: dict) -> list[str]:
+    out = [
+        f"## Speed-up: {s['tiles']} tiles of 100 m at 20 pts/m², {s['points']:,} points",
+        "",
+        f"1-minute load average {s['load_at_start']} at the start (waited "
+        f"{s['waited_min']} min), {s['load_at_end']} at the end; best of the runs. CPU s: "
+        "the driver's and every worker's (pool, fork server and cluster start included).",
+        "",
+        "| run | wall s | s in the run (no pool start) | CPU s | speed-up (wall) |",
+        "|---|---|---|---|---|",
+    ]
+    runs = [k for k in _RUNS if k in s]
+    for k in runs:
+        cpu = s.get(k + "_cpu", float("nan"))
+        out.append(f"| {_RUNS[k]} | {s[k]:.1f} | {s[k + '_in_run']:.1f} | {cpu:.1f} | "
+                   f"{s['serial'] / s[k]:.2f}× |")  # fmt: skip
+    every = [f"{k} " + ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
+             strict=True)) for k in runs]  # fmt: skip
+    out += ["", "Every run, wall s (1-minute load after it): " + "; ".join(every) + "."]
+    if "cli_serial" in s:
+        cli = {k: ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
+               strict=True)) for k in ("cli_serial", "cli_workers2")}  # fmt: skip
+        out += ["", f"`railseg segment` in a fresh process each time: serial "
+                f"{s['cli_serial']:.1f} s, `--workers 2` {s['cli_workers2']:.1f} s: "
+                f"**{s['cli_serial'] / s['cli_workers2']:.2f}×** (every run: serial "
+                f"{cli['cli_serial']}; `--workers 2` {cli['cli_workers2']})."]  # fmt: skip
+    out += ["", f"Speed-up on 2 workers: **{s['speedup']:.2f}×** wall "
+            f"({s['speedup_in_run']:.2f}× without the pool's start; target ≥ 1.7×); "
+            f"outputs byte-identical to serial: {s['identical']}.", ""]  # fmt: skip
+    return out
+
+
+def _edges(e: dict) -> list[str]:
+    buffers = e.get("buffers", [20.0, 0.0])
+    out = [
+        "## Edge IoU: 3 held-out tiles of 200 m (seed 2040) cut 2 × 2",
+        "",
+        f"Points within 10 m of a cut line ({e['points_near_cut']:,}), truth code 0 "
+        "ignored, pooled over the tiles.",
+        "",
+        "| run | " + " | ".join(CLASSES) + " |",
+        "|---|" + "---|" * len(CLASSES),
+    ]
+    out.append("| uncut tiles | " + " | ".join(_num(e["uncut"][c]) for c in CLASSES) + " |")
+    for b in buffers:
+        cells = [_num(e[f"b{b:g}"][c]) for c in CLASSES]
+        out.append(f"| grid, `--buffer {b:g}` | " + " | ".join(cells) + " |")
+    truth = e.get("truth_near_cut", {})
+    out.append(
+        "| truth points there | "
+        + " | ".join(f"{truth[c]:,}" if c in truth else "?" for c in CLASSES)
+        + " |"
+    )
+    have = [c for c in CLASSES if e["uncut"][c] is not None]
+    out.append("")
+    for b in buffers:
+        k = f"b{b:g}"
+        diff = ", ".join(f"{c} {e[k][c] - e['uncut'][c]:+.3f}" for c in have)
+        out.append(
+            f"`--buffer {b:g}` against uncut: {diff}; largest difference "
+            f"**{max(abs(e[k][c] - e['uncut'][c]) for c in have):.3f}** (target ≤ 0.01 with the "
+            f"buffer); same label as the uncut run on {100 * e['agree_' + k]:.2f} % of these "
+            "points."
+        )
+        out.append("")
+    return out
+
+
+def _sweep(w: dict) -> list[str]:
+    out = [
+        f"## Buffer width sweep (tuning tiles, seed {w['seed']}: 3 of 200 m cut 2 × 2)",
+        "",
+        f"IoU within 10 m of the cuts ({w['points_near_cut']:,} points), worst class against "
+        "the uncut tiles and against the 20 m run; serial seconds of the 12 sub-tiles, best of "
+        "the runs, as a ratio to `--buffer 0`.",
+        "",
+        "| buffer m | " + " | ".join(CLASSES) + " | worst vs uncut | worst vs 20 m | "
+        "points classified | wall | CPU |",
+        "|---|" + "---|" * (len(CLASSES) + 5),
+    ]
+    have = [c for c in CLASSES if w["uncut"][c] is not None]
+    for b in sorted(w["buffers"]):
+        k = f"b{b:g}"
+        vs20 = max(abs(w[k][c] - w["b20"][c]) for c in have)
+        cells = [_num(w[k][c]) for c in CLASSES]
+        out.append(
+            f"| {b:g} | " + " | ".join(cells) + f" | {w['worst_' + k]:.3f} | {vs20:.3f} | "
+            f"{w['points_ratio_' + k]:.2f}× | {w['wall_' + k] / w['wall_b0']:.2f}× | "
+            f"{w['cpu_' + k] / w['cpu_b0']:.2f}× |"
+        )
+    cells = [_num(w["uncut"][c]) for c in CLASSES]
+    out += ["| uncut | " + " | ".join(cells) + " | | | | | |", ""]
+    loads = sorted({ld for b in w["buffers"] for ld in w[f"loads_b{b:g}"]})
+    out += [f"1-minute load after the runs: {loads[0]}-{loads[-1]}.", ""]
+    return out
 
 
 def _num(v: float | None) -> str:

@@ -38,6 +38,9 @@ def pool_executor(workers: int, threads: int | None = 1) -> Iterator[Executor]:
 
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(PRELOAD)
+    from multiprocessing import forkserver
+
+    forkserver.ensure_running()  # it imports railseg while the driver reads the headers
     init = (_limit_threads, (threads,)) if threads else (None, ())
     pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=init[0], initargs=init[1])
 

@@ -44,7 +44,7 @@ def _cut(folder):
 
 @pytest.fixture(scope="module")
 def grid(tmp_path_factory):
-    """The four sub-tiles and their buffered (20 m) outputs from a clean run."""
+    """The four sub-tiles and their buffered outputs (default run.buffer) from a clean run."""
     root = tmp_path_factory.mktemp("grid")
     inp = _cut(root / "in")
     assert _run(["segment", inp, root / "ref", "--no-progress"]) == 0
