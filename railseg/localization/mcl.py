@@ -10,14 +10,17 @@ Per scan:
    and the unconstrained new position and in the heading change; (b) landmark term: each
    detection goes into the particle's frame, is matched to the nearest map pole (non-exclusive;
    missed map poles ignored), ``d = min(||f_map - f_det||, tau)`` and Gaussian weighting;
-   (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`);
+   (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`),
+   its cross-track variance inflated by the fixes' own recent scatter across the track;
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
 directions. Recovery: while good fixes disagree with the estimate for ``recover_after`` fixes
 in a row, ``inject_fraction`` of the particles are drawn anew around the fix; and after every
 scan ``hop_fraction`` of them are offered the same place on a parallel track
-(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back.
+(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back; a
+hop's weight is cut by ``hop_weight`` (a track change is improbable), so that scattering fixes
+do not walk the mass over to the parallel track at a station stop.
 Every draw comes from one seeded ``numpy`` Generator, so the same seed gives the same
 trajectory bit for bit.
 """
@@ -32,6 +35,7 @@ from pydantic import Field
 
 from railseg.localization.hop import parallel_hops
 from railseg.localization.measure import (
+    GnssScatter,
     MeasureConfig,
     gnss_loglik,
     landmark_loglik,
@@ -88,6 +92,9 @@ class FilterConfig(Section):
     )
     hop_min_m: float = Field(2.5, gt=0, description="nearest parallel track offered (m)")
     hop_max_m: float = Field(8.0, gt=0, description="farthest parallel track offered (m)")
+    hop_weight: float = Field(
+        0.1, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
+    )
 
 
 @dataclass
@@ -120,6 +127,8 @@ class RailMcl:
         self.logw = np.zeros(n)
         self.misses = 0
         self.spread = 0.0  # particle spread of the last estimate (m)
+        self.xy, self.heading = np.zeros(2), None  # the last estimate (float | None)
+        self.scatter = GnssScatter(self.mcfg)  # how far recent fixes disagree among themselves
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
@@ -182,12 +191,15 @@ class RailMcl:
         """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), and
         an optional good GNSS fix ``(xy, std)`` already moved to the scan time."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
+        self.scatter.tick()
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         recovered = False
         if fix is not None:
-            ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg)
+            extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
+                                                                        self.heading)  # fmt: skip
+            ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
         self.logw += ll
         self.logw -= self.logw.max()
         est = self.estimate()
@@ -196,7 +208,7 @@ class RailMcl:
             if recovered:
                 est = self.estimate()
         est.recovered = recovered
-        self.spread = est.spread_m
+        self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading
         self._resample_if_needed()
         self._hop()
         return est
@@ -216,6 +228,7 @@ class RailMcl:
         if not len(idx):
             return
         self.edge[idx], self.frac[idx], self.dirn[idx] = e[ok], f[ok], d[ok]
+        self.logw[idx] += np.log(c.hop_weight)
         moved = self._poses(self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx])
         self._cache[0][idx], self._cache[1][idx] = moved
 

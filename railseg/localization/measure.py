@@ -5,7 +5,9 @@ the graph-constrained one, and the odometry's heading change against the graph's
 Cauchy (robust) weight; (b) landmark term: detections (sensor frame) into each particle's frame,
 matched to the nearest map pole, ``d = min(||f_map - f_det||, tau)``, Gaussian weighting with
 the detection's sigma and the map's own error added; (c) GNSS: Gaussian in the distance to a
-good fix, its std inflated by ``gnss_bias_m`` (receivers drift by decimetres to metres).
+good fix, its std inflated by ``gnss_bias_m`` (receivers drift by decimetres to metres) and by
+the observed scatter of the recent fixes (:class:`GnssScatter`: multipath at stations moves fixes
+by metres while they report decimetres).
 """
 
 from __future__ import annotations
@@ -36,6 +38,12 @@ class MeasureConfig(Section):
     )
     gnss_dense_spread_m: float = Field(
         3.0, gt=0, description="while the particles spread wider, every fix is used (m)"
+    )
+    gnss_scatter_scans: int = Field(
+        100, ge=0, description="scans over which the scatter of fixes is measured (0: off)"
+    )
+    gnss_scatter_gain: float = Field(
+        32.0, ge=0, description="cross-track variance added per unit of excess scatter variance"
     )
 
 
@@ -75,7 +83,48 @@ def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.n
     return -cfg.landmark_temper * (d**2 / (2.0 * var)).sum(1)
 
 
-def gnss_loglik(xy: np.ndarray, fix_xy: np.ndarray, std: float, cfg: MeasureConfig) -> np.ndarray:
-    """(c) per particle: Gaussian in the distance to the fix (std inflated by the bias)."""
+def gnss_loglik(xy: np.ndarray, fix_xy: np.ndarray, std: float, cfg: MeasureConfig,
+                h: np.ndarray | None = None, extra: float = 0.0) -> np.ndarray:  # fmt: skip
+    """(c) per particle: Gaussian in the distance to the fix, std inflated by the bias; with the
+    particles' headings ``h``, the cross-track part's variance also by ``extra`` (m^2)."""
     var = std**2 + cfg.gnss_bias_m**2
-    return -((xy - fix_xy) ** 2).sum(1) / (2.0 * var)
+    d = xy - fix_xy
+    if h is None or extra <= 0.0:
+        return -(d**2).sum(1) / (2.0 * var)
+    across = -np.sin(h) * d[:, 0] + np.cos(h) * d[:, 1]
+    return -(d**2).sum(1) / (2.0 * var) + across**2 * extra / (2.0 * var * (var + extra))
+
+
+class GnssScatter:
+    """The scatter across the track of recent fixes, whichever of two parallel tracks holds the
+    train.
+
+    Each fix's offset across the track from the last estimate (its position and heading) is kept
+    for ``gnss_scatter_scans`` scans. Parallel tracks differ by a constant offset, and travel
+    along the track moves no fix across it, so the variance of these offsets is the receiver's
+    own, whatever the track or the odometry's scale. Its excess over the fix's reported variance,
+    times ``gnss_scatter_gain`` (fixes within the multipath's correlation time are not
+    independent), is added to the variance of the fix's cross-track part: a fix that scatters by
+    metres must not decide between tracks 4-5 m apart.
+    """
+
+    def __init__(self, cfg: MeasureConfig) -> None:
+        self.cfg = cfg
+        self.scan = 0
+        self.kept: list[tuple[int, float]] = []
+
+    def tick(self) -> None:
+        """One scan has passed."""
+        self.scan += 1
+
+    def extra(self, fix_xy: np.ndarray, std: float, ref_xy: np.ndarray, ref_h: float) -> float:
+        """Add a fix; the variance (m^2) to add to its cross-track term."""
+        if self.cfg.gnss_scatter_scans == 0:
+            return 0.0
+        d = np.asarray(fix_xy, float) - ref_xy
+        self.kept = [(k, a) for k, a in self.kept if self.scan - k < self.cfg.gnss_scatter_scans]
+        self.kept.append((self.scan, float(-np.sin(ref_h) * d[0] + np.cos(ref_h) * d[1])))
+        if len(self.kept) < 3:
+            return 0.0
+        scatter = float(np.var([a for _, a in self.kept], ddof=1))
+        return self.cfg.gnss_scatter_gain * max(scatter - std**2, 0.0)
