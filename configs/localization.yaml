@@ -68,7 +68,7 @@ localization:
     hop_fraction: 0.01       # share of particles offered a parallel track per scan (leaves a wrong track)
     hop_min_m: 2.5           # nearest parallel track offered (m)
     hop_max_m: 8.0           # farthest parallel track offered (m)
-    hop_weight: 0.1          # weight factor of a hop (a track change is improbable)
+    hop_weight: 1.0          # weight factor of a hop (0.1: sticky starts; see bench results)
   measure:
     motion_scale_m: 0.3      # Cauchy scale of the position term (m)
     heading_scale_rad: 0.01  # Cauchy scale of the heading term
@@ -82,6 +82,6 @@ localization:
     gnss_interval_s: 1.0     # least time between fixes used (their errors correlate)
     gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
     gnss_scatter_scans: 100  # scans over which the cross-track scatter of fixes is measured (0: off)
-    gnss_scatter_gain: 32.0  # cross-track variance added per unit of excess scatter variance
+    gnss_scatter_gain: 0.0   # cross-track variance per unit of excess scatter (32: see bench results)
   evaluation:
     track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

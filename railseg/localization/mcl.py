@@ -93,7 +93,7 @@ class FilterConfig(Section):
     hop_min_m: float = Field(2.5, gt=0, description="nearest parallel track offered (m)")
     hop_max_m: float = Field(8.0, gt=0, description="farthest parallel track offered (m)")
     hop_weight: float = Field(
-        0.1, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
+        1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
     )
 
 

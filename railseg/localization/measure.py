@@ -43,7 +43,7 @@ class MeasureConfig(Section):
         100, ge=0, description="scans over which the scatter of fixes is measured (0: off)"
     )
     gnss_scatter_gain: float = Field(
-        32.0, ge=0, description="cross-track variance added per unit of excess scatter variance"
+        0.0, ge=0, description="cross-track variance added per unit of excess scatter variance"
     )
 
 

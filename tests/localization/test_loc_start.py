@@ -5,8 +5,10 @@ std of 0.5 m) first scatter around the truth, then drift across towards track 1 
 stay 3-5 m off, as multipath at a platform does. One mast beside track 0 is in view at the stop,
 detected in every fourth scan: it tells the tracks apart, weakly. The old filter (fixes at their
 stated std, hops at full weight) follows the fixes onto track 1; with the fixes' scatter against
-the odometry inflating their cross-track variance, and hops weighted as the improbable track
-changes they are, the filter stays on track 0.
+the track inflating their cross-track variance, and hops weighted as the improbable track
+changes they are (``gnss_scatter_gain`` 32, ``hop_weight`` 0.1; not the defaults, see
+bench/results/localization.md: a start whose first fixes point at the other track stays there),
+the filter stays on track 0.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from railseg.localization.railgraph import Edge
 from railseg.localization.railmap import RailMap
 
 GAP = 4.5  # m between the tracks
+STICKY = dict(filter=FilterConfig(particles=400, hop_weight=0.1),
+              measure=MeasureConfig(gnss_scatter_gain=32.0))  # fmt: skip
 STAND = 200  # scans standing (20 s at 10 Hz)
 
 
@@ -69,12 +73,12 @@ def test_old_filter_follows_the_multipath_onto_the_parallel_track() -> None:
 
 
 def test_scatter_and_weighted_hops_keep_the_filter_on_its_track() -> None:
-    wrong = [_run(FilterConfig(particles=400), MeasureConfig(), seed) for seed in range(3)]
+    wrong = [_run(STICKY["filter"], STICKY["measure"], seed) for seed in range(3)]
     assert max(np.mean(w) for w in wrong) < 0.01  # at least 99 % of the scans on track 0
 
 
 def test_scatter_of_consistent_fixes_adds_nothing_and_of_multipath_adds_metres() -> None:
-    cfg = MeasureConfig()
+    cfg = STICKY["measure"]
     rng = np.random.default_rng(2)
     good, bad = GnssScatter(cfg), GnssScatter(cfg)
     for k in range(60):  # 1 m per scan along x, a fix every 10 scans
