@@ -36,6 +36,9 @@ localization:
     sigma0_m: 0.15           # foot point std at zero range (m)
     sigma_per_m: 0.006       # std growth per metre of range
     cluster_cell_m: 0.4      # column grid of NetPoles clustering
+    trunk_radius_m: 0.5      # NetPoles: keep the points this near (xy) the lower half's mean
+    net_threads: 1           # onnxruntime threads of NetPoles (the replay runs it beside ICP)
+    beside_odometry: true    # detect poles in a thread beside odometry (same result, less wall time)
   odometry:
     voxel_size_m: 2.0        # KISS-ICP voxel size (m)
     max_range_m: 60.0        # points farther from the sensor unused (m)
