@@ -9,7 +9,7 @@ Data (generated once under ``--data``, default ``bench/data/scale``): 40 synthet
 (seed 78) for memory; three held-out 200 m tiles (seed 2040, never used for tuning) cut into
 2 x 2 sub-tiles for the edge study and the buffer overhead; 10,000 tiles of 500 m with 20
 points each for the catalogue. Timed parts first wait (up to ``--wait`` minutes, polling every
-60 s) for a 1-minute load average below 2.5, and record it; ``--reps`` runs of each setting are
+60 s) for a 1-minute load average below 1.5, and record it; ``--reps`` runs of each setting are
 interleaved and the best is kept, with the load after every run.
 """
 
@@ -41,7 +41,7 @@ def load() -> float:
     return round(os.getloadavg()[0], 2)
 
 
-def wait_quiet(minutes: float, below: float = 2.5) -> dict:
+def wait_quiet(minutes: float, below: float = 1.5) -> dict:
     """Wait until the 1-minute load average is below ``below`` (at most ``minutes``)."""
     t0, seen = time.monotonic(), [load()]
     while seen[-1] >= below and time.monotonic() - t0 < minutes * 60:

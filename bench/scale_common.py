@@ -53,18 +53,28 @@ def cpu_seconds() -> float:
     return cpu
 
 
+def _pin(cores: set[int]) -> None:
+    """Every thread of this process (BLAS and LAZ codec pools included) on ``cores``; threads
+    started later inherit it from the thread that starts them."""
+    for tid in os.listdir("/proc/self/task"):
+        try:
+            os.sched_setaffinity(int(tid), cores)
+        except OSError:
+            pass  # a thread that ended meanwhile
+
+
 def timed_cpu(inp: Path, out: Path, one_core: bool = False, **kw: object) -> dict:
     """Wall and CPU seconds (driver and workers) of ``railseg segment inp out`` in this
     process; ``one_core``: pinned to one CPU (threads included) for the run."""
     cores = os.sched_getaffinity(0)
     if one_core:
-        os.sched_setaffinity(0, {min(cores)})
+        _pin({min(cores)})
     try:
         c0 = cpu_seconds()
         wall, report = timed(inp, out, **kw)
         cpu = cpu_seconds() - c0
     finally:
-        os.sched_setaffinity(0, cores)
+        _pin(cores)
     return {"wall": wall, "in_run": report.seconds, "cpu": cpu, "points": report.points,
             "load": round(os.getloadavg()[0], 2)}  # fmt: skip
 

@@ -16,7 +16,7 @@ from railseg.batch import Executor, TileJob, TileResult, process_tile
 from railseg.errors import RailsegError
 
 #: What the process pool's fork server imports once; each worker is a fork of it.
-PRELOAD = ["railseg.batch", "railseg.segment", "railseg.classical"]
+PRELOAD = ["railseg.batch", "railseg.segment", "railseg.classical.pipeline"]
 
 
 def largest_first(jobs: list[TileJob]) -> list[TileJob]:
@@ -160,5 +160,5 @@ def dask_executor(workers: int = 0, scheduler: str | None = None) -> Iterator[Ex
 
 async def _warm() -> None:
     """Import the per-tile code (a coroutine, so that ``client.run`` need not wait for it)."""
-    import railseg.classical  # noqa: F401
+    import railseg.classical.pipeline  # noqa: F401
     import railseg.segment  # noqa: F401
