@@ -38,6 +38,7 @@ localization:
     cluster_cell_m: 0.4      # column grid of NetPoles clustering
     trunk_radius_m: 0.5      # NetPoles: keep the points this near (xy) the lower half's mean
     net_threads: 1           # onnxruntime threads of NetPoles (the replay runs it beside ICP)
+    net_every_scans: 2       # NetPoles segments every n-th scan (5 Hz at 10 Hz scans)
     beside_odometry: true    # detect poles in a thread beside odometry (same result, less wall time)
   odometry:
     voxel_size_m: 2.0        # KISS-ICP voxel size (m)

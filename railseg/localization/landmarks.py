@@ -46,6 +46,9 @@ class LandmarkConfig(Section):
     net_threads: int = Field(
         1, ge=1, description="onnxruntime threads of NetPoles (the replay runs it beside ICP)"
     )
+    net_every_scans: int = Field(
+        2, ge=1, description="NetPoles segments every n-th scan it is given (others: no poles)"
+    )
     beside_odometry: bool = Field(
         True,
         description="detect poles in a thread beside odometry (the same result, less wall time)",
@@ -182,10 +185,13 @@ class NetPoles:
         if model is None:  # the shipped scan model (railseg/models/scan.json is its card)
             model = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
         self.segmenter = OnnxSegmenter(model, threads=self.cfg.net_threads, preset="scan")
+        self.calls = 0
 
     def detect(self, scan: np.ndarray) -> Detections:
-        """Poles in ``scan`` (N, 4), sensor frame."""
-        if len(scan) == 0:
+        """Poles in ``scan`` (N, 4), sensor frame; on every ``net_every_scans``-th call only
+        (a pole stays in view for tens of scans, so the filter still sees each one often)."""
+        self.calls += 1
+        if len(scan) == 0 or (self.calls - 1) % self.cfg.net_every_scans:
             return no_detections()
         xyz = np.asarray(scan[:, :3], np.float64)
         idx, _ = self.segmenter.predict(xyz, intensity=scan[:, 3])

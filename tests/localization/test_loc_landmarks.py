@@ -88,6 +88,18 @@ def test_net_detector_defaults_to_the_shipped_scan_model() -> None:
         make_detector("magic", None, LandmarkConfig())
 
 
+def test_net_detector_segments_every_nth_scan() -> None:
+    det = NetPoles(None, LandmarkConfig(net_every_scans=2))
+    scan = np.vstack([_column(10, 3), _column(30, -3)]).astype(np.float32)
+    scan = np.column_stack([scan, np.full(len(scan), 0.5, np.float32)])
+    spent = []
+    for _ in range(4):
+        det.detect(scan)
+        spent.append(det.segmenter.timings["onnx"])
+    assert spent[0] > 0 and spent[1] == spent[0] and spent[2] > spent[1] == spent[0]
+    assert spent[3] == spent[2]
+
+
 def test_net_detector_refuses_a_missing_model(tmp_path) -> None:
     with pytest.raises(RailsegError, match="model file not found"):
         NetPoles(tmp_path / "scan.onnx")
