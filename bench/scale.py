@@ -97,12 +97,12 @@ def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
 
 
 def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
-    """The default buffer (and the former 20 m) against ``--buffer 0``, serial, wall and CPU."""
+    """The default buffer (and 20 m and 10 m) against ``--buffer 0``, serial, wall and CPU."""
     from railseg.config import RunConfig
 
     grid, default = edge_grid(data)["grid"], RunConfig().buffer
     res: dict = {"buffer": default, **wait_quiet(wait)}
-    runs: dict = {default: [], 20.0: [], 0.0: []}
+    runs: dict = {b: [] for b in dict.fromkeys((default, 20.0, 10.0, 0.0))}
     for _ in range(reps):  # interleaved, so that all see the same load
         for b in runs:
             runs[b].append(timed_cpu(grid, work / f"b{b:g}", buffer=b))

@@ -28,7 +28,7 @@ def markdown(r: dict) -> str:
             "| tiles | buffer m | wall s | ratio | CPU s | ratio | points classified, ratio |",
             "|---|---|---|---|---|---|---|",
         ]
-        for w in sorted({d, 20.0, 0.0}, reverse=True):
+        for w in sorted({d, 20.0, 10.0, 0.0}, reverse=True):
             if f"grid_cpu_b{w:g}" not in b:
                 continue
             k, bold = f"b{w:g}", "**" if w == d else ""
@@ -44,7 +44,9 @@ def markdown(r: dict) -> str:
             "",
         ]
         runs = [
-            f"{w:g} m {b[f'grid_b{w:g}_all']}" for w in (d, 20.0, 0.0) if f"grid_b{w:g}_all" in b
+            f"{w:g} m {b[f'grid_b{w:g}_all']}"
+            for w in dict.fromkeys((d, 20.0, 10.0, 0.0))
+            if f"grid_b{w:g}_all" in b
         ]
         out += ["Every run, wall s: " + "; ".join(runs) + ".", ""]
         if "breakdown" in b:

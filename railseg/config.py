@@ -23,10 +23,10 @@ class IOConfig(Section):
 
 
 class RunConfig(Section):
-    # 10 m: chosen on the tuning tiles of bench/scale.py (seed 2050): edge IoU as with 20 m
-    # within 0.005, 1.25x the points classified on 100 m sub-tiles against 1.52x
+    # 20 m: 10 m kept the edges (bench/scale.py, seeds 2050 and 2040) but cost as much (1.43x
+    # against 1.41x wall on 100 m sub-tiles), so the default stays where the issue put it
     buffer: float = Field(
-        10.0, ge=0, le=500, description="m of neighbouring tiles read around a tile (0: off)"
+        20.0, ge=0, le=500, description="m of neighbouring tiles read around a tile (0: off)"
     )
 
 
