@@ -73,6 +73,7 @@ localization:
     hop_min_m: 2.5           # nearest parallel track offered (m)
     hop_max_m: 8.0           # farthest parallel track offered (m)
     hop_weight: 1.0          # weight factor of a hop (0.1: sticky starts; see bench results)
+    hop_flip: 0.5            # share of hops that also reverse the direction (the seen neighbour fits both)
   measure:
     motion_scale_m: 0.3      # Cauchy scale of the position term (m)
     heading_scale_rad: 0.01  # Cauchy scale of the heading term
@@ -87,5 +88,19 @@ localization:
     gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
     gnss_scatter_scans: 100  # scans over which the cross-track scatter of fixes is measured (0: off)
     gnss_scatter_gain: 0.0   # cross-track variance per unit of excess scatter (32: see bench results)
+  tracks_seen:               # the neighbour track seen beside the train (railseg/localization/tracks_seen.py)
+    weight: 0.3              # weight of the term per scan (0: off, the detection is not run)
+    sigma_m: 0.5             # m, std of a seen track's offset against the map
+    cap_m: 1.5               # m, largest distance counted (bounds the term per scan)
+    min_along_m: 3.0         # m, nearest points used, ahead and behind
+    max_along_m: 25.0        # m, farthest points used (curves blur the histogram)
+    max_lateral_m: 9.5       # m, widest points used to each side
+    max_height_m: 2.5        # m, points this far above the window's 5 % height are dropped
+    bin_m: 0.1               # m, bin of the lateral histogram
+    contrast_m: 0.3          # m, a rail head's bin is compared with the bins this far beside
+    gauge_m: 1.507           # m, distance of a track's rail heads (centre to centre)
+    min_gap_m: 2.5           # m, nearest neighbour track looked for
+    max_gap_m: 8.5           # m, farthest neighbour track looked for
+    min_score: 12.0          # metres along (1 m cells) of rail-head candidates both rails need
   evaluation:
     track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

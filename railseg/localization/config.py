@@ -14,6 +14,7 @@ from railseg.localization.landmarks import LandmarkConfig
 from railseg.localization.mcl import FilterConfig
 from railseg.localization.measure import MeasureConfig
 from railseg.localization.odometry import OdometryConfig
+from railseg.localization.tracks_seen import TracksSeenConfig
 from railseg.localization.trajectory import EvaluationConfig
 from railseg.section import Section
 
@@ -84,4 +85,5 @@ class LocalizationConfig(Section):
     odometry: OdometryConfig = OdometryConfig()
     filter: FilterConfig = FilterConfig()
     measure: MeasureConfig = MeasureConfig()
+    tracks_seen: TracksSeenConfig = TracksSeenConfig()
     evaluation: EvaluationConfig = EvaluationConfig()

@@ -7,7 +7,11 @@ is therefore offered the same place on a parallel track: a point ``gap`` metres 
 (``gap`` uniform in ``[min_m, max_m]``) is snapped to the nearest rail, and the move is kept
 where that rail runs parallel (within 15 degrees), lies at least ``min_m`` to the side and
 within 2 m along. A moved particle keeps its weight, so the next landmarks and GNSS fix decide
-between the tracks; on the right track the moved ones lose and are resampled away.
+between the tracks; on the right track the moved ones lose and are resampled away. A share
+``flip`` of the moves also reverses the direction of travel: at a standstill the neighbour
+track seen on one side (:mod:`railseg.localization.tracks_seen`) fits the right track heading
+forwards and the other track heading backwards alike, so a filter that settled on the latter
+must be offered the former, not the right track heading backwards.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ class Rails(Protocol):
 
 
 def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.random.Generator,
-                  min_m: float, max_m: float,
+                  min_m: float, max_m: float, flip: float = 0.0,
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """For K positions (K, 2) travelling ``heading`` (K,): ``(ok, edge, frac, direction)`` of the
     same place on a parallel track (module docstring); ``ok`` is False where there is none."""
@@ -51,4 +55,7 @@ def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.ran
     across = -s * rel[:, 0] + c * rel[:, 1]
     par = np.cos(h - heading)
     ok = (np.abs(across) >= min_m) & (np.abs(along) <= ALONG_M) & (np.abs(par) >= PARALLEL_COS)
-    return ok, edge, frac, np.where(par > 0, 1, -1).astype(np.int64)
+    dirn = np.where(par > 0, 1, -1).astype(np.int64)
+    if flip > 0:
+        dirn = np.where(rng.random(k) < flip, -dirn, dirn)
+    return ok, edge, frac, dirn

@@ -11,18 +11,17 @@ Per scan:
    detection goes into the particle's frame, is matched to the nearest map pole (non-exclusive;
    missed map poles ignored), ``d = min(||f_map - f_det||, tau)`` and Gaussian weighting;
    (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`),
-   its cross-track variance inflated by the fixes' own recent scatter across the track;
+   its cross-track variance inflated by the fixes' own recent scatter across the track; (d) the
+   neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`);
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
 directions. Recovery: while good fixes disagree with the estimate for ``recover_after`` fixes
 in a row, ``inject_fraction`` of the particles are drawn anew around the fix; and after every
 scan ``hop_fraction`` of them are offered the same place on a parallel track
-(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back; a
-hop's weight is cut by ``hop_weight`` (a track change is improbable), so that scattering fixes
-do not walk the mass over to the parallel track at a station stop.
-Every draw comes from one seeded ``numpy`` Generator, so the same seed gives the same
-trajectory bit for bit.
+(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back,
+their weight cut by ``hop_weight``. Every draw comes from one seeded ``numpy`` Generator, so
+the same seed gives the same trajectory bit for bit.
 """
 
 from __future__ import annotations
@@ -41,6 +40,7 @@ from railseg.localization.measure import (
     landmark_loglik,
     motion_loglik,
 )
+from railseg.localization.tracks_seen import TracksSeenConfig, seen_loglik
 from railseg.section import Section
 
 
@@ -95,6 +95,7 @@ class FilterConfig(Section):
     hop_weight: float = Field(
         1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
     )
+    hop_flip: float = Field(0.5, ge=0, le=1, description="share of hops that reverse direction")
 
 
 @dataclass
@@ -114,10 +115,11 @@ class RailMcl:
     """The particle filter; :meth:`start`, then :meth:`step` once per scan."""
 
     def __init__(self, railmap: RailGraph, cfg: FilterConfig | None = None,
-                 mcfg: MeasureConfig | None = None, seed: int = 0) -> None:  # fmt: skip
+                 mcfg: MeasureConfig | None = None, seed: int = 0,
+                 tcfg: TracksSeenConfig | None = None) -> None:  # fmt: skip
         self.map = railmap
         self.cfg = cfg or FilterConfig()
-        self.mcfg = mcfg or MeasureConfig()
+        self.mcfg, self.tcfg = mcfg or MeasureConfig(), tcfg or TracksSeenConfig()
         self.rng = np.random.default_rng(seed)
         n = self.cfg.particles
         self.edge = np.zeros(n, np.int64)
@@ -187,14 +189,18 @@ class RailMcl:
 
     def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
              sigma: np.ndarray,
-             fix: tuple[np.ndarray, float] | None = None) -> Estimate:  # fmt: skip
-        """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), and
-        an optional good GNSS fix ``(xy, std)`` already moved to the scan time."""
+             fix: tuple[np.ndarray, float] | None = None,
+             seen: np.ndarray | None = None) -> Estimate:  # fmt: skip
+        """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), an
+        optional good GNSS fix ``(xy, std)`` already moved to the scan time, and the offsets
+        (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`)."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
         self.scatter.tick()
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
+        if seen is not None:
+            ll += seen_loglik(self.map, xy, h, seen, self.tcfg)
         recovered = False
         if fix is not None:
             extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
@@ -214,16 +220,16 @@ class RailMcl:
         return est
 
     def _hop(self) -> None:
-        """Offer ``hop_fraction`` of the particles the same place on a parallel track
-        (:mod:`railseg.localization.hop`), after the scan's weights, so that no motion term
-        sees the jump."""
+        """Offer ``hop_fraction`` of the particles the same place on a parallel track (:mod:`.hop`)
+        after the scan's weights, so that no motion term sees the jump."""
         c, n = self.cfg, len(self.edge)
         k = int(self.rng.binomial(n, c.hop_fraction)) if c.hop_fraction > 0 else 0
         if k == 0:
             return
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()
-        ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m)
+        ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m,
+                                    c.hop_flip)  # fmt: skip
         idx = idx[ok]
         if not len(idx):
             return

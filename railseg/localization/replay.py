@@ -34,6 +34,7 @@ from railseg.localization.odometry import Odometry, deskew, se2
 from railseg.localization.railmap import RailMap
 from railseg.localization.scoring import score
 from railseg.localization.sweep import resolve_sweep
+from railseg.localization.tracks_seen import detect_tracks
 from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
 from railseg.localization.trip_io import Trip, read_trip
 
@@ -156,7 +157,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
     ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
     odo = Odometry(ocfg)
-    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed)
+    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen)
     mcl.start(fxy[0], float(fstd[0]))
     s = len(trip)
     period = float(np.median(np.diff(trip.times))) if s > 1 else 0.1
@@ -179,7 +180,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
             t1 = time.perf_counter()
             if len(scan) == 0:
                 n_empty += 1
-                step, det = None, no_detections()
+                step, det, pts = None, no_detections(), scan[:0, :3]
             else:  # what no stage uses goes first (deskew moves points by at most the motion)
                 pts = scan[in_range(scan, lo, hi + abs(motion[0]))].astype(np.float64)
                 pts = deskew(pts, motion, ocfg)
@@ -201,7 +202,8 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
                     ahead = motion[0] / period * lag if k else 0.0
                     fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
                 fi += 1
-            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix)
+            seen = detect_tracks(pts, cfg.tracks_seen).offsets if cfg.tracks_seen.weight else None
+            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, seen)
             timing["filter"] += time.perf_counter() - t3
             timing["read"] += t1 - t0
             xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
