@@ -73,7 +73,7 @@ localization:
     hop_min_m: 2.5           # nearest parallel track offered (m)
     hop_max_m: 8.0           # farthest parallel track offered (m)
     hop_weight: 1.0          # weight factor of a hop (0.1: sticky starts; see bench results)
-    hop_flip: 0.5            # share of hops that also reverse the direction (the seen neighbour fits both)
+    hop_flip: 0.0            # share of hops that also reverse the direction (0.5 with tracks_seen; see bench results)
   measure:
     motion_scale_m: 0.3      # Cauchy scale of the position term (m)
     heading_scale_rad: 0.01  # Cauchy scale of the heading term
@@ -89,7 +89,7 @@ localization:
     gnss_scatter_scans: 100  # scans over which the cross-track scatter of fixes is measured (0: off)
     gnss_scatter_gain: 0.0   # cross-track variance per unit of excess scatter (32: see bench results)
   tracks_seen:               # the neighbour track seen beside the train (railseg/localization/tracks_seen.py)
-    weight: 0.3              # weight of the term per scan (0: off, the detection is not run)
+    weight: 0.0              # weight of the term per scan (0: off, not run; 0.3: see bench results)
     sigma_m: 0.5             # m, std of a seen track's offset against the map
     cap_m: 1.5               # m, largest distance counted (bounds the term per scan)
     min_along_m: 3.0         # m, nearest points used, ahead and behind

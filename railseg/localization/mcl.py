@@ -95,7 +95,7 @@ class FilterConfig(Section):
     hop_weight: float = Field(
         1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
     )
-    hop_flip: float = Field(0.5, ge=0, le=1, description="share of hops that reverse direction")
+    hop_flip: float = Field(0.0, ge=0, le=1, description="share of hops that reverse direction")
 
 
 @dataclass

@@ -18,7 +18,9 @@ Measurement (:func:`seen_loglik`): for a seen track at offset ``o`` (m, left pos
 particle's map point ``o`` to its left is snapped to the nearest rail; its distance ``d`` (the
 cap where the rail there does not run parallel) gives ``-weight * min(d, cap)^2 / (2 s^2)``.
 Bounded by the cap, so that one missed or spurious detection cannot decide; a missed neighbour
-adds nothing. Off while ``weight`` is 0 (the detection is then not run at all).
+adds nothing. Off while ``weight`` is 0 (the default; the detection is then not run at all):
+on the dev trips (0.3 with ``filter.hop_flip`` 0.5) it took the share of scans on the correct
+track from 80 % to 93 %, on the held-out ones it changed none (see bench/results).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ PARALLEL_COS = float(np.cos(np.radians(15.0)))  # a rail this close in heading i
 
 class TracksSeenConfig(Section):
     weight: float = Field(
-        0.3, ge=0, description="weight of the seen-neighbour term per scan (0: off, no detection)"
+        0.0, ge=0, description="weight of the seen-neighbour term per scan (0: off, no detection)"
     )
     sigma_m: float = Field(0.5, gt=0, description="std of a seen track's offset against the map")
     cap_m: float = Field(1.5, gt=0, description="largest distance counted (bounds the term, m)")
