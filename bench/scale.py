@@ -1,4 +1,5 @@
-"""Survey-scale figures: speed-up on Dask, buffer overhead, memory per worker, resume, edges.
+"""Survey-scale figures: speed-up (process pool, Dask), buffer overhead and width, memory per
+worker, resume, edges.
 
     python bench/scale.py                          # every part, results to bench/results/scale.md
     python bench/scale.py --parts edges,memory     # some parts; earlier parts' figures are kept
@@ -7,10 +8,13 @@
 Data (generated once under ``--data``, default ``bench/data/scale``): 40 synthetic tiles of
 100 m at 20 pts/m² (seed 77) for the speed and resume parts; one 200 m tile at 50 pts/m²
 (seed 78) for memory; three held-out 200 m tiles (seed 2040, never used for tuning) cut into
-2 x 2 sub-tiles for the edge study and the buffer overhead; 10,000 tiles of 500 m with 20
-points each for the catalogue. Timed parts first wait (up to ``--wait`` minutes, polling every
-60 s) for a 1-minute load average below 1.5, and record it; ``--reps`` runs of each setting are
-interleaved and the best is kept, with the load after every run.
+2 x 2 sub-tiles for the edge study and the buffer overhead; three more (seed 2050) cut the
+same way for the sweep of buffer widths that tunes the default; 10,000 tiles of 500 m with 20
+points each for the catalogue. Timed runs record CPU seconds too (the driver's, and every
+worker's through the fork server or the cluster's processes). Timed parts first wait (up to
+``--wait`` minutes, polling every 60 s) for a 1-minute load average below 1.5, and record it;
+``--reps`` runs of each setting are interleaved and the best is kept, with the load after
+every run.
 """
 
 from __future__ import annotations
