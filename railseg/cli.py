@@ -116,14 +116,15 @@ def segment(
         typer.Option(
             min=0,
             max=256,
-            help="Dask LocalCluster of N worker processes (0: in this process).",
+            help="Local pool of N worker processes (0: in this process).",
             rich_help_panel="Survey runs",
         ),
     ] = 0,
     scheduler: Annotated[
         str | None,
         typer.Option(
-            help="Address of a running Dask scheduler, e.g. tcp://host:8786.",
+            help="Dask: 'local' for a LocalCluster of --workers processes, or the address of a "
+            "running scheduler, e.g. tcp://host:8786.",
             rich_help_panel="Survey runs",
         ),
     ] = None,
