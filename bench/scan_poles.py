@@ -8,7 +8,9 @@ trip's ``labels/``:
 - mast/pole point IoU, pooled over all scans (lamp and signal posts are not masts);
 - per pole (``railseg.pole_scores``: an instance with >= 10 points within 60 m): precision and
   recall, with the counts;
-- median milliseconds per scan of each method (one process, side by side).
+- median milliseconds per scan of each method (one process, side by side);
+- the network again with ``--min-pole-confidence`` (``railseg.scans.MIN_POLE_CONFIDENCE``):
+  pole instances of a lower mean mast probability dropped.
 
     python bench/scan_poles.py --seeds 7600 7601 --duration 4
 """
@@ -29,7 +31,7 @@ import numpy as np  # noqa: E402
 
 from railseg.net.runtime import OnnxSegmenter  # noqa: E402
 from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles  # noqa: E402
-from railseg.scans import label_scan, read_bin  # noqa: E402
+from railseg.scans import MIN_POLE_CONFIDENCE, label_scan, read_bin  # noqa: E402
 
 RESULTS = _HERE / "results"
 SHIPPED = _HERE.parent / "railseg" / "models" / "scan.onnx"
@@ -79,16 +81,18 @@ def main() -> None:
     ap.add_argument("--name", default="scan_poles")
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
-    scores = {"classical": Score(), "net": Score()}
+    scores = {"classical": Score(), "net": Score(), "net_sure": Score()}
     trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
     for trip in trips:
         for scan in sorted((trip / "velodyne").glob("*.bin")):
             pts = read_bin(scan)
             truth = np.fromfile(trip / "labels" / f"{scan.stem}.label", dtype=np.uint32)
-            for name, seg in (("classical", None), ("net", net)):
+            runs = (("classical", "classical", None, 0.0), ("net", "net", net, 0.0),
+                    ("net_sure", "net", net, MIN_POLE_CONFIDENCE))  # fmt: skip
+            for key, name, seg, least in runs:
                 t0 = time.perf_counter()
-                pred = label_scan(pts, name, seg)
-                scores[name].add(pts[:, :3], truth, pred, 1e3 * (time.perf_counter() - t0))
+                pred = label_scan(pts, name, seg, least)
+                scores[key].add(pts[:, :3], truth, pred, 1e3 * (time.perf_counter() - t0))
     n = len(scores["net"].ms)
     lines = [f"# {a.name}", "", f"`python bench/scan_poles.py {' '.join(sys.argv[1:])}`", "",
              f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
@@ -98,6 +102,7 @@ def main() -> None:
              "| method | mast point IoU | pole precision | pole recall | TP / predicted / truth "
              "| ms per scan (median) |", "|---|---|---|---|---|---|",
              scores["classical"].row("classical detector"), scores["net"].row("network"),
+             scores["net_sure"].row(f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`"),
              ""]  # fmt: skip
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{a.name}.md").write_text("\n".join(lines))

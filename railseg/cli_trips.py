@@ -69,6 +69,15 @@ def segment_scans(
         Path | None, typer.Option(help="Scan ONNX model (default: the shipped scan.onnx).")
     ] = None,
     threads: Annotated[int, typer.Option(min=1, max=256, help="onnxruntime threads.")] = 2,
+    min_pole_confidence: Annotated[
+        float,
+        typer.Option(
+            min=0.0,
+            max=1.0,
+            help="net: drop pole instances of a lower mean mast probability (0: keep all; "
+            "0.8: fewer false poles, more missed ones, bench/results/scan_poles.md).",
+        ),
+    ] = 0.0,
 ) -> None:
     """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
     from railseg.errors import InputError
@@ -82,7 +91,7 @@ def segment_scans(
         from railseg.segment import MODELS
 
         segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=threads, preset="scan")
-    n, poles = run(trip, out, method, segmenter)
+    n, poles = run(trip, out, method, segmenter, min_pole_confidence)
     Console(stderr=True, highlight=False).print(
         Text(f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"), soft_wrap=True
     )

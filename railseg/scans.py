@@ -3,7 +3,10 @@
 Labels are SemanticKITTI uint32: the LAS code in the low 16 bits (15 for a mast or pole,
 1 for everything else the methods do not name) and the pole instance id in the high 16 bits.
 The classical method is :func:`railseg.classical.poles.detect_poles`; the network labels
-points and its mast points are grouped into instances by connected 0.5 m cells.
+points and its mast points are grouped into instances by connected 0.5 m cells. With
+``min_confidence`` > 0 (``railseg segment-scans --min-pole-confidence``), an instance whose
+mean mast probability is below it is taken back (:func:`drop_unsure_poles`: lamp, lighting
+and telegraph posts are the network's usual false masts, and it is less sure of them).
 """
 
 from __future__ import annotations
@@ -18,6 +21,11 @@ from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
+#: a least mean mast probability of network pole instances, chosen on development trips
+#: (seeds 7700/7701: median 0.96 for real masts against 0.76 for other poles; pole precision
+#: 0.74 -> 0.89, recall 0.83 -> 0.74). On the held-out trips of bench/scan_poles.py it gave
+#: precision 0.74 -> 0.80 and recall 0.87 -> 0.70, so it is an option, not the default.
+MIN_POLE_CONFIDENCE = 0.8
 
 
 def read_bin(path: Path) -> np.ndarray:
@@ -52,13 +60,38 @@ def group_instances(xyz: np.ndarray, mask: np.ndarray, cell: float = CELL) -> np
     return inst
 
 
-def label_scan(points: np.ndarray, method: str, segmenter: object | None = None) -> np.ndarray:
-    """uint32 SemanticKITTI labels of one scan (N, 4)."""
+def drop_unsure_poles(
+    idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, least: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Labels and instance ids with every instance whose mean mast probability is below
+    ``least`` given back: its points take their most probable other class, and id 0."""
+    on = inst > 0
+    if not on.any():
+        return idx, inst
+    n = int(inst.max()) + 1
+    cnt = np.bincount(inst[on], minlength=n)
+    mean = np.bincount(inst[on], probs[on, classes.MAST], n) / np.maximum(cnt, 1)
+    unsure = on & (mean[inst] < least)
+    if not unsure.any():
+        return idx, inst
+    idx, inst = idx.copy(), inst.copy()
+    other = probs[unsure].copy()
+    other[:, classes.MAST] = -1.0
+    idx[unsure] = other.argmax(axis=1).astype(idx.dtype)
+    inst[unsure] = 0
+    return idx, inst
+
+
+def label_scan(points: np.ndarray, method: str, segmenter: object | None = None,
+               min_confidence: float = 0.0) -> np.ndarray:  # fmt: skip
+    """uint32 SemanticKITTI labels of one scan (N, 4) (``min_confidence``: module docstring)."""
     if len(points) == 0:
         return np.zeros(0, np.uint32)
     if method == "net":
-        idx, _ = segmenter.predict(points[:, :3], points[:, 3])
+        idx, probs = segmenter.predict(points[:, :3], points[:, 3])
         inst = group_instances(points[:, :3], idx == classes.MAST)
+        if min_confidence > 0:
+            idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)
     else:
         from railseg.classical.poles import detect_poles
 
@@ -69,7 +102,11 @@ def label_scan(points: np.ndarray, method: str, segmenter: object | None = None)
 
 
 def segment_scans(
-    trip: Path, out: Path, method: str = "classical", segmenter: object | None = None
+    trip: Path,
+    out: Path,
+    method: str = "classical",
+    segmenter: object | None = None,
+    min_confidence: float = 0.0,
 ) -> tuple[int, int]:
     """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found)."""
     scans = sorted((trip / "velodyne").glob("*.bin"))
@@ -80,7 +117,7 @@ def segment_scans(
     from rich.progress import track
 
     for scan in track(scans, description=f"{method} scan segmentation", transient=True):
-        labels = label_scan(read_bin(scan), method, segmenter)
+        labels = label_scan(read_bin(scan), method, segmenter, min_confidence)
         poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
         with atomic_path(out / f"{scan.stem}.label") as tmp:
             labels.tofile(tmp)
