@@ -1,15 +1,19 @@
-# ALS preset: the recipe of the shipped railseg/models/als.onnx (model card als.json): 30 epochs
-# x 32 crops, one-cycle lr, on 16 synthetic truth tiles (20 min on the shared 2-core machine at
-# load 7-11, one torch thread; bench/results/exp_c_feat.md has the learning curve).
+# ALS preset: the recipe of the shipped railseg/models/als.onnx (model card als.json): 130
+# epochs x 32 crops, one-cycle lr, on 32 synthetic truth tiles (16 min with 2 torch threads on
+# the 2-core machine at load 0.9-1.9; bench/results/exp_g_quiet.md has the learning curve).
 # Data: python train.py prepare --out bench/data/net_als   (16 train tiles of 100 m, seed 7100;
-#       3 val tiles, seed 7200). Run:  python train.py fit --config configs/net_als.yaml
+#         3 val tiles, seed 7200)
+#       python train.py prepare --out bench/data/net_als_b --train-seed 7101 --val-count 0
+#         (16 more train tiles, seed 7101)
+# Run:  python train.py fit --config configs/net_als.yaml   (capped at 20 min; on a loaded
+#       machine lower max_epochs: a one-cycle run cut before it anneals scores lower)
 # Each run writes runs/net_als/version_N/{config.yaml,metrics.csv,checkpoints/}.
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 30
+  max_epochs: 130
   max_time: "00:00:20:00"
   log_every_n_steps: 5
   num_sanity_val_steps: 0
@@ -31,7 +35,7 @@ trainer:
       init_args:
         monitor: val/miou
         mode: max
-        patience: 10
+        patience: 100
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step
@@ -45,7 +49,7 @@ model:
   class_weights: [1.0, 2.0, 4.0, 4.0, 2.0]
   lovasz_weight: 1.0
 data:
-  train_truth: [bench/data/net_als/train]
+  train_truth: [bench/data/net_als/train, bench/data/net_als_b/train]
   train_pseudo: []
   val_truth: [bench/data/net_als/val]
   samples_per_epoch: 32
