@@ -1,8 +1,7 @@
 """``python -m demo``: see :mod:`demo.cli`."""
 
-import sys
-
 from demo.cli import main
+from synthetic.clirun import exit_process
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

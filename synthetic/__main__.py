@@ -1,8 +1,7 @@
 """``python -m synthetic {als,trip,preview}``: see :mod:`synthetic.cli`."""
 
-import sys
-
 from synthetic.cli import main
+from synthetic.clirun import exit_process
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -9,6 +9,7 @@ mode instead of raising, so the returned code is checked too. Lines are printed 
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -66,3 +67,19 @@ def say(line: str, code: int) -> int:
     """Print ``line`` literally on stderr and return ``code``."""
     print(line, file=sys.stderr, flush=True)
     return code
+
+
+def exit_process(code: int) -> None:
+    """Exit with ``code`` (what ``python -m synthetic`` and ``python -m demo`` end with).
+
+    A stopped run (130, 143) leaves at once, after flushing its output: CPython remembers a
+    KeyboardInterrupt that crossed an ``exec`` of source text (dataclasses and namedtuples
+    build their methods that way) even after it was caught, and then ends the process by
+    SIGINT instead of exit code 130; a CI run under load saw it once. Every output is
+    written atomically, so nothing is left half-written by leaving early.
+    """
+    if code in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
