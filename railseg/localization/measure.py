@@ -119,8 +119,8 @@ class GnssScatter:
 
     def extra(self, fix_xy: np.ndarray, std: float, ref_xy: np.ndarray, ref_h: float) -> float:
         """Add a fix; the variance (m^2) to add to its cross-track term."""
-        if self.cfg.gnss_scatter_scans == 0:
-            return 0.0
+        if self.cfg.gnss_scatter_scans == 0 or self.cfg.gnss_scatter_gain == 0:
+            return 0.0  # off: nothing to keep
         d = np.asarray(fix_xy, float) - ref_xy
         self.kept = [(k, a) for k, a in self.kept if self.scan - k < self.cfg.gnss_scatter_scans]
         self.kept.append((self.scan, float(-np.sin(ref_h) * d[0] + np.cos(ref_h) * d[1])))

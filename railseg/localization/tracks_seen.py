@@ -26,7 +26,6 @@ track from 80 % to 93 %, on the held-out ones it changed none (see bench/results
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from pydantic import Field
@@ -34,9 +33,8 @@ from scipy.ndimage import maximum_filter1d
 
 from railseg.classical.config import RailsConfig
 from railseg.classical.rails import rail_candidates
+from railseg.localization.hop import PARALLEL_COS, Rails
 from railseg.section import Section
-
-PARALLEL_COS = float(np.cos(np.radians(15.0)))  # a rail this close in heading is parallel
 
 
 class TracksSeenConfig(Section):
@@ -144,15 +142,6 @@ def detect_tracks(pts: np.ndarray, cfg: TracksSeenConfig) -> TracksSeen:
             offs.append(float(c[j]))
             scores.append(float(sc[j]))
     return TracksSeen(np.array(offs), np.array(scores), own)
-
-
-class Rails(Protocol):
-    """What the term needs of a map (:class:`railseg.localization.railmap.RailMap`)."""
-
-    def nearest(self, xy: np.ndarray, k: int = 4,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-        """Nearest rail point: (edge, frac, distance, heading)."""
-        ...
 
 
 def seen_loglik(rails: Rails, xy: np.ndarray, h: np.ndarray, offsets: np.ndarray,
