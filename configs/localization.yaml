@@ -74,6 +74,7 @@ localization:
     hop_max_m: 8.0           # farthest parallel track offered (m)
     hop_weight: 1.0          # weight factor of a hop (0.1: sticky starts; see bench results)
     hop_flip: 0.0            # share of hops that also reverse the direction (0.5 with tracks_seen; see bench results)
+    flip_below_m: 0.05       # hops reverse only while the scan's motion is below this (m; standing)
   measure:
     motion_scale_m: 0.3      # Cauchy scale of the position term (m)
     heading_scale_rad: 0.01  # Cauchy scale of the heading term
@@ -102,5 +103,6 @@ localization:
     min_gap_m: 2.5           # m, nearest neighbour track looked for
     max_gap_m: 8.5           # m, farthest neighbour track looked for
     min_score: 12.0          # metres along (1 m cells) of rail-head candidates both rails need
+    hold_m: 30.0             # m, a side's last seen track is kept until the train moved this far
   evaluation:
     track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

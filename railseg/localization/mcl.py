@@ -20,8 +20,9 @@ directions. Recovery: while good fixes disagree with the estimate for ``recover_
 in a row, ``inject_fraction`` of the particles are drawn anew around the fix; and after every
 scan ``hop_fraction`` of them are offered the same place on a parallel track
 (:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back,
-their weight cut by ``hop_weight``. Every draw comes from one seeded ``numpy`` Generator, so
-the same seed gives the same trajectory bit for bit.
+their weight cut by ``hop_weight``; ``hop_flip`` of them reverse, only while the scan's motion is
+under ``flip_below_m`` (standing, the other track backwards is the twin of the right one forwards;
+moving, the twin lies elsewhere along). One seeded Generator: same seed, same trajectory.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from railseg.localization.measure import (
     landmark_loglik,
     motion_loglik,
 )
-from railseg.localization.tracks_seen import TracksSeenConfig, seen_loglik
+from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig, seen_loglik
 from railseg.section import Section
 
 
@@ -53,18 +54,15 @@ class RailGraph(Protocol):
     def pose(self, edge: np.ndarray, frac: np.ndarray,
              direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
         """Position (K, 2) and heading (K,)."""
-        ...
 
     def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
              distance: np.ndarray, rng: np.random.Generator,
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
         """Move along the graph."""
-        ...
 
     def nearest(self, xy: np.ndarray, k: int = 4,
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
         """Nearest rail point: (edge, frac, distance, heading)."""
-        ...
 
 
 class FilterConfig(Section):
@@ -83,9 +81,7 @@ class FilterConfig(Section):
     inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
     heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
     group_radius_m: float = Field(10.0, gt=0, description="particles pooled into the estimate")
-    motion_smoothing: float = Field(
-        10.0, ge=1, description="scans over which the filter's speed is smoothed (replay)"
-    )
+    motion_smoothing: float = Field(10.0, ge=1, description="scans smoothing the speed (replay)")
     max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
     hop_fraction: float = Field(
         0.01, ge=0, le=1, description="share of particles offered a parallel track per scan"
@@ -96,6 +92,7 @@ class FilterConfig(Section):
         1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
     )
     hop_flip: float = Field(0.0, ge=0, le=1, description="share of hops that reverse direction")
+    flip_below_m: float = Field(0.05, gt=0, description="hops reverse only below this motion (m)")
 
 
 @dataclass
@@ -131,6 +128,7 @@ class RailMcl:
         self.spread = 0.0  # particle spread of the last estimate (m)
         self.xy, self.heading = np.zeros(2), None  # the last estimate (float | None)
         self.scatter = GnssScatter(self.mcfg)  # how far recent fixes disagree among themselves
+        self.held = SeenHold(self.tcfg)  # the last neighbour track seen on each side
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
@@ -200,7 +198,7 @@ class RailMcl:
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         if seen is not None:
-            ll += seen_loglik(self.map, xy, h, seen, self.tcfg)
+            ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)
         recovered = False
         if fix is not None:
             extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
@@ -216,10 +214,10 @@ class RailMcl:
         est.recovered = recovered
         self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading
         self._resample_if_needed()
-        self._hop()
+        self._hop(abs(dx) < self.cfg.flip_below_m)
         return est
 
-    def _hop(self) -> None:
+    def _hop(self, flip: bool = True) -> None:
         """Offer ``hop_fraction`` of the particles the same place on a parallel track (:mod:`.hop`)
         after the scan's weights, so that no motion term sees the jump."""
         c, n = self.cfg, len(self.edge)
@@ -229,7 +227,7 @@ class RailMcl:
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()
         ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m,
-                                    c.hop_flip)  # fmt: skip
+                                    c.hop_flip if flip else 0.0)  # fmt: skip
         idx = idx[ok]
         if not len(idx):
             return

@@ -59,6 +59,9 @@ class TracksSeenConfig(Section):
     min_score: float = Field(
         12.0, gt=0, description="metres along (1 m cells) of rail heads both rails need, at least"
     )
+    hold_m: float = Field(
+        30.0, ge=0, description="a side's last seen track is kept until the train moved this far"
+    )
 
 
 @dataclass
@@ -142,6 +145,28 @@ def detect_tracks(pts: np.ndarray, cfg: TracksSeenConfig) -> TracksSeen:
             offs.append(float(c[j]))
             scores.append(float(sc[j]))
     return TracksSeen(np.array(offs), np.array(scores), own)
+
+
+class SeenHold:
+    """The last track seen on each side, kept while the train has moved less than ``hold_m``
+    (odometry) since: a train passing on the neighbour track, or a platform, hides its rails for
+    seconds, but the track is still there; a missed side is filled in from here."""
+
+    def __init__(self, cfg: TracksSeenConfig) -> None:
+        self.cfg, self.travel = cfg, 0.0
+        self.last: dict[bool, tuple[float, float]] = {}  # left side? -> (offset, travel then)
+
+    def fill(self, offsets: np.ndarray, dx: float) -> np.ndarray:
+        """The scan's seen offsets (K,) after a motion of ``dx`` m, plus the held ones."""
+        self.travel += abs(dx)
+        if self.cfg.hold_m <= 0:
+            return offsets
+        for o in offsets:
+            self.last[bool(o > 0)] = (float(o), self.travel)
+        sides = {bool(o > 0) for o in offsets}
+        held = [o for s, (o, t) in self.last.items()
+                if s not in sides and self.travel - t <= self.cfg.hold_m]  # fmt: skip
+        return np.concatenate([offsets, held]) if held else offsets
 
 
 def seen_loglik(rails: Rails, xy: np.ndarray, h: np.ndarray, offsets: np.ndarray,
