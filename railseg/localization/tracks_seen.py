@@ -17,10 +17,13 @@ track when it scores at least ``min_score`` candidate points.
 Measurement (:func:`seen_loglik`): for a seen track at offset ``o`` (m, left positive), each
 particle's map point ``o`` to its left is snapped to the nearest rail; its distance ``d`` (the
 cap where the rail there does not run parallel) gives ``-weight * min(d, cap)^2 / (2 s^2)``.
-Bounded by the cap, so that one missed or spurious detection cannot decide; a missed neighbour
-adds nothing. Off while ``weight`` is 0 (the default; the detection is then not run at all):
-on the dev trips (0.3 with ``filter.hop_flip`` 0.5) it took the share of scans on the correct
-track from 80 % to 93 %, on the held-out ones it changed none (see bench/results).
+Bounded by the cap, so that one missed or spurious detection cannot decide; a side missed in
+a scan is filled in from the last one seen there while the train has moved less than ``hold_m``
+(:class:`SeenHold`: trains and platforms hide the neighbour's rails for seconds). Off while
+``weight`` is 0 (the default; the detection is then not run at all): on the dev trips (0.3 with
+``filter.hop_flip`` 0.5) it took the share of scans on the correct track from 80 % to 95 %; on
+the held-out ones it changed none, and no term of this kind can: standing, the other track
+heading backwards sees the neighbour exactly as the right one heading forwards (bench/results).
 """
 
 from __future__ import annotations
