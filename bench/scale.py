@@ -8,13 +8,14 @@ worker, resume, edges.
 Data (generated once under ``--data``, default ``bench/data/scale``): 40 synthetic tiles of
 100 m at 20 pts/m² (seed 77) for the speed and resume parts; one 200 m tile at 50 pts/m²
 (seed 78) for memory; three held-out 200 m tiles (seed 2040, never used for tuning) cut into
-2 x 2 sub-tiles for the edge study and the buffer overhead; three more (seed 2050) cut the
-same way for the sweep of buffer widths that tunes the default; 10,000 tiles of 500 m with 20
-points each for the catalogue. Timed runs record CPU seconds too (the driver's, and every
-worker's through the fork server or the cluster's processes). Timed parts first wait (up to
-``--wait`` minutes, polling every 60 s) for a 1-minute load average below 1.5, and record it;
-``--reps`` runs of each setting are interleaved and the best is kept, with the load after
-every run.
+2 x 2 sub-tiles for the edge study and the buffer overhead; one 500 m tile at 30 pts/m² (seed
+2060) mirrored into a 2 x 2 grid of 500 m tiles for the buffer overhead at survey size; three
+more (seed 2050) cut the same way for the sweep of buffer widths that tunes the default; 10,000
+tiles of 500 m with 20 points each for the catalogue. Timed runs record CPU seconds too (the
+driver's, and every worker's through the fork server or the cluster's processes). Timed parts
+first wait (up to ``--wait`` minutes, polling every 60 s) for a 1-minute load average below
+1.5, and record it; ``--reps`` runs of each setting are interleaved and the best is kept,
+with the load after every run.
 """
 
 from __future__ import annotations
@@ -27,17 +28,23 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
-from collections.abc import Callable
-from functools import partial
 from pathlib import Path
 
-import numpy as np
-from scale_common import ROOT, context_ratio, gen_tiles, part_catalog, timed, timed_cpu
+from scale_common import (
+    ROOT,
+    breakdown,
+    context_ratio,
+    gen_tiles,
+    mirror_grid,
+    part_catalog,
+    timed,
+    timed_cpu,
+)
 from scale_edges import edge_grid, part_edges, part_sweep
 from scale_report import markdown
 
+BIG_SEED = 2060  # the 500 m tile mirrored into a 2 x 2 grid (a seed of its own, not tuned on)
 PARTS = ("edges", "memory", "speed", "buffer", "resume", "catalog", "sweep")
 
 
@@ -101,68 +108,44 @@ def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
 
 
 def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
-    """The default buffer (and 20 m and 10 m) against ``--buffer 0``, serial, wall and CPU."""
+    """The default buffer (and 20 m and 10 m) against ``--buffer 0``, serial, wall and CPU, on
+    the 100 m sub-tiles of the edge grid, and the default against 0 on a 2 x 2 grid of 500 m
+    tiles (the issue's survey tiles)."""
+    from railseg.batch import tile_infos
     from railseg.config import RunConfig
 
-    grid, default = edge_grid(data)["grid"], RunConfig().buffer
+    default = RunConfig().buffer
     res: dict = {"buffer": default, **wait_quiet(wait)}
-    runs: dict = {b: [] for b in dict.fromkeys((default, 20.0, 10.0, 0.0))}
-    for _ in range(reps):  # interleaved, so that all see the same load
+    grids = {"grid": (edge_grid(data)["grid"], (default, 20.0, 10.0, 0.0)),
+             "big": (mirror_grid(data / "big500", BIG_SEED), (default, 0.0))}  # fmt: skip
+    for name, (grid, widths) in grids.items():
+        runs: dict = {b: [] for b in dict.fromkeys(widths)}
+        for _ in range(reps):  # interleaved, so that all see the same load
+            for b in runs:
+                runs[b].append(timed_cpu(grid, work / f"{name}{b:g}", buffer=b))
+                print(name, b, round(runs[b][-1]["wall"], 2), "load", runs[b][-1]["load"],
+                      flush=True)  # fmt: skip
         for b in runs:
-            runs[b].append(timed_cpu(grid, work / f"b{b:g}", buffer=b))
-    for b in runs:
-        res[f"grid_b{b:g}"] = min(r["wall"] for r in runs[b])
-        res[f"grid_cpu_b{b:g}"] = min(r["cpu"] for r in runs[b])
-        res[f"grid_b{b:g}_all"] = [round(r["wall"], 2) for r in runs[b]]
-        res[f"grid_points_b{b:g}"] = context_ratio(grid, b) if b else 1.0
-    res["grid_ratio"] = res[f"grid_b{default:g}"] / res["grid_b0"]
-    res["grid_cpu_ratio"] = res[f"grid_cpu_b{default:g}"] / res["grid_cpu_b0"]
-    res["grid_points_ratio"] = res[f"grid_points_b{default:g}"]
-    res["breakdown"] = breakdown(grid / "t0_00.laz", default)
+            res[f"{name}_b{b:g}"] = min(r["wall"] for r in runs[b])
+            res[f"{name}_cpu_b{b:g}"] = min(r["cpu"] for r in runs[b])
+            res[f"{name}_b{b:g}_all"] = [round(r["wall"], 2) for r in runs[b]]
+            res[f"{name}_cpu_b{b:g}_all"] = [round(r["cpu"], 2) for r in runs[b]]
+            res[f"{name}_b{b:g}_loads"] = [r["load"] for r in runs[b]]
+            res[f"{name}_points_b{b:g}"] = context_ratio(grid, b) if b else 1.0
+        res[f"{name}_ratio"] = res[f"{name}_b{default:g}"] / res[f"{name}_b0"]
+        res[f"{name}_cpu_ratio"] = res[f"{name}_cpu_b{default:g}"] / res[f"{name}_cpu_b0"]
+        res[f"{name}_points_ratio"] = res[f"{name}_points_b{default:g}"]
+        res[f"{name}_tiles"] = len(list(grid.glob("*.laz")))
+        res[f"{name}_own_points"] = sum(t.points for t in tile_infos(sorted(grid.glob("*.laz"))))
+    res["big_seed"], res["big_size"], res["big_density"] = BIG_SEED, 500.0, 30.0
+    res["breakdown"] = breakdown(grids["grid"][0] / "t0_00.laz", default)
+    res["big_breakdown"] = breakdown(grids["big"][0] / "m00.laz", default, reps=2)
     inputs = gen_tiles(data / "als40", 40, 100.0, 77, 20.0)  # apart: only the headers are extra
     for b in (default, 0.0):
         res[f"als40_b{b:g}"] = timed(inputs, work / f"a{b:g}", buffer=b)[0]
     res["als40_ratio"] = res[f"als40_b{default:g}"] / res["als40_b0"]
     res["load_at_end"] = load()
     return res
-
-
-def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
-    """Seconds (best of ``reps``) of one tile's stages, without and with its neighbours."""
-    from railseg.batch import neighbour_table, tile_infos
-    from railseg.config import load_settings
-    from railseg.io.buffer import StripCache, read_buffer
-    from railseg.io.las import read_tile, write_prediction
-    from railseg.segment import classify_points
-
-    near = neighbour_table([], buffer, tile_infos(sorted(src.parent.glob("*.laz"))))[src]
-    settings = load_settings(None)
-    times: dict = {}
-
-    def clock(key: str, fn: Callable, *args: object) -> object:
-        t0 = time.perf_counter()
-        out = fn(*args)
-        times[key] = min(times.get(key, 1e9), time.perf_counter() - t0)
-        return out
-
-    tmp = tempfile.mkdtemp()
-    for _ in range(reps):
-        tile = clock("read_own", read_tile, src)
-        h, strips = tile.header, StripCache()
-        box = (list(near), h.mins, h.maxs, buffer)
-        clock("read_neighbours", partial(read_buffer, cache=None), *box)  # each decoded
-        clock("read_neighbours_first", partial(read_buffer, cache=strips), *box)  # strips kept
-        xyz, codes = clock("read_neighbours_held", partial(read_buffer, cache=strips), *box)
-        own, own_codes = tile.local_xyz(), tile.classification
-        ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
-        both = np.concatenate([own_codes, codes])
-        idx, probs = clock("classify_own", classify_points, own, own_codes, settings, "classical")
-        clock("classify_with_context", classify_points, ctx, both, settings, "classical")
-        clock("write", write_prediction, tile, Path(tmp) / src.name, idx, probs)
-    shutil.rmtree(tmp)
-    times["own_points"], times["context_points"] = len(own), len(codes)
-    times["neighbours"] = len(near)
-    return times
 
 
 _PEAK = """

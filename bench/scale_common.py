@@ -1,13 +1,19 @@
-"""Helpers shared by ``bench/scale.py`` and its parts: synthetic tile folders, timed runs, and
-the catalogue part (10,000 tiles, headers only)."""
+"""Helpers shared by ``bench/scale.py`` and its parts: synthetic tile folders (a 2 x 2 grid of
+500 m tiles mirrored from one), timed runs, the breakdown of one buffered tile, and the
+catalogue part (10,000 tiles, headers only)."""
 
 from __future__ import annotations
 
 import os
 import shutil
 import sys
+import tempfile
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -26,6 +32,34 @@ def gen_tiles(folder: Path, tiles: int, size: float, seed: int, density: float |
         for k in range(tiles):
             os.link(folder / f"tile_{k:03d}_input.laz", inputs / f"tile_{k:03d}.laz")
     return inputs
+
+
+def mirror_grid(folder: Path, seed: int, size: float = 500.0, density: float = 30.0) -> Path:
+    """A 2 x 2 grid of ``size`` m tiles made from one synthetic tile (every dimension kept):
+    tile (i, j) is the tile mirrored across x when i is odd and across y when j is odd, so
+    ground, tracks, wires and masts run on across every edge (a track crossing an edge at an
+    angle turns there). The generator makes at most 500 m scenes; this is the grid of survey
+    tiles of that size it can give."""
+    import json
+
+    import laspy
+
+    src = gen_tiles(folder, 1, size, seed, density) / "tile_000.laz"
+    grid = folder.with_name(folder.name + "_grid")
+    if (grid / "m11.laz").is_file():
+        return grid
+    meta = json.loads((folder / "tile_000.json").read_text())
+    las = laspy.read(src)
+    h, raw = las.header, (np.array(las.X), np.array(las.Y))
+    grid.mkdir(exist_ok=True)
+    for i in (0, 1):
+        for j in (0, 1):
+            for k, (name, flip) in enumerate((("X", i), ("Y", j))):
+                lo = round((meta["origin"][k] - h.offsets[k]) / h.scales[k])  # integer units
+                edge = 2 * lo + round(2 * size / h.scales[k])  # mirrored: lo + size - (v - lo)
+                setattr(las, name, edge - raw[k] if flip else raw[k])
+            las.write(grid / f"m{i}{j}.laz")  # header bounds updated from the points
+    return grid
 
 
 def timed(inp: Path, out: Path, **kw: object) -> tuple[float, object]:
@@ -91,10 +125,55 @@ def context_ratio(folder: Path, buffer: float) -> float:
     return (own + ctx) / own
 
 
+def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
+    """Seconds (best of ``reps``) of one tile's stages, without and with its neighbours."""
+    import laspy
+
+    import railseg.io.buffer as buf
+    from railseg.batch import neighbour_table, tile_infos
+    from railseg.config import load_settings
+    from railseg.io.las import read_tile, write_prediction
+    from railseg.segment import classify_points
+
+    near = neighbour_table([], buffer, tile_infos(sorted(src.parent.glob("*.laz"))))[src]
+    settings, times, fields = load_settings(None), {}, buf.XYZC
+
+    def clock(key: str, fn: Callable, *args: object) -> object:
+        t0 = time.perf_counter()
+        out = fn(*args)
+        times[key] = min(times.get(key, 1e9), time.perf_counter() - t0)
+        return out
+
+    tmp = tempfile.mkdtemp()
+    for _ in range(reps):
+        tile = clock("read_own", read_tile, src)
+        h, strips = tile.header, buf.StripCache()
+        box = (list(near), h.mins, h.maxs, buffer)
+        buf.XYZC = laspy.DecompressionSelection.all()  # the former reads: every field decoded
+        clock("read_neighbours_all_fields", partial(buf.read_buffer, cache=None), *box)
+        buf.XYZC = fields
+        clock("read_neighbours", partial(buf.read_buffer, cache=None), *box)  # each decoded
+        clock("read_neighbours_first", partial(buf.read_buffer, cache=strips), *box)  # kept
+        xyz, codes = clock("read_neighbours_held", partial(buf.read_buffer, cache=strips), *box)
+        key = buf.file_key(src, buffer)
+        clock("remember_own_strip", buf.remember, key, tile.xyz, tile.classification, h.mins,
+              h.maxs, buf.StripCache())  # fmt: skip
+        own, own_codes = tile.local_xyz(), tile.classification
+        ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
+        both = np.concatenate([own_codes, codes])
+        idx, probs = clock("classify_own", classify_points, own, own_codes, settings, "classical")
+        clock("classify_with_context", partial(classify_points, own=len(own)), ctx, both,
+              settings, "classical")  # fmt: skip
+        clock("write", write_prediction, tile, Path(tmp) / src.name, idx, probs)
+    shutil.rmtree(tmp)
+    times["own_points"], times["context_points"] = len(own), len(codes)
+    times["neighbours"], times["tile"] = len(near), src.name
+    return times
+
+
 def catalog_tiles(folder: Path, side: int = 100, size: float = 500.0) -> Path:
     """``side`` x ``side`` tiles of ``size`` m (20 points each, one CRS), made once."""
     import laspy
-    import numpy as np
     import pyproj
 
     last = folder / f"t_{side - 1:03d}_{side - 1:03d}.laz"

@@ -18,65 +18,7 @@ def markdown(r: dict) -> str:
     if "speed" in r:
         out += _speed(r["speed"])
     if "buffer" in r:
-        b = r["buffer"]
-        d = b.get("buffer", 20.0)
-        out += [
-            f"## Buffer overhead ({d:g} m, the default, against `--buffer 0`, serial)",
-            "",
-            f"Load {b['load_at_start']} → {b['load_at_end']}; best of the runs.",
-            "",
-            "| tiles | buffer m | wall s | ratio | CPU s | ratio | points classified, ratio |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for w in sorted({d, 20.0, 10.0, 0.0}, reverse=True):
-            if f"grid_cpu_b{w:g}" not in b:
-                continue
-            k, bold = f"b{w:g}", "**" if w == d else ""
-            out.append(
-                f"| 12 sub-tiles of 100 m (3 tiles of 200 m cut 2 × 2) | {w:g} | "
-                f"{b['grid_' + k]:.1f} | {bold}{b['grid_' + k] / b['grid_b0']:.2f}×{bold} | "
-                f"{b['grid_cpu_' + k]:.1f} | "
-                f"{b['grid_cpu_' + k] / b['grid_cpu_b0']:.2f}× | {b['grid_points_' + k]:.2f}× |"
-            )
-        out += [
-            f"| 40 tiles of 100 m with no neighbours (headers only) | {d:g} | "
-            f"{b[f'als40_b{d:g}']:.1f} | {b['als40_ratio']:.2f}× | | | 1.00× |",
-            "",
-        ]
-        runs = [
-            f"{w:g} m {b[f'grid_b{w:g}_all']}"
-            for w in dict.fromkeys((d, 20.0, 10.0, 0.0))
-            if f"grid_b{w:g}_all" in b
-        ]
-        out += ["Every run, wall s: " + "; ".join(runs) + ".", ""]
-        if "breakdown" in b:
-            k = b["breakdown"]
-            out += [
-                f"One sub-tile at {d:g} m (t0_00, {k['own_points']:,} points, {k['neighbours']} "
-                "neighbours, "
-                f"{k['context_points']:,} context points), best of 3: read own "
-                f"{k['read_own']:.2f} s, read neighbours {k['read_neighbours']:.2f} s decoding "
-                "each",
-            ]
-            if "read_neighbours_held" in k:
-                own = k["read_own"] + k["classify_own"] + k["write"]
-                floor = (k["read_own"] + k["classify_with_context"] + k["write"]) / own
-                out[-1] += (
-                    f" ({k['read_neighbours_first']:.2f} s keeping their border strips, "
-                    f"{k['read_neighbours_held']:.2f} s from strips already held)"
-                )
-                tail = (
-                    f", write {k['write']:.2f} s. With the neighbours' points free, the buffered "
-                    f"tile would still take {floor:.2f}× the unbuffered one (the classification "
-                    "of the context points alone)."
-                )
-            else:
-                tail = "."
-            out[-1] += (
-                f", classify own {k['classify_own']:.2f} s, classify with context "
-                f"{k['classify_with_context']:.2f} s{tail}"
-            )
-            out.append("")
+        out += _buffer(r["buffer"])
     if "sweep" in r:
         out += _sweep(r["sweep"])
     if "catalog" in r:
@@ -118,6 +60,83 @@ def markdown(r: dict) -> str:
     if "edges" in r:
         out += _edges(r["edges"])
     return "\n".join(out)
+
+
+_GRIDS = {
+    "grid": "12 sub-tiles of 100 m (3 tiles of 200 m cut 2 × 2)",
+    "big": "4 tiles of 500 m (one 500 m tile at 30 pts/m² mirrored 2 × 2)",
+}
+
+
+def _buffer(b: dict) -> list[str]:
+    d = b.get("buffer", 20.0)
+    out = [
+        f"## Buffer overhead ({d:g} m, the default, against `--buffer 0`, serial)",
+        "",
+        f"Load {b['load_at_start']} → {b['load_at_end']}; best of the runs (interleaved).",
+        "",
+        "| tiles | buffer m | wall s | ratio | CPU s | ratio | points classified, ratio |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    every = []
+    for g, label in _GRIDS.items():
+        for w in sorted({d, 20.0, 10.0, 0.0}, reverse=True):
+            k = f"{g}_b{w:g}"
+            if f"{g}_cpu_b{w:g}" not in b:
+                continue
+            bold = "**" if w == d else ""
+            cpu = b[f"{g}_cpu_b{w:g}"]
+            out.append(
+                f"| {label} | {w:g} | {b[k]:.1f} | {bold}{b[k] / b[f'{g}_b0']:.2f}×{bold} | "
+                f"{cpu:.1f} | {bold}{cpu / b[f'{g}_cpu_b0']:.2f}×{bold} | "
+                f"{b[f'{g}_points_b{w:g}']:.2f}× |"
+            )
+            if k + "_loads" in b:
+                runs = ", ".join(f"{x} ({ld})" for x, ld in zip(b[k + "_all"], b[k + "_loads"],
+                                 strict=True))  # fmt: skip
+                every.append(f"{g.replace('grid', '100 m').replace('big', '500 m')} {w:g} m: "
+                             f"{runs}")  # fmt: skip
+    out += [
+        f"| 40 tiles of 100 m with no neighbours (headers only) | {d:g} | "
+        f"{b[f'als40_b{d:g}']:.1f} | {b['als40_ratio']:.2f}× | | | 1.00× |",
+        "",
+    ]
+    if every:
+        out += ["Every run, wall s (1-minute load after it): " + "; ".join(every) + ".", ""]
+    for key, what in (("breakdown", "One 100 m sub-tile"), ("big_breakdown", "One 500 m tile")):
+        if key in b:
+            out += [_breakdown(b[key], d, what), ""]
+    return out
+
+
+def _breakdown(k: dict, d: float, what: str) -> str:
+    own = k["read_own"] + k["classify_own"] + k["write"]
+    floor = (k["read_own"] + k["classify_with_context"] + k["write"]) / own
+    first = (k["read_own"] + k["read_neighbours_first"] + k["classify_with_context"]
+             + k["write"]) / own  # fmt: skip
+    line = (
+        f"{what} at {d:g} m ({k.get('tile', 't0_00.laz')}, {k['own_points']:,} points, "
+        f"{k['neighbours']} neighbours, {k['context_points']:,} context points), best of the "
+        f"runs: read own {k['read_own']:.2f} s; read the neighbours' points "
+    )
+    if "read_neighbours_all_fields" in k:
+        line += (f"{k['read_neighbours_all_fields']:.2f} s decoding every field, "
+                 f"{k['read_neighbours']:.2f} s decoding x, y, z and the code, ")  # fmt: skip
+    else:
+        line += f"{k['read_neighbours']:.2f} s decoding each, "
+    line += (
+        f"{k['read_neighbours_first']:.2f} s keeping their border strips, "
+        f"{k['read_neighbours_held']:.2f} s from strips already held"
+    )
+    if "remember_own_strip" in k:
+        line += f" (keeping the tile's own strip: {k['remember_own_strip']:.2f} s)"
+    line += (
+        f"; classify own {k['classify_own']:.2f} s, with context "
+        f"{k['classify_with_context']:.2f} s; write {k['write']:.2f} s. Buffered / unbuffered "
+        f"from these stages: {first:.2f}× when the neighbours are decoded for this tile, "
+        f"{floor:.2f}× when their strips are held (the classification of the context alone)."
+    )
+    return line
 
 
 def _speed(s: dict) -> list[str]:

@@ -18,7 +18,7 @@ import numpy as np
 from railseg import classes
 from railseg.config import Settings
 from railseg.errors import RailsegError
-from railseg.io.buffer import read_buffer
+from railseg.io.buffer import file_key, read_buffer, remember
 from railseg.io.las import Tile, read_tile, write_prediction
 
 if TYPE_CHECKING:
@@ -69,14 +69,18 @@ def segment_file(
     neighbour that cannot be read is left out, with a line in ``notes``). The network
     classifies a tile in overlapping blocks of its own.
     """
+    buffered = Method(method) is Method.classical and bool(neighbours) and settings.run.buffer > 0
+    key = file_key(src, settings.run.buffer) if buffered else None
     tile = read_tile(src, settings.io.chunk_size)
+    if buffered:  # its neighbours, run later in this process, need its border strip
+        remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
     if Method(method) is Method.net:
         indices, probs = segmenter(settings).predict_tile(tile)
     else:
         xyz, codes = tile.local_xyz(), tile.classification
-        if neighbours and settings.run.buffer > 0:
+        if buffered:
             xyz, codes = _with_context(tile, neighbours, settings, notes)
-        indices, probs = classify_points(xyz, codes, settings, method)
+        indices, probs = classify_points(xyz, codes, settings, method, own=len(tile))
     n = len(tile)
     indices, probs = indices[:n], probs[:n]
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
@@ -128,11 +132,17 @@ def _with_context(
 
 
 def classify_points(
-    xyz: np.ndarray, codes: np.ndarray, settings: Settings, method: Method | str
+    xyz: np.ndarray,
+    codes: np.ndarray,
+    settings: Settings,
+    method: Method | str,
+    own: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(indices (N,) uint8, probs (N, K) float32) of local float32 points and their codes."""
+    """(indices (N,) uint8, probs (N, K) float32) of local float32 points and their codes;
+    with ``own``, of the first ``own`` points only (the rest is context)."""
     if Method(method) is Method.net:
-        return segmenter(settings).predict(xyz)
+        indices, probs = segmenter(settings).predict(xyz)
+        return indices[:own], probs[:own]
     from railseg.classical import classify
 
-    return classify(xyz, codes, settings.classical)
+    return classify(xyz, codes, settings.classical, own=own)

@@ -21,12 +21,15 @@ def classify(
     classification: np.ndarray,
     cfg: ClassicalConfig,
     corridor: Sequence[np.ndarray] | None = None,
+    own: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-point training indices (N,) uint8 and probabilities (N, K) float32."""
+    """Per-point training indices (N,) uint8 and probabilities (N, K) float32; of the first
+    ``own`` points only when given (the rest, a tile's neighbours, is context)."""
     if cfg.variant == "seed":
         from railseg.classical.seed import classify_seed
 
-        return classify_seed(xyz, classification, cfg, corridor)
+        indices, probs = classify_seed(xyz, classification, cfg, corridor)
+        return indices[:own], probs[:own]
     from railseg.classical.pipeline import classify_robust
 
-    return classify_robust(xyz, cfg)
+    return classify_robust(xyz, cfg, own)

@@ -242,11 +242,12 @@ def check_gauge(tracks: list[Track], cfg: RailsConfig) -> None:
 
 
 def label_rails(
-    xyz: np.ndarray, corridor: Corridor, cfg: RailsConfig
+    xyz: np.ndarray, corridor: Corridor, cfg: RailsConfig, own: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rail mask and confidence: points inside a fitted rail's cross-section (head to foot).
 
-    Only the corridor's points near a track axis and its height are looked at.
+    Only the corridor's points near a track axis and its height are looked at, and of them
+    only the first ``own`` when given (the rest is context, never labelled).
     """
     n = len(xyz)
     mask, conf = np.zeros(n, bool), np.zeros(n, np.float32)
@@ -263,6 +264,8 @@ def label_rails(
     # cheap preselection: points in 1 m cells that a rail passes through (whole metres from
     # an integer origin, so the cells do not depend on which points are in the pool)
     pool = corridor.near(RAIL_REACH, -RAIL_BAND, RAIL_BAND)
+    if own is not None:
+        pool = pool[: np.searchsorted(pool, own)]  # ascending indices
     if len(pool) == 0:
         return mask, conf
     lo = np.floor(xyz[pool, :2].min(axis=0))

@@ -10,24 +10,36 @@ later tile whose grown footprint misses the file's inner box finds all of that f
 it needs in the strip, and takes them with the same mask as a read would: the same points, in
 the same order, as the same float64 values. The strips are keyed by the file's identity
 (device, inode, size, modification and change times), so a changed file is read afresh, and
-held in a least-recently-used cache of at most :data:`CACHE_BYTES`.
+held in a least-recently-used cache of at most :data:`CACHE_BYTES`. A tile read as a tile
+leaves its own strip there too (:func:`remember`), so a neighbour run after it is not decoded
+again for it. A neighbour is decoded for x, y, z and the code only: in LAZ point formats 6-10
+each field is compressed apart, and the others (intensity, GPS time, ...) are skipped, which
+takes a third off the decoding of a full survey tile.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections import OrderedDict
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import laspy
 import numpy as np
 
-from railseg.io.las_read import DEFAULT_CHUNK, open_chunks
+from railseg.io.las_checks import open_checked
+from railseg.io.las_read import DEFAULT_CHUNK, _chunks
 
 #: Bytes of border strips a process keeps (25 B a point: float64 xyz and a code).
 CACHE_BYTES = 192 * 2**20
 
 _Key = tuple[str, int, int, int, int, int, float]
+
+_SEL = laspy.DecompressionSelection
+#: The layers a neighbour is decoded for (LAZ point formats 6-10; others decode everything).
+XYZC = _SEL.xy_returns_channel() | _SEL.Z | _SEL.CLASSIFICATION
 
 
 @dataclass(frozen=True)
@@ -129,6 +141,48 @@ def read_buffer(
     if not xyz:
         return np.zeros((0, 3)), np.zeros(0, np.uint8)
     return np.concatenate(xyz), np.concatenate(codes)
+
+
+@contextlib.contextmanager
+def open_chunks(
+    path: Path, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = False
+) -> Iterator[tuple[laspy.LasHeader, Iterator[laspy.ScaleAwarePointRecord]]]:
+    """:func:`railseg.io.las_read.open_chunks`, decoding x, y, z and the code only."""
+    reader = open_checked(Path(path))
+    reader.decompression_selection = XYZC  # read when the first chunk is decoded
+    chunks = _chunks(Path(path), reader, chunk_size, check_bounds)
+    try:
+        yield reader.header, chunks
+    finally:
+        chunks.close()
+        reader.close()
+
+
+def file_key(path: Path, buffer: float) -> _Key | None:
+    """The cache key of ``path``'s strip at ``buffer`` (None when it cannot be stat'ed)."""
+    return _key(Path(path), buffer)
+
+
+def remember(
+    key: _Key | None,
+    xyz: np.ndarray,
+    codes: np.ndarray,
+    mins: np.ndarray,
+    maxs: np.ndarray,
+    cache: StripCache | None = STRIPS,
+) -> None:
+    """Keep the border strip of a file that was read whole (float64 ``xyz`` and ``codes`` in
+    file order, its header's ``mins``/``maxs``), as a read of it would: ``key`` is
+    :func:`file_key` taken before the read, and nothing is kept if the file changed since."""
+    if cache is None or key is None or cache.get(key) is not None:
+        return
+    if _key(Path(key[0]), key[-1]) != key:
+        return  # changed while it was read
+    buffer = key[-1]
+    inner_lo = np.asarray(mins, float)[:2] + buffer
+    inner_hi = np.asarray(maxs, float)[:2] - buffer
+    edge = _edge(xyz[:, 0], xyz[:, 1], inner_lo, inner_hi)
+    cache.put(key, Strip(xyz[edge], codes[edge], inner_lo, inner_hi))
 
 
 def _inside(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
