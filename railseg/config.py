@@ -14,6 +14,7 @@ from pydantic import Field, ValidationError
 from railseg.classical.config import ClassicalConfig
 from railseg.errors import InputError, os_problem
 from railseg.localization.config import LocalizationConfig
+from railseg.pole_verify import ScanPolesConfig
 from railseg.section import Section
 
 
@@ -44,6 +45,7 @@ class Settings(Section):
     net: NetRunConfig = NetRunConfig()
     classical: ClassicalConfig = ClassicalConfig()
     localization: LocalizationConfig = LocalizationConfig()
+    scans: ScanPolesConfig = ScanPolesConfig()
 
 
 def load_yaml(path: Path | str | None) -> dict:

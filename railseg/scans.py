@@ -19,6 +19,8 @@ from scipy import ndimage
 from railseg import classes
 from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
+from railseg.pole_portals import merge_portals
+from railseg.pole_verify import Verifiers, give_back, verify_poles
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 #: a least mean mast probability of network pole instances, chosen on development trips
@@ -71,32 +73,53 @@ def drop_unsure_poles(
     n = int(inst.max()) + 1
     cnt = np.bincount(inst[on], minlength=n)
     mean = np.bincount(inst[on], probs[on, classes.MAST], n) / np.maximum(cnt, 1)
-    unsure = on & (mean[inst] < least)
-    if not unsure.any():
-        return idx, inst
-    idx, inst = idx.copy(), inst.copy()
-    other = probs[unsure].copy()
-    other[:, classes.MAST] = -1.0
-    idx[unsure] = other.argmax(axis=1).astype(idx.dtype)
-    inst[unsure] = 0
+    return give_back(idx, probs, inst, on & (mean[inst] < least))
+
+
+def net_instances(
+    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, min_confidence: float = 0.0,
+    verifier: Verifiers | None = None, portals: bool = False, classical: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
+    points grouped, then :func:`drop_unsure_poles` (``min_confidence`` > 0), the verifier
+    (:func:`railseg.pole_verify.verify_poles`; with ``classical``, the classical detector's
+    poles that the network missed are candidates too) and the portal merge (``portals``)."""
+    inst = group_instances(xyz, idx == classes.MAST)
+    if min_confidence > 0:
+        idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)
+    if verifier is not None:
+        extra = None
+        if classical:
+            from railseg.classical.poles import detect_poles
+
+            extra = detect_poles(xyz).instance
+        idx, inst = verify_poles(xyz, idx, probs, inst, verifier, extra)
+    if portals:
+        idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst
 
 
 def label_scan(points: np.ndarray, method: str, segmenter: object | None = None,
-               min_confidence: float = 0.0) -> np.ndarray:  # fmt: skip
-    """uint32 SemanticKITTI labels of one scan (N, 4) (``min_confidence``: module docstring)."""
+               min_confidence: float = 0.0, verifier: Verifiers | None = None,
+               portals: bool = False, classical: bool = False) -> np.ndarray:  # fmt: skip
+    """uint32 SemanticKITTI labels of one scan (N, 4) (the options: :func:`net_instances`)."""
     if len(points) == 0:
         return np.zeros(0, np.uint32)
     if method == "net":
         idx, probs = segmenter.predict(points[:, :3], points[:, 3])
-        inst = group_instances(points[:, :3], idx == classes.MAST)
-        if min_confidence > 0:
-            idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)
+        idx, inst = net_instances(
+            points[:, :3], idx, probs, min_confidence, verifier, portals, classical
+        )
     else:
         from railseg.classical.poles import detect_poles
 
         poles = detect_poles(points)
         idx, inst = poles.labels, poles.instance
+    return encode(idx, inst)
+
+
+def encode(idx: np.ndarray, inst: np.ndarray) -> np.ndarray:
+    """uint32 SemanticKITTI labels of training indices and instance ids."""
     codes = classes.indices_to_codes(idx, np.ones(len(idx), np.uint8)).astype(np.uint32)
     return codes | (inst.astype(np.uint32) << 16)
 
@@ -107,6 +130,9 @@ def segment_scans(
     method: str = "classical",
     segmenter: object | None = None,
     min_confidence: float = 0.0,
+    verifier: Verifiers | None = None,
+    portals: bool = False,
+    classical: bool = False,
 ) -> tuple[int, int]:
     """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found)."""
     scans = sorted((trip / "velodyne").glob("*.bin"))
@@ -117,7 +143,8 @@ def segment_scans(
     from rich.progress import track
 
     for scan in track(scans, description=f"{method} scan segmentation", transient=True):
-        labels = label_scan(read_bin(scan), method, segmenter, min_confidence)
+        pts = read_bin(scan)
+        labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals, classical)
         poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
         with atomic_path(out / f"{scan.stem}.label") as tmp:
             labels.tofile(tmp)

@@ -1,0 +1,171 @@
+"""Fit the pole verifier (``railseg/pole_verify.py``) on development trips; write its JSON.
+
+Development trips only (seeds 7700-7799, ``python -m synthetic trip --poles many``); the
+held-out seeds of ``bench/scan_poles.py`` (7600, 7601) are never read here. Every scan is
+labelled by the shipped network (outputs cached under ``--data``), its mast points grouped into
+instances (``railseg.scans.group_instances``), and each instance of >= 10 points gets its
+features (``railseg.pole_verify.instance_features``) and a truth label: a mast when at least
+half of its points belong to one truth mast instance (the rule of ``railseg.pole_scores``).
+The same is done for the classical detector's poles that the network missed
+(``railseg.pole_verify.candidates``). For each of the two, a logistic regression
+(scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
+is fitted on the ``--train`` seeds, with the lowest threshold (0.05 steps) at which the training
+instances reach ``--precision``; the ``--val`` seeds report instance precision and recall.
+
+    python bench/fit_pole_verify.py --train 7700-7719 --val 7720-7729 --duration 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))
+
+import numpy as np  # noqa: E402
+
+from railseg.classes import MAST  # noqa: E402
+from railseg.classical.poles import detect_poles  # noqa: E402
+from railseg.pole_verify import (  # noqa: E402
+    FEATURES,
+    MODEL,
+    Verifier,
+    candidates,
+    expand,
+    instance_features,
+)
+from railseg.scans import group_instances, read_bin  # noqa: E402
+
+HELD_OUT = {7600, 7601}
+
+
+def seeds(text: str) -> list[int]:
+    """``7700-7719`` or ``7700,7705``: the seeds, refusing held-out ones."""
+    out = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    if HELD_OUT & set(out):
+        raise SystemExit(f"seeds {sorted(HELD_OUT & set(out))} are held out")
+    return out
+
+
+def trip_dir(root: Path, seed: int, duration: float) -> Path:
+    """A development trip, generated once (the call of ``bench/scan_poles.py``)."""
+    out = root / f"trip_{seed}_many_{duration:g}s"
+    if not (out / "velodyne").is_dir():
+        subprocess.run([sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed),
+                        "--duration", str(duration), "--poles", "many", "--no-progress"],
+                       check=True)  # fmt: skip
+    return out
+
+
+def network_outputs(trip: Path, cache: Path, net_model: Path) -> np.lib.npyio.NpzFile:
+    """Points, probabilities (float16) and truth of every scan of ``trip``, cached."""
+    dst = cache / f"{trip.name}.npz"
+    if not dst.is_file():
+        from railseg.net.runtime import OnnxSegmenter
+
+        net = OnnxSegmenter(net_model, threads=2, preset="scan")
+        d = {}
+        scans = sorted((trip / "velodyne").glob("*.bin"))
+        for k, scan in enumerate(scans):
+            pts = read_bin(scan)
+            _, probs = net.predict(pts[:, :3], pts[:, 3])
+            d[f"pts{k}"], d[f"probs{k}"] = pts, probs.astype(np.float16)
+            d[f"truth{k}"] = np.fromfile(trip / "labels" / f"{scan.stem}.label", np.uint32)
+        cache.mkdir(parents=True, exist_ok=True)
+        np.savez(dst, n=len(scans), **d)
+    return np.load(dst)
+
+
+def _truth(inst: np.ndarray, ids: np.ndarray, truth: np.ndarray) -> list[bool]:
+    """Per instance: do at least half of its points belong to one truth mast instance?"""
+    t_inst = np.where((truth & 0xFFFF) == 15, truth >> 16, 0)
+    out = []
+    for i in ids:
+        tid, share = np.unique(t_inst[inst == i], return_counts=True)
+        out.append((share[tid > 0].max() if (tid > 0).any() else 0) >= 0.5 * share.sum())
+    return out
+
+
+def instance_tables(d: np.lib.npyio.NpzFile) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Features (K, F) and truth (K,) of the network's instances (``net``) and of the classical
+    detector's candidates (``classical``, :func:`railseg.pole_verify.candidates`) of a trip."""
+    rows: dict[str, tuple[list, list]] = {"net": ([], []), "classical": ([], [])}
+    for k in range(int(d["n"])):
+        xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
+        idx = probs.argmax(axis=1).astype(np.uint8)
+        inst = group_instances(xyz, idx == MAST)
+        cand = candidates(idx, detect_poles(xyz).instance, 0)
+        idx_c = np.where(cand > 0, MAST, idx).astype(np.uint8)
+        for key, ix, ins in (("net", idx, inst), ("classical", idx_c, cand)):
+            ids, feats = instance_features(xyz, ix, probs, ins)
+            rows[key][0].append(feats)
+            rows[key][1].extend(_truth(ins, ids, truth))
+    return {k: (np.concatenate(x), np.asarray(y, bool)) for k, (x, y) in rows.items()}
+
+
+def _pr(p: np.ndarray, y: np.ndarray, t: float) -> list[float]:
+    keep = p >= t
+    tp = (y & keep).sum()
+    return [round(float(tp / max(keep.sum(), 1)), 3), round(float(tp / max(y.sum(), 1)), 3)]
+
+
+def fit(x: np.ndarray, y: np.ndarray, c: float, precision: float) -> Verifier:
+    """Logistic regression on the expanded standardised features; the threshold is the lowest
+    of 0.05, 0.10, ... 0.95 at which the training instances reach ``precision``."""
+    from sklearn.linear_model import LogisticRegression
+
+    mean, scale = x.mean(0), np.maximum(x.std(0), 1e-6)
+    clf = LogisticRegression(C=c, max_iter=5000).fit(expand((x - mean) / scale), y)
+    v = Verifier(mean, scale, clf.coef_[0], float(clf.intercept_[0]), 0.5)
+    p = v.probability(x)
+    grid = np.round(np.arange(0.05, 0.951, 0.05), 2)
+    ok = [t for t in grid if _pr(p, y, t)[0] >= precision]
+    return Verifier(
+        mean, scale, clf.coef_[0], float(clf.intercept_[0]), float(ok[0] if ok else 0.95)
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--train", type=seeds, default=seeds("7700-7719"))
+    ap.add_argument("--val", type=seeds, default=seeds("7720-7729"))
+    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--data", type=Path, default=_HERE / "data" / "pole_verify")
+    ap.add_argument("--model", type=Path, default=_HERE.parent / "railseg/models/scan.onnx")
+    ap.add_argument("--c", type=float, default=0.1, help="inverse L2 strength")
+    ap.add_argument("--precision", type=float, default=0.95, help="training precision asked")
+    ap.add_argument("--out", type=Path, default=MODEL)
+    a = ap.parse_args()
+    tables = {}
+    for s in a.train + a.val:
+        trip = trip_dir(a.data, s, a.duration)
+        tables[s] = instance_tables(network_outputs(trip, a.data / "net_cache", a.model))
+    out: dict = {"features": list(FEATURES)}
+    command = "python bench/fit_pole_verify.py " + " ".join(sys.argv[1:])
+    fit_rep: dict = {"train_seeds": a.train, "val_seeds": a.val, "c": a.c,
+                     "precision": a.precision, "command": command}  # fmt: skip
+    for key in ("net", "classical"):
+        x, y = (np.concatenate([tables[s][key][i] for s in a.train]) for i in (0, 1))
+        xv, yv = (np.concatenate([tables[s][key][i] for s in a.val]) for i in (0, 1))
+        v = fit(x, y, a.c, a.precision)
+        out[key] = v.to_json()
+        fit_rep[key] = {
+            "train_masts_others": [int(y.sum()), int((~y).sum())],
+            "val_masts_others": [int(yv.sum()), int((~yv).sum())],
+            "train_precision_recall": _pr(v.probability(x), y, v.threshold),
+            "val_precision_recall": _pr(v.probability(xv), yv, v.threshold),
+        }
+    print(json.dumps({k: fit_rep[k] for k in ("net", "classical")}))
+    a.out.write_text(json.dumps(out | {"fit": fit_rep}, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

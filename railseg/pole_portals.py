@@ -1,0 +1,90 @@
+"""The legs of a portal as one pole: a portal (two legs and the beam across the tracks) is one
+mast instance in the truth, but the network's mast points of its legs fall into two instances
+(:func:`railseg.scans.group_instances` joins connected cells only) when the beam is not seen
+whole. :func:`merge_portals` joins two instances when a thin horizontal beam is seen between
+their tops, and labels the beam points as mast; a pair with no beam seen is joined when it
+looks like a portal passing over the sensor, its beam above the field of view (OVERHEAD_*).
+Rules and numbers were set on development trips (seeds 7700-7719: 56 portal pairs against 2
+pairs of separate masts joined by the overhead rule).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.classes import MAST, OTHER
+from railseg.pole_verify import MIN_POINTS, instance_groups, trunk_axis
+
+PORTAL_SPAN = (4.0, 25.0)  # m between the two legs' axes
+PORTAL_GAP = 3.0  # m: at most this much of the beam unseen between the legs' top arms, or ...
+PORTAL_COVER = 0.5  # ... at least this share of the gap's 0.5 m steps holds beam points
+PORTAL_DTOP = 1.0  # m, most difference of the two legs' tops
+BEAM_HALF_WIDTH = 0.5  # m
+#: a pair with no beam seen is a portal passing over the sensor when it stands across the track
+#: (the sensor's x is along it: |cos| of the pair's direction to x below OVERHEAD_ACROSS), within
+#: OVERHEAD_AHEAD m ahead or behind, and neither leg reaches OVERHEAD_REACH m towards the other
+#: (a mast of its own carries a cantilever towards its track; a portal leg carries none)
+OVERHEAD_ACROSS = 0.3
+OVERHEAD_AHEAD = 12.0  # m
+OVERHEAD_REACH = 0.6  # m
+
+
+def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]:
+    """(indices of the beam points between legs ``a`` and ``b``, ((axis, top, points) each) if
+    a beam is seen, else None; whether the two are a portal passing over the sensor)."""
+    (pa, za, ma), (pb, zb, mb) = a, b
+    u = pb - pa
+    span = float(np.hypot(*u))
+    if not PORTAL_SPAN[0] <= span <= PORTAL_SPAN[1]:
+        return None, False
+    u = u / span
+    ea = float(((xyz[ma, :2] - pa) @ u).max())  # how far each leg's points reach across
+    eb = float(span - ((xyz[mb, :2] - pa) @ u).min())
+    overhead = (abs(u[0]) < OVERHEAD_ACROSS and abs(pa[0] + pb[0]) / 2 < OVERHEAD_AHEAD
+                and max(ea, eb) < OVERHEAD_REACH)  # fmt: skip
+    if abs(za - zb) > PORTAL_DTOP:
+        return None, overhead
+    gap = span - ea - eb
+    rel = xyz[:, :2] - pa
+    t, off = rel @ u, np.abs(rel @ np.array([-u[1], u[0]]))
+    band = (xyz[:, 2] > min(za, zb) - 1.0) & (xyz[:, 2] < max(za, zb) + 0.5)
+    beam = np.flatnonzero((off < BEAM_HALF_WIDTH) & (t > ea) & (t < span - eb) & band)
+    cover = len(np.unique(np.floor(t[beam] / 0.5))) / max(gap / 0.5, 1.0)
+    return (beam if gap <= PORTAL_GAP or cover >= PORTAL_COVER else None), overhead
+
+
+def merge_portals(xyz: np.ndarray, idx: np.ndarray, inst: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Labels and ids with the legs of each portal joined (the lower id) and the beam points
+    between them (network class other) labelled mast with that id (module docstring)."""
+    ids, members = instance_groups(inst, MIN_POINTS)
+    if len(ids) < 2:
+        return idx, inst
+    legs = [(trunk_axis(xyz[m]), float(xyz[m, 2].max()), m) for m in members]
+    parent = list(range(len(ids)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    def join(i: int, j: int) -> None:
+        parent[max(root(i), root(j))] = min(root(i), root(j))
+
+    beams = []
+    for i in range(len(ids)):
+        for j in range(i + 1, len(ids)):
+            beam, overhead = _beam(xyz, legs[i], legs[j])
+            if beam is not None:
+                beams.append((i, beam))
+            if beam is not None or overhead:
+                join(i, j)
+    if all(root(i) == i for i in range(len(ids))):
+        return idx, inst
+    idx, inst = idx.copy(), inst.copy()
+    for i, mem in enumerate(members):
+        inst[mem] = ids[root(i)]
+    for i, beam in beams:
+        free = beam[(idx[beam] == OTHER) & (inst[beam] == 0)]
+        idx[free], inst[free] = MAST, ids[root(i)]
+    return idx, inst

@@ -1,0 +1,241 @@
+"""An instance-level check of the network's pole instances: is each one a catenary mast?
+
+The scan network labels points; :func:`railseg.scans.group_instances` groups its mast points
+into instances. Lamp, lighting and telegraph posts, signal posts and trees are its usual false
+masts. A catenary mast differs from them by where it stands and what it carries: predicted
+contact and catenary wire points pass within a few metres of it (the cantilever reaches from
+the mast to the wire), its top stands above the wires, it is near a track, tall, narrow and
+upright. :func:`instance_features` measures these per instance from the scan (:data:`FEATURES`),
+and a logistic regression fitted on development trips (``bench/fit_pole_verify.py``; its numbers
+in ``railseg/models/pole_verify.json``) gives each instance a probability of being a mast.
+:func:`verify_poles` gives back the instances below the model's threshold: their points take
+their most probable other class, and instance id 0. Given the classical detector's poles
+(:func:`railseg.classical.poles.detect_poles`), those the network missed are candidates too
+(:func:`candidates`), judged by a second regression fitted on such candidates.
+:mod:`railseg.pole_portals` then joins the legs of portals.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial import cKDTree
+
+from railseg.classes import CATENARY_WIRE, CONTACT_WIRE, MAST, OTHER, RAIL
+from railseg.errors import InputError
+from railseg.section import Section
+
+MODEL = Path(__file__).resolve().parent / "models" / "pole_verify.json"
+#: per-instance features, in the order of the model's coefficients
+FEATURES = (
+    "mast_prob",  # mean network mast probability of the instance's points
+    "log_points",  # log10 of its point count
+    "range_m",  # horizontal distance from the sensor
+    "top_m",  # its highest point above the local ground
+    "span_m",  # its vertical extent
+    "width_m",  # 90th percentile horizontal distance of its points from its axis
+    "rail_m",  # horizontal distance from its axis to the nearest predicted rail point
+    "wire_m",  # ... to the nearest predicted contact or catenary wire point
+    "wire_points",  # log10(1 + predicted wire points within WIRE_NEAR of its axis)
+    "top_over_wire_m",  # its top above the median height of the wire points near it
+)
+CAP = 15.0  # m, distances beyond are this
+WIRE_NEAR = 4.0  # m
+GROUND_NEAR = 2.0  # m, radius around the axis whose lowest points are the ground
+MIN_POINTS = 10
+DUPLICATE = 1.0  # m
+
+
+class ScanPolesConfig(Section):
+    """``railseg segment-scans --method net``: what is done after the network."""
+
+    verify_poles: bool = Field(
+        True, description="drop pole instances the verifier says are not catenary masts"
+    )
+    merge_portals: bool = Field(True, description="join the legs of a portal into one instance")
+    classical_candidates: bool = Field(
+        False, description="also verify the classical detector's poles the network missed"
+    )
+    verifier: Path | None = Field(
+        None, description="verifier JSON (default: the shipped railseg/models/pole_verify.json)"
+    )
+
+
+def expand(z: np.ndarray) -> np.ndarray:
+    """Standardised features (K, F) and their pairwise products (i <= j): the model's inputs."""
+    i, j = np.triu_indices(z.shape[1])
+    return np.hstack([z, z[:, i] * z[:, j]])
+
+
+@dataclass(frozen=True)
+class Verifier:
+    """A logistic regression on standardised :data:`FEATURES` and their products
+    (:func:`expand`), and its acceptance threshold."""
+
+    mean: np.ndarray
+    scale: np.ndarray
+    coef: np.ndarray
+    intercept: float
+    threshold: float
+
+    def probability(self, feats: np.ndarray) -> np.ndarray:
+        """P(mast) per row of ``feats`` (K, F)."""
+        z = expand((feats - self.mean) / self.scale) @ self.coef + self.intercept
+        return 1.0 / (1.0 + np.exp(-z))
+
+    def to_json(self) -> dict:
+        """The plain numbers that :func:`load_verifier` reads back."""
+        return {"mean": self.mean.tolist(), "scale": self.scale.tolist(),
+                "coef": self.coef.tolist(), "intercept": float(self.intercept),
+                "threshold": float(self.threshold)}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Verifiers:
+    """One verifier for the network's instances, one for classical candidates it missed."""
+
+    net: Verifier
+    classical: Verifier
+
+
+def _verifier(d: dict) -> Verifier:
+    n = len(FEATURES)
+    arr = [np.asarray(d[k], np.float64) for k in ("mean", "scale", "coef")]
+    if arr[0].shape != (n,) or arr[1].shape != (n,) or arr[2].shape != (n + n * (n + 1) // 2,):
+        raise ValueError("mean, scale or coef has the wrong length")
+    return Verifier(*arr, float(d["intercept"]), float(d["threshold"]))
+
+
+def load_verifier(path: Path | str | None = None) -> Verifiers:
+    """The verifiers of a JSON file (default: the shipped one), checked against FEATURES."""
+    path = Path(path) if path is not None else MODEL
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+        if d["features"] != list(FEATURES):
+            raise ValueError(f"features {d['features']} are not {list(FEATURES)}")
+        return Verifiers(_verifier(d["net"]), _verifier(d["classical"]))
+    except OSError as exc:
+        raise InputError(path, f"cannot read the pole verifier ({exc.strerror or exc})") from None
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InputError(path, f"not a pole verifier: {exc}") from None
+
+
+def _tree(xyz: np.ndarray, mask: np.ndarray) -> tuple[cKDTree | None, np.ndarray]:
+    sel = np.flatnonzero(mask)
+    return (cKDTree(xyz[sel, :2]) if len(sel) else None), sel
+
+
+def instance_groups(inst: np.ndarray, min_points: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Ids with at least ``min_points`` points, and each one's point indices."""
+    on = np.flatnonzero(inst > 0)
+    order = on[np.argsort(inst[on], kind="stable")]
+    ids, start, cnt = np.unique(inst[order], return_index=True, return_counts=True)
+    keep = cnt >= min_points
+    return ids[keep], [order[s : s + c] for s, c in zip(start[keep], cnt[keep], strict=True)]
+
+
+def trunk_axis(p: np.ndarray) -> np.ndarray:
+    """xy of an instance's trunk: the median of its lower half."""
+    z = p[:, 2]
+    low = z <= z.min() + 0.5 * (z.max() - z.min())
+    return np.median(p[low, :2], axis=0)
+
+
+def instance_features(
+    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray,
+    min_points: int = MIN_POINTS,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(ids (K,), features (K, len(FEATURES))) of the instances of >= ``min_points`` points."""
+    ids, members = instance_groups(inst, min_points)
+    feats = np.zeros((len(ids), len(FEATURES)))
+    if not len(ids):
+        return ids, feats
+    rails, _ = _tree(xyz, idx == RAIL)
+    wires, wsel = _tree(xyz, (idx == CONTACT_WIRE) | (idx == CATENARY_WIRE))
+    xs = np.argsort(xyz[:, 0], kind="stable")
+    xsorted = xyz[xs, 0]
+    for k, mem in enumerate(members):
+        p = xyz[mem]
+        c = trunk_axis(p)
+        lo, hi = np.searchsorted(xsorted, [c[0] - GROUND_NEAR, c[0] + GROUND_NEAR])
+        box = xyz[xs[lo:hi]]
+        box = box[np.hypot(box[:, 0] - c[0], box[:, 1] - c[1]) <= GROUND_NEAR]
+        ground = min(float(np.quantile(box[:, 2], 0.05)), float(p[:, 2].min()))
+        top = float(p[:, 2].max())
+        rad = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1])
+        rail_m = min(float(rails.query(c)[0]), CAP) if rails is not None else CAP
+        wire_m, n_wire, over = CAP, 0, -3.0
+        if wires is not None:
+            wire_m = min(float(wires.query(c)[0]), CAP)
+            near = wires.query_ball_point(c, WIRE_NEAR)
+            n_wire = len(near)
+            if n_wire:
+                over = float(np.clip(top - np.median(xyz[wsel[near], 2]), -3.0, 3.0))
+        feats[k] = (probs[mem, MAST].mean(), np.log10(len(mem)), float(np.hypot(*c)),
+                    top - ground, top - float(p[:, 2].min()), float(np.quantile(rad, 0.9)),
+                    rail_m, wire_m, np.log10(1 + n_wire), over)  # fmt: skip
+    return ids, feats
+
+
+def give_back(idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Labels and ids with the ``drop`` points given their most probable other class, id 0."""
+    if not drop.any():
+        return idx, inst
+    idx, inst = idx.copy(), inst.copy()
+    other = probs[drop].astype(np.float32)
+    other[:, MAST] = -1.0
+    idx[drop] = other.argmax(axis=1).astype(idx.dtype)
+    inst[drop] = 0
+    return idx, inst
+
+
+def candidates(idx: np.ndarray, extra: np.ndarray, first: int) -> np.ndarray:
+    """Instance ids (``first`` + its id, else 0) of the ``extra`` instances (the classical
+    detector's) of which fewer than half the points are network mast points: their points the
+    network calls other."""
+    out = np.zeros(len(idx), np.uint32)
+    on = extra > 0
+    if not on.any():
+        return out
+    n = int(extra.max()) + 1
+    total = np.bincount(extra[on], minlength=n)
+    mast = np.bincount(extra[on & (idx == MAST)], minlength=n)
+    new = on & (mast[extra] < 0.5 * total[extra]) & (idx == OTHER)
+    out[new] = extra[new].astype(np.uint32) + np.uint32(first)
+    return out
+
+
+def verify_poles(
+    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray,
+    verifiers: Verifiers, extra: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Labels and ids with the network instances that ``verifiers.net`` rejects given back
+    and, with ``extra`` (instance ids of the classical detector), the candidates it adds
+    (:func:`candidates`) that ``verifiers.classical`` accepts, unless within DUPLICATE m of a
+    kept network instance. Instances of fewer than MIN_POINTS points are kept as they are
+    (too few to judge); such candidates are not added."""
+    cand = None if extra is None else candidates(idx, extra, int(inst.max(initial=0)))
+    ids, feats = instance_features(xyz, idx, probs, inst)
+    if len(ids):
+        bad = ids[verifiers.net.probability(feats) < verifiers.net.threshold]
+        idx, inst = give_back(idx, probs, inst, np.isin(inst, bad) & (inst > 0))
+    if cand is None or not cand.any():
+        return idx, inst
+    idx_c = np.where(cand > 0, MAST, idx).astype(idx.dtype)
+    ids, feats = instance_features(xyz, idx_c, probs, cand)
+    if not len(ids):
+        return idx, inst
+    good = ids[verifiers.classical.probability(feats) >= verifiers.classical.threshold]
+    kept, _ = _tree(xyz, inst > 0)
+    idx, inst = idx.copy(), inst.copy()
+    for i in good:
+        mem = cand == i
+        if kept is not None and kept.query(trunk_axis(xyz[mem]))[0] <= DUPLICATE:
+            continue
+        idx[mem], inst[mem] = MAST, i
+    return idx, inst
