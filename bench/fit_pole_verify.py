@@ -33,11 +33,13 @@ from railseg.classes import MAST  # noqa: E402
 from railseg.classical.poles import detect_poles  # noqa: E402
 from railseg.pole_verify import (  # noqa: E402
     FEATURES,
+    MAST_FLOOR,
     MODEL,
     Verifier,
     candidates,
     expand,
     instance_features,
+    widen,
 )
 from railseg.scans import group_instances, read_bin  # noqa: E402
 
@@ -94,13 +96,15 @@ def _truth(inst: np.ndarray, ids: np.ndarray, truth: np.ndarray) -> list[bool]:
     return out
 
 
-def instance_tables(d: np.lib.npyio.NpzFile) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def instance_tables(
+    d: np.lib.npyio.NpzFile, floor: float
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Features (K, F) and truth (K,) of the network's instances (``net``) and of the classical
     detector's candidates (``classical``, :func:`railseg.pole_verify.candidates`) of a trip."""
     rows: dict[str, tuple[list, list]] = {"net": ([], []), "classical": ([], [])}
     for k in range(int(d["n"])):
         xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
-        idx = probs.argmax(axis=1).astype(np.uint8)
+        idx = widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
         inst = group_instances(xyz, idx == MAST)
         cand = candidates(idx, detect_poles(xyz).instance, 0)
         idx_c = np.where(cand > 0, MAST, idx).astype(np.uint8)
@@ -142,16 +146,17 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=_HERE.parent / "railseg/models/scan.onnx")
     ap.add_argument("--c", type=float, default=0.1, help="inverse L2 strength")
     ap.add_argument("--precision", type=float, default=0.95, help="training precision asked")
+    ap.add_argument("--floor", type=float, default=MAST_FLOOR, help="railseg.pole_verify.widen")
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
     tables = {}
     for s in a.train + a.val:
         trip = trip_dir(a.data, s, a.duration)
-        tables[s] = instance_tables(network_outputs(trip, a.data / "net_cache", a.model))
+        tables[s] = instance_tables(network_outputs(trip, a.data / "net_cache", a.model), a.floor)
     out: dict = {"features": list(FEATURES)}
     command = "python bench/fit_pole_verify.py " + " ".join(sys.argv[1:])
     fit_rep: dict = {"train_seeds": a.train, "val_seeds": a.val, "c": a.c,
-                     "precision": a.precision, "command": command}  # fmt: skip
+                     "precision": a.precision, "floor": a.floor, "command": command}  # fmt: skip
     for key in ("net", "classical"):
         x, y = (np.concatenate([tables[s][key][i] for s in a.train]) for i in (0, 1))
         xv, yv = (np.concatenate([tables[s][key][i] for s in a.val]) for i in (0, 1))

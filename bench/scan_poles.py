@@ -10,14 +10,22 @@ trip's ``labels/``:
   recall, with the counts;
 - median milliseconds per scan of each method (one process, side by side);
 - the network again with ``--min-pole-confidence`` (``railseg.scans.MIN_POLE_CONFIDENCE``):
-  pole instances of a lower mean mast probability dropped.
+  pole instances of a lower mean mast probability dropped;
+- the network with the pole verifier and the portal merge (``railseg.pole_verify``,
+  ``railseg.pole_portals``: the ``segment-scans`` default), and with the classical detector's
+  poles the network missed verified too (``--classical-candidates``).
 
-    python bench/scan_poles.py --seeds 7600 7601 --duration 4
+The network runs once per scan; each network row's time is the network's plus its own steps.
+The mast IoU is given twice: with every truth point, and with the points of truth code 0
+(*ignore*: cantilevers, registration arms) left out, as the class map says.
+
+    python bench/scan_poles.py --seeds 7600 7601 --duration 3
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -31,7 +39,14 @@ import numpy as np  # noqa: E402
 
 from railseg.net.runtime import OnnxSegmenter  # noqa: E402
 from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles  # noqa: E402
-from railseg.scans import MIN_POLE_CONFIDENCE, label_scan, read_bin  # noqa: E402
+from railseg.pole_verify import load_verifier  # noqa: E402
+from railseg.scans import (  # noqa: E402
+    MIN_POLE_CONFIDENCE,
+    encode,
+    label_scan,
+    net_instances,
+    read_bin,
+)
 
 RESULTS = _HERE / "results"
 SHIPPED = _HERE.parent / "railseg" / "models" / "scan.onnx"
@@ -51,7 +66,7 @@ class Score:
     """Pooled mast point IoU, per-pole counts and per-scan times of one method."""
 
     def __init__(self) -> None:
-        self.inter = self.union = 0
+        self.inter = self.union = self.union_kept = 0
         self.poles = PoleCounts()
         self.ms: list[float] = []
 
@@ -59,15 +74,17 @@ class Score:
         t, p = (truth & 0xFFFF) == MAST_CODE, (pred & 0xFFFF) == MAST_CODE
         self.inter += int((t & p).sum())
         self.union += int((t | p).sum())
+        self.union_kept += int(((t | p) & ((truth & 0xFFFF) != 0)).sum())
         self.poles += score_poles(xyz, truth, pred)
         self.ms.append(ms)
 
     def row(self, name: str) -> str:
         c = self.poles
         iou = self.inter / self.union if self.union else float("nan")
+        kept = self.inter / self.union_kept if self.union_kept else float("nan")
         counts = f"{c.true_pos} / {c.predicted} / {c.truth}"
-        head = f"| {name} | {iou:.3f} | {c.precision:.3f} | {c.recall:.3f} | {counts} |"
-        return f"{head} {np.median(self.ms):.1f} |"
+        head = f"| {name} | {iou:.3f} | {kept:.3f} | {c.precision:.3f} | {c.recall:.3f} |"
+        return f"{head} {counts} | {np.median(self.ms):.1f} |"
 
 
 def main() -> None:
@@ -81,29 +98,41 @@ def main() -> None:
     ap.add_argument("--name", default="scan_poles")
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
-    scores = {"classical": Score(), "net": Score(), "net_sure": Score()}
+    ver = load_verifier()
+    rows = {"classical": "classical detector", "net": "network",
+            "net_sure": f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`",
+            "verified": "network + pole verifier + portal merge (`segment-scans` default)",
+            "candidates": "network + verifier + portals, `--classical-candidates`"}  # fmt: skip
+    sure = MIN_POLE_CONFIDENCE
+    steps = {"net": (0.0, None, False, False), "net_sure": (sure, None, False, False),
+             "verified": (0.0, ver, True, False), "candidates": (0.0, ver, True, True)}  # fmt: skip
+    scores = {k: Score() for k in rows}
     trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
     for trip in trips:
         for scan in sorted((trip / "velodyne").glob("*.bin")):
             pts = read_bin(scan)
             truth = np.fromfile(trip / "labels" / f"{scan.stem}.label", dtype=np.uint32)
-            runs = (("classical", "classical", None, 0.0), ("net", "net", net, 0.0),
-                    ("net_sure", "net", net, MIN_POLE_CONFIDENCE))  # fmt: skip
-            for key, name, seg, least in runs:
+            t0 = time.perf_counter()
+            pred = label_scan(pts, "classical")
+            scores["classical"].add(pts[:, :3], truth, pred, 1e3 * (time.perf_counter() - t0))
+            t0 = time.perf_counter()
+            idx, probs = net.predict(pts[:, :3], pts[:, 3])
+            t_net = time.perf_counter() - t0
+            for key, (least, v, portals, cands) in steps.items():
                 t0 = time.perf_counter()
-                pred = label_scan(pts, name, seg, least)
-                scores[key].add(pts[:, :3], truth, pred, 1e3 * (time.perf_counter() - t0))
+                out = net_instances(pts[:, :3], idx, probs, least, v, portals, cands)
+                ms = 1e3 * (t_net + time.perf_counter() - t0)
+                scores[key].add(pts[:, :3], truth, encode(*out), ms)
     n = len(scores["net"].ms)
+    load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     lines = [f"# {a.name}", "", f"`python bench/scan_poles.py {' '.join(sys.argv[1:])}`", "",
              f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
-             f"(held out; --poles {a.poles}); {a.threads} onnxruntime threads",
+             f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end",
              "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
              f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts", "",
-             "| method | mast point IoU | pole precision | pole recall | TP / predicted / truth "
-             "| ms per scan (median) |", "|---|---|---|---|---|---|",
-             scores["classical"].row("classical detector"), scores["net"].row("network"),
-             scores["net_sure"].row(f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`"),
-             ""]  # fmt: skip
+             "| method | mast point IoU | mast IoU, code 0 ignored | pole precision | pole recall "
+             "| TP / predicted / truth | ms per scan (median) |", "|---|---|---|---|---|---|---|",
+             *(scores[k].row(name) for k, name in rows.items()), ""]  # fmt: skip
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{a.name}.md").write_text("\n".join(lines))
     print("\n".join(lines))

@@ -48,6 +48,10 @@ WIRE_NEAR = 4.0  # m
 GROUND_NEAR = 2.0  # m, radius around the axis whose lowest points are the ground
 MIN_POINTS = 10
 DUPLICATE = 1.0  # m
+#: with the verifier, points the network calls other are mast points too from this mast
+#: probability on (more of the faint, far masts found; the verifier judges what they make;
+#: 0.15 chosen on development trips 7700-7729 among 0.05, 0.1, 0.15, 0.25 and none)
+MAST_FLOOR = 0.15
 
 
 class ScanPolesConfig(Section):
@@ -179,6 +183,11 @@ def instance_features(
                     top - ground, top - float(p[:, 2].min()), float(np.quantile(rad, 0.9)),
                     rail_m, wire_m, np.log10(1 + n_wire), over)  # fmt: skip
     return ids, feats
+
+
+def widen(idx: np.ndarray, probs: np.ndarray, floor: float = MAST_FLOOR) -> np.ndarray:
+    """``idx`` with the points of class other and a mast probability >= ``floor`` as mast."""
+    return np.where((idx == OTHER) & (probs[:, MAST] >= floor), MAST, idx).astype(idx.dtype)
 
 
 def give_back(idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.ndarray

@@ -20,7 +20,7 @@ from railseg import classes
 from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 from railseg.pole_portals import merge_portals
-from railseg.pole_verify import Verifiers, give_back, verify_poles
+from railseg.pole_verify import MAST_FLOOR, Verifiers, give_back, verify_poles, widen
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 #: a least mean mast probability of network pole instances, chosen on development trips
@@ -79,11 +79,15 @@ def drop_unsure_poles(
 def net_instances(
     xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, min_confidence: float = 0.0,
     verifier: Verifiers | None = None, portals: bool = False, classical: bool = False,
+    floor: float = MAST_FLOOR,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
-    points grouped, then :func:`drop_unsure_poles` (``min_confidence`` > 0), the verifier
-    (:func:`railseg.pole_verify.verify_poles`; with ``classical``, the classical detector's
-    poles that the network missed are candidates too) and the portal merge (``portals``)."""
+    points grouped (with a verifier, those of a mast probability >= ``floor`` too:
+    :func:`railseg.pole_verify.widen`), then :func:`drop_unsure_poles` (``min_confidence`` > 0),
+    the verifier (:func:`railseg.pole_verify.verify_poles`; with ``classical``, the classical
+    detector's poles that the network missed are candidates too) and the portal merge."""
+    if verifier is not None:
+        idx = widen(idx, probs, floor)
     inst = group_instances(xyz, idx == classes.MAST)
     if min_confidence > 0:
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)

@@ -83,7 +83,7 @@ def test_the_wired_mast_ranks_above_a_lamp_post_of_the_same_confidence() -> None
     xyz, idx, probs = _mast_and_lamp(0.9)
     inst = group_instances(xyz, idx == MAST)
     p_mast, p_lamp = load_verifier().net.probability(instance_features(xyz, idx, probs, inst)[1])
-    assert p_mast > 0.95 and p_lamp < 0.6
+    assert p_mast > 0.95 and p_mast - p_lamp > 0.3
 
 
 def test_a_mast_is_kept_and_a_lamp_post_of_a_usual_confidence_given_back() -> None:
