@@ -10,7 +10,9 @@ The same is done for the classical detector's poles that the network missed
 (``railseg.pole_verify.candidates``). For each of the two, a logistic regression
 (scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
 is fitted on the ``--train`` seeds, with the lowest threshold (0.05 steps) at which the training
-instances reach ``--precision``; the ``--val`` seeds report instance precision and recall.
+instances reach ``--precision``. The network verifier's threshold is then chosen again, at the
+pole level: of 0.2, 0.3, ... 0.8, the one of the largest min(pole precision, pole recall) of the
+``segment-scans`` default steps on the ``--train`` trips. The ``--val`` seeds report the figures.
 
     python bench/fit_pole_verify.py --train 7700-7719 --val 7720-7729 --duration 3
 """
@@ -21,6 +23,7 @@ import argparse
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
@@ -31,17 +34,20 @@ import numpy as np  # noqa: E402
 
 from railseg.classes import MAST  # noqa: E402
 from railseg.classical.poles import detect_poles  # noqa: E402
+from railseg.pole_scores import PoleCounts, score_poles  # noqa: E402
 from railseg.pole_verify import (  # noqa: E402
     FEATURES,
     MAST_FLOOR,
     MODEL,
     Verifier,
+    Verifiers,
     candidates,
     expand,
     instance_features,
+    verifier_from_json,
     widen,
 )
-from railseg.scans import group_instances, read_bin  # noqa: E402
+from railseg.scans import encode, group_instances, net_instances, read_bin  # noqa: E402
 
 HELD_OUT = {7600, 7601}
 
@@ -137,6 +143,23 @@ def fit(x: np.ndarray, y: np.ndarray, c: float, precision: float) -> Verifier:
     )
 
 
+THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
+
+
+def pole_scores(trips: list, vs: Verifiers, floor: float) -> list[float]:
+    """Pole precision and recall (``railseg.pole_scores``) of the segment-scans default steps
+    (verifier and portal merge) on the cached network outputs of ``trips``."""
+    counts = PoleCounts()
+    for d in trips:
+        for k in range(int(d["n"])):
+            xyz, truth = d[f"pts{k}"][:, :3], d[f"truth{k}"]
+            probs = d[f"probs{k}"].astype(np.float32)
+            idx = probs.argmax(axis=1).astype(np.uint8)
+            out = net_instances(xyz, idx, probs, 0.0, vs, True, False, floor)
+            counts += score_poles(xyz, truth, encode(*out))
+    return [round(counts.precision, 3), round(counts.recall, 3)]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train", type=seeds, default=seeds("7700-7719"))
@@ -168,6 +191,20 @@ def main() -> None:
             "train_precision_recall": _pr(v.probability(x), y, v.threshold),
             "val_precision_recall": _pr(v.probability(xv), yv, v.threshold),
         }
+    classical = verifier_from_json(out["classical"])
+    net = verifier_from_json(out["net"])
+    data = {s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
+            for s in a.train + a.val}  # fmt: skip
+    pole: dict = {}
+    for t in THRESHOLDS:
+        vs = Verifiers(replace(net, threshold=t), classical)
+        pole[t] = pole_scores([data[s] for s in a.train], vs, a.floor)
+    best = max(THRESHOLDS, key=lambda t: (min(pole[t]), t))
+    out["net"]["threshold"] = best
+    vs = Verifiers(replace(net, threshold=best), classical)
+    fit_rep["net"]["pole_threshold_choice"] = {f"{t:.1f}": pole[t] for t in THRESHOLDS}
+    fit_rep["net"]["threshold"] = best
+    fit_rep["net"]["val_pole_precision_recall"] = pole_scores([data[s] for s in a.val], vs, a.floor)
     print(json.dumps({k: fit_rep[k] for k in ("net", "classical")}))
     a.out.write_text(json.dumps(out | {"fit": fit_rep}, indent=1) + "\n")
 

@@ -42,6 +42,7 @@ FEATURES = (
     "wire_m",  # ... to the nearest predicted contact or catenary wire point
     "wire_points",  # log10(1 + predicted wire points within WIRE_NEAR of its axis)
     "top_over_wire_m",  # its top above the median height of the wire points near it
+    "wires_at_range",  # log10(1 + wire points of the scan at its range, within WIRE_NEAR m)
 )
 CAP = 15.0  # m, distances beyond are this
 WIRE_NEAR = 4.0  # m
@@ -106,7 +107,8 @@ class Verifiers:
     classical: Verifier
 
 
-def _verifier(d: dict) -> Verifier:
+def verifier_from_json(d: dict) -> Verifier:
+    """A :class:`Verifier` of its JSON numbers (``Verifier.to_json``), lengths checked."""
     n = len(FEATURES)
     arr = [np.asarray(d[k], np.float64) for k in ("mean", "scale", "coef")]
     if arr[0].shape != (n,) or arr[1].shape != (n,) or arr[2].shape != (n + n * (n + 1) // 2,):
@@ -121,7 +123,7 @@ def load_verifier(path: Path | str | None = None) -> Verifiers:
         d = json.loads(path.read_text(encoding="utf-8"))
         if d["features"] != list(FEATURES):
             raise ValueError(f"features {d['features']} are not {list(FEATURES)}")
-        return Verifiers(_verifier(d["net"]), _verifier(d["classical"]))
+        return Verifiers(verifier_from_json(d["net"]), verifier_from_json(d["classical"]))
     except OSError as exc:
         raise InputError(path, f"cannot read the pole verifier ({exc.strerror or exc})") from None
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
@@ -160,6 +162,7 @@ def instance_features(
         return ids, feats
     rails, _ = _tree(xyz, idx == RAIL)
     wires, wsel = _tree(xyz, (idx == CONTACT_WIRE) | (idx == CATENARY_WIRE))
+    wire_range = np.sort(np.hypot(xyz[wsel, 0], xyz[wsel, 1]))
     xs = np.argsort(xyz[:, 0], kind="stable")
     xsorted = xyz[xs, 0]
     for k, mem in enumerate(members):
@@ -179,9 +182,11 @@ def instance_features(
             n_wire = len(near)
             if n_wire:
                 over = float(np.clip(top - np.median(xyz[wsel[near], 2]), -3.0, 3.0))
-        feats[k] = (probs[mem, MAST].mean(), np.log10(len(mem)), float(np.hypot(*c)),
+        r = float(np.hypot(*c))
+        at_range = np.diff(np.searchsorted(wire_range, [r - WIRE_NEAR, r + WIRE_NEAR]))[0]
+        feats[k] = (probs[mem, MAST].mean(), np.log10(len(mem)), r,
                     top - ground, top - float(p[:, 2].min()), float(np.quantile(rad, 0.9)),
-                    rail_m, wire_m, np.log10(1 + n_wire), over)  # fmt: skip
+                    rail_m, wire_m, np.log10(1 + n_wire), over, np.log10(1 + at_range))  # fmt: skip
     return ids, feats
 
 

@@ -87,7 +87,7 @@ def test_the_wired_mast_ranks_above_a_lamp_post_of_the_same_confidence() -> None
 
 
 def test_a_mast_is_kept_and_a_lamp_post_of_a_usual_confidence_given_back() -> None:
-    xyz, idx, probs = _mast_and_lamp(0.76)  # the median of false masts on development trips
+    xyz, idx, probs = _mast_and_lamp(0.6)  # lamp-post instances on dev trips: median 0.56
     inst = group_instances(xyz, idx == MAST)
     new_idx, new_inst = verify_poles(xyz, idx, probs, inst, load_verifier())
     mast = inst == inst[np.argmin(np.hypot(xyz[:, 0] - 12, xyz[:, 1] - 3.2))]
@@ -146,7 +146,7 @@ def test_classical_candidates_are_the_poles_the_network_missed() -> None:
 
 
 def test_net_instances_runs_the_verifier_and_the_merge() -> None:
-    xyz, idx, probs = _mast_and_lamp(0.76)
+    xyz, idx, probs = _mast_and_lamp(0.6)
     plain_idx, plain = net_instances(xyz, idx, probs)
     v_idx, checked = net_instances(xyz, idx, probs, verifier=load_verifier(), portals=True)
     assert len(np.unique(plain[plain > 0])) == 2 and len(np.unique(checked[checked > 0])) == 1
