@@ -21,6 +21,7 @@ with the load after every run.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import re
@@ -110,19 +111,24 @@ def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
 def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
     """The default buffer (and 20 m and 10 m) against ``--buffer 0``, serial, wall and CPU, on
     the 100 m sub-tiles of the edge grid, and the default against 0 on a 2 x 2 grid of 500 m
-    tiles (the issue's survey tiles)."""
+    tiles (the issue's survey tiles), serial and in one pool worker (one thread)."""
     from railseg.batch import tile_infos
     from railseg.config import RunConfig
 
     default = RunConfig().buffer
     res: dict = {"buffer": default, **wait_quiet(wait)}
-    grids = {"grid": (edge_grid(data)["grid"], (default, 20.0, 10.0, 0.0)),
-             "big": (mirror_grid(data / "big500", BIG_SEED), (default, 0.0))}  # fmt: skip
-    for name, (grid, widths) in grids.items():
+    points = functools.cache(lambda grid, b: context_ratio(grid, b) if b else 1.0)
+    big = mirror_grid(data / "big500", BIG_SEED)
+    grids = {
+        "grid": (edge_grid(data)["grid"], (default, 20.0, 10.0, 0.0), {}),
+        "big": (big, (default, 0.0), {}),
+        "big1": (big, (default, 0.0), {"workers": 1}),
+    }
+    for name, (grid, widths, kw) in grids.items():
         runs: dict = {b: [] for b in dict.fromkeys(widths)}
         for _ in range(reps):  # interleaved, so that all see the same load
             for b in runs:
-                runs[b].append(timed_cpu(grid, work / f"{name}{b:g}", buffer=b))
+                runs[b].append(timed_cpu(grid, work / f"{name}{b:g}", buffer=b, **kw))
                 print(name, b, round(runs[b][-1]["wall"], 2), "load", runs[b][-1]["load"],
                       flush=True)  # fmt: skip
         for b in runs:
@@ -131,7 +137,7 @@ def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
             res[f"{name}_b{b:g}_all"] = [round(r["wall"], 2) for r in runs[b]]
             res[f"{name}_cpu_b{b:g}_all"] = [round(r["cpu"], 2) for r in runs[b]]
             res[f"{name}_b{b:g}_loads"] = [r["load"] for r in runs[b]]
-            res[f"{name}_points_b{b:g}"] = context_ratio(grid, b) if b else 1.0
+            res[f"{name}_points_b{b:g}"] = points(grid, b)
         res[f"{name}_ratio"] = res[f"{name}_b{default:g}"] / res[f"{name}_b0"]
         res[f"{name}_cpu_ratio"] = res[f"{name}_cpu_b{default:g}"] / res[f"{name}_cpu_b0"]
         res[f"{name}_points_ratio"] = res[f"{name}_points_b{default:g}"]

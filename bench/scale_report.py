@@ -65,7 +65,11 @@ def markdown(r: dict) -> str:
 _GRIDS = {
     "grid": "12 sub-tiles of 100 m (3 tiles of 200 m cut 2 × 2)",
     "big": "4 tiles of 500 m (one 500 m tile at 30 pts/m² mirrored 2 × 2)",
+    "big1": "the same 4 tiles of 500 m, `--workers 1` (one pool worker, one thread)",
 }
+
+
+_SHORT = {"grid": "100 m", "big": "500 m", "big1": "500 m in one worker"}
 
 
 def _buffer(b: dict) -> list[str]:
@@ -94,8 +98,7 @@ def _buffer(b: dict) -> list[str]:
             if k + "_loads" in b:
                 runs = ", ".join(f"{x} ({ld})" for x, ld in zip(b[k + "_all"], b[k + "_loads"],
                                  strict=True))  # fmt: skip
-                every.append(f"{g.replace('grid', '100 m').replace('big', '500 m')} {w:g} m: "
-                             f"{runs}")  # fmt: skip
+                every.append(f"{_SHORT[g]} {w:g} m: {runs}")
     out += [
         f"| 40 tiles of 100 m with no neighbours (headers only) | {d:g} | "
         f"{b[f'als40_b{d:g}']:.1f} | {b['als40_ratio']:.2f}× | | | 1.00× |",
