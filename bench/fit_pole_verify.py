@@ -6,12 +6,11 @@ labelled by the shipped network (outputs cached under ``--data``), its mast poin
 instances (``railseg.scans.group_instances``), and each instance of >= 10 points gets its
 features (``railseg.pole_verify.instance_features``) and a truth label: a mast when at least
 half of its points belong to one truth mast instance (the rule of ``railseg.pole_scores``).
-The same is done for the classical detector's poles that the network missed
-(``railseg.pole_verify.candidates``). For each of the two, a logistic regression
+With the verifier, network points of a mast probability >= ``--floor`` are mast points too
+(``railseg.pole_verify.widen``), here as in ``segment-scans``. A logistic regression
 (scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
-is fitted on the ``--train`` seeds, with the lowest threshold (0.05 steps) at which the training
-instances reach ``--precision``. The network verifier's threshold is then chosen again, at the
-pole level: of 0.2, 0.3, ... 0.8, the one of the largest min(pole precision, pole recall) of the
+is fitted on the ``--train`` seeds. Its threshold is chosen at the pole level: of 0.2, 0.3, ...
+0.8, the one of the largest min(pole precision, pole recall) of the
 ``segment-scans`` default steps on the ``--train`` trips. The ``--val`` seeds report the figures.
 
     python bench/fit_pole_verify.py --train 7700-7719 --val 7720-7729 --duration 3
@@ -33,18 +32,14 @@ sys.path.insert(0, str(_HERE.parent))
 import numpy as np  # noqa: E402
 
 from railseg.classes import MAST  # noqa: E402
-from railseg.classical.poles import detect_poles  # noqa: E402
 from railseg.pole_scores import PoleCounts, score_poles  # noqa: E402
 from railseg.pole_verify import (  # noqa: E402
     FEATURES,
     MAST_FLOOR,
     MODEL,
     Verifier,
-    Verifiers,
-    candidates,
     expand,
     instance_features,
-    verifier_from_json,
     widen,
 )
 from railseg.scans import encode, group_instances, net_instances, read_bin  # noqa: E402
@@ -102,23 +97,17 @@ def _truth(inst: np.ndarray, ids: np.ndarray, truth: np.ndarray) -> list[bool]:
     return out
 
 
-def instance_tables(
-    d: np.lib.npyio.NpzFile, floor: float
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Features (K, F) and truth (K,) of the network's instances (``net``) and of the classical
-    detector's candidates (``classical``, :func:`railseg.pole_verify.candidates`) of a trip."""
-    rows: dict[str, tuple[list, list]] = {"net": ([], []), "classical": ([], [])}
+def instance_table(d: np.lib.npyio.NpzFile, floor: float) -> tuple[np.ndarray, np.ndarray]:
+    """Features (K, F) and truth (K,) of the network's instances of every scan of a trip."""
+    rows, ys = [], []
     for k in range(int(d["n"])):
         xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
         idx = widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
         inst = group_instances(xyz, idx == MAST)
-        cand = candidates(idx, detect_poles(xyz).instance, 0)
-        idx_c = np.where(cand > 0, MAST, idx).astype(np.uint8)
-        for key, ix, ins in (("net", idx, inst), ("classical", idx_c, cand)):
-            ids, feats = instance_features(xyz, ix, probs, ins)
-            rows[key][0].append(feats)
-            rows[key][1].extend(_truth(ins, ids, truth))
-    return {k: (np.concatenate(x), np.asarray(y, bool)) for k, (x, y) in rows.items()}
+        ids, feats = instance_features(xyz, idx, probs, inst)
+        rows.append(feats)
+        ys.extend(_truth(inst, ids, truth))
+    return np.concatenate(rows), np.asarray(ys, bool)
 
 
 def _pr(p: np.ndarray, y: np.ndarray, t: float) -> list[float]:
@@ -127,26 +116,19 @@ def _pr(p: np.ndarray, y: np.ndarray, t: float) -> list[float]:
     return [round(float(tp / max(keep.sum(), 1)), 3), round(float(tp / max(y.sum(), 1)), 3)]
 
 
-def fit(x: np.ndarray, y: np.ndarray, c: float, precision: float) -> Verifier:
-    """Logistic regression on the expanded standardised features; the threshold is the lowest
-    of 0.05, 0.10, ... 0.95 at which the training instances reach ``precision``."""
+def fit(x: np.ndarray, y: np.ndarray, c: float) -> Verifier:
+    """Logistic regression on the expanded standardised features (threshold 0.5)."""
     from sklearn.linear_model import LogisticRegression
 
     mean, scale = x.mean(0), np.maximum(x.std(0), 1e-6)
     clf = LogisticRegression(C=c, max_iter=5000).fit(expand((x - mean) / scale), y)
-    v = Verifier(mean, scale, clf.coef_[0], float(clf.intercept_[0]), 0.5)
-    p = v.probability(x)
-    grid = np.round(np.arange(0.05, 0.951, 0.05), 2)
-    ok = [t for t in grid if _pr(p, y, t)[0] >= precision]
-    return Verifier(
-        mean, scale, clf.coef_[0], float(clf.intercept_[0]), float(ok[0] if ok else 0.95)
-    )
+    return Verifier(mean, scale, clf.coef_[0], float(clf.intercept_[0]), 0.5)
 
 
 THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 
 
-def pole_scores(trips: list, vs: Verifiers, floor: float) -> list[float]:
+def pole_scores(trips: list, v: Verifier, floor: float) -> list[float]:
     """Pole precision and recall (``railseg.pole_scores``) of the segment-scans default steps
     (verifier and portal merge) on the cached network outputs of ``trips``."""
     counts = PoleCounts()
@@ -155,7 +137,7 @@ def pole_scores(trips: list, vs: Verifiers, floor: float) -> list[float]:
             xyz, truth = d[f"pts{k}"][:, :3], d[f"truth{k}"]
             probs = d[f"probs{k}"].astype(np.float32)
             idx = probs.argmax(axis=1).astype(np.uint8)
-            out = net_instances(xyz, idx, probs, 0.0, vs, True, False, floor)
+            out = net_instances(xyz, idx, probs, 0.0, v, True, floor)
             counts += score_poles(xyz, truth, encode(*out))
     return [round(counts.precision, 3), round(counts.recall, 3)]
 
@@ -168,44 +150,32 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=_HERE / "data" / "pole_verify")
     ap.add_argument("--model", type=Path, default=_HERE.parent / "railseg/models/scan.onnx")
     ap.add_argument("--c", type=float, default=0.1, help="inverse L2 strength")
-    ap.add_argument("--precision", type=float, default=0.95, help="training precision asked")
     ap.add_argument("--floor", type=float, default=MAST_FLOOR, help="railseg.pole_verify.widen")
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
     tables = {}
     for s in a.train + a.val:
         trip = trip_dir(a.data, s, a.duration)
-        tables[s] = instance_tables(network_outputs(trip, a.data / "net_cache", a.model), a.floor)
-    out: dict = {"features": list(FEATURES)}
+        tables[s] = instance_table(network_outputs(trip, a.data / "net_cache", a.model), a.floor)
     command = "python bench/fit_pole_verify.py " + " ".join(sys.argv[1:])
-    fit_rep: dict = {"train_seeds": a.train, "val_seeds": a.val, "c": a.c,
-                     "precision": a.precision, "floor": a.floor, "command": command}  # fmt: skip
-    for key in ("net", "classical"):
-        x, y = (np.concatenate([tables[s][key][i] for s in a.train]) for i in (0, 1))
-        xv, yv = (np.concatenate([tables[s][key][i] for s in a.val]) for i in (0, 1))
-        v = fit(x, y, a.c, a.precision)
-        out[key] = v.to_json()
-        fit_rep[key] = {
-            "train_masts_others": [int(y.sum()), int((~y).sum())],
-            "val_masts_others": [int(yv.sum()), int((~yv).sum())],
-            "train_precision_recall": _pr(v.probability(x), y, v.threshold),
-            "val_precision_recall": _pr(v.probability(xv), yv, v.threshold),
-        }
-    classical = verifier_from_json(out["classical"])
-    net = verifier_from_json(out["net"])
+    x, y = (np.concatenate([tables[s][i] for s in a.train]) for i in (0, 1))
+    xv, yv = (np.concatenate([tables[s][i] for s in a.val]) for i in (0, 1))
+    v = fit(x, y, a.c)
     data = {s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
             for s in a.train + a.val}  # fmt: skip
-    pole: dict = {}
-    for t in THRESHOLDS:
-        vs = Verifiers(replace(net, threshold=t), classical)
-        pole[t] = pole_scores([data[s] for s in a.train], vs, a.floor)
-    best = max(THRESHOLDS, key=lambda t: (min(pole[t]), t))
-    out["net"]["threshold"] = best
-    vs = Verifiers(replace(net, threshold=best), classical)
-    fit_rep["net"]["pole_threshold_choice"] = {f"{t:.1f}": pole[t] for t in THRESHOLDS}
-    fit_rep["net"]["threshold"] = best
-    fit_rep["net"]["val_pole_precision_recall"] = pole_scores([data[s] for s in a.val], vs, a.floor)
-    print(json.dumps({k: fit_rep[k] for k in ("net", "classical")}))
+    pole = {t: pole_scores([data[s] for s in a.train], replace(v, threshold=t), a.floor)
+            for t in THRESHOLDS}  # fmt: skip
+    v = replace(v, threshold=max(THRESHOLDS, key=lambda t: (min(pole[t]), t)))
+    val = [data[s] for s in a.val]
+    fit_rep = {"train_seeds": a.train, "val_seeds": a.val, "c": a.c, "floor": a.floor,
+               "command": command, "train_masts_others": [int(y.sum()), int((~y).sum())],
+               "val_masts_others": [int(yv.sum()), int((~yv).sum())],
+               "pole_precision_recall_by_threshold_train": {f"{t:.1f}": pole[t] for t in pole},
+               "train_instance_precision_recall": _pr(v.probability(x), y, v.threshold),
+               "val_instance_precision_recall": _pr(v.probability(xv), yv, v.threshold),
+               "val_pole_precision_recall": pole_scores(val, v, a.floor)}  # fmt: skip
+    out = {"features": list(FEATURES)} | v.to_json()
+    print(json.dumps(fit_rep))
     a.out.write_text(json.dumps(out | {"fit": fit_rep}, indent=1) + "\n")
 
 

@@ -12,8 +12,7 @@ trip's ``labels/``:
 - the network again with ``--min-pole-confidence`` (``railseg.scans.MIN_POLE_CONFIDENCE``):
   pole instances of a lower mean mast probability dropped;
 - the network with the pole verifier and the portal merge (``railseg.pole_verify``,
-  ``railseg.pole_portals``: the ``segment-scans`` default), and with the classical detector's
-  poles the network missed verified too (``--classical-candidates``).
+  ``railseg.pole_portals``: the ``segment-scans`` default), and with the verifier alone.
 
 The network runs once per scan; each network row's time is the network's plus its own steps.
 The mast IoU is given twice: with every truth point, and with the points of truth code 0
@@ -102,10 +101,10 @@ def main() -> None:
     rows = {"classical": "classical detector", "net": "network",
             "net_sure": f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`",
             "verified": "network + pole verifier + portal merge (`segment-scans` default)",
-            "candidates": "network + verifier + portals, `--classical-candidates`"}  # fmt: skip
+            "verify_only": "network + pole verifier, `--no-merge-portals`"}  # fmt: skip
     sure = MIN_POLE_CONFIDENCE
-    steps = {"net": (0.0, None, False, False), "net_sure": (sure, None, False, False),
-             "verified": (0.0, ver, True, False), "candidates": (0.0, ver, True, True)}  # fmt: skip
+    steps = {"net": (0.0, None, False), "net_sure": (sure, None, False),
+             "verified": (0.0, ver, True), "verify_only": (0.0, ver, False)}  # fmt: skip
     scores = {k: Score() for k in rows}
     trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
     for trip in trips:
@@ -118,9 +117,9 @@ def main() -> None:
             t0 = time.perf_counter()
             idx, probs = net.predict(pts[:, :3], pts[:, 3])
             t_net = time.perf_counter() - t0
-            for key, (least, v, portals, cands) in steps.items():
+            for key, (least, v, portals) in steps.items():
                 t0 = time.perf_counter()
-                out = net_instances(pts[:, :3], idx, probs, least, v, portals, cands)
+                out = net_instances(pts[:, :3], idx, probs, least, v, portals)
                 ms = 1e3 * (t_net + time.perf_counter() - t0)
                 scores[key].add(pts[:, :3], truth, encode(*out), ms)
     n = len(scores["net"].ms)

@@ -88,13 +88,6 @@ def segment_scans(
         bool | None,
         typer.Option(help="net: join portal legs into one pole (default: scans.merge_portals)."),
     ] = None,
-    classical_candidates: Annotated[
-        bool | None,
-        typer.Option(
-            help="net: verify the classical detector's poles the network missed too "
-            "(default: scans.classical_candidates)."
-        ),
-    ] = None,
     config: Annotated[Path | None, _CONFIG] = None,
 ) -> None:
     """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
@@ -106,7 +99,6 @@ def segment_scans(
     cfg = _settings(config).scans
     segmenter = verifier = None
     portals = cfg.merge_portals if merge_portals is None else merge_portals
-    cands = cfg.classical_candidates if classical_candidates is None else classical_candidates
     if method == "net":
         from railseg.net.runtime import OnnxSegmenter
         from railseg.pole_verify import load_verifier
@@ -115,8 +107,7 @@ def segment_scans(
         segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=threads, preset="scan")
         if cfg.verify_poles if verify_poles is None else verify_poles:
             verifier = load_verifier(cfg.verifier)
-    n, poles = run(trip, out, method, segmenter, min_pole_confidence, verifier,
-                   portals and method == "net", cands and verifier is not None)  # fmt: skip
+    n, poles = run(trip, out, method, segmenter, min_pole_confidence, verifier, portals)
     Console(stderr=True, highlight=False).print(
         Text(f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"), soft_wrap=True
     )

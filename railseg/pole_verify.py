@@ -9,9 +9,9 @@ upright. :func:`instance_features` measures these per instance from the scan (:d
 and a logistic regression fitted on development trips (``bench/fit_pole_verify.py``; its numbers
 in ``railseg/models/pole_verify.json``) gives each instance a probability of being a mast.
 :func:`verify_poles` gives back the instances below the model's threshold: their points take
-their most probable other class, and instance id 0. Given the classical detector's poles
-(:func:`railseg.classical.poles.detect_poles`), those the network missed are candidates too
-(:func:`candidates`), judged by a second regression fitted on such candidates.
+their most probable other class, and instance id 0. With the verifier, points the network
+calls other but gives a mast probability of at least MAST_FLOOR are mast points too
+(:func:`widen`): faint, far masts are found, and the verifier judges what they make.
 :mod:`railseg.pole_portals` then joins the legs of portals.
 """
 
@@ -48,7 +48,6 @@ CAP = 15.0  # m, distances beyond are this
 WIRE_NEAR = 4.0  # m
 GROUND_NEAR = 2.0  # m, radius around the axis whose lowest points are the ground
 MIN_POINTS = 10
-DUPLICATE = 1.0  # m
 #: with the verifier, points the network calls other are mast points too from this mast
 #: probability on (more of the faint, far masts found; the verifier judges what they make;
 #: 0.15 chosen on development trips 7700-7729 among 0.05, 0.1, 0.15, 0.25 and none)
@@ -62,9 +61,6 @@ class ScanPolesConfig(Section):
         True, description="drop pole instances the verifier says are not catenary masts"
     )
     merge_portals: bool = Field(True, description="join the legs of a portal into one instance")
-    classical_candidates: bool = Field(
-        False, description="also verify the classical detector's poles the network missed"
-    )
     verifier: Path | None = Field(
         None, description="verifier JSON (default: the shipped railseg/models/pole_verify.json)"
     )
@@ -99,14 +95,6 @@ class Verifier:
                 "threshold": float(self.threshold)}  # fmt: skip
 
 
-@dataclass(frozen=True)
-class Verifiers:
-    """One verifier for the network's instances, one for classical candidates it missed."""
-
-    net: Verifier
-    classical: Verifier
-
-
 def verifier_from_json(d: dict) -> Verifier:
     """A :class:`Verifier` of its JSON numbers (``Verifier.to_json``), lengths checked."""
     n = len(FEATURES)
@@ -116,14 +104,14 @@ def verifier_from_json(d: dict) -> Verifier:
     return Verifier(*arr, float(d["intercept"]), float(d["threshold"]))
 
 
-def load_verifier(path: Path | str | None = None) -> Verifiers:
-    """The verifiers of a JSON file (default: the shipped one), checked against FEATURES."""
+def load_verifier(path: Path | str | None = None) -> Verifier:
+    """The verifier of a JSON file (default: the shipped one), checked against FEATURES."""
     path = Path(path) if path is not None else MODEL
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
         if d["features"] != list(FEATURES):
             raise ValueError(f"features {d['features']} are not {list(FEATURES)}")
-        return Verifiers(verifier_from_json(d["net"]), verifier_from_json(d["classical"]))
+        return verifier_from_json(d)
     except OSError as exc:
         raise InputError(path, f"cannot read the pole verifier ({exc.strerror or exc})") from None
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
@@ -208,48 +196,13 @@ def give_back(idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.nda
     return idx, inst
 
 
-def candidates(idx: np.ndarray, extra: np.ndarray, first: int) -> np.ndarray:
-    """Instance ids (``first`` + its id, else 0) of the ``extra`` instances (the classical
-    detector's) of which fewer than half the points are network mast points: their points the
-    network calls other."""
-    out = np.zeros(len(idx), np.uint32)
-    on = extra > 0
-    if not on.any():
-        return out
-    n = int(extra.max()) + 1
-    total = np.bincount(extra[on], minlength=n)
-    mast = np.bincount(extra[on & (idx == MAST)], minlength=n)
-    new = on & (mast[extra] < 0.5 * total[extra]) & (idx == OTHER)
-    out[new] = extra[new].astype(np.uint32) + np.uint32(first)
-    return out
-
-
 def verify_poles(
-    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray,
-    verifiers: Verifiers, extra: np.ndarray | None = None,
+    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, verifier: Verifier,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Labels and ids with the network instances that ``verifiers.net`` rejects given back
-    and, with ``extra`` (instance ids of the classical detector), the candidates it adds
-    (:func:`candidates`) that ``verifiers.classical`` accepts, unless within DUPLICATE m of a
-    kept network instance. Instances of fewer than MIN_POINTS points are kept as they are
-    (too few to judge); such candidates are not added."""
-    cand = None if extra is None else candidates(idx, extra, int(inst.max(initial=0)))
+    """Labels and ids with the instances the verifier rejects given back (module docstring).
+    Instances of fewer than MIN_POINTS points are kept as they are (too few to judge)."""
     ids, feats = instance_features(xyz, idx, probs, inst)
-    if len(ids):
-        bad = ids[verifiers.net.probability(feats) < verifiers.net.threshold]
-        idx, inst = give_back(idx, probs, inst, np.isin(inst, bad) & (inst > 0))
-    if cand is None or not cand.any():
-        return idx, inst
-    idx_c = np.where(cand > 0, MAST, idx).astype(idx.dtype)
-    ids, feats = instance_features(xyz, idx_c, probs, cand)
     if not len(ids):
         return idx, inst
-    good = ids[verifiers.classical.probability(feats) >= verifiers.classical.threshold]
-    kept, _ = _tree(xyz, inst > 0)
-    idx, inst = idx.copy(), inst.copy()
-    for i in good:
-        mem = cand == i
-        if kept is not None and kept.query(trunk_axis(xyz[mem]))[0] <= DUPLICATE:
-            continue
-        idx[mem], inst[mem] = MAST, i
-    return idx, inst
+    bad = ids[verifier.probability(feats) < verifier.threshold]
+    return give_back(idx, probs, inst, np.isin(inst, bad) & (inst > 0))

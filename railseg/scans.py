@@ -6,7 +6,9 @@ The classical method is :func:`railseg.classical.poles.detect_poles`; the networ
 points and its mast points are grouped into instances by connected 0.5 m cells. With
 ``min_confidence`` > 0 (``railseg segment-scans --min-pole-confidence``), an instance whose
 mean mast probability is below it is taken back (:func:`drop_unsure_poles`: lamp, lighting
-and telegraph posts are the network's usual false masts, and it is less sure of them).
+and telegraph posts are the network's usual false masts, and it is less sure of them). With a
+verifier (``segment-scans`` default, :mod:`railseg.pole_verify`), each instance is judged by its
+geometry and wires instead, and portal legs are joined (:mod:`railseg.pole_portals`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from railseg import classes
 from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 from railseg.pole_portals import merge_portals
-from railseg.pole_verify import MAST_FLOOR, Verifiers, give_back, verify_poles, widen
+from railseg.pole_verify import MAST_FLOOR, Verifier, give_back, verify_poles, widen
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 #: a least mean mast probability of network pole instances, chosen on development trips
@@ -78,42 +80,34 @@ def drop_unsure_poles(
 
 def net_instances(
     xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, min_confidence: float = 0.0,
-    verifier: Verifiers | None = None, portals: bool = False, classical: bool = False,
-    floor: float = MAST_FLOOR,
+    verifier: Verifier | None = None, portals: bool = False, floor: float = MAST_FLOOR,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
     :func:`railseg.pole_verify.widen`), then :func:`drop_unsure_poles` (``min_confidence`` > 0),
-    the verifier (:func:`railseg.pole_verify.verify_poles`; with ``classical``, the classical
-    detector's poles that the network missed are candidates too) and the portal merge."""
+    the verifier (:func:`railseg.pole_verify.verify_poles`) and the portal merge
+    (:func:`railseg.pole_portals.merge_portals`, with ``portals``)."""
     if verifier is not None:
         idx = widen(idx, probs, floor)
     inst = group_instances(xyz, idx == classes.MAST)
     if min_confidence > 0:
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)
     if verifier is not None:
-        extra = None
-        if classical:
-            from railseg.classical.poles import detect_poles
-
-            extra = detect_poles(xyz).instance
-        idx, inst = verify_poles(xyz, idx, probs, inst, verifier, extra)
+        idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst
 
 
 def label_scan(points: np.ndarray, method: str, segmenter: object | None = None,
-               min_confidence: float = 0.0, verifier: Verifiers | None = None,
-               portals: bool = False, classical: bool = False) -> np.ndarray:  # fmt: skip
+               min_confidence: float = 0.0, verifier: Verifier | None = None,
+               portals: bool = False) -> np.ndarray:  # fmt: skip
     """uint32 SemanticKITTI labels of one scan (N, 4) (the options: :func:`net_instances`)."""
     if len(points) == 0:
         return np.zeros(0, np.uint32)
     if method == "net":
         idx, probs = segmenter.predict(points[:, :3], points[:, 3])
-        idx, inst = net_instances(
-            points[:, :3], idx, probs, min_confidence, verifier, portals, classical
-        )
+        idx, inst = net_instances(points[:, :3], idx, probs, min_confidence, verifier, portals)
     else:
         from railseg.classical.poles import detect_poles
 
@@ -134,9 +128,8 @@ def segment_scans(
     method: str = "classical",
     segmenter: object | None = None,
     min_confidence: float = 0.0,
-    verifier: Verifiers | None = None,
+    verifier: Verifier | None = None,
     portals: bool = False,
-    classical: bool = False,
 ) -> tuple[int, int]:
     """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found)."""
     scans = sorted((trip / "velodyne").glob("*.bin"))
@@ -148,7 +141,7 @@ def segment_scans(
 
     for scan in track(scans, description=f"{method} scan segmentation", transient=True):
         pts = read_bin(scan)
-        labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals, classical)
+        labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals)
         poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
         with atomic_path(out / f"{scan.stem}.label") as tmp:
             labels.tofile(tmp)

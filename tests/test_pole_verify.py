@@ -15,7 +15,6 @@ from railseg.pole_portals import merge_portals
 from railseg.pole_verify import (
     FEATURES,
     MODEL,
-    candidates,
     instance_features,
     load_verifier,
     verify_poles,
@@ -82,7 +81,7 @@ def test_the_features_of_a_wired_mast_and_of_a_lamp_post() -> None:
 def test_the_wired_mast_ranks_above_a_lamp_post_of_the_same_confidence() -> None:
     xyz, idx, probs = _mast_and_lamp(0.9)
     inst = group_instances(xyz, idx == MAST)
-    p_mast, p_lamp = load_verifier().net.probability(instance_features(xyz, idx, probs, inst)[1])
+    p_mast, p_lamp = load_verifier().probability(instance_features(xyz, idx, probs, inst)[1])
     assert p_mast > 0.95 and p_mast - p_lamp > 0.3
 
 
@@ -138,13 +137,6 @@ def test_a_portal_over_the_sensor_is_one_instance_without_its_beam() -> None:
     assert len(np.unique(far[far > 0])) == 2  # far ahead, its beam would be in view
 
 
-def test_classical_candidates_are_the_poles_the_network_missed() -> None:
-    idx = np.array([MAST, MAST, OTHER, OTHER, OTHER, RAIL, OTHER], np.uint8)
-    extra = np.array([1, 1, 1, 2, 2, 2, 0], np.uint32)  # 1: mostly network mast; 2: missed
-    got = candidates(idx, extra, first=10)
-    assert got.tolist() == [0, 0, 0, 12, 12, 0, 0]  # the rail point stays rail
-
-
 def test_net_instances_runs_the_verifier_and_the_merge() -> None:
     xyz, idx, probs = _mast_and_lamp(0.6)
     plain_idx, plain = net_instances(xyz, idx, probs)
@@ -161,7 +153,7 @@ def test_a_bad_verifier_file_is_one_line(tmp_path) -> None:
     with pytest.raises(InputError, match="cannot read"):
         load_verifier(tmp_path / "missing.json")
     good = json.loads(MODEL.read_text())
-    good["net"]["coef"] = good["net"]["coef"][:-1]
+    good["coef"] = good["coef"][:-1]
     bad.write_text(json.dumps(good))
     with pytest.raises(InputError, match="wrong length"):
         load_verifier(bad)
