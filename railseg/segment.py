@@ -77,9 +77,10 @@ def segment_file(
     if Method(method) is Method.net:
         indices, probs = segmenter(settings).predict_tile(tile)
     else:
-        xyz, codes = tile.local_xyz(), tile.classification
         if buffered:
             xyz, codes = _with_context(tile, neighbours, settings, notes)
+        else:
+            xyz, codes = tile.local_xyz(), tile.classification
         indices, probs = classify_points(xyz, codes, settings, method, own=len(tile))
     n = len(tile)
     indices, probs = indices[:n], probs[:n]
