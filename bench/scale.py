@@ -145,7 +145,7 @@ def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
         res[f"{name}_own_points"] = sum(t.points for t in tile_infos(sorted(grid.glob("*.laz"))))
     res["big_seed"], res["big_size"], res["big_density"] = BIG_SEED, 500.0, 30.0
     res["breakdown"] = breakdown(grids["grid"][0] / "t0_00.laz", default)
-    res["big_breakdown"] = breakdown(grids["big"][0] / "m00.laz", default, reps=2)
+    res["big_breakdown"] = breakdown(big / "m00.laz", default)
     inputs = gen_tiles(data / "als40", 40, 100.0, 77, 20.0)  # apart: only the headers are extra
     for b in (default, 0.0):
         res[f"als40_b{b:g}"] = timed(inputs, work / f"a{b:g}", buffer=b)[0]
