@@ -75,7 +75,7 @@ _SHORT = {"grid": "100 m", "big": "500 m", "big1": "500 m in one worker"}
 def _buffer(b: dict) -> list[str]:
     d = b.get("buffer", 20.0)
     out = [
-        f"## Buffer overhead ({d:g} m, the default, against `--buffer 0`, serial)",
+        f"## Buffer overhead ({d:g} m, the default, against `--buffer 0`, serial unless marked)",
         "",
         f"Load {b['load_at_start']} → {b['load_at_end']}; best of the runs (interleaved).",
         "",
