@@ -24,8 +24,10 @@ class IOConfig(Section):
 
 
 class RunConfig(Section):
-    # 20 m: 10 m kept the edges (bench/scale.py, seeds 2050 and 2040) but cost as much (1.43x
-    # against 1.41x wall on 100 m sub-tiles), so the default stays where the issue put it
+    # 20 m, where the issue put it. Against --buffer 0 (bench/scale.py, bench/results/scale.md):
+    # 1.12x wall serially and 1.21x in a one-thread worker on 500 m tiles, 1.44x on 100 m
+    # sub-tiles (with the neighbours' 20 m they classify 1.47x the points); 10 m kept the edges
+    # as well (seeds 2050 and 2040) at 1.26x on those sub-tiles
     buffer: float = Field(
         20.0, ge=0, le=500, description="m of neighbouring tiles read around a tile (0: off)"
     )
