@@ -101,7 +101,14 @@ def verifier_from_json(d: dict) -> Verifier:
     arr = [np.asarray(d[k], np.float64) for k in ("mean", "scale", "coef")]
     if arr[0].shape != (n,) or arr[1].shape != (n,) or arr[2].shape != (n + n * (n + 1) // 2,):
         raise ValueError("mean, scale or coef has the wrong length")
-    return Verifier(*arr, float(d["intercept"]), float(d["threshold"]))
+    intercept, threshold = float(d["intercept"]), float(d["threshold"])
+    if not all(np.isfinite(a).all() for a in arr) or not np.isfinite(intercept):
+        raise ValueError("mean, scale, coef and intercept must be finite numbers")
+    if not (arr[1] > 0).all():
+        raise ValueError("every scale must be above 0")
+    if not 0.0 <= threshold <= 1.0:
+        raise ValueError(f"threshold must lie in 0..1 (got {threshold})")
+    return Verifier(*arr, intercept, threshold)
 
 
 def load_verifier(path: Path | str | None = None) -> Verifier:
@@ -159,7 +166,9 @@ def instance_features(
         lo, hi = np.searchsorted(xsorted, [c[0] - GROUND_NEAR, c[0] + GROUND_NEAR])
         box = xyz[xs[lo:hi]]
         box = box[np.hypot(box[:, 0] - c[0], box[:, 1] - c[1]) <= GROUND_NEAR]
-        ground = min(float(np.quantile(box[:, 2], 0.05)), float(p[:, 2].min()))
+        ground = float(p[:, 2].min())  # no point near the axis (a bent or hollow instance)
+        if len(box):
+            ground = min(float(np.quantile(box[:, 2], 0.05)), ground)
         top = float(p[:, 2].max())
         rad = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1])
         rail_m = min(float(rails.query(c)[0]), CAP) if rails is not None else CAP

@@ -22,7 +22,14 @@ from railseg import classes
 from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 from railseg.pole_portals import merge_portals
-from railseg.pole_verify import MAST_FLOOR, Verifier, give_back, verify_poles, widen
+from railseg.pole_verify import (
+    MAST_FLOOR,
+    MIN_POINTS,
+    Verifier,
+    give_back,
+    verify_poles,
+    widen,
+)
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 #: a least mean mast probability of network pole instances, chosen on development trips
@@ -65,16 +72,19 @@ def group_instances(xyz: np.ndarray, mask: np.ndarray, cell: float = CELL) -> np
 
 
 def drop_unsure_poles(
-    idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, least: float
-) -> tuple[np.ndarray, np.ndarray]:
+    idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, least: float,
+    counted: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Labels and instance ids with every instance whose mean mast probability is below
-    ``least`` given back: its points take their most probable other class, and id 0."""
+    ``least`` given back: its points take their most probable other class, and id 0. The mean
+    is over the points of ``counted`` (default: all; an instance with none counted is unsure)."""
     on = inst > 0
     if not on.any():
         return idx, inst
     n = int(inst.max()) + 1
-    cnt = np.bincount(inst[on], minlength=n)
-    mean = np.bincount(inst[on], probs[on, classes.MAST], n) / np.maximum(cnt, 1)
+    use = on if counted is None else on & counted
+    cnt = np.bincount(inst[use], minlength=n)
+    mean = np.bincount(inst[use], probs[use, classes.MAST], n) / np.maximum(cnt, 1)
     return give_back(idx, probs, inst, on & (mean[inst] < least))
 
 
@@ -86,14 +96,24 @@ def net_instances(
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
     :func:`railseg.pole_verify.widen`), then :func:`drop_unsure_poles` (``min_confidence`` > 0),
     the verifier (:func:`railseg.pole_verify.verify_poles`) and the portal merge
-    (:func:`railseg.pole_portals.merge_portals`, with ``portals``)."""
+    (:func:`railseg.pole_portals.merge_portals`, with ``portals``). The confidence of
+    ``min_confidence`` is the mean over the network's own mast points, so widening does not
+    change it; points that widening made mast go back to their class where their instance is
+    too small to judge (fewer than ``pole_verify.MIN_POINTS``)."""
+    own = idx == classes.MAST
     if verifier is not None:
         idx = widen(idx, probs, floor)
     inst = group_instances(xyz, idx == classes.MAST)
     if min_confidence > 0:
-        idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence)
+        idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence, counted=own)
     if verifier is not None:
+        promoted = (idx == classes.MAST) & ~own
         idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
+        size = np.bincount(inst, minlength=1)
+        small = promoted & (inst > 0) & (size[inst] < MIN_POINTS)
+        if small.any():
+            idx, inst = idx.copy(), inst.copy()
+            idx[small], inst[small] = classes.OTHER, 0
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst

@@ -39,10 +39,12 @@ class Rails(Protocol):
 
 
 def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.random.Generator,
-                  min_m: float, max_m: float, flip: float = 0.0,
+                  min_m: float, max_m: float, flip: float = 0.0, allow_flip: bool = True,
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """For K positions (K, 2) travelling ``heading`` (K,): ``(ok, edge, frac, direction)`` of the
-    same place on a parallel track (module docstring); ``ok`` is False where there is none."""
+    same place on a parallel track (module docstring); ``ok`` is False where there is none.
+    A share ``flip`` reverses while ``allow_flip``; its draw is made either way, so the random
+    stream does not depend on ``allow_flip``."""
     k = len(xy)
     side = np.where(rng.random(k) < 0.5, -1.0, 1.0)
     gap = rng.uniform(min_m, max_m, k)
@@ -57,5 +59,7 @@ def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.ran
     ok = (np.abs(across) >= min_m) & (np.abs(along) <= ALONG_M) & (np.abs(par) >= PARALLEL_COS)
     dirn = np.where(par > 0, 1, -1).astype(np.int64)
     if flip > 0:
-        dirn = np.where(rng.random(k) < flip, -dirn, dirn)
+        rev = rng.random(k) < flip
+        if allow_flip:
+            dirn = np.where(rev, -dirn, dirn)
     return ok, edge, frac, dirn

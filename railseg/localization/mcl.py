@@ -227,7 +227,7 @@ class RailMcl:
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()
         ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m,
-                                    c.hop_flip if flip else 0.0)  # fmt: skip
+                                    c.hop_flip, flip)  # fmt: skip
         idx = idx[ok]
         if not len(idx):
             return
