@@ -50,7 +50,10 @@ class MastConfig(Section):
     cell: float = Field(0.5, gt=0, description="column grid cell (m)")
     min_lateral: float = Field(1.6, description="min mast offset from a track axis (m)")
     max_lateral: float = Field(6.5, description="max mast offset from a track axis (m)")
-    min_height: float = Field(0.6, description="column points start this high above rail (m)")
+    # ge 0.3: the masts never take a rail point, so rails are labelled for own points only
+    min_height: float = Field(
+        0.6, ge=0.3, description="column points start this high above rail (m)"
+    )
     max_footprint: float = Field(1.6, gt=0, description="max horizontal extent of a mast (m)")
     shaft_frac: float = Field(0.8, gt=0, description="footprint below this x contact height")
     min_top_frac: float = Field(0.85, gt=0, description="top must reach this x contact height")
