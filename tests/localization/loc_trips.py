@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from railseg.localization.frame import read_frame
+from railseg.localization.railgraph import Edge
 
 ORIGIN = (608000.0, 5791000.0, 40.0)
 TRACKS_Y = (0.0, 4.5)
@@ -101,3 +102,14 @@ def make_trip(root: Path, scans: int = 25, speed: float = 25.0, seed: int = 0,
     ]
     (root / "gnss.csv").write_text("\n".join(lines) + "\n")
     return root
+
+
+def two_track_edges(x0: float, x1: float) -> list[Edge]:
+    """The rail-graph edges of two straight tracks along x from ``x0`` to ``x1`` (1 m vertices):
+    track 0 at y = TRACKS_Y[0], track 1 at y = TRACKS_Y[1]."""
+    edges = []
+    for i, y in enumerate(TRACKS_Y):
+        xy = np.column_stack([np.arange(x0, x1 + 1.0), np.full(int(x1 - x0) + 1, y)])
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
+        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    return edges

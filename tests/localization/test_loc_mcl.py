@@ -4,20 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from loc_trips import two_track_edges
 
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import MeasureConfig, landmark_loglik
-from railseg.localization.railgraph import Edge
 from railseg.localization.railmap import RailMap
 
 
 def _map(seed: int = 3) -> tuple[RailMap, np.ndarray]:
     rng = np.random.default_rng(seed)
-    edges = []
-    for i, y in enumerate((0.0, 4.5)):
-        xy = np.column_stack([np.arange(-200.0, 1201.0), np.full(1401, y)])
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
-        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    edges = two_track_edges(-200, 1200)
     xs = np.cumsum(rng.uniform(30, 60, 40)) - 150
     poles = np.column_stack([xs, np.where(np.arange(40) % 3 == 0, 7.7, -3.2)])
     return RailMap(edges, poles, np.zeros((0, 2))), poles

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from loc_trips import two_track_edges
 
 from railseg.localization.hop import parallel_hops
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import MeasureConfig
-from railseg.localization.railgraph import Edge
 from railseg.localization.railmap import RailMap
 
 GAP = 4.5  # m between the two tracks
@@ -17,11 +17,7 @@ GAP = 4.5  # m between the two tracks
 def _map() -> tuple[RailMap, np.ndarray]:
     """Tracks 0 (y = 0) and 1 (y = 4.5) along x, masts beside them at irregular spacing."""
     rng = np.random.default_rng(3)
-    edges = []
-    for i, y in enumerate((0.0, GAP)):
-        xy = np.column_stack([np.arange(-200.0, 1201.0), np.full(1401, y)])
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
-        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    edges = two_track_edges(-200, 1200)
     xs = np.cumsum(rng.uniform(30, 60, 40)) - 150
     poles = np.column_stack([xs, np.where(np.arange(40) % 3 == 0, GAP + 3.2, -3.2)])
     return RailMap(edges, poles, np.zeros((0, 2))), poles

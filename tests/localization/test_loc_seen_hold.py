@@ -10,10 +10,10 @@ the rest of the run, while the fixes sit 3.5 m towards track 1.
 from __future__ import annotations
 
 import numpy as np
+from loc_trips import two_track_edges
 
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import MeasureConfig
-from railseg.localization.railgraph import Edge
 from railseg.localization.railmap import RailMap
 from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig
 
@@ -21,11 +21,7 @@ GAP = 4.5
 
 
 def _map() -> RailMap:
-    edges = []
-    for i, y in enumerate((0.0, GAP)):
-        xy = np.column_stack([np.arange(-300.0, 701.0), np.full(1001, y)])
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
-        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    edges = two_track_edges(-300, 700)
     return RailMap(edges, np.zeros((0, 2)), np.zeros((0, 2)))
 
 

@@ -14,10 +14,10 @@ the filter stays on track 0.
 from __future__ import annotations
 
 import numpy as np
+from loc_trips import two_track_edges
 
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import GnssScatter, MeasureConfig
-from railseg.localization.railgraph import Edge
 from railseg.localization.railmap import RailMap
 
 GAP = 4.5  # m between the tracks
@@ -27,11 +27,7 @@ STAND = 200  # scans standing (20 s at 10 Hz)
 
 
 def _map() -> tuple[RailMap, np.ndarray]:
-    edges = []
-    for i, y in enumerate((0.0, GAP)):
-        xy = np.column_stack([np.arange(-300.0, 501.0), np.full(801, y)])
-        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
-        edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
+    edges = two_track_edges(-300, 500)
     poles = np.array([[60.0, -3.2], [110.0, -3.2]])  # masts beside track 0, past the platform
     return RailMap(edges, poles, np.zeros((0, 2))), poles
 
