@@ -11,6 +11,8 @@ pairs of separate masts joined by the overhead rule).
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from railseg.classes import MAST, OTHER
 from railseg.pole_verify import MIN_POINTS, instance_groups, trunk_axis
@@ -61,30 +63,26 @@ def merge_portals(xyz: np.ndarray, idx: np.ndarray, inst: np.ndarray
     if len(ids) < 2:
         return idx, inst
     legs = [(trunk_axis(xyz[m]), float(xyz[m, 2].max()), m) for m in members]
-    parent = list(range(len(ids)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
-    def join(i: int, j: int) -> None:
-        parent[max(root(i), root(j))] = min(root(i), root(j))
-
-    beams = []
+    pairs, beams = [], []
     for i in range(len(ids)):
         for j in range(i + 1, len(ids)):
             beam, overhead = _beam(xyz, legs[i], legs[j])
             if beam is not None:
                 beams.append((i, beam))
             if beam is not None or overhead:
-                join(i, j)
-    if all(root(i) == i for i in range(len(ids))):
+                pairs.append((i, j))
+    if not pairs:
         return idx, inst
+    i, j = np.array(pairs).T
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(len(ids), len(ids)))
+    _, comp = connected_components(graph, directed=False)
+    first = np.full(comp.max() + 1, len(ids))
+    np.minimum.at(first, comp, np.arange(len(ids)))
+    root = ids[first[comp]]  # each joined group takes its lowest id
     idx, inst = idx.copy(), inst.copy()
-    for i, mem in enumerate(members):
-        inst[mem] = ids[root(i)]
-    for i, beam in beams:
+    for k, mem in enumerate(members):
+        inst[mem] = root[k]
+    for k, beam in beams:
         free = beam[(idx[beam] == OTHER) & (inst[beam] == 0)]
-        idx[free], inst[free] = MAST, ids[root(i)]
+        idx[free], inst[free] = MAST, root[k]
     return idx, inst

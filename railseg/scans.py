@@ -109,11 +109,8 @@ def net_instances(
     if verifier is not None:
         promoted = (idx == classes.MAST) & ~own
         idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
-        size = np.bincount(inst, minlength=1)
-        small = promoted & (inst > 0) & (size[inst] < MIN_POINTS)
-        if small.any():
-            idx, inst = idx.copy(), inst.copy()
-            idx[small], inst[small] = classes.OTHER, 0
+        size = np.bincount(inst, minlength=1)  # widen promoted only argmax-other points
+        idx, inst = give_back(idx, probs, inst, promoted & (inst > 0) & (size[inst] < MIN_POINTS))
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst

@@ -83,7 +83,6 @@ def segment_file(
             xyz, codes = tile.local_xyz(), tile.classification
         indices, probs = classify_points(xyz, codes, settings, method, own=len(tile))
     n = len(tile)
-    indices, probs = indices[:n], probs[:n]
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
     write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
     return found, n

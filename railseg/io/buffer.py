@@ -19,18 +19,15 @@ takes a third off the decoding of a full survey tile.
 
 from __future__ import annotations
 
-import contextlib
 import os
 from collections import OrderedDict
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import laspy
 import numpy as np
 
-from railseg.io.las_checks import open_checked
-from railseg.io.las_read import DEFAULT_CHUNK, _chunks
+from railseg.io.las_read import DEFAULT_CHUNK, open_chunks
 
 #: Bytes of border strips a process keeps (25 B a point: float64 xyz and a code).
 CACHE_BYTES = 192 * 2**20
@@ -143,21 +140,6 @@ def read_buffer(
     return np.concatenate(xyz), np.concatenate(codes)
 
 
-@contextlib.contextmanager
-def open_chunks(
-    path: Path, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = False
-) -> Iterator[tuple[laspy.LasHeader, Iterator[laspy.ScaleAwarePointRecord]]]:
-    """:func:`railseg.io.las_read.open_chunks`, decoding x, y, z and the code only."""
-    reader = open_checked(Path(path))
-    reader.decompression_selection = XYZC  # read when the first chunk is decoded
-    chunks = _chunks(Path(path), reader, chunk_size, check_bounds)
-    try:
-        yield reader.header, chunks
-    finally:
-        chunks.close()
-        reader.close()
-
-
 def file_key(path: Path, buffer: float) -> _Key | None:
     """The cache key of ``path``'s strip at ``buffer`` (None when it cannot be stat'ed)."""
     return _key(Path(path), buffer)
@@ -206,7 +188,7 @@ def _read(
     """One file's points in the box ``lo``..``hi`` and, when ``keep_strip``, its border strip
     (None when it would not fit the cache)."""
     parts, ring, ring_bytes = [], [], 0
-    with open_chunks(path, chunk_size, check_bounds=False) as (header, chunks):
+    with open_chunks(path, chunk_size, False, XYZC) as (header, chunks):
         inner_lo = np.asarray(header.mins, float)[:2] + buffer
         inner_hi = np.asarray(header.maxs, float)[:2] - buffer
         for chunk in chunks:

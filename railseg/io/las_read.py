@@ -109,12 +109,18 @@ def _chunks(
 
 @contextlib.contextmanager
 def open_chunks(
-    path: Path | str, chunk_size: int = DEFAULT_CHUNK, check_bounds: bool = True
+    path: Path | str,
+    chunk_size: int = DEFAULT_CHUNK,
+    check_bounds: bool = True,
+    selection: laspy.DecompressionSelection | None = None,
 ) -> Iterator[tuple[laspy.LasHeader, Iterator[laspy.ScaleAwarePointRecord]]]:
     """``with open_chunks(path) as (header, chunks):`` the checked header first, then the
-    validated chunks as :func:`iter_chunks` gives them; one open, closed on the way out."""
+    validated chunks as :func:`iter_chunks` gives them; one open, closed on the way out.
+    ``selection``: the LAZ layers to decode (point formats 6-10; default all)."""
     path = Path(path)
     reader = open_checked(path)
+    if selection is not None:
+        reader.decompression_selection = selection  # read when the first chunk is decoded
     chunks = _chunks(path, reader, chunk_size, check_bounds)
     try:
         yield reader.header, chunks
