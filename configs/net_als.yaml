@@ -1,10 +1,12 @@
 # ALS preset: the recipe of the shipped railseg/models/als.onnx (model card als.json): 130
-# epochs x 32 crops, one-cycle lr, on 32 synthetic truth tiles (16 min with 2 torch threads on
-# the 2-core machine at load 0.9-1.9; bench/results/exp_g_quiet.md has the learning curve).
+# epochs x 32 crops, one-cycle lr, on 64 synthetic truth tiles (16.4 min with 2 torch threads on
+# the 2-core machine at load 1.6-1.8; bench/results/exp_i_intensity.md has the learning curve).
 # Data: python train.py prepare --out bench/data/net_als   (16 train tiles of 100 m, seed 7100;
 #         3 val tiles, seed 7200)
 #       python train.py prepare --out bench/data/net_als_b --train-seed 7101 --val-count 0
-#         (16 more train tiles, seed 7101)
+#       python train.py prepare --out bench/data/net_als_c --train-seed 7102 --val-count 0
+#       python -m synthetic als bench/data/net_als_d/train --tiles 16 --seed 7103 --size 100 \
+#         --randomise   (every survey, sensor and error parameter drawn)
 # Run:  python train.py fit --config configs/net_als.yaml   (capped at 20 min; on a loaded
 #       machine lower max_epochs: a one-cycle run cut before it anneals scores lower)
 # Each run writes runs/net_als/version_N/{config.yaml,metrics.csv,checkpoints/}.
@@ -49,7 +51,8 @@ model:
   class_weights: [1.0, 2.0, 4.0, 4.0, 2.0]
   lovasz_weight: 1.0
 data:
-  train_truth: [bench/data/net_als/train, bench/data/net_als_b/train]
+  train_truth: [bench/data/net_als/train, bench/data/net_als_b/train, bench/data/net_als_c/train,
+                bench/data/net_als_d/train]
   train_pseudo: []
   val_truth: [bench/data/net_als/val]
   samples_per_epoch: 32
@@ -70,4 +73,6 @@ data:
     dropout: 0.1
     density_min: 0.5
     intensity_gain: 0.1
+    intensity_gamma: 0.5  # contrast between materials differs between sensors
+    intensity_drop: 0.1  # some files carry no intensity
     max_points: 40000  # a 40 m crop at 25 pts/m2: full density (rails need it)

@@ -75,7 +75,15 @@ def segment_file(
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
     if Method(method) is Method.net:
-        indices, probs = segmenter(settings).predict_tile(tile)
+        from railseg.net.runtime import tile_attributes
+
+        attrs = tile_attributes(tile)
+        if notes is not None and not _any_positive(attrs["intensity"]):
+            notes.append(
+                f"{src.name}: the file has no intensities; the network reads them and "
+                "finds rails poorly without (--method classical does not need them)"
+            )
+        indices, probs = segmenter(settings).predict(tile.local_xyz(), **attrs, source=str(src))
     else:
         if buffered:
             xyz, codes = _with_context(tile, neighbours, settings, notes)
@@ -86,6 +94,10 @@ def segment_file(
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
     write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
     return found, n
+
+
+def _any_positive(values: np.ndarray | None) -> bool:
+    return values is not None and bool((np.asarray(values) > 0).any())
 
 
 def model_path(settings: Settings, preset: str = "als") -> Path:

@@ -28,7 +28,10 @@ class Augment:
     ``dropout``: up to this fraction of points dropped at random. ``density_min``: one side of
     a random line through the crop keeps only a fraction in [density_min, 1] of its points
     (strip overlap and flight-line density steps). ``max_points`` caps a crop by random
-    subsampling (time per step on a 2-core CPU).
+    subsampling (time per step on a 2-core CPU). ``intensity_gain``: all intensities times
+    1 +- up to this; ``intensity_gamma``: raised to exp(u), u uniform in +- this (the contrast
+    between materials differs between sensors); ``intensity_drop``: the probability that a
+    crop has none (all zeros, as a file without intensities is read).
     """
 
     crop: Literal["square", "range", "none"] = "square"
@@ -43,6 +46,8 @@ class Augment:
     dropout: float = 0.1
     density_min: float = 0.5
     intensity_gain: float = 0.1
+    intensity_gamma: float = 0.0
+    intensity_drop: float = 0.0
     max_points: int = 40_000
     min_points: int = 64
 
@@ -120,4 +125,9 @@ def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud
     if aug.intensity_gain > 0:
         gain = 1.0 + rng.uniform(-aug.intensity_gain, aug.intensity_gain)
         out.intensity = (out.intensity * gain).astype(np.float32)
+    if aug.intensity_gamma > 0:
+        gamma = np.exp(rng.uniform(-aug.intensity_gamma, aug.intensity_gamma))
+        out.intensity = np.power(np.maximum(out.intensity, 0.0), gamma).astype(np.float32)
+    if aug.intensity_drop > 0 and rng.random() < aug.intensity_drop:
+        out.intensity = np.zeros_like(out.intensity)
     return out, idx

@@ -41,11 +41,13 @@ from railseg.net.sources import Cloud
 Sample = dict[str, np.ndarray]
 
 
-def make_sample(cloud: Cloud, preset: str) -> Sample:
-    """Features, model-frame xyz, labels and weights of a (cropped) cloud."""
+def make_sample(cloud: Cloud, preset: str, intensity_norm: str = "raw") -> Sample:
+    """Features, model-frame xyz, labels and weights of a (cropped) cloud
+    (``intensity_norm``: the model's ``NetConfig.intensity``)."""
     xyz = cloud.xyz.astype(np.float64) - crop_offset(cloud.xyz, preset)
     xyz = xyz.astype(np.float32)
-    feats = point_features(xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns)
+    feats = point_features(xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns,
+                           intensity_norm)  # fmt: skip
     return {"feats": feats, "xyz": xyz, "labels": cloud.labels, "weights": cloud.weights}
 
 
@@ -87,10 +89,11 @@ class CropDataset(Dataset):
     """``samples_per_epoch`` augmented crops per epoch, cycling over the clouds."""
 
     def __init__(
-        self, clouds: Sequence[Cloud], aug: Augment, preset: str, seed: int, samples: int
-    ) -> None:
+        self, clouds: Sequence[Cloud], aug: Augment, preset: str, seed: int, samples: int,
+        intensity_norm: str = "raw",
+    ) -> None:  # fmt: skip
         self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
-        self.samples = samples
+        self.samples, self.intensity_norm = samples, intensity_norm
 
     def __len__(self) -> int:
         return self.samples
@@ -99,7 +102,7 @@ class CropDataset(Dataset):
         epoch, k = key
         rng = np.random.default_rng([self.seed, epoch, k])
         cloud, _ = augment(self.clouds[k % len(self.clouds)], rng, self.aug)
-        return make_sample(cloud, self.preset)
+        return make_sample(cloud, self.preset, self.intensity_norm)
 
 
 def window_index(xyz: np.ndarray, window_m: float) -> list[np.ndarray]:
@@ -116,8 +119,10 @@ class WindowDataset(Dataset):
     """Validation: every point of every cloud once, un-augmented, in ``window_m`` squares
     (``window_m <= 0``: whole clouds, as for scans)."""
 
-    def __init__(self, clouds: Sequence[Cloud], preset: str, window_m: float) -> None:
-        self.clouds, self.preset = list(clouds), preset
+    def __init__(
+        self, clouds: Sequence[Cloud], preset: str, window_m: float, intensity_norm: str = "raw"
+    ) -> None:
+        self.clouds, self.preset, self.intensity_norm = list(clouds), preset, intensity_norm
         self.items = []
         for c, cloud in enumerate(self.clouds):
             parts = window_index(cloud.xyz, window_m) if window_m > 0 else [np.arange(len(cloud))]
@@ -129,7 +134,7 @@ class WindowDataset(Dataset):
     def __getitem__(self, i: int | tuple[int, int]) -> Sample:
         c, idx = self.items[i[1] if isinstance(i, tuple) else i]
         cloud, _ = augment(self.clouds[c].take(idx), np.random.default_rng(0), NO_AUGMENT)
-        return make_sample(cloud, self.preset)
+        return make_sample(cloud, self.preset, self.intensity_norm)
 
 
 class Collate:

@@ -35,6 +35,10 @@ class NetConfig(Section):
     # mIoU on held-out tiles (bench/results/net_blocks.md)
     block_m: float = 45.0
     overlap_m: float = 2.5
+    # intensity feature: "raw" (counts / 65535) or "median" (divided by twice the median of
+    # the crop or block: independent of the sensor's scale; railseg.net.inputs). Models
+    # exported before this field read "raw", as they were trained.
+    intensity: Literal["raw", "median"] = "raw"
 
     @model_validator(mode="after")
     def _consistent(self) -> NetConfig:
@@ -50,7 +54,7 @@ class NetConfig(Section):
 
 
 PRESETS: dict[str, NetConfig] = {
-    "als": NetConfig(preset="als"),
+    "als": NetConfig(preset="als", intensity="median"),
     # scans are sparse far out (a voxel per point at every fine scale): coarser voxels and
     # a narrower point branch keep one 64x1024 scan within the 10 Hz budget (bench/net.py)
     "scan": NetConfig(

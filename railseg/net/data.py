@@ -161,17 +161,19 @@ class RailDataModule(L.LightningDataModule):
         """Seeded crops; ``set_epoch`` on the sampler gives every epoch new ones. Under DDP
         each rank draws its own disjoint shard of the epoch's ``samples_per_epoch`` crops
         (:class:`~railseg.net.batches.EpochSampler`); ``batch_size`` is per process."""
+        coll = self.collate()
         ds = CropDataset(self.train_clouds, self.augment, self.preset, self.seed,
-                         self.samples_per_epoch)  # fmt: skip
+                         self.samples_per_epoch, coll.cfg.intensity)  # fmt: skip
         rank, world = self.shard()
         sampler = EpochSampler(len(ds), self.seed, rank=rank, world=world)
         return DataLoader(ds, batch_size=self.batch_size, sampler=sampler,
-                          collate_fn=self.collate(), num_workers=self.num_workers)  # fmt: skip
+                          collate_fn=coll, num_workers=self.num_workers)  # fmt: skip
 
     def val_dataloader(self) -> DataLoader | list:
         """Every validation point once; an empty list when there is no validation data."""
         if not self.val_clouds:
             return []
-        ds = WindowDataset(self.val_clouds, self.preset, self.val_window_m)
-        return DataLoader(ds, batch_size=1, shuffle=False, collate_fn=self.collate(),
+        coll = self.collate()
+        ds = WindowDataset(self.val_clouds, self.preset, self.val_window_m, coll.cfg.intensity)
+        return DataLoader(ds, batch_size=1, shuffle=False, collate_fn=coll,
                           num_workers=self.num_workers)  # fmt: skip

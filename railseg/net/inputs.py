@@ -8,7 +8,11 @@ in the order of :data:`FEATURES`:
   :func:`crop_offset` (its xy centre and median height), for ``scan`` the sensor frame
   (offset zero). Training crops and inference blocks both go through :func:`crop_offset`.
 - ``intensity``: integer intensities / 65535 (LAS), float intensities as given (KITTI, 0-1),
-  clipped to [0, 2]; zeros where absent.
+  clipped to [0, 2]; zeros where absent. With ``intensity_norm="median"`` (the ``als``
+  preset) they are divided by twice the median of the positive ones among the points given
+  (the crop or block), then clipped to [0, 2]: the feature no longer depends on the sensor's
+  or the file's intensity scale (a shipped model that read raw counts lost every rail at half
+  or one and a half times the training scale: ``bench/results/net_intensity.md``).
 - ``return_number``: 0 for the first return, 1 for the last of several ((r-1)/(n-1));
   ``number_of_returns``: min(n, 7) / 7; zeros where absent.
 - ``height``: height above the local ground, tanh(h / 10); ``height_near`` tanh(h / 0.5)
@@ -147,11 +151,22 @@ def shape_features(cov: np.ndarray) -> np.ndarray:
     return np.column_stack([(l1 - l2) / top, (l2 - l3) / top, l3 / top, vert])
 
 
-def _intensity(v: np.ndarray | None, n: int) -> np.ndarray:
+INTENSITY_NORMS = ("raw", "median")
+
+
+def _intensity(v: np.ndarray | None, n: int, norm: str = "raw") -> np.ndarray:
+    if norm not in INTENSITY_NORMS:
+        raise ValueError(f"intensity_norm must be one of {INTENSITY_NORMS}, got {norm!r}")
     if v is None:
         return np.zeros(n, np.float32)
     v = np.asarray(v)
     f = v.astype(np.float32) / 65535.0 if np.issubdtype(v.dtype, np.integer) else v
+    f = np.nan_to_num(np.asarray(f, np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+    if norm == "median":
+        pos = f[f > 0]
+        if not len(pos):
+            return np.zeros(n, np.float32)
+        f = f / (2.0 * float(np.median(pos)))
     return np.clip(f, 0.0, 2.0).astype(np.float32)
 
 
@@ -169,8 +184,10 @@ def point_features(
     intensity: np.ndarray | None = None,
     return_number: np.ndarray | None = None,
     number_of_returns: np.ndarray | None = None,
+    intensity_norm: str = "raw",
 ) -> np.ndarray:
-    """(N, len(FEATURES)) float32 features of points in the model frame (module docstring)."""
+    """(N, len(FEATURES)) float32 features of points in the model frame (module docstring);
+    ``intensity_norm`` is the model's ``NetConfig.intensity``."""
     xyz = np.asarray(xyz_local, np.float32)
     n = len(xyz)
     out = np.zeros((n, len(FEATURES)), np.float32)
@@ -179,7 +196,7 @@ def point_features(
     out[:, 0] = xyz[:, 0] / XY_SCALE
     out[:, 1] = xyz[:, 1] / XY_SCALE
     out[:, 2] = xyz[:, 2] / Z_SCALE
-    out[:, 3] = _intensity(intensity, n)
+    out[:, 3] = _intensity(intensity, n, intensity_norm)
     out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n)
     h = xyz[:, 2] - ground_height(xyz)
     out[:, 6] = np.tanh(h / 10.0)

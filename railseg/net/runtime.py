@@ -147,7 +147,7 @@ class OnnxSegmenter:
         local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
         t0 = time.perf_counter()
         attrs = [a if a is None or idx is None else a[idx] for a in extras]
-        feats = point_features(local, *attrs)
+        feats = point_features(local, *attrs, intensity_norm=self.cfg.intensity)
         self.timings["features"] += time.perf_counter() - t0
         return softmax(self.logits(local, feats))
 

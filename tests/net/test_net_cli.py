@@ -21,6 +21,23 @@ def test_net_method_writes_every_point(tmp_path, capsys):
     assert np.isfinite(probs).all()
 
 
+def test_a_file_without_intensities_is_labelled_with_a_warning(tmp_path, capsys):
+    path, _ = tiny_onnx()
+    src, dst = tmp_path / "t.las", tmp_path / "o.las"
+    las = make_las(src, n=300)
+    las.intensity = np.zeros(300, np.uint16)
+    las.write(src)
+    code = _run(["segment", src, dst, "--method", "net", "--model", path, "--threads", "1"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "has no intensities" in captured.out + captured.err
+    assert len(laspy.read(dst).points) == 300
+    make_las(src, n=300)  # with intensities: no such warning
+    assert _run(["segment", src, tmp_path / "o2.las", "--method", "net", "--model", path]) == 0
+    captured = capsys.readouterr()
+    assert "has no intensities" not in captured.out + captured.err
+
+
 def test_a_bad_model_is_refused_before_reading(tmp_path, capsys, monkeypatch):
     src = tmp_path / "t.las"
     make_las(src, n=50)
