@@ -95,9 +95,12 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=_HERE / "data" / "scan_poles")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--name", default="scan_poles")
+    ap.add_argument("--verifier", type=Path, default=None, help="pole verifier JSON (shipped)")
+    ap.add_argument("--intensity-gain", type=float, default=1.0,
+                    help="multiply every scan's intensities (another sensor's scale)")  # fmt: skip
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
-    ver = load_verifier()
+    ver = load_verifier(a.verifier)
     rows = {"classical": "classical detector", "net": "network",
             "net_sure": f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`",
             "verified": "network + pole verifier + portal merge (`segment-scans` default)",
@@ -110,6 +113,7 @@ def main() -> None:
     for trip in trips:
         for scan in sorted((trip / "velodyne").glob("*.bin")):
             pts = read_bin(scan)
+            pts[:, 3] *= np.float32(a.intensity_gain)
             truth = np.fromfile(trip / "labels" / f"{scan.stem}.label", dtype=np.uint32)
             t0 = time.perf_counter()
             pred = label_scan(pts, "classical")
@@ -126,7 +130,8 @@ def main() -> None:
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     lines = [f"# {a.name}", "", f"`python bench/scan_poles.py {' '.join(sys.argv[1:])}`", "",
              f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
-             f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end",
+             f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end; "
+             f"verifier `{a.verifier or 'shipped'}`; intensities x {a.intensity_gain:g}",
              "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
              f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts", "",
              "| method | mast point IoU | mast IoU, code 0 ignored | pole precision | pole recall "

@@ -30,9 +30,13 @@ trainer:
       init_args:
         monitor: val/miou
         mode: max
-        save_last: true
         filename: "best-{epoch:03d}-{val/miou:.3f}"
         auto_insert_metric_name: false
+    # the weights of the last epoch (save_last would copy the best one's, not the last's)
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        filename: last
+        enable_version_counter: false
     - class_path: lightning.pytorch.callbacks.EarlyStopping
       init_args:
         monitor: val/miou

@@ -29,11 +29,11 @@ def _train_cli():
     return mod
 
 
-def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_path):
+def test_two_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_path):
     tiles = str(small_tile["dir"])
     cli = _train_cli().main([
         "fit", "--config", str(ROOT / "configs" / "net_als.yaml"),
-        "--trainer.max_epochs", "1", "--trainer.logger.init_args.save_dir", str(tmp_path),
+        "--trainer.max_epochs", "2", "--trainer.logger.init_args.save_dir", str(tmp_path),
         "--trainer.enable_progress_bar", "false",
         "--model.net", yaml.safe_dump(TINY, default_flow_style=True).strip(),
         "--data.train_truth", f"[{tiles}]", "--data.val_truth", f"[{tiles}]",
@@ -45,10 +45,13 @@ def test_one_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_p
     assert (run / "config.yaml").is_file()
     assert yaml.safe_load((run / "config.yaml").read_text())["model"]["net"] == TINY
     ckpts = sorted(p.name for p in (run / "checkpoints").iterdir())
-    assert "last.ckpt" in ckpts and any(p.startswith("best-000-") for p in ckpts)
+    assert "last.ckpt" in ckpts and any(p.startswith("best-00") for p in ckpts)
+    # last.ckpt holds the final epoch's weights, whichever epoch was best
+    last = torch.load(run / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
+    assert last["epoch"] == 1
     rows = list(csv.DictReader((run / "metrics.csv").open()))
     val = [r for r in rows if r.get("val/miou")]
-    assert len(val) == 1 and 0.0 <= float(val[0]["val/miou"]) <= 1.0
+    assert len(val) == 2 and all(0.0 <= float(r["val/miou"]) <= 1.0 for r in val)
     assert {f"val/iou_{n}" for n in ("rail", "contact_wire", "catenary_wire", "mast")} <= set(
         rows[0]
     )
