@@ -168,6 +168,31 @@ def test_temp_removed_on_any_exception(tmp_path, exc):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_signal_right_after_the_temp_is_made_leaves_nothing(tmp_path, monkeypatch):
+    """SIGINT delivered the instant the temporary exists (the window a real interrupt hit in
+    a directory run): it is held until the temporary is guarded, then raised and cleaned."""
+    import signal
+
+    from railseg.errors import Interrupted, signals_interrupt
+
+    real = tempfile.mkstemp
+
+    def mkstemp_then_signal(*args, **kwargs):
+        out = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp_then_signal)
+    dst = tmp_path / "out.json"
+    with signals_interrupt(), pytest.raises(Interrupted):
+        with atomic_path(dst) as tmp:
+            tmp.write_text("{}")
+            for _ in range(1000):  # the held signal must have been raised before this
+                pass
+    assert list(tmp_path.iterdir()) == []
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())  # released
+
+
 def test_clean_stale_temps_leaves_live_writers(tmp_path):
     stale = tmp_path / ".a.laz.railseg-abc123.tmp"
     stale.write_bytes(b"left by a SIGKILL")
