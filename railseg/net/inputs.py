@@ -11,8 +11,8 @@ in the order of :data:`FEATURES`:
   clipped to [0, 2]; zeros where absent. With ``intensity_norm="median"`` (the ``als``
   preset) they are divided by twice the median of the positive ones among the points given
   (the crop or block), then clipped to [0, 2]: the feature no longer depends on the sensor's
-  or the file's intensity scale (a shipped model that read raw counts lost every rail at half
-  or one and a half times the training scale: ``bench/results/net_intensity.md``).
+  or the file's intensity scale (a shipped model that read raw counts lost nearly every rail at
+  half or twice the training scale: ``bench/results/net_intensity.md``).
 - ``return_number``: 0 for the first return, 1 for the last of several ((r-1)/(n-1));
   ``number_of_returns``: min(n, 7) / 7; zeros where absent.
 - ``height``: height above the local ground, tanh(h / 10); ``height_near`` tanh(h / 0.5)
