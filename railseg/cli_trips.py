@@ -107,8 +107,12 @@ def segment_scans(
         segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=threads, preset="scan")
         if cfg.verify_poles if verify_poles is None else verify_poles:
             verifier = load_verifier(cfg.verifier)
-    n, poles = run(trip, out, method, segmenter, min_pole_confidence, verifier, portals)
-    Console(stderr=True, highlight=False).print(
+    notes: list[str] = []
+    n, poles = run(trip, out, method, segmenter, min_pole_confidence, verifier, portals, notes)
+    console = Console(stderr=True, highlight=False)
+    for note in notes:
+        console.print(Text.assemble(("warning: ", "yellow"), note), soft_wrap=True)
+    console.print(
         Text(f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"), soft_wrap=True
     )
 

@@ -147,19 +147,28 @@ def segment_scans(
     min_confidence: float = 0.0,
     verifier: Verifier | None = None,
     portals: bool = False,
+    notes: list[str] | None = None,
 ) -> tuple[int, int]:
-    """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found)."""
+    """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found).
+    With the network, scans without a positive intensity are counted into one line of
+    ``notes`` (the scan network reads intensity; README, "Scan intensity scale")."""
     scans = sorted((trip / "velodyne").glob("*.bin"))
     if not scans:
         raise InputError(trip / "velodyne", "no scans (*.bin) in the trip folder")
     out.mkdir(parents=True, exist_ok=True)
-    poles = 0
+    poles = dark = 0
     from rich.progress import track
 
     for scan in track(scans, description=f"{method} scan segmentation", transient=True):
         pts = read_bin(scan)
+        dark += int(method == "net" and len(pts) > 0 and not (pts[:, 3] > 0).any())
         labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals)
         poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
         with atomic_path(out / f"{scan.stem}.label") as tmp:
             labels.tofile(tmp)
+    if dark and notes is not None:
+        notes.append(
+            f"{dark} of {len(scans)} scan(s) have no intensities; the scan network "
+            "reads them and misses poles without (--method classical does not)"
+        )
     return len(scans), poles

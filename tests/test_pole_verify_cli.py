@@ -45,3 +45,20 @@ def test_a_bad_verifier_in_the_config_is_one_line(trip, tmp_path, capsys):
     assert run_cli(["segment-scans", trip, tmp_path / "o", "--method", "net", "-c", cfg]) == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and "pole verifier" in err[0]
+
+
+def test_scans_without_intensities_get_one_warning(trip, tmp_path, capsys):
+    import shutil
+
+    dark = tmp_path / "dark"
+    shutil.copytree(trip / "velodyne", dark / "velodyne")
+    scans = sorted((dark / "velodyne").glob("*.bin"))
+    pts = np.fromfile(scans[0], np.float32).reshape(-1, 4)
+    pts[:, 3] = 0.0
+    pts.tofile(scans[0])
+    assert run_cli(["segment-scans", dark, tmp_path / "o", "--method", "net"]) == 0
+    err = capsys.readouterr().err
+    assert f"1 of {len(scans)} scan(s) have no intensities" in err
+    assert len(list((tmp_path / "o").glob("*.label"))) == len(scans)
+    assert run_cli(["segment-scans", trip, tmp_path / "o2", "--method", "net"]) == 0
+    assert "no intensities" not in capsys.readouterr().err
