@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import threading
 from collections.abc import Iterator
 
 
@@ -59,9 +60,39 @@ class Stopped(RailsegError):
 last_signal: list[int] = []
 
 
+#: depth of :func:`interrupts_held` sections in the main thread, and signals held meanwhile
+_held: list[int] = []
+_pending: list[int] = []
+
+
 def _raise_interrupted(signum: int, frame: object) -> None:
     last_signal[:] = [signum]
+    if _held:  # inside interrupts_held: raised when the section ends
+        _pending.append(signum)
+        return
     raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def interrupts_held() -> Iterator[None]:
+    """An :class:`Interrupted` that a signal would raise inside is raised on the way out.
+
+    Python runs signal handlers in the main thread, whichever thread the signal reached, so
+    this holds them there (elsewhere it does nothing): ``atomic_path`` creates its temporary
+    inside, so that no interrupt lands between the file and the code that removes it.
+    """
+    main = threading.current_thread() is threading.main_thread()
+    if main:
+        _held.append(1)
+    try:
+        yield
+    finally:
+        if main:
+            _held.pop()
+            if not _held and _pending:
+                signum = _pending[-1]
+                _pending.clear()
+                raise Interrupted(signum)
 
 
 @contextlib.contextmanager

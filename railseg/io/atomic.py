@@ -12,13 +12,12 @@ import contextlib
 import errno
 import os
 import re
-import signal
 import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from railseg.errors import OutputError
+from railseg.errors import OutputError, interrupts_held
 
 try:
     import fcntl
@@ -108,50 +107,31 @@ def _unlock(fd: int | None) -> None:
             os.close(fd)
 
 
-_HELD = {signal.SIGINT, signal.SIGTERM}
-
-
-def _hold_signals() -> set | None:
-    """Block SIGINT and SIGTERM in this thread (their handlers run once unblocked); the
-    previous mask, or None where signals cannot be blocked."""
-    try:
-        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
-        return None
-
-
-def _release_signals(old: set | None) -> None:
-    if old is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 @contextlib.contextmanager
 def atomic_path(dst: Path | str) -> Iterator[Path]:
     """Yield a temporary path in ``dst``'s folder; rename it onto ``dst`` only on success.
 
     The temporary is removed on any exception, KeyboardInterrupt and SystemExit included.
-    SIGINT and SIGTERM are held while it is created, so an interrupt cannot land between its
-    creation and the code that removes it. An ``OSError`` (or LAZ encoder error) from the
-    body becomes an :class:`OutputError`; the final file gets the mode of the file it
-    replaces, or ``0o666 & ~umask`` when new.
+    Interrupts are held while it is created (:func:`railseg.errors.interrupts_held`), so
+    none lands between its creation and the code that removes it. An ``OSError`` (or LAZ
+    encoder error) from the body becomes an :class:`OutputError`; the final file gets the
+    mode of the file it replaces, or ``0o666 & ~umask`` when new.
     """
     dst = check_output_path(dst)
-    held = _hold_signals()
     tmp_path: Path | None = None
     lock: int | None = None
     try:
-        try:
-            fd, tmp = tempfile.mkstemp(
-                prefix=f".{dst.name}{TEMP_MARK}", suffix=TEMP_SUFFIX, dir=dst.parent
-            )
-        except OSError as exc:
-            raise OutputError(f"{dst}: cannot write in {dst.parent}: {reason(exc)}") from None
-        tmp_path, lock = Path(tmp), fd
-        if fcntl is not None:
-            with contextlib.suppress(OSError):
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        _release_signals(held)  # a signal that came meanwhile is raised from here, inside
-        held = None
+        with interrupts_held():  # one that came meanwhile is raised here, inside the guard
+            try:
+                fd, tmp = tempfile.mkstemp(
+                    prefix=f".{dst.name}{TEMP_MARK}", suffix=TEMP_SUFFIX, dir=dst.parent
+                )
+            except OSError as exc:
+                raise OutputError(f"{dst}: cannot write in {dst.parent}: {reason(exc)}") from None
+            tmp_path, lock = Path(tmp), fd
+            if fcntl is not None:
+                with contextlib.suppress(OSError):
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         try:
             yield tmp_path
             mode = _final_mode(dst)
@@ -170,7 +150,6 @@ def atomic_path(dst: Path | str) -> Iterator[Path]:
             tmp_path.unlink(missing_ok=True)
         raise
     finally:
-        _release_signals(held)
         _unlock(lock)
 
 

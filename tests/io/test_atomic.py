@@ -170,7 +170,8 @@ def test_temp_removed_on_any_exception(tmp_path, exc):
 
 def test_a_signal_right_after_the_temp_is_made_leaves_nothing(tmp_path, monkeypatch):
     """SIGINT delivered the instant the temporary exists (the window a real interrupt hit in
-    a directory run): it is held until the temporary is guarded, then raised and cleaned."""
+    a directory run): it is held until the temporary is guarded, then raised and cleaned.
+    Under pytest-xdist the process has other threads, which the signal itself may reach."""
     import signal
 
     from railseg.errors import Interrupted, signals_interrupt
@@ -190,7 +191,11 @@ def test_a_signal_right_after_the_temp_is_made_leaves_nothing(tmp_path, monkeypa
             for _ in range(1000):  # the held signal must have been raised before this
                 pass
     assert list(tmp_path.iterdir()) == []
-    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, set())  # released
+    with signals_interrupt():  # nothing is left held: the next interrupt is raised at once
+        with pytest.raises(Interrupted):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):
+                pass
 
 
 def test_clean_stale_temps_leaves_live_writers(tmp_path):
