@@ -37,6 +37,7 @@ trainer:
       init_args:
         filename: last
         enable_version_counter: false
+        save_on_train_epoch_end: true  # also when validation runs rarely or not at all
     - class_path: lightning.pytorch.callbacks.EarlyStopping
       init_args:
         monitor: val/miou

@@ -70,6 +70,7 @@ def _raise_interrupted(signum: int, frame: object) -> None:
     if _held:  # inside interrupts_held: raised when the section ends
         _pending.append(signum)
         return
+    _pending.clear()  # raised now: nothing is left for a later section to raise again
     raise Interrupted(signum)
 
 

@@ -63,6 +63,19 @@ class RailSegModule(L.LightningModule):
             num_classes=NUM_CLASSES, average="none", ignore_index=IGNORE_INDEX
         )
 
+    def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
+        """The whole :class:`NetConfig` goes into the checkpoint (the preset's may change)."""
+        checkpoint["net_cfg"] = self.net_cfg.model_dump(mode="json")
+
+    def on_load_checkpoint(self, checkpoint: dict[str, Any]) -> None:
+        """Checkpoints saved before ``net_cfg`` was stored were trained on raw intensity,
+        unless their ``net`` overrides said otherwise."""
+        saved = checkpoint.get("net_cfg") or {}
+        intensity = saved.get("intensity", (self.hparams.get("net") or {}).get("intensity", "raw"))
+        if intensity != self.net_cfg.intensity:
+            self.net_cfg = self.net_cfg.model_copy(update={"intensity": intensity})
+            self.model.cfg = self.net_cfg
+
     def on_fit_start(self) -> None:
         """Starts the clock that ``val/minutes`` reads (training time for the learning curve)."""
         self._t0 = time.perf_counter()

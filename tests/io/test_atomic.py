@@ -191,6 +191,9 @@ def test_a_signal_right_after_the_temp_is_made_leaves_nothing(tmp_path, monkeypa
             for _ in range(1000):  # the held signal must have been raised before this
                 pass
     assert list(tmp_path.iterdir()) == []
+    from railseg import errors
+
+    assert not errors._pending and not errors._held  # nothing left to raise later
     with signals_interrupt():  # nothing is left held: the next interrupt is raised at once
         with pytest.raises(Interrupted):
             os.kill(os.getpid(), signal.SIGINT)

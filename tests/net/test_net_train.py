@@ -39,16 +39,22 @@ def test_two_epoch_fit_writes_config_checkpoints_and_a_csv_log(small_tile, tmp_p
         "--data.train_truth", f"[{tiles}]", "--data.val_truth", f"[{tiles}]",
         "--data.samples_per_epoch", "2", "--data.augment.max_points", "2000",
         "--data.val_window_m", "30",
+        "--model.lr", "0", "--model.schedule", "constant",  # the same score every epoch
     ])  # fmt: skip
     run = Path(cli.trainer.log_dir)
     assert run.parent == tmp_path / "net_als"
     assert (run / "config.yaml").is_file()
     assert yaml.safe_load((run / "config.yaml").read_text())["model"]["net"] == TINY
     ckpts = sorted(p.name for p in (run / "checkpoints").iterdir())
-    assert "last.ckpt" in ckpts and any(p.startswith("best-00") for p in ckpts)
-    # last.ckpt holds the final epoch's weights, whichever epoch was best
+    # the score ties, so the best stays epoch 0; last.ckpt holds the final epoch all the same
+    assert "last.ckpt" in ckpts and any(p.startswith("best-000-") for p in ckpts)
     last = torch.load(run / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=False)
     assert last["epoch"] == 1
+    assert last["net_cfg"]["intensity"] == "median"  # the als preset's, saved with the weights
+    old = {k: v for k, v in last.items() if k != "net_cfg"}  # a checkpoint from before
+    torch.save(old, tmp_path / "old.ckpt")
+    assert model_from_checkpoint(tmp_path / "old.ckpt").cfg.intensity == "raw"
+    assert model_from_checkpoint(run / "checkpoints" / "last.ckpt").cfg.intensity == "median"
     rows = list(csv.DictReader((run / "metrics.csv").open()))
     val = [r for r in rows if r.get("val/miou")]
     assert len(val) == 2 and all(0.0 <= float(r["val/miou"]) <= 1.0 for r in val)
