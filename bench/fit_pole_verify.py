@@ -153,16 +153,13 @@ def main() -> None:
     ap.add_argument("--floor", type=float, default=MAST_FLOOR, help="railseg.pole_verify.widen")
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
-    tables = {}
-    for s in a.train + a.val:
-        trip = trip_dir(a.data, s, a.duration)
-        tables[s] = instance_table(network_outputs(trip, a.data / "net_cache", a.model), a.floor)
+    data = {s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
+            for s in a.train + a.val}  # fmt: skip
+    tables = {s: instance_table(d, a.floor) for s, d in data.items()}
     command = "python bench/fit_pole_verify.py " + " ".join(sys.argv[1:])
     x, y = (np.concatenate([tables[s][i] for s in a.train]) for i in (0, 1))
     xv, yv = (np.concatenate([tables[s][i] for s in a.val]) for i in (0, 1))
     v = fit(x, y, a.c)
-    data = {s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
-            for s in a.train + a.val}  # fmt: skip
     pole = {t: pole_scores([data[s] for s in a.train], replace(v, threshold=t), a.floor)
             for t in THRESHOLDS}  # fmt: skip
     v = replace(v, threshold=max(THRESHOLDS, key=lambda t: (min(pole[t]), t)))

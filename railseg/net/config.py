@@ -12,7 +12,7 @@ from typing import Literal
 from pydantic import model_validator
 
 from railseg.classes import NUM_CLASSES
-from railseg.net.inputs import FEATURES
+from railseg.net.inputs import FEATURES, IntensityNorm
 from railseg.net.voxels import size_ratios
 from railseg.section import Section
 
@@ -38,7 +38,7 @@ class NetConfig(Section):
     # intensity feature: "raw" (counts / 65535) or "median" (divided by twice the median of
     # the crop or block: independent of the sensor's scale; railseg.net.inputs). Models
     # exported before this field read "raw", as they were trained.
-    intensity: Literal["raw", "median"] = "raw"
+    intensity: IntensityNorm = "raw"
 
     @model_validator(mode="after")
     def _consistent(self) -> NetConfig:

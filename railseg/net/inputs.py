@@ -29,6 +29,8 @@ in the order of :data:`FEATURES`:
 
 from __future__ import annotations
 
+from typing import Literal, get_args
+
 import numpy as np
 
 from railseg.features import group_covariance, group_quantiles, occupied_cells
@@ -151,7 +153,9 @@ def shape_features(cov: np.ndarray) -> np.ndarray:
     return np.column_stack([(l1 - l2) / top, (l2 - l3) / top, l3 / top, vert])
 
 
-INTENSITY_NORMS = ("raw", "median")
+#: the intensity feature's reading (``NetConfig.intensity``; module docstring)
+IntensityNorm = Literal["raw", "median"]
+INTENSITY_NORMS: tuple[str, ...] = get_args(IntensityNorm)
 
 
 def _intensity(v: np.ndarray | None, n: int, norm: str = "raw") -> np.ndarray:
