@@ -13,6 +13,10 @@ features are computed before the shift, so they are exactly those of the sample 
 Sampling: :class:`EpochSampler` yields ``(epoch, k)`` keys; the sample for a key is drawn
 from ``numpy.random.default_rng([seed, epoch, k])``, so the same seed gives the same batches
 in any worker and in any order (Lightning calls ``set_epoch`` on the sampler every epoch).
+Its cloud is the ``(epoch * samples + k)``-th of a seeded permutation of all clouds (taken
+round), so every cloud is drawn, however many there are against ``samples_per_epoch``: each
+of ``n`` clouds once in every ``n / samples`` epochs. (Before 2026-12-16 the cloud was the
+``k``-th, so only the first ``samples_per_epoch`` clouds were ever drawn.)
 
 Several processes (DDP): the epoch's permutation of the keys depends on the seed and the
 epoch only, so every rank computes the same one; rank ``r`` of ``world`` takes every
@@ -94,6 +98,11 @@ class CropDataset(Dataset):
     ) -> None:  # fmt: skip
         self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
         self.samples, self.intensity_norm = samples, intensity_norm
+        self.order = np.random.default_rng([seed, 1 << 21]).permutation(len(self.clouds))
+
+    def cloud_index(self, epoch: int, k: int) -> int:
+        """The cloud of key ``(epoch, k)`` (module docstring)."""
+        return int(self.order[(epoch * self.samples + k) % len(self.clouds)])
 
     def __len__(self) -> int:
         return self.samples
@@ -101,7 +110,7 @@ class CropDataset(Dataset):
     def __getitem__(self, key: tuple[int, int]) -> Sample:
         epoch, k = key
         rng = np.random.default_rng([self.seed, epoch, k])
-        cloud, _ = augment(self.clouds[k % len(self.clouds)], rng, self.aug)
+        cloud, _ = augment(self.clouds[self.cloud_index(epoch, k)], rng, self.aug)
         return make_sample(cloud, self.preset, self.intensity_norm)
 
 

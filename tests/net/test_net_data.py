@@ -10,7 +10,7 @@ import railseg.classical
 from railseg.classes import IGNORE_INDEX, MAST, OTHER, RAIL
 from railseg.errors import InputError, RailsegError
 from railseg.net.augment import Augment, augment
-from railseg.net.batches import Collate, window_index
+from railseg.net.batches import Collate, CropDataset, window_index
 from railseg.net.data import RailDataModule, read_als_pseudo, read_scan_pseudo
 from railseg.net.sources import Cloud, confidence_labels, read_als_truth, read_scan_truth
 
@@ -171,3 +171,17 @@ def test_list_scans_reads_a_trip_or_a_folder_of_trips(tmp_path):
     assert len(list_scans(tmp_path / "trip_1")) == 2
     with pytest.raises(InputError, match="nor a folder of trips"):
         list_scans(tmp_path / "trip_0" / "velodyne")
+
+
+@pytest.mark.parametrize(("n_clouds", "samples"), [(80, 32), (7, 40), (5, 5)])
+def test_every_cloud_is_drawn_whatever_the_samples_per_epoch(n_clouds, samples):
+    """The bug this guards: the k-th sample took the k-th cloud, so clouds past
+    ``samples_per_epoch`` were never trained on (64 ALS tiles, 32 used)."""
+    ds = CropDataset([_cloud(10, i) for i in range(n_clouds)], Augment(), "als", 0, samples)
+    epochs = -(-n_clouds // samples)  # every cloud once in this many epochs
+    drawn = [ds.cloud_index(e, k) for e in range(epochs) for k in range(samples)]
+    assert set(drawn) == set(range(n_clouds))
+    counts = np.bincount(drawn, minlength=n_clouds)
+    assert counts.max() - counts.min() <= 1  # taken round, not at random
+    again = CropDataset([_cloud(10, i) for i in range(n_clouds)], Augment(), "als", 0, samples)
+    assert [again.cloud_index(e, k) for e in range(epochs) for k in range(samples)] == drawn
