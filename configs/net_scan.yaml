@@ -7,14 +7,15 @@
 #         --trips 14 --train-seed 7120 --val-count 0
 #       (four 8 s trips, seeds 7110-7113, and fourteen 2.5 s trips, seeds 7120-7133, every
 #       fourth with few poles: many places rather than long drives; a 3 s validation trip)
-# Run:  python train.py fit --config configs/net_scan.yaml
+# Run:  python train.py fit --config configs/net_scan.yaml   (60 epochs x 40 crops: 6 min on
+#       the 2-core machine at load 1-2)
 # Each run writes runs/net_scan/version_N/{config.yaml,metrics.csv,checkpoints/}.
 seed_everything: 0
 trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 7
+  max_epochs: 60
   max_time: "00:00:20:00"
   log_every_n_steps: 5
   num_sanity_val_steps: 0
@@ -41,7 +42,7 @@ trainer:
       init_args:
         monitor: val/iou_mast
         mode: max
-        patience: 10
+        patience: 100  # the one-cycle rate anneals over all 60 epochs
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step
