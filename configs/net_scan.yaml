@@ -48,6 +48,8 @@ trainer:
         logging_interval: step
 model:
   preset: scan
+  net:
+    intensity: median  # intensity / (2 x the scan's median): the same poles at any scale
   lr: 0.01
   weight_decay: 0.0001
   schedule: onecycle
@@ -78,4 +80,6 @@ data:
     dropout: 0.1
     density_min: 0.5
     intensity_gain: 0.1
+    intensity_gamma: 0.5  # contrast between materials differs between sensors
+    intensity_drop: 0.1  # some scans carry no intensity
     max_points: 40000
