@@ -81,7 +81,11 @@ def plot(csv_path: Path, png: Path, title: str) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default="configs/net_als.yaml")
+    ap.add_argument(
+        "--config",
+        action="append",
+        help="a train.py config; repeat to layer (default configs/net_als.yaml)",
+    )
     ap.add_argument("--data", type=Path, default=Path("bench/data/net_als"))
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--test-seed", type=int, default=7300)
@@ -89,6 +93,7 @@ def main() -> None:
     ap.add_argument("--name", default="train_als")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (1: see the report)")
     a, extra = ap.parse_known_args()  # the rest goes to ``train.py fit`` (e.g. --data.seed 1)
+    a.config = a.config or ["configs/net_als.yaml"]
     torch.set_num_threads(a.threads)
     if not (a.data / "train").is_dir():
         subprocess.run([sys.executable, "train.py", "prepare", "--out", str(a.data)], check=True)
@@ -100,7 +105,8 @@ def main() -> None:
     m = int(a.minutes)
     limit = f"00:00:{m:02d}:{int(round((a.minutes - m) * 60)):02d}"
     t0 = time.perf_counter()
-    cli = train_cli.main(["fit", "--config", a.config, "--trainer.max_time", limit,
+    configs = [arg for c in a.config for arg in ("--config", c)]
+    cli = train_cli.main(["fit", *configs, "--trainer.max_time", limit,
                           "--data.train_truth", f"[{a.data / 'train'}]",
                           "--data.val_truth", f"[{a.data / 'val'}]", *extra])  # fmt: skip
     fit_s = time.perf_counter() - t0
@@ -109,7 +115,7 @@ def main() -> None:
     log_dir = Path(trainer.log_dir)
     RESULTS.mkdir(exist_ok=True)
     png = RESULTS / f"{a.name}.png"
-    plot(log_dir / "metrics.csv", png, f"{a.config}: {trainer.current_epoch} epochs, "
+    plot(log_dir / "metrics.csv", png, f"{' + '.join(a.config)}: {trainer.current_epoch} epochs, "
          f"{fit_s / 60:.1f} min")  # fmt: skip
     model = RailSegModule.load_from_checkpoint(best)
     dm = RailDataModule(preset=model.hparams.preset, val_truth=[str(test)])

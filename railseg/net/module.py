@@ -5,7 +5,12 @@ Optimiser: AdamW with a one-cycle (default) or cosine schedule stepped every bat
 Validation: torchmetrics ``MulticlassJaccardIndex`` (``average="none"``, ignore label 255),
 logged per class by name (``val/iou_rail``, ...) and as ``val/miou``, the mean over the four
 railway classes, which the checkpoint and early-stopping callbacks of ``configs/net_*.yaml``
-monitor. The weights start from ``NetConfig.seed``; the data carry their own seed.
+monitor. The weights start from ``NetConfig.seed``, or from a trained model
+(``init_from``: a ``.ckpt`` of ``train.py`` or an exported ``.onnx``, e.g. the shipped
+``railseg/models/als.onnx``, to fine-tune it); the data carry their own seed.
+``freeze_norm`` keeps every BatchNorm in eval mode (running statistics fixed, affine
+parameters trained): what fine-tuning a model recovered from ONNX needs
+(:mod:`railseg.net.unfold`), and free of the batch-statistic noise of one crop per batch.
 """
 
 from __future__ import annotations
@@ -51,6 +56,8 @@ class RailSegModule(L.LightningModule):
         ce_weight: float = 1.0,
         lovasz_weight: float = 1.0,
         min_point_weight: float = 0.0,
+        init_from: str | None = None,
+        freeze_norm: bool = False,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
@@ -62,6 +69,37 @@ class RailSegModule(L.LightningModule):
         self.val_iou = MulticlassJaccardIndex(
             num_classes=NUM_CLASSES, average="none", ignore_index=IGNORE_INDEX
         )
+
+    def configure_model(self) -> None:
+        """Start from ``init_from`` once, before the optimiser (and before a resumed
+        checkpoint, which overrides it); :meth:`load_from_checkpoint` never reads it."""
+        if self.hparams.init_from is None or getattr(self, "_initialised", False):
+            return
+        self._initialised = True
+        init = initial_model(self.hparams.init_from)
+        arch = ("preset", "voxel_sizes", "widths", "blocks", "point_width", "max_per_voxel",
+                "intensity")  # fmt: skip
+        ours, theirs = self.net_cfg.model_dump(), init.cfg.model_dump()
+        differ = [f"{k} {ours[k]} vs {theirs[k]}" for k in arch if ours[k] != theirs[k]]
+        if differ:
+            problem = f"another architecture than model.net ({'; '.join(differ)})"
+            raise InputError(self.hparams.init_from, problem)
+        self.model.load_state_dict(init.state_dict())
+
+    def train(self, mode: bool = True) -> RailSegModule:
+        """As :meth:`torch.nn.Module.train`, with BatchNorms kept in eval mode when
+        ``freeze_norm``."""
+        super().train(mode)
+        if mode and self.hparams.get("freeze_norm", False):
+            for m in self.modules():
+                if isinstance(m, torch.nn.BatchNorm1d):
+                    m.eval()
+        return self
+
+    def on_train_epoch_start(self) -> None:
+        """Lightning leaves modules in the mode they were built in (train): apply
+        ``freeze_norm`` before every epoch's first step."""
+        self.train(True)
 
     def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
         """The whole :class:`NetConfig` goes into the checkpoint (the preset's may change)."""
@@ -128,6 +166,15 @@ class RailSegModule(L.LightningModule):
         else:
             sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=total)
         return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}
+
+
+def initial_model(path: str | Path) -> PointVoxelNet:
+    """The trained network of a ``.ckpt`` or an exported ``.onnx`` (to start training from)."""
+    if Path(path).suffix.lower() == ".onnx":
+        from railseg.net.unfold import model_from_onnx
+
+        return model_from_onnx(path)
+    return model_from_checkpoint(path)
 
 
 def model_from_checkpoint(path: str | Path) -> PointVoxelNet:
