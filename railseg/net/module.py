@@ -69,11 +69,12 @@ class RailSegModule(L.LightningModule):
         self.val_iou = MulticlassJaccardIndex(
             num_classes=NUM_CLASSES, average="none", ignore_index=IGNORE_INDEX
         )
+        self._initialised = False  # configure_model has loaded ``init_from``
 
     def configure_model(self) -> None:
         """Start from ``init_from`` once, before the optimiser (and before a resumed
         checkpoint, which overrides it); :meth:`load_from_checkpoint` never reads it."""
-        if self.hparams.init_from is None or getattr(self, "_initialised", False):
+        if self.hparams.init_from is None or self._initialised:
             return
         self._initialised = True
         init = initial_model(self.hparams.init_from)

@@ -7,9 +7,10 @@ bias the folded shift, running mean 0, running variance ``1 - eps``), so that in
 computes what the graph computes. Fine-tuning such a model keeps its BatchNorms in eval mode
 (``RailSegModule(freeze_norm=True)``): batch statistics of one crop would undo the identity.
 
-The recovered model is checked against onnxruntime on seeded example points; a graph whose
-weights do not map back (another architecture, an edited file) is an
-:class:`~railseg.errors.InputError`.
+The file's metadata is checked as for inference (:class:`~railseg.net.runtime.OnnxSegmenter`:
+format, feature order, classes, inputs), and the recovered model against that onnxruntime
+session on seeded example points; a graph whose weights do not map back (another
+architecture, an edited file) is an :class:`~railseg.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -23,19 +24,18 @@ from onnx import numpy_helper
 from torch import nn
 
 from railseg.errors import InputError
-from railseg.net.config import NetConfig
-from railseg.net.metadata import META_KEYS
 from railseg.net.model import PointVoxelNet, build_model
+from railseg.net.runtime import OnnxSegmenter
 
 _TOLERANCE = 1e-3  # max |logit difference| between the recovered model and the graph
 
 
-def _identity_norm(norm: nn.Module, bias: np.ndarray | None) -> None:
+def _identity_norm(norm: nn.Module, bias: np.ndarray) -> None:
     """Make an eval-mode BatchNorm1d the identity plus ``bias``."""
     assert isinstance(norm, nn.BatchNorm1d)
     with torch.no_grad():
         norm.weight.fill_(1.0)
-        norm.bias.copy_(torch.zeros_like(norm.bias) if bias is None else torch.from_numpy(bias))
+        norm.bias.copy_(torch.from_numpy(bias))
         norm.running_mean.zero_()
         norm.running_var.fill_(1.0 - norm.eps)
 
@@ -69,19 +69,12 @@ def _fill(model: PointVoxelNet, w: dict[str, np.ndarray], heads: list[np.ndarray
         model.head.bias.copy_(torch.from_numpy(w["head.bias"]))
 
 
-def _check(model: PointVoxelNet, proto: onnx.ModelProto, path: Path) -> None:
+def _check(model: PointVoxelNet, seg: OnnxSegmenter) -> None:
     """The recovered model must give the graph's logits on seeded example points."""
-    import onnxruntime as ort
-
     from railseg.net.export import example_inputs
 
     feeds = example_inputs(model.cfg, n=3000, seed=1)
-    opts = ort.SessionOptions()
-    opts.intra_op_num_threads = 1
-    session = ort.InferenceSession(
-        proto.SerializeToString(), opts, providers=["CPUExecutionProvider"]
-    )
-    want = session.run(["logits"], feeds)[0]
+    want = seg.session.run(["logits"], feeds)[0]
     with torch.no_grad():
         got = model(
             torch.from_numpy(feeds["feats"]),
@@ -90,7 +83,7 @@ def _check(model: PointVoxelNet, proto: onnx.ModelProto, path: Path) -> None:
     err = float(np.abs(got - want).max())
     if not err < _TOLERANCE:
         problem = f"weights do not map back to the network (logits differ by {err:.3g})"
-        raise InputError(path, problem)
+        raise InputError(seg.path, problem)
 
 
 def model_from_onnx(path: Path | str) -> PointVoxelNet:
@@ -101,10 +94,9 @@ def model_from_onnx(path: Path | str) -> PointVoxelNet:
         raise InputError(path, "no such model file")
     try:
         proto = onnx.load(str(path))
-        meta = {p.key: p.value for p in proto.metadata_props}
-        cfg = NetConfig.model_validate_json(meta[META_KEYS["config"]])
-    except Exception as exc:  # noqa: BLE001 - protobuf, JSON and key errors alike
+    except Exception as exc:  # noqa: BLE001 - protobuf and decode errors alike
         raise InputError(path, f"not a railseg ONNX model ({type(exc).__name__})") from None
+    seg = OnnxSegmenter(path, threads=1)  # metadata checked; its config and session
     weights = {
         i.name.removeprefix("model."): numpy_helper.to_array(i).astype(np.float32)
         for i in proto.graph.initializer
@@ -113,12 +105,12 @@ def model_from_onnx(path: Path | str) -> PointVoxelNet:
     heads = [
         weights[k] for k in sorted((k for k in weights if k.split("_")[0] == "permute"), key=_order)
     ]
-    model = build_model(cfg).eval()
+    model = build_model(seg.cfg).eval()
     try:
         _fill(model, weights, heads)
     except (KeyError, ValueError) as exc:
         raise InputError(path, f"weights do not map back to the network ({exc})") from None
-    _check(model, proto, path)
+    _check(model, seg)
     return model
 
 
