@@ -6,8 +6,9 @@
 
 Trips (``SEED`` or ``SEED:DURATION`` seconds, default ``--duration``) are written with
 ``python -m synthetic trip`` (seeds never used for tuning) unless they are already in
-``--work``. Each is replayed with the classical pole detector (``--landmarks net``: the scan
-network, the shipped model or ``--model``); ``--variants`` adds, on the first
+``--work``. Each is replayed with the scan network as pole detector, as ``railseg replay`` does
+(the shipped model or ``--model``; ``--landmarks classical``: the classical detector);
+``--variants`` adds, on the first
 ``many`` trip: a 60 s GNSS outage, a map with 10 % of the masts missing and the rest 0.3 m off,
 a first fix 30 m off; and on the first ``many`` and every ``few`` trip a first fix on the parallel
 track (the true position moved by the track distance), that fix with an initial spread of 2 m
@@ -157,7 +158,7 @@ def parallel_offset(trip: Path) -> np.ndarray | None:
 
 
 #: pole detector of every replay (``--landmarks``, ``--model``)
-DETECTOR: dict[str, str | None] = {"landmarks": "classical", "model": None}
+DETECTOR: dict[str, str | None] = {"landmarks": "net", "model": None}
 
 
 def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0) -> dict:
@@ -247,7 +248,7 @@ def main() -> None:
     ap.add_argument("--variant-scans", type=int, default=None, help="scans of each variant run")
     ap.add_argument("--variant-start", type=int, default=0, help="first scan of each variant")
     ap.add_argument("--config", type=Path, default=None, help="settings YAML (railseg's)")
-    ap.add_argument("--landmarks", choices=["classical", "net"], default="classical")
+    ap.add_argument("--landmarks", choices=["classical", "net"], default="net")
     ap.add_argument("--model", default=None, help="scan ONNX model (--landmarks net)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "localization.md")
     args = ap.parse_args()

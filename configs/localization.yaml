@@ -73,7 +73,7 @@ localization:
     hop_min_m: 2.5           # nearest parallel track offered (m)
     hop_max_m: 8.0           # farthest parallel track offered (m)
     hop_weight: 1.0          # weight factor of a hop (0.1: sticky starts; see bench results)
-    hop_flip: 0.0            # share of hops that also reverse the direction (0.5 with tracks_seen; see bench results)
+    hop_flip: 0.5            # share of hops that also reverse the direction, only while standing
     flip_below_m: 0.05       # hops reverse only while the scan's motion is below this (m; standing)
   measure:
     motion_scale_m: 0.3      # Cauchy scale of the position term (m)
@@ -90,7 +90,7 @@ localization:
     gnss_scatter_scans: 100  # scans over which the cross-track scatter of fixes is measured (0: off)
     gnss_scatter_gain: 0.0   # cross-track variance per unit of excess scatter (32: see bench results)
   tracks_seen:               # the neighbour track seen beside the train (railseg/localization/tracks_seen.py)
-    weight: 0.0              # weight of the term per scan (0: off, not run; 0.3: see bench results)
+    weight: 0.3              # weight of the term per scan (0: off, not run)
     sigma_m: 0.5             # m, std of a seen track's offset against the map
     cap_m: 1.5               # m, largest distance counted (bounds the term per scan)
     min_along_m: 3.0         # m, nearest points used, ahead and behind
@@ -104,5 +104,18 @@ localization:
     max_gap_m: 8.5           # m, farthest neighbour track looked for
     min_score: 12.0          # metres along (1 m cells) of rail-head candidates both rails need
     hold_m: 30.0             # m, a side's last seen track is kept until the train moved this far
+  bend:                      # the way the own track bends ahead, against the map (railseg/localization/bend.py)
+    weight: 0.3              # weight of the term per scan (0: off, not run)
+    sigma: 0.00015           # 1/m, std of the map's bend c of y = a + b x + c x^2 (OSM meander)
+    cap: 3.0                 # largest normalised residual counted (bounds the term per scan)
+    min_along_m: 3.0         # m, nearest rail-head candidates used, ahead and behind
+    max_along_m: 40.0        # m, farthest candidates used
+    max_lateral_m: 4.0       # m, widest candidates used to each side
+    max_height_m: 2.5        # m, points this far above the window's 5 % height are dropped
+    gauge_m: 1.507           # m, distance of a track's rail heads (centre to centre)
+    fit_gate_m: 0.15         # m, candidates farther than this off the last fit are dropped
+    min_points: 40           # fewest candidates of a fit
+    min_reach_m: 12.0        # m, least extent along of the candidates of a fit
+    switch_m: 80.0           # m, particles this near a map switch get no bend term
   evaluation:
     track_tolerance_m: 1.5   # truth this near the estimate's edge counts as on that track (m)

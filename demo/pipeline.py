@@ -72,7 +72,7 @@ def _poles(trip: Path) -> dict:
 
 
 def _replay(trip: Path, out: Path, seed: int) -> list[str]:
-    """Replay the trip (classical pole landmarks, KISS-ICP, the filter); summary lines."""
+    """Replay the trip (the shipped scan network's poles, KISS-ICP, the filter); summary lines."""
     from railseg.localization.replay import replay
 
     m = replay(trip, out, seed=seed, progress=False).metrics

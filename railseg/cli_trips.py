@@ -142,9 +142,11 @@ def replay(
         Path | None, typer.Option(help="OSM map (XML or PBF); default TRIP/map.osm.")
     ] = None,
     landmarks: Annotated[
-        str, typer.Option(help="Pole detector: classical, or net (a scan ONNX model).")
-    ] = "classical",
-    model: Annotated[Path | None, typer.Option(help="Scan ONNX model for --landmarks net.")] = None,
+        str, typer.Option(help="Pole detector: net (the scan ONNX model) or classical.")
+    ] = "net",
+    model: Annotated[
+        Path | None, typer.Option(help="Scan ONNX model for --landmarks net (default: shipped).")
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the particle filter.")] = 0,
     config: Annotated[Path | None, _CONFIG] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar over scans.")] = True,

@@ -10,6 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
+from railseg.localization.bend import BendConfig
 from railseg.localization.landmarks import LandmarkConfig
 from railseg.localization.mcl import FilterConfig
 from railseg.localization.measure import MeasureConfig
@@ -86,4 +87,5 @@ class LocalizationConfig(Section):
     filter: FilterConfig = FilterConfig()
     measure: MeasureConfig = MeasureConfig()
     tracks_seen: TracksSeenConfig = TracksSeenConfig()
+    bend: BendConfig = BendConfig()
     evaluation: EvaluationConfig = EvaluationConfig()

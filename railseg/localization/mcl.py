@@ -12,7 +12,8 @@ Per scan:
    missed map poles ignored), ``d = min(||f_map - f_det||, tau)`` and Gaussian weighting;
    (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`),
    its cross-track variance inflated by the fixes' own recent scatter across the track; (d) the
-   neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`);
+   neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`)
+   and the way the own track bends ahead (:mod:`railseg.localization.bend`);
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
@@ -33,6 +34,7 @@ from typing import Protocol
 import numpy as np
 from pydantic import Field
 
+from railseg.localization.bend import Bend, BendConfig, bend_loglik
 from railseg.localization.hop import parallel_hops
 from railseg.localization.measure import (
     GnssScatter,
@@ -91,7 +93,7 @@ class FilterConfig(Section):
     hop_weight: float = Field(
         1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
     )
-    hop_flip: float = Field(0.0, ge=0, le=1, description="share of hops that reverse direction")
+    hop_flip: float = Field(0.5, ge=0, le=1, description="share of hops that reverse direction")
     flip_below_m: float = Field(0.05, gt=0, description="hops reverse only below this motion (m)")
 
 
@@ -113,8 +115,9 @@ class RailMcl:
 
     def __init__(self, railmap: RailGraph, cfg: FilterConfig | None = None,
                  mcfg: MeasureConfig | None = None, seed: int = 0,
-                 tcfg: TracksSeenConfig | None = None) -> None:  # fmt: skip
-        self.map = railmap
+                 tcfg: TracksSeenConfig | None = None,
+                 bcfg: BendConfig | None = None) -> None:  # fmt: skip
+        self.map, self.bcfg = railmap, bcfg or BendConfig()
         self.cfg = cfg or FilterConfig()
         self.mcfg, self.tcfg = mcfg or MeasureConfig(), tcfg or TracksSeenConfig()
         self.rng = np.random.default_rng(seed)
@@ -186,12 +189,12 @@ class RailMcl:
         return old_xy, old_h
 
     def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
-             sigma: np.ndarray,
-             fix: tuple[np.ndarray, float] | None = None,
-             seen: np.ndarray | None = None) -> Estimate:  # fmt: skip
+             sigma: np.ndarray, fix: tuple[np.ndarray, float] | None = None,
+             seen: np.ndarray | None = None, bend: Bend | None = None) -> Estimate:  # fmt: skip
         """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), an
         optional good GNSS fix ``(xy, std)`` already moved to the scan time, and the offsets
-        (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`)."""
+        (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`) and the own
+        track's bend (:mod:`~.bend`)."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
         self.scatter.tick()
         xy, h = self.poses()
@@ -199,18 +202,16 @@ class RailMcl:
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         if seen is not None:
             ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)
-        recovered = False
+        ll += bend_loglik(self.map, self.edge, self.frac, self.dirn, h, bend, self.bcfg)
         if fix is not None:
             extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
                                                                         self.heading)  # fmt: skip
             ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
         self.logw += ll
         self.logw -= self.logw.max()
-        est = self.estimate()
-        if fix is not None:
-            recovered = self._check_fix(est, fix)
-            if recovered:
-                est = self.estimate()
+        est, recovered = self.estimate(), False
+        if fix is not None and self._check_fix(est, fix):
+            est, recovered = self.estimate(), True
         est.recovered = recovered
         self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading
         self._resample_if_needed()

@@ -2,12 +2,15 @@
 
 ``replay(trip_dir, out_dir, ...)`` reads any trip in the layout of docs/architecture.md
 (:mod:`railseg.localization.trip_io`), runs per scan: deskew (the last motion), KISS-ICP
-(:mod:`~railseg.localization.odometry`), pole detection (:mod:`~railseg.localization.landmarks`)
-and the filter (:mod:`~railseg.localization.mcl`), and writes ``estimate.tum`` (local frame, one
-line per scan at the scan's time), ``groundtruth.tum`` (poses.txt, else GNSS matched to the
-map), ``metrics.json`` (:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point
-scan is counted and moved through by the last motion, with no detections. ``confidence.csv``
-holds per scan the particle spread, the weight share of the estimate's track, its edge, and the
+(:mod:`~railseg.localization.odometry`), pole detection (:mod:`~railseg.localization.landmarks`;
+the shipped scan network by default, or the classical detector), the neighbour tracks and the
+own track's bend in view (:mod:`~railseg.localization.tracks_seen`,
+:mod:`~railseg.localization.bend`) and the filter (:mod:`~railseg.localization.mcl`), and
+writes ``estimate.tum`` (local frame, one line per scan at the scan's time), ``groundtruth.tum``
+(poses.txt, else GNSS matched to the map), ``metrics.json``
+(:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point scan is counted and
+moved through by the last motion, with no detections. ``confidence.csv`` holds per scan the
+particle spread, the weight share of the estimate's track, its edge, and the
 odometry's forward information and degeneracy. Pole detection runs in a thread beside ICP
 (``landmarks.beside_odometry``, default on): onnxruntime and numpy release the GIL, so on two
 cores the two stages overlap; the trajectory is the same bit for bit either way, and the stage
@@ -25,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from railseg.errors import InputError, OutputError
+from railseg.localization.bend import detect_bend
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
@@ -135,7 +139,7 @@ def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plai
 
 
 def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | None = None,
-           landmarks: str = "classical", model: Path | str | None = None,
+           landmarks: str = "net", model: Path | str | None = None,
            cfg: LocalizationConfig | None = None, seed: int = 0,
            progress: bool = True) -> ReplayResult:  # fmt: skip
     """Localize every scan of a trip (module docstring); writes into ``out_dir``."""
@@ -157,7 +161,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
     ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
     odo = Odometry(ocfg)
-    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen)
+    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
     mcl.start(fxy[0], float(fstd[0]))
     s = len(trip)
     period = float(np.median(np.diff(trip.times))) if s > 1 else 0.1
@@ -203,7 +207,8 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
                     fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
                 fi += 1
             seen = detect_tracks(pts, cfg.tracks_seen).offsets if cfg.tracks_seen.weight else None
-            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, seen)
+            bend = detect_bend(pts, cfg.bend) if cfg.bend.weight else None
+            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, seen, bend)
             timing["filter"] += time.perf_counter() - t3
             timing["read"] += t1 - t0
             xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading

@@ -19,11 +19,11 @@ particle's map point ``o`` to its left is snapped to the nearest rail; its dista
 cap where the rail there does not run parallel) gives ``-weight * min(d, cap)^2 / (2 s^2)``.
 Bounded by the cap, so that one missed or spurious detection cannot decide; a side missed in
 a scan is filled in from the last one seen there while the train has moved less than ``hold_m``
-(:class:`SeenHold`: trains and platforms hide the neighbour's rails for seconds). Off while
-``weight`` is 0 (the default; the detection is then not run at all): on the dev trips (0.3 with
-``filter.hop_flip`` 0.5) it took the share of scans on the correct track from 80 % to 95 %; on
-the held-out ones it changed none, and no term of this kind can: standing, the other track
-heading backwards sees the neighbour exactly as the right one heading forwards (bench/results).
+(:class:`SeenHold`: trains and platforms hide the neighbour's rails for seconds). On by
+default (0.3, with ``filter.hop_flip`` 0.5; ``weight`` 0: off, the detection not run). Alone
+it cannot settle a stop: standing, the other track heading backwards sees the neighbour exactly
+as the right one heading forwards; the own track's bend (:mod:`railseg.localization.bend`)
+tells those two apart on curves (bench/results/localization.md).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from railseg.section import Section
 
 class TracksSeenConfig(Section):
     weight: float = Field(
-        0.0, ge=0, description="weight of the seen-neighbour term per scan (0: off, no detection)"
+        0.3, ge=0, description="weight of the seen-neighbour term per scan (0: off, no detection)"
     )
     sigma_m: float = Field(0.5, gt=0, description="std of a seen track's offset against the map")
     cap_m: float = Field(1.5, gt=0, description="largest distance counted (bounds the term, m)")
@@ -83,7 +83,7 @@ def _none() -> TracksSeen:
     return TracksSeen(np.zeros(0), np.zeros(0), 0.0)
 
 
-def _own_track(x: np.ndarray, y: np.ndarray, half: float) -> np.ndarray:
+def own_track(x: np.ndarray, y: np.ndarray, half: float) -> np.ndarray:
     """Coefficients (3,) of the own track's centre ``y = a + b x + c x^2`` in the sensor frame,
     from the rail-head candidates beside it (each implies a centre half a gauge inwards)."""
     near = (np.abs(y) < 2.0 * half) & (np.abs(y) > 0.3 * half)
@@ -99,20 +99,29 @@ def _own_track(x: np.ndarray, y: np.ndarray, half: float) -> np.ndarray:
     return coef
 
 
+def rail_heads(pts: np.ndarray, min_along: float, max_along: float, max_lateral: float,
+               max_height: float) -> np.ndarray:  # fmt: skip
+    """The rail-head candidates (M, >=3) of one scan (N, >=3), sensor frame, ``min_along``-
+    ``max_along`` m ahead and behind and within ``max_lateral`` + 1 m to the sides, less what
+    stands ``max_height`` above the window's 5 % height (the classical rail stage's test)."""
+    ax = np.abs(pts[:, 0])
+    win = pts[(ax >= min_along) & (ax <= max_along) & (np.abs(pts[:, 1]) <= max_lateral + 1.0)]
+    if len(win) < 10:
+        return win[:0]
+    win = win[win[:, 2] <= np.percentile(win[:, 2], 5.0) + max_height]
+    return win[rail_candidates(np.ascontiguousarray(win[:, :3], np.float64), _RAILS)]
+
+
 def lateral_scores(pts: np.ndarray, cfg: TracksSeenConfig) -> tuple[np.ndarray, np.ndarray]:
     """Track centres (B,) across the own track (m, left positive) and their scores (B,) for one
     scan (N, >=3): the metres along (1 m cells) holding rail-head candidates at both rails."""
     edges = np.arange(-cfg.max_lateral_m, cfg.max_lateral_m + 0.5 * cfg.bin_m, cfg.bin_m)
     centres = 0.5 * (edges[:-1] + edges[1:])
-    ax = np.abs(pts[:, 0])
-    near = (ax >= cfg.min_along_m) & (ax <= cfg.max_along_m)
-    win = pts[near & (np.abs(pts[:, 1]) <= cfg.max_lateral_m + 1.0)]
-    if len(win) < 10:
+    cand = rail_heads(pts, cfg.min_along_m, cfg.max_along_m, cfg.max_lateral_m, cfg.max_height_m)
+    if len(cand) == 0:
         return centres, np.zeros(len(centres))
-    win = win[win[:, 2] <= np.percentile(win[:, 2], 5.0) + cfg.max_height_m]
-    cand = win[rail_candidates(np.ascontiguousarray(win[:, :3], np.float64), _RAILS)]
     half = 0.5 * cfg.gauge_m
-    y = cand[:, 1] - np.polyval(_own_track(cand[:, 0], cand[:, 1], half)[::-1], cand[:, 0])
+    y = cand[:, 1] - np.polyval(own_track(cand[:, 0], cand[:, 1], half)[::-1], cand[:, 0])
     nb, nx = len(centres), int(np.ceil(2 * cfg.max_along_m)) + 1
     xb = np.clip(np.floor(cand[:, 0] + cfg.max_along_m).astype(np.int64), 0, nx - 1)
     yb = np.floor((y - edges[0]) / cfg.bin_m).astype(np.int64)
