@@ -29,6 +29,7 @@ the map's leg ahead is a guess. On by default (0.3; ``weight`` 0: off, the detec
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from pydantic import Field
@@ -39,6 +40,22 @@ from railseg.section import Section
 
 REACH_POINTS = 5  # map points per particle over the candidates' reach
 NEAR_M = 15.0  # the first fit: candidates this near along (m)
+
+
+class Track(Protocol):
+    """What the term needs of a map (:class:`railseg.localization.railmap.RailMap`); its
+    ``switches`` (S, 2), where it has them, mark where the term is left out."""
+
+    def pose(self, edge: np.ndarray, frac: np.ndarray,
+             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Position (K, 2) and heading (K,)."""
+        ...
+
+    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
+             distance: np.ndarray, rng: np.random.Generator,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """Move along the graph."""
+        ...
 
 
 class BendConfig(Section):
@@ -143,7 +160,7 @@ def detect_bend(pts: np.ndarray, cfg: BendConfig) -> Bend | None:
     return bend_of(cand, cfg)
 
 
-def map_bend(railmap, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
+def map_bend(railmap: Track, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
              x0: float, x1: float) -> np.ndarray:  # fmt: skip
     """Per particle, the bend ``c`` of its map centre line over ``x0``-``x1`` m along its
     direction of travel, in the frame of its heading ``h``."""
@@ -165,7 +182,7 @@ def map_bend(railmap, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: n
     return np.where(ok, np.linalg.solve(gram, rhs[..., None])[:, 2, 0], 0.0)
 
 
-def bend_loglik(railmap, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
+def bend_loglik(railmap: Track, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
                 bend: Bend | None, cfg: BendConfig) -> np.ndarray:  # fmt: skip
     """Per particle: the log weight of the seen bend (module docstring)."""
     ll = np.zeros(len(edge))
