@@ -106,6 +106,7 @@ def rail_heads(pts: np.ndarray, min_along: float, max_along: float, max_lateral:
     stands ``max_height`` above the window's 5 % height (the classical rail stage's test)."""
     ax = np.abs(pts[:, 0])
     win = pts[(ax >= min_along) & (ax <= max_along) & (np.abs(pts[:, 1]) <= max_lateral + 1.0)]
+    win = win[np.isfinite(win[:, 2])]  # a NaN height would void the window's percentile
     if len(win) < 10:
         return win[:0]
     win = win[win[:, 2] <= np.percentile(win[:, 2], 5.0) + max_height]

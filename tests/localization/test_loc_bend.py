@@ -10,6 +10,9 @@ track heading backwards sees it there too, and only the bend tells them apart.
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from test_loc_tracks_seen import GAP, _scan
 
 from railseg.localization.bend import Bend, BendConfig, bend_loglik, detect_bend, map_bend
@@ -30,6 +33,10 @@ def test_detector_measures_the_bend() -> None:
         assert bend is not None and abs(bend.c - want) < 2e-5, (radius, bend)
         assert bend.se < 1e-5 and bend.x1 - bend.x0 > 30.0
     assert detect_bend(np.zeros((0, 4)), cfg) is None
+    holed = _scan(rng, -GAP, 1000.0)
+    holed[::50, 2] = np.nan  # invalid returns: the fit of the rest
+    bend = detect_bend(holed, cfg)
+    assert bend is not None and abs(bend.c - 5e-4) < 2e-5, bend
     flat = _scan(rng, None)
     flat = flat[np.abs(flat[:, 2] - flat[:, 2].min()) < 0.1]  # ballast only, no rail heads
     assert detect_bend(flat, cfg) is None
@@ -100,3 +107,13 @@ def test_bend_tells_the_twin_from_the_truth_at_a_standstill() -> None:
     for seed in (0, 1):
         assert _wrong_share(False, seed) > 0.3  # the twin: other track, heading backwards
         assert _wrong_share(True, seed) < 0.05
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    arrays(np.float32, st.tuples(st.integers(0, 400), st.just(4)),
+           elements=st.floats(-60, 60, width=32) | st.sampled_from([np.nan, np.inf])),
+)  # fmt: skip
+def test_detector_never_fails_on_odd_scans(pts: np.ndarray) -> None:
+    bend = detect_bend(pts.astype(np.float64), BendConfig(min_points=5, min_reach_m=1.0))
+    assert bend is None or (np.isfinite(bend.c) and np.isfinite(bend.se) and bend.x1 >= bend.x0)
