@@ -48,6 +48,8 @@ localization:
     convergence: 0.001       # ICP convergence criterion
     threads: 1               # ICP threads (0: all cores); 2 were no faster on 2 shared cores, same trajectory
     min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
+    ground_clearance_m: 0.4  # points this close above the local ground left out of ICP (0: off; the ground's rings stall ICP at low speed)
+    min_above_ground: 200    # fewer points above the ground: ICP keeps the whole scan
     deskew: true             # undo the sweep's motion (constant velocity)
     sweep_start_deg: null    # azimuth of the first column (deg, +left; 180: behind, as Ouster);
     sweep_deg: null          #   azimuth swept clockwise per period; null: the trip's sensor, else 180 / 360
@@ -66,7 +68,7 @@ localization:
     recover_gate_m: 12.0     # a fix this far disagrees (m)
     inject_fraction: 0.3     # particles re-drawn on recovery
     heading_window_m: 6.0    # half window of the smoothed heading
-    group_radius_m: 10.0     # particles pooled into the estimate
+    group_radius_m: 20.0     # m, particles pooled into the estimate (near the heaviest, same track and way)
     motion_smoothing: 10.0   # scans over which the filter's speed is smoothed (replay)
     max_jump_m: 3.0          # a larger change per scan is a mode jump
     hop_fraction: 0.01       # share of particles offered a parallel track per scan (leaves a wrong track)
@@ -89,6 +91,7 @@ localization:
     gnss_dense_spread_m: 3.0 # while the particles spread wider, every fix is used (m)
     gnss_scatter_scans: 100  # scans over which the cross-track scatter of fixes is measured (0: off)
     gnss_scatter_gain: 0.0   # cross-track variance per unit of excess scatter (32: see bench results)
+    gnss_tau_s: 0.0          # correlation time of the fixes' bias (s; 0: fixes independent; 5 tried, not kept)
   tracks_seen:               # the neighbour track seen beside the train (railseg/localization/tracks_seen.py)
     weight: 0.3              # weight of the term per scan (0: off, not run)
     sigma_m: 0.5             # m, std of a seen track's offset against the map

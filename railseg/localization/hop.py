@@ -38,6 +38,19 @@ class Rails(Protocol):
         ...
 
 
+class RailGraph(Rails, Protocol):
+    """What the rail filter needs of a map (:mod:`railseg.localization.mcl`)."""
+
+    poles: np.ndarray
+    edges: list
+
+    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
+             distance: np.ndarray, rng: np.random.Generator,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+        """Move along the graph."""
+        ...
+
+
 def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.random.Generator,
                   min_m: float, max_m: float, flip: float = 0.0, allow_flip: bool = True,
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip

@@ -10,8 +10,8 @@ Per scan:
    and the unconstrained new position and in the heading change; (b) landmark term: each
    detection goes into the particle's frame, is matched to the nearest map pole (non-exclusive;
    missed map poles ignored), ``d = min(||f_map - f_det||, tau)`` and Gaussian weighting;
-   (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`),
-   its cross-track variance inflated by the fixes' own recent scatter across the track; (d) the
+   (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`;
+   with ``gnss_tau_s``, each particle carries its estimate of the receiver's bias); (d) the
    neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`)
    and the way the own track bends ahead (:mod:`railseg.localization.bend`);
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
@@ -29,14 +29,14 @@ moving, the twin lies elsewhere along). One seeded Generator: same seed, same tr
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from pydantic import Field
 
 from railseg.localization.bend import Bend, BendConfig, bend_loglik
-from railseg.localization.hop import parallel_hops
+from railseg.localization.hop import RailGraph, parallel_hops
 from railseg.localization.measure import (
+    GnssMemory,
     GnssScatter,
     MeasureConfig,
     gnss_loglik,
@@ -45,26 +45,6 @@ from railseg.localization.measure import (
 )
 from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig, seen_loglik
 from railseg.section import Section
-
-
-class RailGraph(Protocol):
-    """What the filter needs of a map (:class:`railseg.localization.railmap.RailMap`)."""
-
-    poles: np.ndarray
-    edges: list
-
-    def pose(self, edge: np.ndarray, frac: np.ndarray,
-             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Position (K, 2) and heading (K,)."""
-
-    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
-             distance: np.ndarray, rng: np.random.Generator,
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-        """Move along the graph."""
-
-    def nearest(self, xy: np.ndarray, k: int = 4,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-        """Nearest rail point: (edge, frac, distance, heading)."""
 
 
 class FilterConfig(Section):
@@ -82,7 +62,7 @@ class FilterConfig(Section):
     recover_gate_m: float = Field(12.0, gt=0, description="a fix this far disagrees (m)")
     inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
     heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
-    group_radius_m: float = Field(10.0, gt=0, description="particles pooled into the estimate")
+    group_radius_m: float = Field(20.0, gt=0, description="particles pooled into the estimate")
     motion_smoothing: float = Field(10.0, ge=1, description="scans smoothing the speed (replay)")
     max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
     hop_fraction: float = Field(
@@ -132,6 +112,7 @@ class RailMcl:
         self.xy, self.heading = np.zeros(2), None  # the last estimate (float | None)
         self.scatter = GnssScatter(self.mcfg)  # how far recent fixes disagree among themselves
         self.held = SeenHold(self.tcfg)  # the last neighbour track seen on each side
+        self.memory = GnssMemory(self.mcfg, n)  # each particle's GNSS bias (gnss_tau_s)
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
@@ -172,6 +153,7 @@ class RailMcl:
         self.logw = np.zeros(self.cfg.particles)
         self._cache = None
         self.spread = radius
+        self.memory = GnssMemory(self.mcfg, self.cfg.particles)
 
     # -- one scan ----------------------------------------------------------------------
     def predict(self, dx: float, dyaw: float, degenerate: bool) -> tuple[np.ndarray, ...]:
@@ -189,10 +171,10 @@ class RailMcl:
         return old_xy, old_h
 
     def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
-             sigma: np.ndarray, fix: tuple[np.ndarray, float] | None = None,
+             sigma: np.ndarray, fix: tuple | None = None,
              seen: np.ndarray | None = None, bend: Bend | None = None) -> Estimate:  # fmt: skip
         """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), an
-        optional good GNSS fix ``(xy, std)`` already moved to the scan time, and the offsets
+        optional good GNSS fix ``(xy, std[, t])`` moved to the scan time, and the offsets
         (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`) and the own
         track's bend (:mod:`~.bend`)."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
@@ -203,7 +185,9 @@ class RailMcl:
         if seen is not None:
             ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)
         ll += bend_loglik(self.map, self.edge, self.frac, self.dirn, h, bend, self.bcfg)
-        if fix is not None:
+        if fix is not None and self.mcfg.gnss_tau_s > 0 and len(fix) > 2:
+            ll += self.memory.loglik(xy, fix[0], fix[1], fix[2])
+        elif fix is not None:
             extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
                                                                         self.heading)  # fmt: skip
             ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
@@ -222,18 +206,17 @@ class RailMcl:
         """Offer ``hop_fraction`` of the particles the same place on a parallel track (:mod:`.hop`)
         after the scan's weights, so that no motion term sees the jump."""
         c, n = self.cfg, len(self.edge)
-        k = int(self.rng.binomial(n, c.hop_fraction)) if c.hop_fraction > 0 else 0
-        if k == 0:
+        if (k := int(self.rng.binomial(n, c.hop_fraction)) if c.hop_fraction > 0 else 0) == 0:
             return
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()
         ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m,
                                     c.hop_flip, flip)  # fmt: skip
-        idx = idx[ok]
-        if not len(idx):
+        if not len(idx := idx[ok]):
             return
         self.edge[idx], self.frac[idx], self.dirn[idx] = e[ok], f[ok], d[ok]
         self.logw[idx] += np.log(c.hop_weight)
+        self.memory.forget(idx)
         moved = self._poses(self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx])
         self._cache[0][idx], self._cache[1][idx] = moved
 
@@ -254,6 +237,7 @@ class RailMcl:
         self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx] = e, f, d, la
         self.logw[idx] = np.max(self.logw)  # drawn anew with full weight
         self._cache = None
+        self.memory.forget(idx)
         return True
 
     def weights(self) -> np.ndarray:
@@ -295,5 +279,6 @@ class RailMcl:
         self.edge, self.frac, self.dirn = self.edge[idx], self.frac[idx], self.dirn[idx]
         self.lat = self.lat[idx]
         self.logw = np.zeros(n)
+        self.memory.select(idx)
         if self._cache is not None:
             self._cache = (self._cache[0][idx], self._cache[1][idx])

@@ -45,6 +45,9 @@ class MeasureConfig(Section):
     gnss_scatter_gain: float = Field(
         0.0, ge=0, description="cross-track variance added per unit of excess scatter variance"
     )
+    gnss_tau_s: float = Field(
+        0.0, ge=0, description="correlation time of the fixes' bias (s; 0: fixes independent)"
+    )
 
 
 def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:
@@ -128,3 +131,49 @@ class GnssScatter:
             return 0.0
         scatter = float(np.var([a for _, a in self.kept], ddof=1))
         return self.cfg.gnss_scatter_gain * max(scatter - std**2, 0.0)
+
+
+class GnssMemory:
+    """Fixes whose errors correlate over ``gnss_tau_s``: each particle carries its own estimate
+    of the receiver's bias (a Kalman filter per particle, Rao-Blackwellised), and each fix is
+    weighed against the particle's position plus that bias.
+
+    A fix is ``xy + bias + noise``: the noise white with the fix's std, the bias a Gauss-Markov
+    process of std ``b = gnss_bias_m`` and correlation time ``tau``. Per particle the bias has a
+    mean ``m`` (2,) and a variance ``P`` (each axis); between fixes ``dt`` apart
+    ``m <- rho m``, ``P <- rho^2 P + (1 - rho^2) b^2`` with ``rho = exp(-dt / tau)``; the fix's
+    error ``e = fix - xy`` has the density N(m, P + std^2), then the Kalman update. A particle
+    off by ``d`` pays for it once per correlation time, not once per fix: twenty fixes of one
+    multipath excursion count as a few. A particle without a history (the first fix, drawn
+    anew, moved to another track) starts at ``m = 0, P = b^2``: the independent fix's density.
+    """
+
+    def __init__(self, cfg: MeasureConfig, n: int) -> None:
+        self.cfg = cfg
+        self.m = np.zeros((n, 2))
+        self.p = np.full(n, cfg.gnss_bias_m**2)
+        self.t: float | None = None
+
+    def loglik(self, xy: np.ndarray, fix_xy: np.ndarray, std: float, t: float) -> np.ndarray:
+        """Log density of the fix at time ``t`` per particle; updates each particle's bias."""
+        b2 = self.cfg.gnss_bias_m**2
+        if self.t is not None:
+            rho = float(np.exp(-max(t - self.t, 0.0) / self.cfg.gnss_tau_s))
+            self.m *= rho
+            self.p = rho**2 * self.p + (1.0 - rho**2) * b2
+        self.t = t
+        e = np.asarray(fix_xy, float) - xy - self.m
+        s = np.maximum(self.p + std**2, 1e-6)
+        k = self.p / s
+        self.m += k[:, None] * e
+        self.p = (1.0 - k) * self.p
+        return -(e**2).sum(1) / (2.0 * s) - np.log(s)
+
+    def select(self, idx: np.ndarray) -> None:
+        """The particles were resampled: ``idx`` are their parents."""
+        self.m, self.p = self.m[idx], self.p[idx]
+
+    def forget(self, idx: np.ndarray) -> None:
+        """These particles were drawn anew or moved to another track."""
+        self.m[idx] = 0.0
+        self.p[idx] = self.cfg.gnss_bias_m**2

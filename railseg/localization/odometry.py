@@ -27,6 +27,7 @@ from pydantic import Field
 from scipy.spatial import cKDTree
 
 from railseg.localization.sweep import column_fraction, resolve_sweep
+from railseg.net.inputs import ground_height
 from railseg.section import Section
 
 
@@ -39,6 +40,12 @@ class OdometryConfig(Section):
     threads: int = Field(1, ge=0, description="ICP threads (0: all cores; 2 were no faster)")
     min_forward_info: float = Field(
         0.02, ge=0, description="forward information per keypoint below which a scan is degenerate"
+    )
+    ground_clearance_m: float = Field(
+        0.4, ge=0, description="points this close above the local ground left out of ICP (0: off)"
+    )
+    min_above_ground: int = Field(
+        200, ge=0, description="fewer points above the ground: ICP keeps the whole scan"
     )
     deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
     sweep_start_deg: float | None = Field(
@@ -110,6 +117,18 @@ def forward_information(points: np.ndarray, k: int = 10, most: int = 1000) -> fl
     return float(np.mean(vec[:, 0, 0] ** 2))
 
 
+def above_ground(xyz: np.ndarray, cfg: OdometryConfig) -> np.ndarray:
+    """The points more than ``ground_clearance_m`` above the local ground
+    (:func:`railseg.net.inputs.ground_height`), or all of them where fewer than
+    ``min_above_ground`` are. A spinning sensor draws the ground as rings around itself; in the
+    map they lie where the sensor stood, so at walking speed ICP matches the new rings to the
+    old ones and returns a fraction of the motion (module docstring)."""
+    if cfg.ground_clearance_m <= 0 or len(xyz) == 0:
+        return xyz
+    keep = xyz[:, 2] > ground_height(xyz) + cfg.ground_clearance_m
+    return xyz[keep] if keep.sum() >= cfg.min_above_ground else xyz
+
+
 class Odometry:
     """KISS-ICP with rail settings; :meth:`step` registers one (deskewed) scan."""
 
@@ -143,7 +162,7 @@ class Odometry:
         if prior is not None and self.started:
             self.icp.last_delta = np.asarray(prior, np.float64)
         before = self.icp.last_pose.copy()
-        pts = np.ascontiguousarray(xyz, np.float64)
+        pts = np.ascontiguousarray(above_ground(xyz, self.cfg), np.float64)
         _, source = self.icp.register_frame(pts, np.zeros(len(pts)))
         rel = np.linalg.inv(before) @ self.icp.last_pose
         info = forward_information(np.asarray(self._fine))  # what the local map keeps

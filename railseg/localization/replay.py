@@ -30,6 +30,7 @@ import numpy as np
 from railseg.errors import InputError, OutputError
 from railseg.localization.bend import detect_bend
 from railseg.localization.config import LocalizationConfig
+from railseg.localization.filterloop import FilterLoop, Sensed
 from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
 from railseg.localization.landmarks import SEARCH_MARGIN_M, in_range, make_detector, no_detections
@@ -55,22 +56,13 @@ class ReplayResult:
     degenerate: np.ndarray
     metrics: dict
     files: dict[str, Path] = field(default_factory=dict)
+    inputs: list[Sensed] = field(default_factory=list)  # per scan, with ``keep_inputs``
 
 
 def _fixes(trip: Trip, max_std: float) -> tuple[np.ndarray, ...]:
     g = trip.gnss
     good = g.std <= max_std
     return g.t[good], g.xy[good], g.std[good]
-
-
-def _start_speed(t: np.ndarray, xy: np.ndarray, window_s: float = 3.0) -> float:
-    """Median speed between consecutive fixes of the first ``window_s`` (robust to one bad fix),
-    at most 100 m/s."""
-    sel = np.flatnonzero(t <= t[0] + window_s)
-    if len(sel) < 2:
-        return 0.0
-    v = np.hypot(*np.diff(xy[sel], axis=0).T) / np.diff(t[sel])
-    return float(min(np.median(v), 100.0))
 
 
 def truth_of(
@@ -82,24 +74,6 @@ def truth_of(
         return xyz, yaw, "poses.txt"
     gt = ground_truth_from_gnss(rmap, trip.gnss, trip.times, cfg.groundtruth)
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
-
-
-def _next_motion(motion: tuple[float, float, float], v_est: float, step: object,
-                 xy: np.ndarray, head: np.ndarray, k: int,
-                 cfg: LocalizationConfig) -> tuple[tuple[float, float, float], float]:  # fmt: skip
-    """The motion assumed for scan k + 1 (deskew, ICP guess): the odometry's where it is
-    constrained; else the filter's forward motion, smoothed over ``motion_smoothing`` scans."""
-    if k == 0:
-        return motion, v_est
-    d = xy[k] - xy[k - 1]
-    c, sn = np.cos(head[k - 1]), np.sin(head[k - 1])
-    fwd = float(c * d[0] + sn * d[1])
-    if abs(fwd - v_est) < cfg.filter.max_jump_m:  # a jump of the mode is not a motion
-        v_est += (fwd - v_est) / cfg.filter.motion_smoothing
-    if step is not None and not step.degenerate:
-        return (step.dx, step.dy, step.dyaw), v_est
-    dy, dyaw = (0.0, 0.0) if step is None else (step.dy, step.dyaw)
-    return (v_est, dy, dyaw), v_est
 
 
 def _write_confidence(path: Path, t: np.ndarray, spread: np.ndarray, mass: np.ndarray,
@@ -141,8 +115,9 @@ def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plai
 def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | None = None,
            landmarks: str = "net", model: Path | str | None = None,
            cfg: LocalizationConfig | None = None, seed: int = 0,
-           progress: bool = True) -> ReplayResult:  # fmt: skip
-    """Localize every scan of a trip (module docstring); writes into ``out_dir``."""
+           progress: bool = True, keep_inputs: bool = False) -> ReplayResult:  # fmt: skip
+    """Localize every scan of a trip (module docstring); writes into ``out_dir``. With
+    ``keep_inputs``, the result keeps what each scan's sensing gave the filter."""
     cfg = cfg or LocalizationConfig()
     trip = read_trip(trip_dir, map_path)
     frame = trip.frame
@@ -162,17 +137,12 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
     ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
     odo = Odometry(ocfg)
     mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-    mcl.start(fxy[0], float(fstd[0]))
+    loop = FilterLoop(mcl, cfg, trip.times, (ft, fxy, fstd))
     s = len(trip)
-    period = float(np.median(np.diff(trip.times))) if s > 1 else 0.1
-    motion = (_start_speed(ft, fxy) * period, 0.0, 0.0)
-    xyz, head = np.zeros((s, 3)), np.zeros(s)
-    spread, mass, degen = np.zeros(s), np.zeros(s), np.zeros(s, bool)
-    edges, info = np.zeros(s, np.int64), np.zeros(s)
-    v_est = motion[0]
+    info = np.zeros(s)
     timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
-    n_empty, n_det, n_recover, fi, t_fix = 0, 0, 0, 1, ft[0]
-    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.z)
+    n_empty, n_det = 0, 0
+    kept: list[Sensed] = []
     lo = min(ocfg.min_range_m, cfg.landmarks.min_range_m)
     hi = max(ocfg.max_range_m, cfg.landmarks.max_range_m + SEARCH_MARGIN_M)
     pool = ThreadPoolExecutor(1, "railseg-poles") if cfg.landmarks.beside_odometry else None
@@ -182,6 +152,7 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
             t0 = time.perf_counter()
             scan = trip.scan(k)
             t1 = time.perf_counter()
+            motion = loop.motion
             if len(scan) == 0:
                 n_empty += 1
                 step, det, pts = None, no_detections(), scan[:0, :3]
@@ -190,54 +161,40 @@ def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | Non
                 pts = deskew(pts, motion, ocfg)
                 step, det = _odometry_and_poles(odo, detector, pts, se2(*motion), pool, timing)
             t3 = time.perf_counter()
-            if step is None or k == 0:
-                dx, dy, dyaw, bad = (*motion, True)
-            elif step.degenerate:  # ICP cannot see along the track: keep the assumed speed
-                dx, dy, dyaw, bad = motion[0], step.dy, step.dyaw, True
-            else:
-                dx, dy, dyaw, bad = step.dx, step.dy, step.dyaw, False
-            fix = None
-            while fi < len(ft) and ft[fi] <= trip.times[k]:
-                # every fix while not converged, else one per interval (their errors correlate)
-                dense = mcl.spread > cfg.measure.gnss_dense_spread_m
-                if dense or ft[fi] - t_fix >= cfg.measure.gnss_interval_s - 1e-6:
-                    lag = trip.times[k] - ft[fi]
-                    c, sn = np.cos(head[k - 1] if k else 0.0), np.sin(head[k - 1] if k else 0.0)
-                    ahead = motion[0] / period * lag if k else 0.0
-                    fix, t_fix = (fxy[fi] + ahead * np.array([c, sn]), float(fstd[fi])), ft[fi]
-                fi += 1
             seen = detect_tracks(pts, cfg.tracks_seen).offsets if cfg.tracks_seen.weight else None
             bend = detect_bend(pts, cfg.bend) if cfg.bend.weight else None
-            est = mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, seen, bend)
+            sensed = Sensed(step, det, seen, bend)
+            loop.step(k, sensed)
             timing["filter"] += time.perf_counter() - t3
             timing["read"] += t1 - t0
-            xyz[k, :2], xyz[k, 2], head[k] = est.xy, alt[k], est.heading
-            spread[k], mass[k], degen[k], edges[k] = est.spread_m, est.mass, bad, est.edge
             info[k] = np.nan if step is None else step.forward_info
             n_det += len(det)
-            n_recover += est.recovered
-            motion, v_est = _next_motion(motion, v_est, step, xyz[:, :2], head, k, cfg)
+            if keep_inputs:
+                kept.append(sensed)
     finally:
         if pool is not None:
             pool.shutdown()
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.z)
+    xyz, head = np.column_stack([loop.xy, alt]), loop.head
     files = {"estimate": out / "estimate.tum"}
     write_tum(files["estimate"], trip.times, xyz, head)
     truth = truth_of(trip, rmap, frame, cfg)
-    counts = {"scans": s, "empty_scans": n_empty, "detections": n_det, "recoveries": n_recover,
-              "degenerate_scans": int(degen.sum())}  # fmt: skip
-    metrics = score(
-        trip, rmap, xyz, edges, truth, timing, (wall, cpu), period, counts, cfg.evaluation
-    )
+    counts = {"scans": s, "empty_scans": n_empty, "detections": n_det,
+              "recoveries": loop.recoveries, "degenerate_scans": int(loop.degen.sum())}  # fmt: skip
+    metrics = score(trip, rmap, xyz, loop.edges, truth, timing, (wall, cpu), loop.period, counts,
+                    cfg.evaluation)  # fmt: skip
     metrics["sweep_deg"] = [start, sweep]  # first column and azimuth swept, as deskewed
     if truth is not None:
         files["groundtruth"] = out / "groundtruth.tum"
         write_tum(files["groundtruth"], trip.times, truth[0], truth[1])
     files["confidence"] = out / "confidence.csv"
-    _write_confidence(files["confidence"], trip.times, spread, mass, edges, degen, info)
+    _write_confidence(files["confidence"], trip.times, loop.spread, loop.mass, loop.edges,
+                      loop.degen, info)  # fmt: skip
     files["metrics"] = out / "metrics.json"
     files["metrics"].write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
-    res = ReplayResult(trip.times, xyz, head, spread, mass, degen, metrics, files)
+    res = ReplayResult(trip.times, xyz, head, loop.spread, loop.mass, loop.degen, metrics, files,
+                       kept)  # fmt: skip
     from railseg.localization.plot import plot_replay
 
     files["plot"] = plot_replay(out / "replay.png", rmap, res, truth)

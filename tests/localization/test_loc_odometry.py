@@ -7,6 +7,7 @@ import numpy as np
 from railseg.localization.odometry import (
     Odometry,
     OdometryConfig,
+    above_ground,
     deskew,
     forward_information,
     se2,
@@ -77,3 +78,48 @@ def test_open_corridor_is_degenerate_and_walls_are_not() -> None:
 def test_se2_and_yaw() -> None:
     t = se2(1.0, 2.0, 0.3)
     assert np.isclose(yaw_of(t), 0.3) and np.allclose(t[:2, 3], [1, 2])
+
+
+def _rings_and_posts(x0: float, rng: np.random.Generator) -> np.ndarray:
+    """A spinning sensor at x0 over flat ground: the ground as rings about the sensor (what a
+    real unit draws), and world-fixed posts in the sensor frame."""
+    r = np.repeat(np.geomspace(4.0, 40.0, 24), 360)
+    a = np.tile(np.radians(np.arange(360.0)), 24)
+    ground = np.column_stack([r * np.cos(a), r * np.sin(a), np.full(len(r), -3.8)])
+    posts = []
+    for px, py in [(-30.0, 6.0), (-12.0, -7.0), (15.0, 5.5), (33.0, -6.5), (48.0, 7.0)]:
+        z = rng.uniform(-3.8, 3.0, 150)
+        ang = rng.uniform(0, 2 * np.pi, 150)
+        posts.append(np.column_stack([px - x0 + 0.15 * np.cos(ang), py + 0.15 * np.sin(ang), z]))
+    return np.vstack([ground, *posts])
+
+
+def test_icp_leaving_a_stop_keeps_its_motion_without_the_ground_rings() -> None:
+    truth = np.r_[np.zeros(5), np.linspace(0.02, 0.3, 25)]  # standing, then pulling away
+    out = {}
+    for clearance in (0.0, 0.4):
+        rng = np.random.default_rng(3)
+        odo = Odometry(OdometryConfig(ground_clearance_m=clearance))
+        x, motion, total = 0.0, 0.0, 0.0
+        for k, dx in enumerate(truth):
+            x += dx
+            step = odo.step(_rings_and_posts(x, rng), se2(motion, 0.0, 0.0))
+            if k:
+                motion = step.dx
+                total += step.dx
+        out[clearance] = total
+    moved = truth[1:].sum()
+    assert abs(out[0.4] - moved) < 0.1 * moved  # without the ground: the motion
+    assert out[0.0] < 0.8 * moved  # with it, ICP matches the rings where the sensor stood
+
+
+def test_above_ground_drops_the_ground_and_keeps_what_stands_on_it() -> None:
+    rng = np.random.default_rng(1)
+    g = np.column_stack([rng.uniform(-20, 20, 3000), rng.uniform(-20, 20, 3000),
+                         rng.normal(-3.8, 0.02, 3000)])  # fmt: skip
+    pole = np.column_stack([np.full(300, 5.0), np.full(300, 3.0), np.linspace(-3.8, 3.0, 300)])
+    pts = np.vstack([g, pole])
+    kept = above_ground(pts, OdometryConfig())
+    assert len(kept) < 320 and (kept[:, 2] > -3.5).all() and (kept[:, 0] == 5.0).sum() >= 250
+    assert len(above_ground(g, OdometryConfig())) == len(g)  # nothing above it: all kept
+    assert above_ground(pts, OdometryConfig(ground_clearance_m=0)) is pts
