@@ -10,6 +10,13 @@ Below ``min_forward_info`` the scan is *degenerate* and the filter inflates its 
 noise. The caller may seed ICP's constant-velocity guess (``prior``) with a better motion, for
 example the filter's, so that a degenerate scan keeps that motion instead of drifting to zero.
 
+ICP runs on the scan less its ground (:func:`above_ground`): a spinning sensor draws the ground
+as rings about itself, the local map keeps a standstill's rings where they were drawn, and
+leaving a stop ICP matched the new rings to the old ones and reported 50-70 % of the motion
+without any sign of degeneracy (docs/architecture.md, "Traps"). The forward information is
+measured on what ICP used, so it is higher without the ground's upward normals (0.18-0.29 per
+keypoint on the dev trips of bench/results/localization.md, against 0.08-0.12 with them).
+
 :func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
 from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and
 the pose of the sweep end is the scan's pose (times.txt holds sweep ends). Left at ``null``, the
@@ -120,9 +127,7 @@ def forward_information(points: np.ndarray, k: int = 10, most: int = 1000) -> fl
 def above_ground(xyz: np.ndarray, cfg: OdometryConfig) -> np.ndarray:
     """The points more than ``ground_clearance_m`` above the local ground
     (:func:`railseg.net.inputs.ground_height`), or all of them where fewer than
-    ``min_above_ground`` are. A spinning sensor draws the ground as rings around itself; in the
-    map they lie where the sensor stood, so at walking speed ICP matches the new rings to the
-    old ones and returns a fraction of the motion (module docstring)."""
+    ``min_above_ground`` are (module docstring: the ground's rings stall ICP at low speed)."""
     if cfg.ground_clearance_m <= 0 or len(xyz) == 0:
         return xyz
     keep = xyz[:, 2] > ground_height(xyz) + cfg.ground_clearance_m
