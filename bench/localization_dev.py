@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import pickle
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -88,23 +89,41 @@ def flipped(fxy: np.ndarray, ft: np.ndarray, times: np.ndarray, gt: np.ndarray,
     return np.column_stack([tx + c * along - s * across, ty + s * along + c * across])
 
 
-def rerun_one(rec: dict, cfg: LocalizationConfig, seed: int, how: str,
-              scans: int | None) -> tuple[float, float]:  # fmt: skip
+@dataclass
+class Prepared:
+    """What every re-run of one record shares: read once, not once per seed and flip."""
+
+    inputs: list
+    rmap: RailMap
+    times: np.ndarray  # the first ``scans`` scans' times
+    fixes: tuple[np.ndarray, np.ndarray, np.ndarray]  # good fixes: t, xy, std
+    all_times: np.ndarray
+    gt_xyz: np.ndarray
+    gt_yaw: np.ndarray
+
+
+def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
     trip = read_trip(rec["trip"])
     rmap = RailMap.from_osm(trip.map_path, trip.frame, cfg.railmap)
     g = trip.gnss
     good = g.std <= cfg.measure.gnss_max_std_m
     gt_xyz, gt_yaw, _ = truth_of(trip, rmap, trip.frame, cfg)
     s = min(len(trip), scans or len(trip))
-    times = trip.times[:s]
-    fxy = flipped(g.xy[good], g.t[good], trip.times, gt_xyz, gt_yaw, how)
-    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-    loop = FilterLoop(mcl, cfg, times, (g.t[good], fxy, g.std[good]))
+    return Prepared(rec["inputs"], rmap, trip.times[:s], (g.t[good], g.xy[good], g.std[good]),
+                    trip.times, gt_xyz, gt_yaw)  # fmt: skip
+
+
+def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tuple[float, float]:
+    s = len(p.times)
+    ft, fxy, fstd = p.fixes
+    fxy = flipped(fxy, ft, p.all_times, p.gt_xyz, p.gt_yaw, how)
+    mcl = RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
+    loop = FilterLoop(mcl, cfg, p.times, (ft, fxy, fstd))
     for k in range(s):
-        loop.step(k, rec["inputs"][k])
-    xyz = np.column_stack([loop.xy, gt_xyz[:s, 2]])
-    ate = trajectory_metrics(xyz, gt_xyz[:s], gt_yaw[:s])["ate_along"]["rmse"]
-    ok = on_track(rmap, loop.edges, gt_xyz[:s, :2], cfg.evaluation.track_tolerance_m)
+        loop.step(k, p.inputs[k])
+    xyz = np.column_stack([loop.xy, p.gt_xyz[:s, 2]])
+    ate = trajectory_metrics(xyz, p.gt_xyz[:s], p.gt_yaw[:s])["ate_along"]["rmse"]
+    ok = on_track(p.rmap, loop.edges, p.gt_xyz[:s, :2], cfg.evaluation.track_tolerance_m)
     return float(ate), float(ok.mean())
 
 
@@ -117,9 +136,9 @@ def rerun(work: Path, pairs: list[str], seeds: list[int], flips: list[str],
     names, ates, oks = [], [], []
     for path in recs:
         with open(path, "rb") as f:
-            rec = pickle.load(f)
+            prep = prepare(pickle.load(f), cfg, scans)
         for how in flips:
-            runs = [rerun_one(rec, cfg, seed, how, scans) for seed in seeds]
+            runs = [rerun_one(prep, cfg, seed, how) for seed in seeds]
             names.append(path.stem + ("" if how == "none" else f"/{how}"))
             ates.append(np.mean([a for a, _ in runs]))
             oks.append(np.mean([o for _, o in runs]))
