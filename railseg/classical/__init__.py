@@ -28,7 +28,9 @@ def classify(
     if cfg.variant == "seed":
         from railseg.classical.seed import classify_seed
 
-        indices, probs = classify_seed(xyz, classification, cfg, corridor)
+        indices, probs = classify_seed(
+            xyz, classification, cfg.seed_method, cfg.rails.gauge, cfg.seed, corridor
+        )
         return indices[:own], probs[:own]
     from railseg.classical.pipeline import classify_robust
 

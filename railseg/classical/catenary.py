@@ -15,12 +15,32 @@ above the wire, drop out; the kept points must lie near a robust local sag curve
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from railseg.classical.wire_config import CatenaryConfig
 from railseg.features import binned_trend
+from railseg.section import Section
+
+
+class CatenaryConfig(Section):
+    min_above: float = Field(0.3, description="lowest messenger height above contact (m)")
+    max_above: float = Field(2.6, description="highest messenger height above contact (m)")
+    lateral_tol: float = Field(0.35, gt=0, description="max |offset| from the contact wire (m)")
+    grow_ds: float = Field(3.0, gt=0, description="region growing step along the track (m)")
+    grow_dh: float = Field(0.15, gt=0, description="region growing height step (m)")
+    grow_dl: float = Field(0.25, gt=0, description="region growing lateral step (m)")
+    grow_gaps: float = Field(
+        7.0, ge=0, description="min along-track step in mean seed gaps (sparse data; 0: off)"
+    )
+    max_grow_ds: float = Field(12.0, gt=0, description="cap of the density-scaled step (m)")
+    min_points: int = Field(6, ge=1, description="min points of a grown region")
+    min_length: float = Field(10.0, gt=0, description="min along-track length of a region (m)")
+    window: float = Field(3.0, gt=0, description="along-track bin of the sag check (m)")
+    height_tol: float = Field(0.12, gt=0, description="max residual to the local sag curve (m)")
+    cross_reach: float = Field(2.5, gt=0, description="lateral reach of the cross-beam test (m)")
+    cross_min: int = Field(3, ge=1, description="points off the wire that mark a cross beam")
 
 
 def _regions(p: np.ndarray) -> np.ndarray:

@@ -1,7 +1,9 @@
-"""Typed settings of the classical segmenter (the ``classical`` section of railseg's Settings).
+"""The ``classical`` section of railseg's Settings: the variant, the seed and the stages' sections.
 
-The wire, mast and pole sections live in :mod:`railseg.classical.wire_config`; each stage
-reads its own section.
+Each stage's section lives beside its stage (``RailsConfig`` in rails_config.py, read by rails.py
+and tracker.py; ``ContactConfig`` in contact.py, ``CatenaryConfig`` in catenary.py,
+``MastConfig`` in masts.py, ``PoleConfig`` in poles.py, ``SeedConfig`` in seed.py);
+:class:`ClassicalConfig` only composes them, and each stage reads its own section.
 """
 
 from __future__ import annotations
@@ -10,86 +12,13 @@ from typing import Literal
 
 from pydantic import Field
 
-from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastConfig, PoleConfig
+from railseg.classical.catenary import CatenaryConfig
+from railseg.classical.contact import ContactConfig
+from railseg.classical.masts import MastConfig
+from railseg.classical.poles import PoleConfig
+from railseg.classical.rails_config import RailsConfig
+from railseg.classical.seed import SeedConfig
 from railseg.section import Section
-
-
-class RailsConfig(Section):
-    cell: float = Field(1.0, gt=0, description="2D cell (m) for the local bed level")
-    bed_quantile: float = Field(0.25, ge=0, le=1, description="bed level quantile per cell")
-    head_min: float = Field(0.10, description="min rail-head height above the bed level (m)")
-    head_max: float = Field(0.32, description="max rail-head height above the bed level (m)")
-    max_cell_spread: float = Field(0.55, gt=0, description="cells steeper than this are skipped")
-    gauge: float = Field(
-        1.435, gt=0, description="track gauge, inner faces (m), used by every stage and variant"
-    )
-    head_width: float = Field(0.072, gt=0, description="rail head width (m)")
-    gauge_warn: float = Field(
-        0.03, gt=0, description="warn when the measured gauge is off by more than this (m)"
-    )
-    gauge_warn_length: float = Field(
-        40.0, ge=0, description="track length (m) the gauge warning needs (short cuts are noisy)"
-    )
-    max_cant: float = Field(0.17, gt=0, description="largest rail-top height difference (m)")
-    min_spacing: float = Field(2.5, gt=0, description="closest two track axes may come (m)")
-    seed_min_score: float = Field(15.0, gt=0, description="points a seed's weaker rail needs")
-    ref_density: float = Field(
-        25.0,
-        gt=0,
-        description="tile density (points per m2 of occupied cells) that seed_min_score and "
-        "min_support are set for; sparser tiles scale both down (never up)",
-    )
-    min_density_scale: float = Field(0.4, gt=0, le=1, description="floor of that scaling")
-    block: float = Field(24.0, gt=0, description="seed search block edge (m)")
-    step: float = Field(2.0, gt=0, description="tracker step along track (m)")
-    window: float = Field(8.0, gt=0, description="tracker fit window ahead (m)")
-    search_tol: float = Field(0.12, gt=0, description="gauge/lateral tolerance of each rail (m)")
-    fit_tol: float = Field(0.04, gt=0, description="lateral gate of the final refit (m)")
-    min_contrast: float = Field(3.0, gt=0, description="rail gate vs beside-rail density ratio")
-    min_support: int = Field(4, ge=1, description="rail points a window needs to continue")
-    max_gap: float = Field(16.0, gt=0, description="m the tracker coasts without support")
-    min_length: float = Field(20.0, gt=0, description="shortest track kept (m)")
-    top_offset: float = Field(0.01, description="rail top above the mean of head points (m)")
-    label_profile: list[tuple[float, float]] = Field(
-        [(0.06, 0.22), (0.075, 0.20), (0.09, 0.175)],
-        description="labelled cross-section: (half width, depth below rail top) steps (m)",
-    )
-    label_above: float = Field(0.06, gt=0, description="labelled height above rail top (m)")
-
-    @property
-    def half_span(self) -> float:
-        """Rail head centre to track axis (m): (gauge + head width) / 2."""
-        return 0.5 * (self.gauge + self.head_width)
-
-
-class SeedConfig(Section):
-    """Seed 000's constants, as published (the eigenvalue is normalised by the trace)."""
-
-    corridor_crop_m: float = Field(
-        5.0, gt=0, description="half width of the hand crop around a supplied corridor (m)"
-    )
-    remove_ground: bool = Field(
-        True,
-        description="drop class 2 before the median height (the paper's ground filter); False: "
-        "keep it (the paper's track bed survived its filter)",
-    )
-    bed_half: float = Field(0.5, description="track bed window around the median height (m)")
-    contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
-    radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")
-    max_neighbours: int = Field(48, ge=4, description="neighbours per sphere (subsampled)")
-    lambda3: float = Field(
-        0.02, ge=0, description="normalised λ3 threshold (published 0.07 selects nothing in ALS)"
-    )
-    percentile: float = Field(90.0, description="height percentile within the neighbourhood")
-    inlier: float = Field(0.05, gt=0, description="RANSAC line inlier threshold (m)")
-    min_line_points: int = Field(60, ge=2, description="minimum points per RANSAC line")
-    ransac_iters: int = Field(400, ge=1, description="RANSAC hypotheses per line")
-    max_lines: int = Field(16, ge=1, description="lines extracted before stopping")
-    gauge_tol: float = Field(0.1, gt=0, description="tolerance on the rails.gauge pairing (m)")
-    dbscan_eps: float = Field(1.0, gt=0, description="DBSCAN epsilon for contact wires (m)")
-    dbscan_min: int = Field(5, ge=1, description="DBSCAN minimum samples")
-    min_wire_points: int = Field(20, ge=1, description="minimum points of a contact cluster")
-    parabola_rms: float = Field(0.05, gt=0, description="max RMS of the parabola fit (m)")
 
 
 class ClassicalConfig(Section):

@@ -10,9 +10,26 @@ lateral offset must stay within a tolerance of their robust local trends.
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
 
-from railseg.classical.wire_config import ContactConfig
 from railseg.features import binned_trend
+from railseg.section import Section
+
+
+class ContactConfig(Section):
+    min_height: float = Field(3.5, description="lowest contact wire height above rail top (m)")
+    max_height: float = Field(9.0, description="highest contact wire height searched (m)")
+    max_lateral: float = Field(1.0, gt=0, description="max |offset| of a wire from its track (m)")
+    bin: float = Field(0.05, gt=0, description="height histogram bin (m)")
+    s_cell: float = Field(5.0, gt=0, description="along-track cell counted for band coverage (m)")
+    min_coverage: int = Field(5, ge=1, description="s-cells a band must cover to be a wire")
+    band_tol: float = Field(0.12, gt=0, description="half width of the contact band (m)")
+    max_gap: float = Field(12.0, gt=0, description="1D DBSCAN eps along the track (m)")
+    min_points: int = Field(6, ge=1, description="min points of a contact cluster")
+    min_length: float = Field(8.0, gt=0, description="min along-track length of a cluster (m)")
+    window: float = Field(4.0, gt=0, description="along-track bin of the curve check (m)")
+    height_tol: float = Field(0.08, gt=0, description="max height residual of the curve (m)")
+    lateral_tol: float = Field(0.2, gt=0, description="max lateral residual (zig-zag) (m)")
 
 
 def runs_along(s: np.ndarray, eps: float) -> np.ndarray:

@@ -14,13 +14,41 @@ overhead line (signal and lamp posts on unelectrified lines) are no masts.
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
 from railseg.classical.corridor import Corridor
 from railseg.classical.tracks import Track
-from railseg.classical.wire_config import MastConfig
+from railseg.section import Section
+
+
+class MastConfig(Section):
+    cell: float = Field(0.5, gt=0, description="column grid cell (m)")
+    min_lateral: float = Field(1.6, description="min mast offset from a track axis (m)")
+    max_lateral: float = Field(6.5, description="max mast offset from a track axis (m)")
+    # ge 0.3: the masts never take a rail point, so rails are labelled for own points only
+    min_height: float = Field(
+        0.6, ge=0.3, description="column points start this high above rail (m)"
+    )
+    max_footprint: float = Field(1.6, gt=0, description="max horizontal extent of a mast (m)")
+    shaft_frac: float = Field(0.8, gt=0, description="footprint below this x contact height")
+    min_top_frac: float = Field(0.85, gt=0, description="top must reach this x contact height")
+    max_top_above: float = Field(3.5, description="top at most this far above the contact (m)")
+    min_levels: int = Field(2, ge=1, description="distinct 1 m height levels a column spans")
+    default_contact: float = Field(5.5, gt=0, description="contact height when none is found")
+    ground_quantile: float = Field(0.5, ge=0, le=1, description="ring quantile = mast foot")
+    ground_margin: float = Field(0.3, ge=0, description="labelled from this above the foot (m)")
+    beam_below: float = Field(0.7, ge=0, description="portal beam band below the leg top (m)")
+    beam_above: float = Field(0.3, ge=0, description="portal beam band above the leg top (m)")
+    beam_halfwidth: float = Field(0.5, gt=0, description="portal beam half width (m)")
+    min_beam_points: int = Field(4, ge=1, description="points between two legs for a portal")
+    wire_radius: float = Field(15.0, gt=0, description="wire points searched around a mast (m)")
+    min_wire_points: int = Field(
+        5, ge=0, description="contact/catenary points within wire_radius a mast needs (0: off)"
+    )
+
 
 #: Cells of the ring around a mast's columns whose points give its foot level.
 PAD = 3
@@ -91,9 +119,12 @@ def _beam(
     off = np.abs(p[:, 0] * toward[1] - p[:, 1] * toward[0])
     z = xyz[cand, 2]
     k = np.flatnonzero(
-        (u > 0.3) & (u < 45.0) & (off < cfg.beam_halfwidth)
-        & (z > top - cfg.beam_below) & (z < top + cfg.beam_above)
-    )  # fmt: skip
+        (u > 0.3)
+        & (u < 45.0)
+        & (off < cfg.beam_halfwidth)
+        & (z > top - cfg.beam_below)
+        & (z < top + cfg.beam_above)
+    )
     if len(k) < cfg.min_beam_points:
         return np.zeros(0, np.int64)
     k = k[np.argsort(u[k])]

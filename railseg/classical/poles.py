@@ -14,10 +14,25 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydantic import Field
 from scipy import ndimage
 
 from railseg.classes import MAST, OTHER
-from railseg.classical.wire_config import PoleConfig
+from railseg.section import Section
+
+
+class PoleConfig(Section):
+    cell: float = Field(0.4, gt=0, description="column grid cell in the sensor frame (m)")
+    min_height: float = Field(2.5, gt=0, description="min vertical extent of a pole (m)")
+    max_footprint: float = Field(1.3, gt=0, description="max horizontal extent of a pole (m)")
+    min_points: int = Field(8, ge=1, description="min points per pole")
+    max_range: float = Field(80.0, gt=0, description="max sensor range searched (m)")
+    ground_cell: float = Field(1.0, gt=0, description="cell of the local ground estimate (m)")
+    shaft: tuple[float, float] = Field((1.0, 3.5), description="heights of the shaft part (m)")
+    min_lateral: float = Field(1.5, ge=0, description="min |y| in the sensor frame (m)")
+    canopy_reach: float = Field(1.2, gt=0, description="ring searched for a tree crown (m)")
+    max_canopy_cells: int = Field(10, ge=1, description="crown cells in the ring: a tree")
+    mast_height: float = Field(6.0, gt=0, description="poles taller than this are masts (m)")
 
 
 @dataclass
@@ -49,8 +64,15 @@ def detect_poles(points: np.ndarray, cfg: PoleConfig | None = None) -> Poles:
     n = len(points)
     labels, inst = np.full(n, OTHER, np.uint8), np.zeros(n, np.uint32)
     conf = np.zeros(n, np.float32)
-    empty = Poles(labels, inst, conf, np.zeros((0, 2)), np.zeros(0), np.zeros(0, bool),
-                  np.zeros(0, np.float32))  # fmt: skip
+    empty = Poles(
+        labels,
+        inst,
+        conf,
+        np.zeros((0, 2)),
+        np.zeros(0),
+        np.zeros(0, bool),
+        np.zeros(0, np.float32),
+    )
     xyz = np.asarray(points[:, :3], np.float64)
     use = np.flatnonzero(np.hypot(xyz[:, 0], xyz[:, 1]) < cfg.max_range)
     if len(use) < cfg.min_points:

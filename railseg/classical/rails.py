@@ -17,8 +17,8 @@ import numpy as np
 from scipy.ndimage import uniform_filter1d
 from scipy.spatial import cKDTree
 
-from railseg.classical.config import RailsConfig
 from railseg.classical.corridor import Corridor
+from railseg.classical.rails_config import RailsConfig
 from railseg.classical.tracker import follow_both
 from railseg.classical.tracks import Track, resample
 from railseg.features import group_quantiles, occupied_cells

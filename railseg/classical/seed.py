@@ -38,11 +38,43 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from pydantic import Field
 
 from railseg import classes
-from railseg.classical.config import ClassicalConfig, SeedConfig
 from railseg.classical.labels import to_probs
 from railseg.features import knn_neighbourhoods, padded_covariance
+from railseg.section import Section
+
+
+class SeedConfig(Section):
+    """Seed 000's constants, as published (the eigenvalue is normalised by the trace)."""
+
+    corridor_crop_m: float = Field(
+        5.0, gt=0, description="half width of the hand crop around a supplied corridor (m)"
+    )
+    remove_ground: bool = Field(
+        True,
+        description="drop class 2 before the median height (the paper's ground filter); False: "
+        "keep it (the paper's track bed survived its filter)",
+    )
+    bed_half: float = Field(0.5, description="track bed window around the median height (m)")
+    contact_band: tuple[float, float] = Field((6.0, 6.7), description="contact band (m)")
+    radius: float = Field(0.5, gt=0, description="spherical neighbourhood radius (m)")
+    max_neighbours: int = Field(48, ge=4, description="neighbours per sphere (subsampled)")
+    lambda3: float = Field(
+        0.02, ge=0, description="normalised λ3 threshold (published 0.07 selects nothing in ALS)"
+    )
+    percentile: float = Field(90.0, description="height percentile within the neighbourhood")
+    inlier: float = Field(0.05, gt=0, description="RANSAC line inlier threshold (m)")
+    min_line_points: int = Field(60, ge=2, description="minimum points per RANSAC line")
+    ransac_iters: int = Field(400, ge=1, description="RANSAC hypotheses per line")
+    max_lines: int = Field(16, ge=1, description="lines extracted before stopping")
+    gauge_tol: float = Field(0.1, gt=0, description="tolerance on the rails.gauge pairing (m)")
+    dbscan_eps: float = Field(1.0, gt=0, description="DBSCAN epsilon for contact wires (m)")
+    dbscan_min: int = Field(5, ge=1, description="DBSCAN minimum samples")
+    min_wire_points: int = Field(20, ge=1, description="minimum points of a contact cluster")
+    parabola_rms: float = Field(0.05, gt=0, description="max RMS of the parabola fit (m)")
+
 
 CONFIDENCE = 0.6  # the seed has no fit-quality measure; a flat score for its labels
 
@@ -188,21 +220,23 @@ def seed_contact(xyz: np.ndarray, band: np.ndarray, sc: SeedConfig) -> np.ndarra
 def classify_seed(
     xyz: np.ndarray,
     classification: np.ndarray,
-    cfg: ClassicalConfig,
+    sc: SeedConfig,
+    gauge: float,
+    seed: int,
     corridor: Sequence[np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Seed 000's labels (rail, contact wire) and flat-confidence probabilities.
 
-    ``corridor``: track axis polylines ((M, 2|3) local coordinates) that a person (or an
-    evaluation holding the truth) supplies; the seed then runs on the points within
-    ``cfg.seed_method.corridor_crop_m`` of them, as the paper's hand crop, and every point
-    outside is "other". Without it the seed runs on the whole tile.
+    ``gauge``: the track gauge of the rail pairing (m, ``classical.rails.gauge``); ``seed``:
+    the RANSAC seed (``classical.seed``). ``corridor``: track axis polylines ((M, 2|3) local
+    coordinates) that a person (or an evaluation holding the truth) supplies; the seed then
+    runs on the points within ``sc.corridor_crop_m`` of them, as the paper's hand crop, and
+    every point outside is "other". Without it the seed runs on the whole tile.
     """
-    sc = cfg.seed_method
     xyz = np.asarray(xyz)
     keep = None if corridor is None else corridor_crop(xyz[:, :2], corridor, sc.corridor_crop_m)
     bed, contact, _ = coarse_seed(xyz, classification, sc, keep)
     indices = np.zeros(len(xyz), np.uint8)
-    indices[seed_rails(xyz, bed, sc, cfg.seed, cfg.rails.gauge)] = classes.RAIL
+    indices[seed_rails(xyz, bed, sc, seed, gauge)] = classes.RAIL
     indices[seed_contact(xyz, contact, sc) & (indices == 0)] = classes.CONTACT_WIRE
     return indices, to_probs(indices, np.full(len(xyz), CONFIDENCE, np.float32))

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from railseg.classical.config import RailsConfig
+from railseg.classical.rails_config import RailsConfig
 
 
 def _lstsq(a: np.ndarray, y: np.ndarray, deg: int) -> np.ndarray:

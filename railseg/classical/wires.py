@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from railseg.classical.catenary import grow_catenary
-from railseg.classical.contact import detect_contact
+from railseg.classical.catenary import CatenaryConfig, grow_catenary
+from railseg.classical.contact import ContactConfig, detect_contact
 from railseg.classical.corridor import Corridor
-from railseg.classical.wire_config import CatenaryConfig, ContactConfig
 
 
 def contact_band(s: np.ndarray, d: np.ndarray, h: np.ndarray, cfg: ContactConfig) -> float | None:

@@ -9,8 +9,9 @@ import pytest
 from _wire_data import iou, wire_tile
 
 from railseg.classical import classify
-from railseg.classical.config import ClassicalConfig, RailsConfig
+from railseg.classical.config import ClassicalConfig
 from railseg.classical.rails import detect_tracks
+from railseg.classical.rails_config import RailsConfig
 
 
 def _cfg(gauge: float) -> ClassicalConfig:

@@ -7,9 +7,10 @@ import pytest
 from _wire_data import iou, wire_tile
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE
+from railseg.classical.catenary import CatenaryConfig
+from railseg.classical.contact import ContactConfig
 from railseg.classical.corridor import Corridor
-from railseg.classical.masts import segment_masts
-from railseg.classical.wire_config import CatenaryConfig, ContactConfig, MastConfig
+from railseg.classical.masts import MastConfig, segment_masts
 from railseg.classical.wires import segment_wires
 
 CC, KC, MC = ContactConfig(), CatenaryConfig(), MastConfig()

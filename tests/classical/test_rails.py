@@ -6,9 +6,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 from tiledata import flat_ground, sparse_tile_data
 
-from railseg.classical.config import RailsConfig
 from railseg.classical.corridor import Corridor
 from railseg.classical.rails import detect_tracks, label_rails
+from railseg.classical.rails_config import RailsConfig
 from railseg.classical.tracks import Track, resample, tracks_from_truth
 
 HALF_SPAN = RailsConfig().half_span

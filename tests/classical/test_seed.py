@@ -6,8 +6,9 @@ import numpy as np
 
 from railseg import classes
 from railseg.classical import classify
-from railseg.classical.config import ClassicalConfig, SeedConfig
+from railseg.classical.config import ClassicalConfig
 from railseg.classical.seed import (
+    SeedConfig,
     classify_seed,
     coarse_seed,
     corridor_crop,
@@ -53,7 +54,7 @@ def test_seed_finds_straight_rails_and_contact_wire():
     rails = seed_rails(xyz, bed, SeedConfig(), seed=0, gauge=1.435)
     t = truth == classes.RAIL
     assert (rails & t).sum() / max((rails | t).sum(), 1) > 0.3
-    idx, probs = classify_seed(xyz, np.ones(len(xyz)), ClassicalConfig(variant="seed"))
+    idx, probs = classify_seed(xyz, np.ones(len(xyz)), SeedConfig(), gauge=1.435, seed=0)
     assert (idx[truth == classes.CONTACT_WIRE] == classes.CONTACT_WIRE).mean() > 0.9
     assert probs.shape == (len(xyz), classes.NUM_CLASSES)
     assert not (idx == classes.CATENARY_WIRE).any()  # the seed has no catenary rule

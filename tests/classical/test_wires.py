@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from _wire_data import iou, wire_tile
 
-from railseg.classical.catenary import grow_step
+from railseg.classical.catenary import CatenaryConfig, grow_step
+from railseg.classical.contact import ContactConfig
 from railseg.classical.corridor import Corridor
-from railseg.classical.wire_config import CatenaryConfig, ContactConfig
 from railseg.classical.wires import contact_band, segment_wires
 
 CC, KC = ContactConfig(), CatenaryConfig()
