@@ -23,15 +23,32 @@ def train_short(als: Path, out: Path, minutes: float, seed: int) -> Path:
     runs = out / "runs"
     epochs = epochs_for(minutes)  # validation once, at the end: it costs as much as an epoch
     args = [
-        sys.executable, str(ROOT / "train.py"), "fit",
-        "--config", str(ROOT / "configs" / "net_als.yaml"),
-        "--seed_everything", str(seed), "--trainer.max_time", _hms(minutes),
-        "--trainer.max_epochs", str(epochs), "--trainer.check_val_every_n_epoch", str(epochs),
-        "--trainer.enable_progress_bar", "false",
-        "--trainer.logger.init_args.save_dir", str(runs),
-        "--data.train_truth", f"[{als}]", "--data.val_truth", f"[{als}]",
-        "--data.samples_per_epoch", "32", "--data.augment.max_points", "20000",
-    ]  # fmt: skip
+        sys.executable,
+        str(ROOT / "train.py"),
+        "fit",
+        "--config",
+        str(ROOT / "configs" / "net_als.yaml"),
+        "--seed_everything",
+        str(seed),
+        "--trainer.max_time",
+        _hms(minutes),
+        "--trainer.max_epochs",
+        str(epochs),
+        "--trainer.check_val_every_n_epoch",
+        str(epochs),
+        "--trainer.enable_progress_bar",
+        "false",
+        "--trainer.logger.init_args.save_dir",
+        str(runs),
+        "--data.train_truth",
+        f"[{als}]",
+        "--data.val_truth",
+        f"[{als}]",
+        "--data.samples_per_epoch",
+        "32",
+        "--data.augment.max_points",
+        "20000",
+    ]
     subprocess.run(args, check=True, cwd=ROOT)
     ckpt = max((runs / "net_als").glob("version_*/checkpoints/last.ckpt"), key=_mtime)
     onnx = out / "demo_als.onnx"
