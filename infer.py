@@ -21,4 +21,4 @@ def segment_args(argv: list[str]) -> list[str]:
 
 
 if __name__ == "__main__":
-    main(segment_args(sys.argv[1:]))
+    main(segment_args(sys.argv[1:]), restore_signals=False)

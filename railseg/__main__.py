@@ -1,3 +1,3 @@
-from railseg.cli import main
+from railseg.cli import entry
 
-main()
+entry()

@@ -18,8 +18,9 @@ from typing import TYPE_CHECKING
 from railseg.config import Settings, dump_settings
 from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
 from railseg.io.buffer import STRIPS, begin_run
-from railseg.manifest import Entry, Manifest, digest
+from railseg.manifest import Entry, Manifest, digest, file_digest
 from railseg.runplan import Plan
+from railseg.segment import Method, model_path
 
 if TYPE_CHECKING:
     from railseg.catalog import TileInfo
@@ -99,6 +100,25 @@ def _changed(src: Path, what: str) -> str:
         f"{src}: changed during the run (size or modification time differs from when the run "
         f"was planned); {what}; run again to redo it"
     )
+
+
+def output_identity(settings: Settings, method: Method | str) -> tuple[str, str]:
+    """(settings hash, model hash) that a tile's output depends on, for the manifest.
+
+    Only the sections the method reads are hashed: the classical method reads ``io``,
+    ``run`` (the buffer) and ``classical``; the network reads ``io`` and its model, whose
+    bytes are hashed (a model replaced at the same path reruns every tile). The network
+    classifies a tile in overlapping blocks of its own and reads no neighbour, so
+    ``run.buffer`` and the runtime's thread count leave its outputs, and its hash, alone.
+    """
+    if Method(method) is Method.net:
+        read = {"io": settings.io}
+        model = file_digest(model_path(settings))
+    else:
+        read = {"io": settings.io, "run": settings.run, "classical": settings.classical}
+        model = "none"
+    text = "".join(f"{name}:\n{dump_settings(sec)}" for name, sec in read.items())
+    return digest(text + Method(method).value), model
 
 
 def tile_infos(tiles: list[Path]) -> list[TileInfo]:
@@ -201,14 +221,16 @@ def run_tiles(
             report.failed.append((path, f"{path}: {why}"))
         say("skipped", "red" if bad else "yellow", f"{path}: {why}")
     manifest = Manifest.load(plan.pairs[0][1].parent) if plan.directory and plan.pairs else None
-    sett, model = digest(dump_settings(settings) + method), "none"
+    sett, model = output_identity(settings, method)
     todo = []
     for src, dst in plan.pairs:
         if manifest is not None and not force and manifest.current(src, dst, sett, model):
             report.skipped.append(dst)
         else:
             todo.append((src, dst))
-    buffer = settings.run.buffer if plan.directory else 0.0
+    # only the classical method reads the neighbours (output_identity)
+    classical = Method(method) is Method.classical
+    buffer = settings.run.buffer if plan.directory and classical else 0.0
     near = neighbour_table([], buffer, infos) if buffer > 0 else {}
     known = {t.path: (t.size, t.mtime_ns) for t in infos}
     run = uuid.uuid4().hex

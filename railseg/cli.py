@@ -7,6 +7,7 @@ literally (never read as rich markup).
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -17,7 +18,15 @@ from rich.table import Table
 from rich.text import Text
 
 from railseg import __version__
-from railseg.errors import RailsegError, Stopped, last_signal, os_problem, signals_interrupt
+from railseg.errors import (
+    Interrupted,
+    RailsegError,
+    Stopped,
+    last_signal,
+    os_problem,
+    record_signals_only,
+    signals_interrupt,
+)
 from railseg.segment import Method, Variant
 
 app = typer.Typer(
@@ -140,27 +149,30 @@ def segment(
         typer.Option(
             min=1,
             max=256,
-            help="onnxruntime threads (default net.threads: 2).",
+            help="onnxruntime threads per process (default net.threads; unset: the cores, "
+            "shared among the workers).",
             rich_help_panel="Network",
         ),
     ] = None,
 ) -> None:
     """Label rails, wires and masts. Example: railseg segment tiles/ out/ --workers 2"""
-    from railseg.run import run_cli
+    from railseg.run import SegmentRequest, run_cli
 
     run_cli(
-        input,
-        output,
-        method,
-        variant,
-        config,
-        progress,
-        buffer,
-        force,
-        workers,
-        scheduler,
-        model,
-        threads,
+        SegmentRequest(
+            input=input,
+            output=output,
+            method=method,
+            variant=variant,
+            config=config,
+            progress=progress,
+            buffer=buffer,
+            force=force,
+            workers=workers,
+            scheduler=scheduler,
+            model=model,
+            threads=threads,
+        )
     )
 
 
@@ -227,42 +239,75 @@ def _say(label: str, style: str, message: object) -> None:
     console.print(Text(f"{label}: ", style) + Text(str(message)), soft_wrap=True)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point: user errors become one line on stderr and exit code 2."""
+def main(argv: list[str] | None = None, restore_signals: bool = True) -> None:
+    """Entry point: user errors become one line on stderr and exit code 2; a signal, one line
+    saying what was written and exit 130 or 143.
+
+    Once the command has ended, a signal no longer cuts what is being said: it is recorded,
+    and a run that finished although a signal came (one swallowed on its way) says so and
+    exits with the signal's code. ``restore_signals=False`` (the console script) keeps it so
+    to the process's end.
+    """
     import os
 
     os.environ["RUST_BACKTRACE"] = "0"  # a LAZ decoder panic on a corrupt file: no Rust trace
+    with signals_interrupt(restore=restore_signals):
+        try:
+            try:
+                code, line = _outcome(argv)
+            finally:
+                record_signals_only()
+        except Interrupted as exc:  # came as the command ended, before its outcome was taken
+            why = f"{exc} as the command ended: {_UNSURE}"
+            code, line = exc.exit_code, ("interrupted", "yellow", why)
+        if not code and last_signal:  # finished, but a signal came and was swallowed
+            name = signal.Signals(last_signal[0]).name
+            code = 128 + last_signal[0]
+            why = f"{name} came as the command finished; its outputs are complete"
+            line = ("interrupted", "yellow", why)
+        if line is not None:
+            _say(*line)
+    if code:
+        sys.exit(code)
+
+
+#: what an interrupt outside a command's own accounting can say truthfully
+_UNSURE = "each file the command writes is renamed into place whole: complete or absent"
+
+
+def _outcome(argv: list[str] | None) -> tuple[int, tuple[str, str, str] | None]:
+    """Run the app: (exit code, the line to say or None)."""
     try:
-        with signals_interrupt():
-            code = app(args=argv, standalone_mode=False)
+        code = app(args=argv, standalone_mode=False)
     except Stopped as exc:
-        _say("interrupted", "yellow", exc)
-        sys.exit(exc.exit_code)
+        return exc.exit_code, ("interrupted", "yellow", str(exc))
     except RailsegError as exc:
-        _say("error", "red", exc)
-        sys.exit(exc.exit_code)
+        return exc.exit_code, ("error", "red", str(exc))
     except typer.Exit as exc:
-        sys.exit(exc.exit_code)
+        return exc.exit_code, None
     except typer.Abort:
-        _say("interrupted", "yellow", "aborted")
-        sys.exit(130)
+        return 130, ("interrupted", "yellow", "aborted")
     except MemoryError:
-        _say("error", "red", "out of memory")
-        sys.exit(2)
+        return 2, ("error", "red", "out of memory")
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        _say("error", "red", f"{where}{os_problem(exc)}")
-        sys.exit(2)
+        return 2, ("error", "red", f"{where}{os_problem(exc)}")
     except Exception as exc:  # click usage errors arrive here in non-standalone mode
         if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):
             ctx = getattr(exc, "ctx", None)
             where = f" (see: {ctx.command_path} --help)" if ctx is not None else ""
-            _say("error", "red", f"{exc.format_message()}{where}")
-            sys.exit(exc.exit_code or 2)
+            return exc.exit_code or 2, ("error", "red", f"{exc.format_message()}{where}")
         raise
-    if code == 130:  # typer turns an interrupt outside a run into a returned 130
+    if code == 130:  # typer turns an interrupt its command did not account for into 130
         signum = last_signal[0] if last_signal else 2
-        _say("interrupted", "yellow", "stopped before anything was written")
-        sys.exit(128 + signum)
+        last_signal.clear()  # said here; not a swallowed one
+        name = signal.Signals(signum).name
+        return 128 + signum, ("interrupted", "yellow", f"interrupted by {name}: stopped; {_UNSURE}")
     if code:  # typer returns an exit code instead of raising (e.g. a command's typer.Exit)
-        sys.exit(code)
+        return code, None
+    return 0, None
+
+
+def entry() -> None:
+    """The console script ``railseg``: :func:`main` keeping its signal handlers to the end."""
+    main(restore_signals=False)

@@ -24,7 +24,7 @@ class IOConfig(Section):
 
 
 class RunConfig(Section):
-    # 20 m, where the issue put it. Against --buffer 0 (bench/scale.py, bench/results/scale.md):
+    # 20 m, where the issue put it. Against --buffer 0 (bench.speed.scale, bench/results/scale.md):
     # 1.12x wall serially and 1.21x in a one-thread worker on 500 m tiles, 1.44x on 100 m
     # sub-tiles (with the neighbours' 20 m they classify 1.47x the points); 10 m kept the edges
     # as well (seeds 2050 and 2040) at 1.26x on those sub-tiles
@@ -38,7 +38,13 @@ class NetRunConfig(Section):
         None,
         description="ONNX model of --method net (default: the shipped railseg/models/als.onnx)",
     )
-    threads: int = Field(2, ge=1, le=256, description="onnxruntime intra-op threads")
+    threads: int | None = Field(
+        None,
+        ge=1,
+        le=256,
+        description="onnxruntime intra-op threads per process, in every command (unset: the "
+        "cores available, shared among the workers: railseg/threads.py)",
+    )
 
 
 class Settings(Section):

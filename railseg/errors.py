@@ -63,10 +63,14 @@ last_signal: list[int] = []
 #: depth of :func:`interrupts_held` sections in the main thread, and signals held meanwhile
 _held: list[int] = []
 _pending: list[int] = []
+#: set by :func:`record_signals_only`: the command has ended; a signal is recorded, not raised
+_ended: list[int] = []
 
 
 def _raise_interrupted(signum: int, frame: object) -> None:
     last_signal[:] = [signum]
+    if _ended:  # the command's outcome is being reported: it must not be cut
+        return
     if _held:  # inside interrupts_held: raised when the section ends
         _pending.append(signum)
         return
@@ -96,16 +100,28 @@ def interrupts_held() -> Iterator[None]:
                 raise Interrupted(signum)
 
 
+def record_signals_only() -> None:
+    """From now on, until the next :func:`signals_interrupt`, a signal is only recorded in
+    :data:`last_signal` (the command has ended and says so; nothing may cut that line)."""
+    _ended[:] = [1]
+
+
 @contextlib.contextmanager
-def signals_interrupt() -> Iterator[None]:
+def signals_interrupt(restore: bool = True) -> Iterator[None]:
     """While inside, SIGINT (exit 130) and SIGTERM (exit 143) raise :class:`Interrupted`.
 
-    The previous handlers come back on the way out (the CLI also runs inside test processes).
+    With ``restore`` the previous handlers come back on the way out (the CLI also runs inside
+    test processes); without, this process keeps recording signals to its end, so a late one
+    cannot kill it between its last line and its exit.
     """
     sigs = (signal.SIGINT, signal.SIGTERM)
+    last_signal.clear()
+    _ended.clear()
     old = [signal.signal(s, _raise_interrupted) for s in sigs]
     try:
         yield
     finally:
-        for s, h in zip(sigs, old, strict=True):
-            signal.signal(s, h)
+        if restore:
+            for s, h in zip(sigs, old, strict=True):
+                signal.signal(s, h)
+            _ended.clear()

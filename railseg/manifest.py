@@ -46,8 +46,17 @@ class Entry:
 
 
 def digest(text: str) -> str:
-    """A short, stable hash of a settings dump or a model file's bytes."""
+    """A short, stable hash of a settings dump."""
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def file_digest(path: Path) -> str:
+    """A short, stable hash of a file's bytes (a model: replaced by another, tiles rerun)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:16]
 
 
 class Manifest:

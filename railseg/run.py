@@ -8,54 +8,76 @@ directory run a bad tile is reported and the others go on; the run then fails wi
 from __future__ import annotations
 
 from contextlib import AbstractContextManager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from railseg.batch import Executor, RunReport, run_tiles
 from railseg.errors import RailsegError
 from railseg.runplan import plan
 from railseg.segment import Method, Variant, segmenter
 
+if TYPE_CHECKING:
+    from railseg.config import Settings
 
-def run_cli(
-    inp: Path,
-    out: Path | str,
-    method: Method | str = Method.classical,
-    variant: Variant | str | None = None,
-    config: Path | None = None,
-    progress: bool = True,
-    buffer: float | None = None,
-    force: bool = False,
-    workers: int = 0,
-    scheduler: str | None = None,
-    model: Path | None = None,
-    threads: int | None = None,
-) -> RunReport:
-    """What ``railseg segment`` and ``infer.py`` run: settings, paths, the run, a summary.
+
+@dataclass(frozen=True)
+class SegmentRequest:
+    """What ``railseg segment`` (and ``infer.py``) was asked to do; None: the setting's value.
 
     ``workers`` > 0 runs a pool of that many local processes, ``scheduler`` an existing Dask
     cluster (``"local"``: a Dask LocalCluster of ``workers`` processes, 2 if 0); neither: in
-    this process.
+    this process. ``threads`` overrides ``net.threads`` (onnxruntime threads per process).
     """
-    from railseg.config import load_settings
 
-    method = Method(method)
-    settings = load_settings(config)
-    if variant is not None:
-        update = {"variant": Variant(variant).value}
+    input: Path
+    output: Path | str  # a str keeps the trailing "/" of "make this directory"
+    method: Method = Method.classical
+    variant: Variant | None = None
+    config: Path | None = None
+    progress: bool = True
+    buffer: float | None = None
+    force: bool = False
+    workers: int = 0
+    scheduler: str | None = None
+    model: Path | None = None
+    threads: int | None = None
+
+
+def settings_for(req: SegmentRequest) -> Settings:
+    """The effective settings of a request: the config file, then the command's options; the
+    onnxruntime threads resolved once for the run's processes (:mod:`railseg.threads`)."""
+    from railseg.config import load_settings
+    from railseg.threads import onnx_threads
+
+    settings = load_settings(req.config)
+    if req.variant is not None:
+        update = {"variant": Variant(req.variant).value}
         settings.classical = settings.classical.model_copy(update=update)
-    if buffer is not None:
-        settings.run = settings.run.model_validate({**settings.run.model_dump(), "buffer": buffer})
-    net = {k: v for k, v in (("model", model), ("threads", threads)) if v is not None}
-    if net:
-        settings.net = settings.net.model_validate({**settings.net.model_dump(), **net})
+    if req.buffer is not None:
+        run = {**settings.run.model_dump(), "buffer": req.buffer}
+        settings.run = settings.run.model_validate(run)
+    workers = req.workers or (2 if req.scheduler == "local" else 0)
+    threads = req.threads if req.threads is not None else settings.net.threads
+    net = {**settings.net.model_dump(), "threads": onnx_threads(threads, workers)}
+    if req.model is not None:
+        net["model"] = req.model
+    settings.net = settings.net.model_validate(net)
+    return settings
+
+
+def run_cli(req: SegmentRequest) -> RunReport:
+    """What ``railseg segment`` and ``infer.py`` run: settings, paths, the run, a summary."""
+    method = Method(req.method)
+    settings = settings_for(req)
     if method is Method.net:
         segmenter(settings)  # the model is found, loaded and checked before any tile is read
-    plan_ = plan(inp, out)
-    if workers or scheduler:
-        with executor_for(workers, scheduler) as executor:
-            report = run_tiles(plan_, settings, method.value, executor, force, progress)
+    plan_ = plan(req.input, req.output)
+    if req.workers or req.scheduler:
+        with executor_for(req.workers, req.scheduler) as executor:
+            report = run_tiles(plan_, settings, method.value, executor, req.force, req.progress)
     else:
-        report = run_tiles(plan_, settings, method.value, force=force, progress=progress)
+        report = run_tiles(plan_, settings, method.value, force=req.force, progress=req.progress)
     if report.failed and not plan_.directory:
         raise RailsegError(report.failed[0][1])
     print_summary(report, len(plan_.pairs) + len(plan_.unreadable))
