@@ -27,8 +27,16 @@ def _rail_section(ideal: bool, survey: str = "helicopter", density: float = 30.0
 
     from synthetic.tiles import make_tile
 
-    pts, scene, meta = make_tile(SEED, 0, size=80.0, density=density, n_tracks=1, survey=survey,
-                                 ideal=ideal, scene_overrides=SCENE)  # fmt: skip
+    pts, scene, meta = make_tile(
+        SEED,
+        0,
+        size=80.0,
+        density=density,
+        n_tracks=1,
+        survey=survey,
+        ideal=ideal,
+        scene_overrides=SCENE,
+    )
     xyz = pts["xyz"] - np.asarray(meta["origin"])
     lat, dz, cls, per_m = [], [], [], []
     for r in scene.rails:
@@ -99,12 +107,15 @@ def render_error_figure(out: Path | str) -> Path:
         lat, dz, cls, per_m = _rail_section(ideal)
         for code in (2, 0, 10):
             m = cls == code
-            a.scatter(lat[m], dz[m], s=4, c=COLOURS[code], lw=0,
-                      label=f"{NAMES[code]} ({m.sum()})")  # fmt: skip
-        a.set(xlim=(-0.4, 0.4), ylim=(-0.35, 0.1), xlabel="lateral from rail centre (m)",
-              ylabel="height above rail top (m)",
-              title=f"rail cross section, {'ideal' if ideal else 'error model'}: "
-              f"{per_m:.1f} rail pts/m")  # fmt: skip
+            a.scatter(lat[m], dz[m], s=4, c=COLOURS[code], lw=0, label=f"{NAMES[code]} ({m.sum()})")
+        a.set(
+            xlim=(-0.4, 0.4),
+            ylim=(-0.35, 0.1),
+            xlabel="lateral from rail centre (m)",
+            ylabel="height above rail top (m)",
+            title=f"rail cross section, {'ideal' if ideal else 'error model'}: "
+            f"{per_m:.1f} rail pts/m",
+        )
         a.axhspan(-0.172, 0, xmin=0.455, xmax=0.545, color="k", alpha=0.08)  # the 72 mm head
         a.legend(markerscale=3, fontsize=8, loc="lower right")
     names, ideal_m, err_m = [], [], []
@@ -115,21 +126,32 @@ def render_error_figure(out: Path | str) -> Path:
     x = np.arange(len(names))
     ax[2].bar(x - 0.2, ideal_m, 0.4, label="ideal")
     ax[2].bar(x + 0.2, err_m, 0.4, label="error model")
-    ax[2].set(xticks=x, xticklabels=names, ylabel="rail-labelled points per metre of rail",
-              title="points per metre of rail")  # fmt: skip
+    ax[2].set(
+        xticks=x,
+        xticklabels=names,
+        ylabel="rail-labelled points per metre of rail",
+        title="points per metre of rail",
+    )
     ax[2].legend(fontsize=8)
     bins = np.linspace(-20, 20, 81)
     for ideal, colour in ((True, "#909090"), (False, "#5080c0")):
         diff = _strip_differences(ideal)
-        ax[3].hist(diff * 100, bins=bins, color=colour, alpha=0.7,
-                   label=f"{'ideal' if ideal else 'error model'}: median "
-                   f"{np.median(diff) * 100:.1f} cm, robust σ {_mad(diff) * 100:.1f} cm",
-                   )  # fmt: skip
+        ax[3].hist(
+            diff * 100,
+            bins=bins,
+            color=colour,
+            alpha=0.7,
+            label=f"{'ideal' if ideal else 'error model'}: median "
+            f"{np.median(diff) * 100:.1f} cm, robust σ {_mad(diff) * 100:.1f} cm",
+        )
     for v in (-5, 5):
         ax[3].axvline(v, color="r", ls="--", lw=1)
     ax[3].legend(fontsize=8)
-    ax[3].set(xlabel="strip B - strip A, mean per 1 m ground cell (cm)", ylabel="cells",
-              title="overlapping strips (AHN limit: 5 cm systematic)")  # fmt: skip
+    ax[3].set(
+        xlabel="strip B - strip A, mean per 1 m ground cell (cm)",
+        ylabel="cells",
+        title="overlapping strips (AHN limit: 5 cm systematic)",
+    )
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -115,9 +115,11 @@ def sample_als(
 
     def cast(buf: np.ndarray):
         ans = rc.cast_rays(o3d.core.Tensor(buf), nthreads=0)
-        return (ans["t_hit"].numpy().astype(np.float64),
-                ans["primitive_ids"].numpy().astype(np.int64),
-                ans["primitive_normals"].numpy().astype(np.float64))  # fmt: skip
+        return (
+            ans["t_hit"].numpy().astype(np.float64),
+            ans["primitive_ids"].numpy().astype(np.int64),
+            ans["primitive_normals"].numpy().astype(np.float64),
+        )
 
     m = scene.meshes
     wires = scene.wires
@@ -153,16 +155,30 @@ def sample_als(
             pos0 = org[alive] + d[alive] * rng_[:, None]
             cand = ~isw & (por == 0)
             cand[cand] = err.mixed_cells(
-                pos0[cand, :2], pos0[cand, 2], code[cand], m.tri_material[sp[cand]],
+                pos0[cand, :2],
+                pos0[cand, 2],
+                code[cand],
+                m.tri_material[sp[cand]],
                 err.cell_size(float(np.median(fpr)), p.density),
-            )  # fmt: skip
+            )
             k = np.flatnonzero(cand)
             if len(k):
                 a = alive[k]
                 rm, cm, im, gm = err.mix_footprint(
-                    cast, org[a] - shift, d[a], th[k], code[k], inst[k], gain[k], fpr[k],
-                    flight, m, n_solid, p, rng,
-                )  # fmt: skip
+                    cast,
+                    org[a] - shift,
+                    d[a],
+                    th[k],
+                    code[k],
+                    inst[k],
+                    gain[k],
+                    fpr[k],
+                    flight,
+                    m,
+                    n_solid,
+                    p,
+                    rng,
+                )
                 rng_[k], code[k], inst[k], gain[k] = t0[a] + rm, cm, im, gm
         pos = org[alive] + d[alive] * rng_[:, None]
         u1, u2 = rng.random(len(alive)), rng.random(len(alive))

@@ -56,11 +56,17 @@ def overlap_span(ctx, i: int, qa: dict, qb: dict, hc: float, hs: float, sag: flo
     u = (s[ks] - s[va]) / (s[vb] - s[va])
     zr = z[ks]
     ends = {  # wire -> (xy at A, xy at B, rise profile over u)
-        "old": (qa["wire_xy"], qb["wire_xy"] + SEPARATION * _toward_mast(qb),
-                RISE * np.clip((u - 0.5) / 0.5, 0, 1) ** 2),
-        "new": (qa["wire_xy"] + SEPARATION * _toward_mast(qa), qb["wire_xy"],
-                RISE * np.clip((0.5 - u) / 0.5, 0, 1) ** 2),
-    }  # fmt: skip
+        "old": (
+            qa["wire_xy"],
+            qb["wire_xy"] + SEPARATION * _toward_mast(qb),
+            RISE * np.clip((u - 0.5) / 0.5, 0, 1) ** 2,
+        ),
+        "new": (
+            qa["wire_xy"] + SEPARATION * _toward_mast(qa),
+            qb["wire_xy"],
+            RISE * np.clip((0.5 - u) / 0.5, 0, 1) ** 2,
+        ),
+    }
     for q, xy_up in ((qb, ends["old"][1]), (qa, ends["new"][0])):  # a second cantilever
         zc = float(z[q["v"]]) + hc + RISE
         arm = q["xy"] + 0.2 * (xy_up - q["xy"]) / max(float(np.linalg.norm(xy_up - q["xy"])), 1e-9)
@@ -69,14 +75,17 @@ def overlap_span(ctx, i: int, qa: dict, qb: dict, hc: float, hs: float, sag: flo
         xy = (1 - u)[:, None] * xa + u[:, None] * xb
         zc = zr + hc + rise
         zm = zc + hs - 4 * sag * u * (1 - u)
-        ctx.wires.append(Wire(np.column_stack([xy, zc]), CONTACT, p.contact_diameter,
-                              "overlap_contact", i))  # fmt: skip
-        ctx.wires.append(Wire(np.column_stack([xy, zm]), MESSENGER, p.messenger_diameter,
-                              "overlap_messenger", i))  # fmt: skip
+        ctx.wires.append(
+            Wire(np.column_stack([xy, zc]), CONTACT, p.contact_diameter, "overlap_contact", i)
+        )
+        ctx.wires.append(
+            Wire(np.column_stack([xy, zm]), MESSENGER, p.messenger_diameter, "overlap_messenger", i)
+        )
         for ud in np.linspace(0.1, 0.9, 5):
             k = int(np.argmin(np.abs(u - ud)))
-            ctx.wires.append(Wire(np.array([[*xy[k], zc[k]], [*xy[k], zm[k]]]), IGNORE, 0.005,
-                                  "dropper"))  # fmt: skip
+            ctx.wires.append(
+                Wire(np.array([[*xy[k], zc[k]], [*xy[k], zm[k]]]), IGNORE, 0.005, "dropper")
+            )
 
 
 def anchors(ctx, i: int, sup: list[dict], k: int, hc: float, hs: float) -> None:
@@ -103,8 +112,9 @@ def anchors(ctx, i: int, sup: list[dict], k: int, hc: float, hs: float) -> None:
         zg = float(ctx.ground(m_xy[None])[0])
         foot = m_xy + away * 0.7 * (top - zg)
         zf = float(ctx.ground(foot[None])[0])
-        ctx.wires.append(Wire(_line([*m_xy, top - 0.3], [*foot, zf + 0.2]), OTHER_WIRE, 0.02,
-                              "guy", i))  # fmt: skip
+        ctx.wires.append(
+            Wire(_line([*m_xy, top - 0.3], [*foot, zf + 0.2]), OTHER_WIRE, 0.02, "guy", i)
+        )
         ctx.mesh.boxes([*foot, zf], np.eye(3), [0.3, 0.3, 0.25], GROUND, 0, mat("concrete"))
         w = face + 0.2 * away
         ctx.mesh.boxes([*w, zm + 2.8], np.eye(3), [0.12, 0.12, 0.6], IGNORE, 0, mat("steel"))
@@ -113,11 +123,16 @@ def anchors(ctx, i: int, sup: list[dict], k: int, hc: float, hs: float) -> None:
     for m in ctx.truth["masts"]:
         if m["instance"] in inst:
             m["anchor"] = True
-    ctx.truth.setdefault("overlaps", []).append({
-        "axis": i, "vertices": [int(q["v"]) for q in (a, b, c, d)],
-        "span": [float(ax.s[b["v"]]), float(ax.s[c["v"]])], "separation": SEPARATION,
-        "rise": RISE, "anchors": rec,
-    })  # fmt: skip
+    ctx.truth.setdefault("overlaps", []).append(
+        {
+            "axis": i,
+            "vertices": [int(q["v"]) for q in (a, b, c, d)],
+            "span": [float(ax.s[b["v"]]), float(ax.s[c["v"]])],
+            "separation": SEPARATION,
+            "rise": RISE,
+            "anchors": rec,
+        }
+    )
 
 
 def _line(p0, p1, step: float = 1.0) -> np.ndarray:

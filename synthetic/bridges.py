@@ -51,8 +51,16 @@ def plan(ctx) -> None:
         [n[0] * np.cos(skew) - n[1] * np.sin(skew), n[0] * np.sin(skew) + n[1] * np.cos(skew)]
     )
     bottom = float(ax.xyz[v, 2] - depth)
-    b = {"axis": 0, "vertex": v, "kind": kind, "gap": gap, "dir": d.tolist(),
-         "centre_xy": c.tolist(), "bottom_z": bottom, "rail_z": float(ax.xyz[v, 2])}  # fmt: skip
+    b = {
+        "axis": 0,
+        "vertex": v,
+        "kind": kind,
+        "gap": gap,
+        "dir": d.tolist(),
+        "centre_xy": c.tolist(),
+        "bottom_z": bottom,
+        "rail_z": float(ax.xyz[v, 2]),
+    }
     ctx.truth["railway_bridge"] = b
     ground = ctx.ground
 
@@ -119,14 +127,27 @@ def add(ctx) -> None:
     reach = 0.5 * (hi - lo) / cosk + 1.5
     for sgn in (-1, 1):  # abutments at the gap edges, along the road
         q = c + sgn * (b["gap"] / 2 + 0.5) * perp + (0.5 * (lo + hi)) * d
-        ctx.mesh.boxes([*q, 0.5 * (zb + top - deck_t)], np.stack([np.array([*perp, 0.0]), d3, up]),
-                       [0.5, reach, 0.5 * (top - deck_t - zb)], ABUTMENT, 0, concrete)  # fmt: skip
+        ctx.mesh.boxes(
+            [*q, 0.5 * (zb + top - deck_t)],
+            np.stack([np.array([*perp, 0.0]), d3, up]),
+            [0.5, reach, 0.5 * (top - deck_t - zb)],
+            ABUTMENT,
+            0,
+            concrete,
+        )
     ts = np.linspace(-60, 60, 121)
     path = np.column_stack([c + ts[:, None] * d, np.zeros(len(ts))])
     path[:, 2] = ctx.ground(path[:, :2]) + 0.03
     wd = b["gap"] / 2 - (0.5 if b["kind"] == "road" else 0.8)
     code, material = (GROUND, "asphalt") if b["kind"] == "road" else (WATER, "asphalt")
     side = np.tile([-d[1], d[0], 0.0], (len(ts), 1))
-    ctx.mesh.sweep(path, [(-wd, -0.2), (wd, -0.2), (wd, 0.0), (-wd, 0.0)], code, 0,
-                   mat(material), side=side, up=np.tile(up, (len(ts), 1)))  # fmt: skip
+    ctx.mesh.sweep(
+        path,
+        [(-wd, -0.2), (wd, -0.2), (wd, 0.0), (-wd, 0.0)],
+        code,
+        0,
+        mat(material),
+        side=side,
+        up=np.tile(up, (len(ts), 1)),
+    )
     b["deck_top_z"], b["deck_lateral"] = float(top), [lo, hi]

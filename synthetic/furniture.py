@@ -221,9 +221,16 @@ def add_all(ctx) -> None:
                 P.record(ctx, inst, "platform_lamp", P.POLE, q, z0, top)
             for k in range(0, len(vs), 5):  # later objects keep off the platform
                 ctx.keepout.append((float(xy[k, 0]), float(xy[k, 1]), w / 2 + 0.5))
-            ctx.truth["platform"] = {"axis": i, "v0": int(vs[0]), "v1": int(vs[-1]), "width": w,
-                                     "side": sgn, "offset": o, "edge": PLATFORM_EDGE,
-                                     "height": ph}  # fmt: skip
+            ctx.truth["platform"] = {
+                "axis": i,
+                "v0": int(vs[0]),
+                "v1": int(vs[-1]),
+                "width": w,
+                "side": sgn,
+                "offset": o,
+                "edge": PLATFORM_EDGE,
+                "height": ph,
+            }
     if p.noise_barrier:
         got = _free_side(ctx, 4.0, (4.5, 6.0), rng.uniform(60, 250))
         if got:

@@ -140,8 +140,11 @@ def telegraph_line(ctx) -> None:
     """Telegraph poles every ``pole_spacing`` m, 6-10 m beside one axis, wired pole to pole."""
     p, rng = ctx.params, ctx.rng
     off = float(rng.uniform(6.0, 10.0))
-    cands = [(int((ctx.nearest_track(a.xyz[:, :2] + s * off * a.normals())[0] >= 5.0).sum()), i, s)
-             for i, a in enumerate(ctx.axes) for s in (-1.0, 1.0)]  # fmt: skip
+    cands = [
+        (int((ctx.nearest_track(a.xyz[:, :2] + s * off * a.normals())[0] >= 5.0).sum()), i, s)
+        for i, a in enumerate(ctx.axes)
+        for s in (-1.0, 1.0)
+    ]
     good = [c for c in cands if c[0] >= 0.8 * max(c[0] for c in cands)]
     _, i, sgn = good[int(rng.integers(len(good)))]
     ax = ctx.axes[i]
@@ -177,8 +180,11 @@ def cabinets(ctx, n: int) -> None:
     """``n`` relay cabinets 3.5-6 m from a track, alone or in a row of 2-3."""
     rng = ctx.rng
     for _ in range(n):
-        size = (float(rng.uniform(0.8, 3.0)), float(rng.uniform(0.5, 1.0)),
-                float(rng.uniform(1.2, 2.2)))  # fmt: skip
+        size = (
+            float(rng.uniform(0.8, 3.0)),
+            float(rng.uniform(0.5, 1.0)),
+            float(rng.uniform(1.2, 2.2)),
+        )
         got = spot(ctx, (3.5, 6.0), 3.3, 0.5 + size[0])
         if got is None:
             continue
@@ -197,7 +203,7 @@ def cabinets(ctx, n: int) -> None:
                     "size": list(size),
                     "base": z0,
                     "top": top,
-                }  # fmt: skip
+                }
             )
         ctx.keepout.append((float(xy[0]), float(xy[1]), 0.5 * size[0] + 0.5))
 
@@ -232,8 +238,17 @@ def cable_trough(ctx) -> None:
             path = np.column_stack([xy[a:b], ctx.ground(xy[a:b])])
             P.trough(ctx.mesh, path, side[a:b], width, top)
             runs.append([int(a), int(b - 1)])
-    ctx.truth["cable_troughs"] = [{"axis": i, "side": sgn, "offset": off, "width": width,
-                                   "top": top, "runs": runs, "code": P.TROUGH}]  # fmt: skip
+    ctx.truth["cable_troughs"] = [
+        {
+            "axis": i,
+            "side": sgn,
+            "offset": off,
+            "width": width,
+            "top": top,
+            "runs": runs,
+            "code": P.TROUGH,
+        }
+    ]
 
 
 def add_all(ctx) -> None:

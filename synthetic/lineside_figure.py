@@ -14,9 +14,19 @@ from pathlib import Path
 from synthetic import preview
 from synthetic.poles import CABINET, POLE, SIGNAL, TROUGH
 
-ALL_ON = dict(n_signals=8, lamp_posts=True, telegraph_line=True, n_lighting_poles=4,
-              n_cabinets=6, cable_trough=True, lineside_veg_per_100m=5.0, station=True,
-              electrified=True, electrified_fraction=1.0, tunnel=False)  # fmt: skip
+ALL_ON = dict(
+    n_signals=8,
+    lamp_posts=True,
+    telegraph_line=True,
+    n_lighting_poles=4,
+    n_cabinets=6,
+    cable_trough=True,
+    lineside_veg_per_100m=5.0,
+    station=True,
+    electrified=True,
+    electrified_fraction=1.0,
+    tunnel=False,
+)
 COLOURS = {POLE: "#ff7f0e", SIGNAL: "#d62728", CABINET: "#8c564b", TROUGH: "#17becf"}
 NAMES = {POLE: "pole (not a mast)", SIGNAL: "signal", CABINET: "cabinet", TROUGH: "cable trough"}
 
@@ -26,8 +36,9 @@ def render_lineside(out: Path | str, seed: int = 7, size: float = 160.0) -> Path
     from synthetic.tiles import generate_tiles
 
     with tempfile.TemporaryDirectory() as tmp:
-        tile = generate_tiles(tmp, tiles=1, seed=seed, size=size, density=30.0, progress=False,
-                              scene_overrides=ALL_ON)[0]  # fmt: skip
+        tile = generate_tiles(
+            tmp, tiles=1, seed=seed, size=size, density=30.0, progress=False, scene_overrides=ALL_ON
+        )[0]
         saved = dict(preview.COLOURS), dict(preview.NAMES)
         preview.COLOURS.update(COLOURS)
         preview.NAMES.update(NAMES)

@@ -118,16 +118,25 @@ def build_network(rng: np.random.Generator, length: float = 3000.0) -> Network:
     x_pts[[0, -1]] = a_pts[sx], b_pts[sx + lx]  # switch points are shared exactly
     c_pts[0] = b_pts[sb]
     nodes = {
-        "A_start": a_pts[0], "A_end": a_pts[-1], "B_start": b_pts[0], "B_end": b_pts[-1],
-        "C_end": c_pts[-1], "SW1": a_pts[sx], "SW2": b_pts[sx + lx], "SW3": b_pts[sb],
-    }  # fmt: skip
+        "A_start": a_pts[0],
+        "A_end": a_pts[-1],
+        "B_start": b_pts[0],
+        "B_end": b_pts[-1],
+        "C_end": c_pts[-1],
+        "SW1": a_pts[sx],
+        "SW2": b_pts[sx + lx],
+        "SW3": b_pts[sb],
+    }
     whole = slice(None)
     pieces = [
-        ("A_start", "SW1", a_ax, slice(0, sx + 1)), ("SW1", "A_end", a_ax, slice(sx, None)),
-        ("SW1", "SW2", x_ax, whole), ("B_start", "SW2", b_ax, slice(0, sx + lx + 1)),
-        ("SW2", "SW3", b_ax, slice(sx + lx, sb + 1)), ("SW3", "B_end", b_ax, slice(sb, None)),
+        ("A_start", "SW1", a_ax, slice(0, sx + 1)),
+        ("SW1", "A_end", a_ax, slice(sx, None)),
+        ("SW1", "SW2", x_ax, whole),
+        ("B_start", "SW2", b_ax, slice(0, sx + lx + 1)),
+        ("SW2", "SW3", b_ax, slice(sx + lx, sb + 1)),
+        ("SW3", "B_end", b_ax, slice(sb, None)),
         ("SW3", "C_end", c_ax, whole),
-    ]  # fmt: skip
+    ]
     edges = {}
     for i, (a, b, ax, sel) in enumerate(pieces, start=1):
         track = next(k for k, v in zip("ABCX", (a_ax, b_ax, c_ax, x_ax), strict=True) if v is ax)
@@ -135,8 +144,16 @@ def build_network(rng: np.random.Generator, length: float = 3000.0) -> Network:
     for name, ax in (("A", a_ax), ("B", b_ax), ("C", c_ax), ("X", x_ax)):
         ax.name = name
     tracks = {"A": a_ax, "B": b_ax, "C": c_ax, "X": x_ax}
-    params = {"length_m": float(length), "track_distance_m": d, "crossover_s": sx,
-              "crossover_length_m": lx, "branch_s": sb, "turnout_radius_m": float(radius),
-              "branch_offset_max_m": float(h_max), "turnout_ratio": float(ratio),
-              "crossover_radius_m": float(xr), "crossover_ratio": float(xn)}  # fmt: skip
+    params = {
+        "length_m": float(length),
+        "track_distance_m": d,
+        "crossover_s": sx,
+        "crossover_length_m": lx,
+        "branch_s": sb,
+        "turnout_radius_m": float(radius),
+        "branch_offset_max_m": float(h_max),
+        "turnout_ratio": float(ratio),
+        "crossover_radius_m": float(xr),
+        "crossover_ratio": float(xn),
+    }
     return Network(nodes, edges, ["SW1", "SW2", "SW3"], tracks, params)

@@ -117,8 +117,9 @@ def _ceiling(ctx, i: int, v: int, supports: dict) -> bool:
     for j, vj, _ in grp:
         q = ctx.axes[j].xyz[vj, :2]
         beam = float(tun.ceiling_z(q)[0]) + 0.5  # the hanger starts at the ceiling
-        supports[j].append({"v": vj, "mast": 0, "xy": q, "portal": True, "beam": beam,
-                            "ceiling": True})  # fmt: skip
+        supports[j].append(
+            {"v": vj, "mast": 0, "xy": q, "portal": True, "beam": beam, "ceiling": True}
+        )
     return bool(grp)
 
 

@@ -107,8 +107,13 @@ def write_osm(
                 nodes.append((ids[kk], ax.xyz[i, :2] + field(ax.xyz[i : i + 1])[0], tags))
             refs.append(ids[kk])
         usage = {"A": "main", "B": "main", "C": "branch", "X": "main"}[name]
-        tags = {"railway": "rail", "usage": usage, "gauge": str(round(gauge * 1000)), "ref": name,
-                "electrified": "contact_line" if electrified else "no"}  # fmt: skip
+        tags = {
+            "railway": "rail",
+            "usage": usage,
+            "gauge": str(round(gauge * 1000)),
+            "ref": name,
+            "electrified": "contact_line" if electrified else "no",
+        }
         if name == "X":
             tags["service"] = "crossover"
         ways.append((wid, refs, tags))
@@ -128,10 +133,15 @@ def write_osm(
         nodes.append((len(nodes) + 1, masts[i, :2] + shift[i], {"power": "catenary_mast"}))
     lat, lon, _ = frame.to_wgs84(np.array([np.r_[p, 0.0] for _, p, _ in nodes]).reshape(-1, 3))
     _write_xml(path, nodes, lat, lon, ways)
-    return {"meander_m": meander_m, "n_nodes": len(nodes), "n_ways": len(ways),
-            "mast_node_ids": mast_ids, "mast_missing": np.flatnonzero(missing).tolist(),
-            "mast_misplaced": np.flatnonzero(misplaced).tolist(),
-            "mast_shift_m": shift[misplaced].round(4).tolist()}  # fmt: skip
+    return {
+        "meander_m": meander_m,
+        "n_nodes": len(nodes),
+        "n_ways": len(ways),
+        "mast_node_ids": mast_ids,
+        "mast_missing": np.flatnonzero(missing).tolist(),
+        "mast_misplaced": np.flatnonzero(misplaced).tolist(),
+        "mast_shift_m": shift[misplaced].round(4).tolist(),
+    }
 
 
 def _tags(tags: dict) -> str:
@@ -139,10 +149,12 @@ def _tags(tags: dict) -> str:
 
 
 def _write_xml(path: Path, nodes: list, lat: np.ndarray, lon: np.ndarray, ways: list) -> None:
-    out = ["<?xml version='1.0' encoding='UTF-8'?>",
-           '<osm version="0.6" generator="railseg.synthetic" upload="false">',
-           f'  <bounds minlat="{lat.min():.7f}" minlon="{lon.min():.7f}" '
-           f'maxlat="{lat.max():.7f}" maxlon="{lon.max():.7f}"/>']  # fmt: skip
+    out = [
+        "<?xml version='1.0' encoding='UTF-8'?>",
+        '<osm version="0.6" generator="railseg.synthetic" upload="false">',
+        f'  <bounds minlat="{lat.min():.7f}" minlon="{lon.min():.7f}" '
+        f'maxlat="{lat.max():.7f}" maxlon="{lon.max():.7f}"/>',
+    ]
     for (nid, _, tags), la, lo in zip(nodes, lat, lon, strict=True):
         attrs = f'  <node id="{nid}" version="1" lat="{la:.7f}" lon="{lo:.7f}"'
         out.append(f"{attrs}>{_tags(tags)}\n  </node>" if tags else f"{attrs}/>")

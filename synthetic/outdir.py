@@ -38,7 +38,7 @@ TRIP_OUTPUTS = Outputs(
         r"map\.osm",
         r"frame\.json",
         r"trip\.json",
-    ),  # fmt: skip
+    ),
     {"velodyne": r"\d{6}\.bin", "labels": r"\d{6}\.label"},
 )
 

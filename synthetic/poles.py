@@ -31,11 +31,22 @@ def _box(b: MeshBuilder, c, fr, half, code, inst, material) -> None:
     b.boxes(np.asarray(c, float), fr, half, code, inst, mat(material))
 
 
-def post(b: MeshBuilder, xy, z0: float, height: float, r: float, code: int, inst: int,
-         material: str = "steel", taper: float = 0.8, sides: int = 8) -> float:  # fmt: skip
+def post(
+    b: MeshBuilder,
+    xy,
+    z0: float,
+    height: float,
+    r: float,
+    code: int,
+    inst: int,
+    material: str = "steel",
+    taper: float = 0.8,
+    sides: int = 8,
+) -> float:
     """A vertical post from 0.3 m below ``z0`` to ``z0 + height``."""
-    b.cylinders([xy[0], xy[1], z0 - 0.3], height + 0.3, r, r * taper, code, inst, mat(material),
-                sides)  # fmt: skip
+    b.cylinders(
+        [xy[0], xy[1], z0 - 0.3], height + 0.3, r, r * taper, code, inst, mat(material), sides
+    )
     return z0 + height
 
 
@@ -55,8 +66,9 @@ def dwarf_signal(b: MeshBuilder, xy, z0: float, t2, height: float, inst: int) ->
     """A ground (dwarf) signal: a squat head on a concrete base."""
     fr = _frame(t2)
     _box(b, [xy[0], xy[1], z0 - 0.05], fr, [0.3, 0.3, 0.25], SIGNAL, inst, "concrete")
-    _box(b, [xy[0], xy[1], z0 + 0.2 + height / 2], fr, [0.12, 0.2, height / 2], SIGNAL, inst,
-         "steel")  # fmt: skip
+    _box(
+        b, [xy[0], xy[1], z0 + 0.2 + height / 2], fr, [0.12, 0.2, height / 2], SIGNAL, inst, "steel"
+    )
     return z0 + 0.2 + height
 
 
@@ -69,8 +81,9 @@ def speed_board(b: MeshBuilder, xy, z0: float, t2, height: float, inst: int) -> 
     return z0 + height
 
 
-def lamp_post(b: MeshBuilder, xy, z0: float, height: float, arm2, inst: int,
-              r: float = 0.07) -> float:  # fmt: skip
+def lamp_post(
+    b: MeshBuilder, xy, z0: float, height: float, arm2, inst: int, r: float = 0.07
+) -> float:
     """A lamp post whose top (luminaire included) is ``z0 + height``: post, arm, luminaire."""
     fr = _frame(arm2)
     post(b, xy, z0, height - 0.2, r, POLE, inst)
@@ -81,8 +94,9 @@ def lamp_post(b: MeshBuilder, xy, z0: float, height: float, arm2, inst: int,
     return z0 + height
 
 
-def telegraph_pole(b: MeshBuilder, xy, z0: float, height: float, across2, arms: int,
-                   inst: int) -> list[np.ndarray]:  # fmt: skip
+def telegraph_pole(
+    b: MeshBuilder, xy, z0: float, height: float, across2, arms: int, inst: int
+) -> list[np.ndarray]:
     """A wooden pole with ``arms`` cross arms across the line; returns the wire attachments."""
     fr = _frame(across2)
     post(b, xy, z0, height, 0.13, POLE, inst, "wood", taper=0.75)
@@ -96,8 +110,9 @@ def telegraph_pole(b: MeshBuilder, xy, z0: float, height: float, across2, arms: 
     return tips
 
 
-def lighting_pole(b: MeshBuilder, xy, z0: float, height: float, across2, lamps: int,
-                  inst: int) -> float:  # fmt: skip
+def lighting_pole(
+    b: MeshBuilder, xy, z0: float, height: float, across2, lamps: int, inst: int
+) -> float:
     """A tall tapered lighting pole with a cross arm carrying ``lamps`` floodlights."""
     fr = _frame(across2)
     post(b, xy, z0, height, 0.16, POLE, inst, taper=0.5, sides=10)
@@ -114,10 +129,18 @@ def cabinet(b: MeshBuilder, xy, z0: float, t2, size, inst: int) -> float:
     """A relay cabinet: a steel box (length, depth, height) on a concrete plinth."""
     fr = _frame(t2)
     ln, dp, ht = size
-    _box(b, [xy[0], xy[1], z0 - 0.1], fr, [ln / 2 + 0.1, dp / 2 + 0.1, 0.25], CABINET, inst,
-         "concrete")  # fmt: skip
-    _box(b, [xy[0], xy[1], z0 + 0.15 + ht / 2], fr, [ln / 2, dp / 2, ht / 2], CABINET, inst,
-         "steel")  # fmt: skip
+    _box(
+        b,
+        [xy[0], xy[1], z0 - 0.1],
+        fr,
+        [ln / 2 + 0.1, dp / 2 + 0.1, 0.25],
+        CABINET,
+        inst,
+        "concrete",
+    )
+    _box(
+        b, [xy[0], xy[1], z0 + 0.15 + ht / 2], fr, [ln / 2, dp / 2, ht / 2], CABINET, inst, "steel"
+    )
     return z0 + 0.15 + ht
 
 
@@ -138,5 +161,5 @@ def record(ctx, inst: int, kind: str, code: int, xy, base: float, top: float) ->
             "xy": [float(xy[0]), float(xy[1])],
             "base": float(base),
             "height": float(top - base),
-        }  # fmt: skip
+        }
     )

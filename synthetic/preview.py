@@ -8,15 +8,51 @@ from pathlib import Path
 import numpy as np
 
 COLOURS = {  # LAS code -> colour
-    0: "black", 1: "#a0a0a0", 2: "#c8b48c", 3: "#9bd48f", 4: "#5fb05a", 5: "#2f7d32",
-    6: "#d08060", 7: "magenta", 10: "#dc2828", 13: "#8a2be2", 14: "#fabe14", 15: "#1eaa50",
-    17: "#6080c0", 9: "#4fa3d8", 64: "#2878f0", 65: "#8c564b", 66: "#ff7f0e", 67: "#7f7f7f",
-    68: "#bcbd22", 69: "#17becf", 99: "#444444",
-}  # fmt: skip
-NAMES = {0: "ignore", 1: "unclassified", 2: "ground", 3: "low veg", 4: "med veg", 5: "high veg",
-         6: "building", 7: "noise", 10: "rail", 13: "other wire", 14: "contact wire",
-         15: "mast", 17: "bridge deck", 9: "water", 64: "catenary wire", 65: "pole",
-         66: "signal", 67: "cabinet", 68: "cable trough", 69: "train", 99: "own train"}  # fmt: skip
+    0: "black",
+    1: "#a0a0a0",
+    2: "#c8b48c",
+    3: "#9bd48f",
+    4: "#5fb05a",
+    5: "#2f7d32",
+    6: "#d08060",
+    7: "magenta",
+    10: "#dc2828",
+    13: "#8a2be2",
+    14: "#fabe14",
+    15: "#1eaa50",
+    17: "#6080c0",
+    9: "#4fa3d8",
+    64: "#2878f0",
+    65: "#8c564b",
+    66: "#ff7f0e",
+    67: "#7f7f7f",
+    68: "#bcbd22",
+    69: "#17becf",
+    99: "#444444",
+}
+NAMES = {
+    0: "ignore",
+    1: "unclassified",
+    2: "ground",
+    3: "low veg",
+    4: "med veg",
+    5: "high veg",
+    6: "building",
+    7: "noise",
+    10: "rail",
+    13: "other wire",
+    14: "contact wire",
+    15: "mast",
+    17: "bridge deck",
+    9: "water",
+    64: "catenary wire",
+    65: "pole",
+    66: "signal",
+    67: "cabinet",
+    68: "cable trough",
+    69: "train",
+    99: "own train",
+}
 
 
 def _section(xyz: np.ndarray, cls: np.ndarray, meta: dict | None):
@@ -69,8 +105,12 @@ def render(tile: Path | str, out: Path | str | None = None, slab: float = 2.0) -
         )
     a0.plot(*(np.array([c - 25 * n, c + 25 * n]) - o).T, "k--", lw=0.8)
     a0.set(aspect="equal", title=f"{tile.name}: top view", xlabel="E - E0 (m)", ylabel="N - N0 (m)")
-    a1.set(aspect="equal", title=f"cross section ({slab:.1f} m slab, dashed line)",
-           xlabel="lateral (m)", ylabel="height (m)")  # fmt: skip
+    a1.set(
+        aspect="equal",
+        title=f"cross section ({slab:.1f} m slab, dashed line)",
+        xlabel="lateral (m)",
+        ylabel="height (m)",
+    )
     a1.legend(markerscale=3, fontsize=8, loc="upper right")
     fig.tight_layout()
     out = Path(out) if out else tile.with_suffix(".png")

@@ -29,8 +29,12 @@ class SpeedProfile:
         return np.interp(t, self.t, self.s)
 
     def summary(self) -> dict:
-        return {"distance_m": float(self.s[-1]), "v_max_kmh": float(self.v.max() * 3.6),
-                "v_mean_kmh": float(self.v.mean() * 3.6), "stops": self.stops}  # fmt: skip
+        return {
+            "distance_m": float(self.s[-1]),
+            "v_max_kmh": float(self.v.max() * 3.6),
+            "v_mean_kmh": float(self.v.mean() * 3.6),
+            "stops": self.stops,
+        }
 
 
 def draw_speed_profile(

@@ -44,8 +44,10 @@ def ego_boxes(cfg) -> np.ndarray:
     """Boxes (K, 2, 3) of the own train in the sensor frame (x forward, z up): the car body
     below the roof, reaching ``ego_ahead_m`` ahead of the sensor, and roof equipment."""
     top = -cfg.ego_mount_m
-    body = [[-cfg.ego_length_m, -cfg.ego_half_width_m, top - 3.0],
-            [cfg.ego_ahead_m, cfg.ego_half_width_m, top]]  # fmt: skip
+    body = [
+        [-cfg.ego_length_m, -cfg.ego_half_width_m, top - 3.0],
+        [cfg.ego_ahead_m, cfg.ego_half_width_m, top],
+    ]
     roof_unit = [[-6.0, -0.8, top - 0.01], [-3.5, 0.8, top + 0.45]]
     return np.array([body, roof_unit], np.float64)
 
@@ -101,7 +103,10 @@ def merge_solid(echo: dict, rays: np.ndarray, t, code, inst, cos, refl) -> None:
     for row, sel, share in ((1, front, 1.0), (2, behind, 1.0 - share1)):
         idx = rays[sel]
         echo["t"][row, idx], echo["code"][row, idx], echo["inst"][row, idx] = (
-            t[sel], code[sel], inst[sel])  # fmt: skip
+            t[sel],
+            code[sel],
+            inst[sel],
+        )
         echo["cos"][row, idx], echo["refl"][row, idx] = cos[sel], refl[sel]
         echo["share"][row, idx] = share if row == 1 else share[sel]
     hid = rays[front]

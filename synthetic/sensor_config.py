@@ -41,8 +41,10 @@ def lidar_config(
     elif "channels" in fields:
         name, n = base["sensor"], len(PRESETS[base["sensor"]].elevations_deg)
         if not 1 <= fields["channels"] <= n:
-            raise SettingError(f"--channels must be between 1 and {n} for --sensor {name} "
-                               f"(got {fields['channels']})")  # fmt: skip
+            raise SettingError(
+                f"--channels must be between 1 and {n} for --sensor {name} "
+                f"(got {fields['channels']})"
+            )
         sub = preset_fields(name, fields.pop("channels"))
         base.update({k: sub[k] for k in ("channels", "elevations_deg", "vfov_deg")})
     return LidarConfig(**{**base, **fields}), v_range

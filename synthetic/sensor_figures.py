@@ -15,11 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
-from synthetic.lidar import LidarScene
+from synthetic.lidar_scene import LidarScene
 from synthetic.sensors import EGO_CODE, PRESETS
 
-_COLOURS = {2: "#8c6d46", 10: "#dc2828", 14: "#fabe14", 64: "#2878f0", 15: "#1eaa50",
-            EGO_CODE: "#b040c0", 0: "#000000"}  # fmt: skip
+_COLOURS = {
+    2: "#8c6d46",
+    10: "#dc2828",
+    14: "#fabe14",
+    64: "#2878f0",
+    15: "#1eaa50",
+    EGO_CODE: "#b040c0",
+    0: "#000000",
+}
 BINS = np.arange(0.0, 210.0, 10.0)
 
 
@@ -48,13 +55,18 @@ def measure(name: str, world, scans: int, seed: int = 0) -> dict:
         out["section"].append(np.c_[pts[near, 1:3], code[near]])
     p = PRESETS[name]
     return {
-        "name": name, "cfg": cfg, "datasheet": p.datasheet,
+        "name": name,
+        "cfg": cfg,
+        "datasheet": p.datasheet,
         "rev_points": len(cfg.elevations_deg or ()) * cfg.columns,
-        "sheet_rate": p.points_per_s, "points": float(np.mean(out["points"])),
-        "ego": float(np.mean(out["ego"])), "scans": scans,
-        "mast_r": np.concatenate(out["mast_r"]), "rail_x": np.concatenate(out["rail_x"]),
+        "sheet_rate": p.points_per_s,
+        "points": float(np.mean(out["points"])),
+        "ego": float(np.mean(out["ego"])),
+        "scans": scans,
+        "mast_r": np.concatenate(out["mast_r"]),
+        "rail_x": np.concatenate(out["rail_x"]),
         "section": np.concatenate(out["section"]),
-    }  # fmt: skip
+    }
 
 
 def plot(m: dict, path: Path) -> Path:
@@ -73,8 +85,9 @@ def plot(m: dict, path: Path) -> Path:
         "returns": m["points"] * rate,
         "own train": m["ego"] * rate,
     }
-    ax[0].bar(list(bars), list(bars.values()),
-              color=["#777", "#aaa", "#2878f0", _COLOURS[EGO_CODE]])  # fmt: skip
+    ax[0].bar(
+        list(bars), list(bars.values()), color=["#777", "#aaa", "#2878f0", _COLOURS[EGO_CODE]]
+    )
     ax[0].set_ylabel("M points per second")
     ax[0].set_title(f"{m['name']}: {cfg.channels} x {cfg.columns} @ {cfg.rate_hz:g} Hz")
     n = max(m["scans"], 1)
@@ -98,8 +111,9 @@ def plot(m: dict, path: Path) -> Path:
     ax[3].set_ylabel("height, sensor frame (m)")
     ax[3].set_title("own track 8-20 m ahead")
     ax[3].legend(markerscale=4, fontsize=7, loc="upper right", ncol=3)
-    fig.suptitle(f"{m['datasheet']}: {m['sheet_rate'] / 1e6:.2f} M points/s on the datasheet",
-                 fontsize=10)  # fmt: skip
+    fig.suptitle(
+        f"{m['datasheet']}: {m['sheet_rate'] / 1e6:.2f} M points/s on the datasheet", fontsize=10
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)
@@ -130,9 +144,11 @@ def main(argv: list[str] | None = None) -> None:
         h, _ = np.histogram(m["rail_x"], BINS)
         per_m, c = h / m["scans"] / 10.0, m["cfg"]
         mode = f"{c.channels} x {c.columns} @ {c.rate_hz:g} Hz"
-        print(f"| {name} | {m['sheet_rate'] / 1e6:.2f} M | {mode} | {m['rev_points']:,}"
-              f" | {m['points']:,.0f} ({m['ego']:,.0f}) | {len(m['mast_r']) / m['scans']:.0f} "
-              f"| {per_m[1]:.1f} / {per_m[5]:.1f} |")  # fmt: skip
+        print(
+            f"| {name} | {m['sheet_rate'] / 1e6:.2f} M | {mode} | {m['rev_points']:,}"
+            f" | {m['points']:,.0f} ({m['ego']:,.0f}) | {len(m['mast_r']) / m['scans']:.0f} "
+            f"| {per_m[1]:.1f} / {per_m[5]:.1f} |"
+        )
 
 
 if __name__ == "__main__":

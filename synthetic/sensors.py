@@ -46,21 +46,82 @@ def _hdl64() -> tuple[float, ...]:
 
 
 PRESETS: dict[str, Preset] = {
-    "generic": Preset("generic", "seed 001's sensor (no datasheet)", _uniform(64, 15.0, -25.0),
-                      (1024,), (10.0,), 200.0, 120.0, 1.0, 0.02, 0.02, 3.0, "", 655_360),
-    "os1-64": Preset("os1-64", "Ouster OS1 datasheet", _uniform(64, 22.5, -22.5),
-                     (1024, 512, 2048), (10.0, 20.0), 120.0, 40.0, 0.8, 0.015, 0.10, 2.3,
-                     "second", 1_310_720),
-    "os1-128": Preset("os1-128", "Ouster OS1 datasheet", _uniform(128, 22.5, -22.5),
-                      (1024, 512, 2048), (10.0, 20.0), 120.0, 40.0, 0.8, 0.015, 0.10, 3.1,
-                      "second", 2_621_440),
-    "os2-128": Preset("os2-128", "Ouster OS2 datasheet", _uniform(128, 11.25, -11.25),
-                      (1024, 512, 2048), (10.0, 20.0), 240.0, 120.0, 1.0, 0.025, 0.10, 1.6,
-                      "second", 2_621_440),
-    "hdl-64e": Preset("hdl-64e", "Velodyne HDL-64E S3 datasheet and manual", _hdl64(),
-                      (2048, 4096, 1024), (10.0, 5.0, 20.0), 120.0, 50.0, 0.9, 0.02, 0.06, 2.0,
-                      "last", 1_333_312),
-}  # fmt: skip
+    "generic": Preset(
+        "generic",
+        "seed 001's sensor (no datasheet)",
+        _uniform(64, 15.0, -25.0),
+        (1024,),
+        (10.0,),
+        200.0,
+        120.0,
+        1.0,
+        0.02,
+        0.02,
+        3.0,
+        "",
+        655_360,
+    ),
+    "os1-64": Preset(
+        "os1-64",
+        "Ouster OS1 datasheet",
+        _uniform(64, 22.5, -22.5),
+        (1024, 512, 2048),
+        (10.0, 20.0),
+        120.0,
+        40.0,
+        0.8,
+        0.015,
+        0.10,
+        2.3,
+        "second",
+        1_310_720,
+    ),
+    "os1-128": Preset(
+        "os1-128",
+        "Ouster OS1 datasheet",
+        _uniform(128, 22.5, -22.5),
+        (1024, 512, 2048),
+        (10.0, 20.0),
+        120.0,
+        40.0,
+        0.8,
+        0.015,
+        0.10,
+        3.1,
+        "second",
+        2_621_440,
+    ),
+    "os2-128": Preset(
+        "os2-128",
+        "Ouster OS2 datasheet",
+        _uniform(128, 11.25, -11.25),
+        (1024, 512, 2048),
+        (10.0, 20.0),
+        240.0,
+        120.0,
+        1.0,
+        0.025,
+        0.10,
+        1.6,
+        "second",
+        2_621_440,
+    ),
+    "hdl-64e": Preset(
+        "hdl-64e",
+        "Velodyne HDL-64E S3 datasheet and manual",
+        _hdl64(),
+        (2048, 4096, 1024),
+        (10.0, 5.0, 20.0),
+        120.0,
+        50.0,
+        0.9,
+        0.02,
+        0.06,
+        2.0,
+        "last",
+        1_333_312,
+    ),
+}
 
 SENSORS: tuple[str, ...] = tuple(PRESETS)
 
@@ -73,15 +134,25 @@ def preset_fields(name: str, channels: int | None = None) -> dict:
     if channels is not None and channels != len(el):
         el = el[np.unique(np.round(np.linspace(0, len(el) - 1, channels)).astype(int))]
     return {
-        "sensor": name, "channels": len(el), "elevations_deg": tuple(float(v) for v in el),
-        "vfov_deg": (float(el.min()), float(el.max())), "rate_hz": p.rates_hz[0],
-        "max_range_m": p.max_range_m, "range_10pct_m": p.range_10pct_m,
-        "min_range_m": p.min_range_m, "range_noise_m": p.range_noise_m,
-        "noise_weak_m": p.noise_weak_m, "divergence_mrad": p.divergence_mrad,
-        "dual": p.dual, "dual_returns": False,
-        **({"columns": p.columns[0], "columns_per_rev": True, "hfov_deg": 360.0}
-           if name != "generic" else {"columns_per_rev": False}),
-    }  # fmt: skip
+        "sensor": name,
+        "channels": len(el),
+        "elevations_deg": tuple(float(v) for v in el),
+        "vfov_deg": (float(el.min()), float(el.max())),
+        "rate_hz": p.rates_hz[0],
+        "max_range_m": p.max_range_m,
+        "range_10pct_m": p.range_10pct_m,
+        "min_range_m": p.min_range_m,
+        "range_noise_m": p.range_noise_m,
+        "noise_weak_m": p.noise_weak_m,
+        "divergence_mrad": p.divergence_mrad,
+        "dual": p.dual,
+        "dual_returns": False,
+        **(
+            {"columns": p.columns[0], "columns_per_rev": True, "hfov_deg": 360.0}
+            if name != "generic"
+            else {"columns_per_rev": False}
+        ),
+    }
 
 
 #: Documented ranges of what ``--randomise`` draws for a trip (README "Realism" table).
@@ -114,15 +185,20 @@ def draw_sensor(
     # Ouster: 2048 columns only at 10 Hz; HDL-64E: columns x rate is fixed by its firing rate
     rates = [20_480 / cols] if name == "hdl-64e" else [r for r in p.rates_hz if r * cols <= 20_480]
     f.update(
-        columns=cols, rate_hz=float(rng.choice(rates)),
+        columns=cols,
+        rate_hz=float(rng.choice(rates)),
         dual_returns=bool(p.dual and rng.random() < 0.5),
         ego=str(rng.choice(["label", "mask"])),
         range_noise_m=p.range_noise_m * u["noise_scale"],
         noise_weak_m=p.noise_weak_m * u["noise_scale"],
         range_10pct_m=p.range_10pct_m * u["range_scale"],
         max_range_m=p.max_range_m * u["range_scale"],
-        beam_gain_sigma=u["beam_gain_sigma"], dropout=u["dropout"], height_m=u["height_m"],
-        ego_ahead_m=u["ego_ahead_m"], ego_mount_m=u["ego_mount_m"],
-        hfov_deg=round(u["hfov_deg"], 1), beam_seed=int(rng.integers(2**31)),
-    )  # fmt: skip
+        beam_gain_sigma=u["beam_gain_sigma"],
+        dropout=u["dropout"],
+        height_m=u["height_m"],
+        ego_ahead_m=u["ego_ahead_m"],
+        ego_mount_m=u["ego_mount_m"],
+        hfov_deg=round(u["hfov_deg"], 1),
+        beam_seed=int(rng.integers(2**31)),
+    )
     return f, (u["v_min_kmh"], u["v_max_kmh"])

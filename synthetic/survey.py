@@ -153,6 +153,7 @@ def range_rows() -> list[str]:
     for name, per in RANGES.items():
         for survey, (typ, full) in per.items():
             fmt = lambda r: f"{r[0]:g}-{r[1]:g}"  # noqa: E731
-            rows.append(f"| {name} | {survey if survey != '*' else 'all'} | {fmt(typ)} | "
-                        f"{fmt(full)} |")  # fmt: skip
+            rows.append(
+                f"| {name} | {survey if survey != '*' else 'all'} | {fmt(typ)} | {fmt(full)} |"
+            )
     return rows

@@ -100,8 +100,14 @@ def make_tile(
         ov["density"] = float(density)
     if ideal:
         ov["errors"] = False
-    als = ALSParams.draw(r_als, survey=survey, randomise=randomise, track_heading=cor.heading,
-                         track_point=tuple(centre[:2]), **ov)  # fmt: skip
+    als = ALSParams.draw(
+        r_als,
+        survey=survey,
+        randomise=randomise,
+        track_heading=cor.heading,
+        track_point=tuple(centre[:2]),
+        **ov,
+    )
     info: dict = {}
     pts = sample_als(scene, als, r_als, bbox=(0.0, 0.0, size, size), info=info)
     pts["xyz"] = pts["xyz"] + origin
@@ -229,9 +235,13 @@ def generate_tiles(
 
     check("tiles", tiles, "tiles")
     check("start", start, "start")
-    for name, value, label in (("seed", seed, "seed"), ("size", size, "size"),
-                               ("density", density, "density"), ("tracks", n_tracks, "n_tracks"),
-                               ("gauge", gauge, "gauge")):  # fmt: skip
+    for name, value, label in (
+        ("seed", seed, "seed"),
+        ("size", size, "size"),
+        ("density", density, "density"),
+        ("tracks", n_tracks, "n_tracks"),
+        ("gauge", gauge, "gauge"),
+    ):
         check(name, value, label)  # all of them before the folder is touched
     check_survey(size, density, survey, randomise)
     prepare_outdir(outdir, ALS_OUTPUTS, overwrite)

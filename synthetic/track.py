@@ -10,11 +10,27 @@ from synthetic.turnout import track_mods
 RAIL, GROUND = 10, 2
 # UIC60-like profile (side, up) in metres; up = 0 is the rail top, head 72 mm wide, 172 mm tall.
 UIC60 = np.array(
-    [(-0.030, 0.0), (0.030, 0.0), (0.036, -0.008), (0.036, -0.040), (0.014, -0.051),
-     (0.0083, -0.060), (0.0083, -0.145), (0.030, -0.158), (0.075, -0.163), (0.075, -0.172),
-     (-0.075, -0.172), (-0.075, -0.163), (-0.030, -0.158), (-0.0083, -0.145), (-0.0083, -0.060),
-     (-0.014, -0.051), (-0.036, -0.040), (-0.036, -0.008)]
-)  # fmt: skip
+    [
+        (-0.030, 0.0),
+        (0.030, 0.0),
+        (0.036, -0.008),
+        (0.036, -0.040),
+        (0.014, -0.051),
+        (0.0083, -0.060),
+        (0.0083, -0.145),
+        (0.030, -0.158),
+        (0.075, -0.163),
+        (0.075, -0.172),
+        (-0.075, -0.172),
+        (-0.075, -0.163),
+        (-0.030, -0.158),
+        (-0.0083, -0.145),
+        (-0.0083, -0.060),
+        (-0.014, -0.051),
+        (-0.036, -0.040),
+        (-0.036, -0.008),
+    ]
+)
 PAD = 0.01  # rail pad between rail foot and sleeper
 SLEEPER_H = 0.22
 STANDARD_GAUGE = 1.435  # m between the inner head faces; sleepers are drawn for it, then scaled
@@ -78,7 +94,7 @@ def add_track(ctx, i: int) -> None:
                     p.sleeper_length / 2 + 0.5 * np.abs(ext),
                     np.full(len(st), SLEEPER_H / 2),
                 ]
-            ),  # fmt: skip
+            ),
             GROUND,
             0,
             mat("concrete"),

@@ -31,8 +31,11 @@ GAP = 0.8  # m between car bodies
 def _allowed(ctx) -> list[int]:
     names = ctx.params.train_tracks
     if names is None:
-        return [i for i, a in enumerate(ctx.axes) if a.name.startswith(("track", "siding"))
-                or not a.name]  # fmt: skip
+        return [
+            i
+            for i, a in enumerate(ctx.axes)
+            if a.name.startswith(("track", "siding")) or not a.name
+        ]
     return [i for i, a in enumerate(ctx.axes) if a.name in set(names)]
 
 
@@ -85,8 +88,16 @@ def add_parked(ctx) -> None:
             starts = a + np.concatenate([[0.0], np.cumsum(lengths[:-1] + GAP)])
             for c0, ln in zip(starts, lengths, strict=True):
                 _car(ctx, i, c0, ln, z0, z1, hw, inst)
-            ctx.truth["trains"].append({"axis": i, "s0": a, "s1": a + total, "kind": kind,
-                                        "cars": len(lengths), "instance": inst})  # fmt: skip
+            ctx.truth["trains"].append(
+                {
+                    "axis": i,
+                    "s0": a,
+                    "s1": a + total,
+                    "kind": kind,
+                    "cars": len(lengths),
+                    "instance": inst,
+                }
+            )
             break
 
 
@@ -144,8 +155,9 @@ def car_mesh(kind: str, ln: float) -> tuple[np.ndarray, np.ndarray]:
     return m.vertices, m.triangles
 
 
-def car_frames(ax, s0: np.ndarray, ln: float, gauge: float, side: np.ndarray | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def car_frames(
+    ax, s0: np.ndarray, ln: float, gauge: float, side: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Frames of cars ``ln`` m long starting at arc lengths ``s0`` (K,) of axis ``ax``, placed
     as :func:`add_parked` places them: centres (K, 3) and rotations (K, 3, 3) whose columns are
     the car's x (chord), y (left, rolled by the cant) and z (up). ``side``: the axis's side

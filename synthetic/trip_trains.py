@@ -72,13 +72,17 @@ def _turnout_busy(world):
     from synthetic.turnout import describe
 
     p, axes = world.scene.truth["params"], world.scene.axes
-    ctx = SimpleNamespace(axes=axes, turnouts=describe(axes, p["gauge"], p["rail_head_width"]),
-                          truth=world.scene.truth)  # fmt: skip
+    ctx = SimpleNamespace(
+        axes=axes,
+        turnouts=describe(axes, p["gauge"], p["rail_head_width"]),
+        truth=world.scene.truth,
+    )
     return lambda i: _busy(ctx, i)
 
 
-def draw_parked(world, g: np.random.Generator, n: int, lookahead: float, inst: int,
-                skip: tuple[int, ...] = ()) -> list[TripTrain]:  # fmt: skip
+def draw_parked(
+    world, g: np.random.Generator, n: int, lookahead: float, inst: int, skip: tuple[int, ...] = ()
+) -> list[TripTrain]:
     """Up to ``n`` parked trains on free track (not on the route, not on axes ``skip``) within
     ``NEAR_M`` of the driven stretch of the route."""
     near_tree = cKDTree(_driven(world, lookahead)[:, :2])
@@ -107,9 +111,15 @@ def draw_parked(world, g: np.random.Generator, n: int, lookahead: float, inst: i
         i, a0 = starts[int(g.integers(len(starts)))]
         used.setdefault(i, []).append((a0, a0 + total))
         train.axis, train.a0 = i, a0
-        train.record = {"axis": world.scene.axes[i].name, "s0_m": a0, "s1_m": a0 + total,
-                        "kind": kind, "cars": cars, "car_length_m": ln,
-                        "instance": train.instance}  # fmt: skip
+        train.record = {
+            "axis": world.scene.axes[i].name,
+            "s0_m": a0,
+            "s1_m": a0 + total,
+            "kind": kind,
+            "cars": cars,
+            "car_length_m": ln,
+            "instance": train.instance,
+        }
         out.append(train)
     return out
 
@@ -150,10 +160,19 @@ def draw_passing(world, g: np.random.Generator, duration: float, inst: int) -> T
         train.a0 = s_meet if w < 0 else s_meet - train.length  # the front is level at t_meet
         if not _clear_of_route(world, train, duration):
             continue
-        train.record = {"axis": axes[i].name, "kind": kind, "cars": cars, "car_length_m": ln,
-                        "instance": inst, "speed_kmh": kmh, "oncoming": oncoming,
-                        "t_meet_s": train.t0, "meet_xy": axes[i].xyz[v, :2],
-                        "arc_at_meet_m": train.a0, "arc_rate_m_s": w}  # fmt: skip
+        train.record = {
+            "axis": axes[i].name,
+            "kind": kind,
+            "cars": cars,
+            "car_length_m": ln,
+            "instance": inst,
+            "speed_kmh": kmh,
+            "oncoming": oncoming,
+            "t_meet_s": train.t0,
+            "meet_xy": axes[i].xyz[v, :2],
+            "arc_at_meet_m": train.a0,
+            "arc_rate_m_s": w,
+        }
         return train
     return None
 
@@ -171,8 +190,9 @@ class TrainCaster:
         for tr in trains:
             v, f = car_mesh(tr.kind, tr.car_length)
             sc = o3d.t.geometry.RaycastingScene()
-            sc.add_triangles(o3d.core.Tensor(v.astype(np.float32)),
-                             o3d.core.Tensor(f.astype(np.uint32)))  # fmt: skip
+            sc.add_triangles(
+                o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32))
+            )
             self.scenes.append(sc)
             z1 = KINDS[tr.kind][2]
             self.radius.append(float(np.sqrt((tr.car_length / 2) ** 2 + 1.5**2 + (z1 / 2) ** 2)))
@@ -181,7 +201,7 @@ class TrainCaster:
             self.side[tr.axis] = track_frames(ax.xyz, ax.cant, ax.normals(), base)[1]
 
     def at(self, col_t: np.ndarray, origins: np.ndarray):
-        """The ``extra`` of :meth:`synthetic.lidar.LidarScene.scan` for one scan whose columns
+        """The ``extra`` of :meth:`synthetic.lidar_scene.LidarScene.scan` for one scan whose columns
         fire at ``col_t`` (J,) from sensor positions ``origins`` (J, 3) or (3,); None where no
         train is within range."""
         placed, o = [], np.asarray(origins, float).reshape(-1, 3)
@@ -189,11 +209,11 @@ class TrainCaster:
             ax, j = self.axes[tr.axis], len(col_t)
             s0 = tr.car_starts(col_t if tr.w else col_t[:1])  # (C, J) or (C, 1): parked
             on = (s0 >= 0.0) & (s0 + tr.car_length <= ax.s[-1])
-            mid, rot = car_frames(ax, s0.reshape(-1), tr.car_length, self.gauge,
-                                  self.side[tr.axis])  # fmt: skip
+            mid, rot = car_frames(ax, s0.reshape(-1), tr.car_length, self.gauge, self.side[tr.axis])
             centre = mid + rot[:, :, 2] * (KINDS[tr.kind][2] / 2)
-            mid, centre = (np.broadcast_to(x.reshape(*s0.shape, 3), (tr.cars, j, 3))
-                           for x in (mid, centre))  # fmt: skip
+            mid, centre = (
+                np.broadcast_to(x.reshape(*s0.shape, 3), (tr.cars, j, 3)) for x in (mid, centre)
+            )
             rot = np.broadcast_to(rot.reshape(*s0.shape, 3, 3), (tr.cars, j, 3, 3))
             on = np.broadcast_to(on, (tr.cars, j))
             near = on & (np.linalg.norm(centre - o[None], axis=-1) < self.max_range + rad)
@@ -242,8 +262,9 @@ class TrainCaster:
         return best, np.full(len(rays), TRAIN, np.uint8), inst, cos
 
 
-def draw(world, g: np.random.Generator, mode: str, duration: float,
-         lookahead: float) -> tuple[TrainCaster, dict]:  # fmt: skip
+def draw(
+    world, g: np.random.Generator, mode: str, duration: float, lookahead: float
+) -> tuple[TrainCaster, dict]:
     """The trip's trains for ``mode`` (none, parked, passing, both) and their trip.json record
     (``lookahead``: how far ahead of the last pose the scene is seen)."""
     if mode not in MODES:

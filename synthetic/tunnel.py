@@ -58,8 +58,17 @@ class Tunnel:
     @classmethod
     def from_truth(cls, d: dict, axes) -> Tunnel:
         ax = axes[d["axis"]]
-        return cls(d["axis"], d["v0"], d["v1"], *d["lateral"], d["ceiling_above_rail"],
-                   ax.xyz, ax.s, ax.tangents(), ax.normals())  # fmt: skip
+        return cls(
+            d["axis"],
+            d["v0"],
+            d["v1"],
+            *d["lateral"],
+            d["ceiling_above_rail"],
+            ax.xyz,
+            ax.s,
+            ax.tangents(),
+            ax.normals(),
+        )
 
     def local(self, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arc length along the axis, lateral offset and nearest vertex of points (N, 2)."""
@@ -116,11 +125,18 @@ def plan(ctx) -> None:
         ceiling = p.contact_height + p.system_height + 0.6 if p.electrified else 6.0
         ctx.tunnel = Tunnel(0, v0, v1, lo, hi, ceiling, ax.xyz, s, ax.tangents(), ax.normals())
         ctx.truth["tunnel"] = {
-            "axis": 0, "v0": v0, "v1": v1, "s0": float(s[v0]), "s1": float(s[v1]),
-            "length": float(s[v1] - s[v0]), "lateral": [lo, hi], "ceiling_above_rail": ceiling,
-            "centre_xy": ax.xyz[(v0 + v1) // 2, :2].tolist(), "roof_thickness": ROOF_T,
+            "axis": 0,
+            "v0": v0,
+            "v1": v1,
+            "s0": float(s[v0]),
+            "s1": float(s[v1]),
+            "length": float(s[v1] - s[v0]),
+            "lateral": [lo, hi],
+            "ceiling_above_rail": ceiling,
+            "centre_xy": ax.xyz[(v0 + v1) // 2, :2].tolist(),
+            "roof_thickness": ROOF_T,
             "wall_thickness": WALL_T,
-        }  # fmt: skip
+        }
         return
 
 
@@ -135,14 +151,30 @@ def add(ctx) -> None:
     walls = np.concatenate([path[:, :2] + o * nrm for o in (a - WALL_T, b + WALL_T)])
     zg = ctx.ground(walls).reshape(2, -1).min(0)
     depth = path[:, 2] - np.minimum(zg, path[:, 2] - 1.0) + 0.5  # walls reach below the ground
-    prof = [(a - WALL_T, 0), (a, 0), (a, h), (b, h), (b, 0), (b + WALL_T, 0),
-            (b + WALL_T, h + ROOF_T), (a - WALL_T, h + ROOF_T)]  # fmt: skip
+    prof = [
+        (a - WALL_T, 0),
+        (a, 0),
+        (a, h),
+        (b, h),
+        (b, 0),
+        (b + WALL_T, 0),
+        (b + WALL_T, h + ROOF_T),
+        (a - WALL_T, h + ROOF_T),
+    ]
     dz = np.zeros((len(vs), len(prof)))
     dz[:, [0, 1, 4, 5]] = -depth[:, None]
     k = len(vs)
     concrete = mat("concrete")
-    ctx.mesh.sweep(path, prof, UNCLASSIFIED, 0, concrete, side=np.column_stack([nrm, np.zeros(k)]),
-                   up=np.tile([0, 0, 1.0], (k, 1)), dz=dz)  # fmt: skip
+    ctx.mesh.sweep(
+        path,
+        prof,
+        UNCLASSIFIED,
+        0,
+        concrete,
+        side=np.column_stack([nrm, np.zeros(k)]),
+        up=np.tile([0, 0, 1.0], (k, 1)),
+        dz=dz,
+    )
     top = h + ROOF_T + HEAD_TOP
     for j in (0, k - 1):
         t3, n3 = np.array([*tng[j], 0.0]), np.array([*nrm[j], 0.0])
@@ -153,5 +185,6 @@ def add(ctx) -> None:
         for l0, l1, zb in pieces:
             zt = path[j, 2] + top
             c = [*(path[j, :2] + 0.5 * (l0 + l1) * nrm[j]), 0.5 * (zb + zt)]
-            ctx.mesh.boxes(c, frame, [HEAD_T / 2, 0.5 * (l1 - l0), 0.5 * (zt - zb)],
-                           UNCLASSIFIED, 0, concrete)  # fmt: skip
+            ctx.mesh.boxes(
+                c, frame, [HEAD_T / 2, 0.5 * (l1 - l0), 0.5 * (zt - zb)], UNCLASSIFIED, 0, concrete
+            )

@@ -20,8 +20,12 @@ from synthetic.alignment import TrackAxis
 #: Standard turnouts (radius m, crossing 1:n), after the German EW 60 series and EN 13232
 #: turnout tables (approximate): EW 60-190-1:9 ... EW 60-1200-1:18.5.
 TABLE: tuple[tuple[float, float], ...] = (
-    (190.0, 9.0), (300.0, 9.0), (500.0, 12.0), (760.0, 14.0), (1200.0, 18.5),
-)  # fmt: skip
+    (190.0, 9.0),
+    (300.0, 9.0),
+    (500.0, 12.0),
+    (760.0, 14.0),
+    (1200.0, 18.5),
+)
 FLANGEWAY = 0.045  # m, wing rail to nose (approximate)
 CHECK_FLANGEWAY = 0.041  # m, check rail to running rail (approximate)
 NOSE_WIDTH = 0.012  # m, width of the V where the nose starts
@@ -82,8 +86,10 @@ def add_corridor_turnouts(axes: list[TrackAxis], n: int, rng: np.random.Generato
     if n <= 0 or not axes or len(axes[0].xyz) < 200:
         return []
     new, m = [], len(axes[0].xyz)
-    lat0 = [0.0] + [float((a.xyz[m // 2, :2] - axes[0].xyz[m // 2, :2]) @ axes[0].normals()[m // 2])
-                    for a in axes[1:]]  # fmt: skip
+    lat0 = [0.0] + [
+        float((a.xyz[m // 2, :2] - axes[0].xyz[m // 2, :2]) @ axes[0].normals()[m // 2])
+        for a in axes[1:]
+    ]
     for k in range(n):
         radius, ratio = draw_type(rng)
         dirn = int(rng.choice([-1, 1]))
@@ -146,8 +152,9 @@ def find(axes: list[TrackAxis], tol: float = 0.02) -> list[dict]:
                 dirn = 1 if inward @ t > 0 else -1
                 far = d.xyz[min(30, len(d.xyz) - 1) if end == 0 else max(-31, -len(d.xyz)), :2]
                 side = 1 if (far - p) @ mn.normals()[v] > 0 else -1
-                out.append({"main": j, "div": k, "div_end": end, "v": int(v), "dirn": dirn,
-                            "side": side})  # fmt: skip
+                out.append(
+                    {"main": j, "div": k, "div_end": end, "v": int(v), "dirn": dirn, "side": side}
+                )
     return out
 
 

@@ -43,15 +43,24 @@ def make(seed: int = 11, density: float = 60.0, out: Path = OUT, half: float = 2
     with tempfile.TemporaryDirectory() as tmp:
         crop = Path(tmp) / f"turnout_seed{seed}_tile{index:03d}.las"
         write_points(crop, pts["xyz"][keep], classification=pts["classification"][keep])
-        small = {"origin": meta["origin"], "centre_local": [*nose, 0.0],
-                 "corridor": {"heading_rad": heading}}  # fmt: skip
+        small = {
+            "origin": meta["origin"],
+            "centre_local": [*nose, 0.0],
+            "corridor": {"heading_rad": heading},
+        }
         crop.with_suffix(".json").write_text(json.dumps(small))
         out.parent.mkdir(parents=True, exist_ok=True)
         render(crop, out, slab=0.6)
     cls = pts["classification"][keep]
     n_rail, n_ignore = int((cls == 10).sum()), int((cls == 0).sum())
-    return {"seed": seed, "tile": index, "turnout": t, "points": int(keep.sum()),
-            "rail_points": n_rail, "ignore_points": n_ignore}  # fmt: skip
+    return {
+        "seed": seed,
+        "tile": index,
+        "turnout": t,
+        "points": int(keep.sum()),
+        "rail_points": n_rail,
+        "ignore_points": n_ignore,
+    }
 
 
 def main() -> None:
@@ -62,8 +71,10 @@ def main() -> None:
     a = ap.parse_args()
     info = make(a.seed, a.density, a.out)
     t = info["turnout"]
-    print(f"{a.out}: seed {a.seed} tile {info['tile']}, R {t['radius_m']:.0f} m, "
-          f"1:{t['ratio']:.1f}, {info['points']} points, {info['rail_points']} rail")  # fmt: skip
+    print(
+        f"{a.out}: seed {a.seed} tile {info['tile']}, R {t['radius_m']:.0f} m, "
+        f"1:{t['ratio']:.1f}, {info['points']} points, {info['rail_points']} rail"
+    )
 
 
 if __name__ == "__main__":

@@ -37,8 +37,10 @@ class _Frame:
 
     def at(self, u: np.ndarray):
         s = self.t["toe_s"] + self.t["dirn"] * np.asarray(u, float)
-        f = [np.column_stack([np.interp(s, self.s, a[:, k]) for k in range(3)])
-             for a in (self.xyz, self.side, self.up)]  # fmt: skip
+        f = [
+            np.column_stack([np.interp(s, self.s, a[:, k]) for k in range(3)])
+            for a in (self.xyz, self.side, self.up)
+        ]
         return f[0], f[1] * self.t["side"], f[2]  # side now points to the diverging side
 
 
@@ -117,8 +119,14 @@ def _hardware(ctx, fr: _Frame, t: dict) -> None:
         base, side, up = fr.at(np.array([u0]))
         tng = np.cross(side[0], up[0])
         c = base[0] + 0.5 * (l0 + l1) * side[0] + 0.5 * (z0 + z1) * up[0]
-        ctx.mesh.boxes(c, np.stack([tng, side[0], up[0]]), [dl, 0.5 * (l1 - l0), 0.5 * (z1 - z0)],
-                       IGNORE, 0, mat("steel"))  # fmt: skip
+        ctx.mesh.boxes(
+            c,
+            np.stack([tng, side[0], up[0]]),
+            [dl, 0.5 * (l1 - l0), 0.5 * (z1 - z0)],
+            IGNORE,
+            0,
+            mat("steel"),
+        )
 
 
 def add_all(ctx) -> None:

@@ -48,12 +48,19 @@ def trees(ctx, xy: np.ndarray, crown: np.ndarray, trunk: np.ndarray) -> None:
     if not len(xy):
         return
     zg = ctx.ground(xy)
-    ctx.mesh.cylinders(np.column_stack([xy, zg - 0.2]), trunk + 0.2 + crown, 0.25, 0.12,
-                       HIGH_VEG, 0, mat("wood"), 6)  # fmt: skip
+    ctx.mesh.cylinders(
+        np.column_stack([xy, zg - 0.2]),
+        trunk + 0.2 + crown,
+        0.25,
+        0.12,
+        HIGH_VEG,
+        0,
+        mat("wood"),
+        6,
+    )
     ch = crown * rng.uniform(1.0, 1.8, len(xy))
     c = np.column_stack([xy, zg + trunk + ch])
-    _lobes(ctx, c, np.column_stack([crown, crown, ch]), rng.integers(5, 10, len(xy)), 0.5,
-           HIGH_VEG)  # fmt: skip
+    _lobes(ctx, c, np.column_stack([crown, crown, ch]), rng.integers(5, 10, len(xy)), 0.5, HIGH_VEG)
 
 
 def shrubs(ctx, xy: np.ndarray, r: np.ndarray) -> None:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from railseg.classes import semantic_kitti_split
-from synthetic.lidar import LidarConfig, LidarScene, ray_directions
+from synthetic.lidar import LidarConfig, ray_directions
+from synthetic.lidar_scene import LidarScene
 from synthetic.wire import Wire
 
 MAST_XY, MAST_HALF, MAST_H, WIRE_Z = np.array([30.0, 5.0]), 0.2, 8.0, 5.5

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from railseg.classes import semantic_kitti_split
-from synthetic.lidar import LidarConfig, LidarScene, column_azimuths, elevations
+from synthetic.lidar import LidarConfig, column_azimuths, elevations
+from synthetic.lidar_scene import LidarScene
 from synthetic.limits import SettingError
 from synthetic.scan_effects import detect_probability, range_sigma, signal
 from synthetic.sensor_config import lidar_config

@@ -146,7 +146,7 @@ def test_gnss_outage_and_multipath():
 
 def test_gnss_outage_while_in_tunnel():
     from synthetic.gnss import GnssConfig, simulate_gnss
-    from synthetic.trip import _zones
+    from synthetic.trip_world import gnss_zones as _zones
 
     cfg = LidarConfig(channels=8, columns=64)
     world = prepare_world(5, 30.0, "many", cfg, tunnel=True)  # this route runs through it
@@ -164,7 +164,7 @@ def test_gnss_outage_while_in_tunnel():
 
 
 def test_station_stop_at_the_platform_with_multipath():
-    from synthetic.trip import _zones
+    from synthetic.trip_world import gnss_zones as _zones
 
     world = prepare_world(0, 40.0, "many", LidarConfig(channels=8, columns=64))
     plat = world.scene.truth["platform"]

@@ -8,7 +8,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation, Slerp
 
 from railseg.classes import semantic_kitti_split
-from synthetic.lidar import LidarScene
+from synthetic.lidar_scene import LidarScene
 from synthetic.limits import SettingError
 from synthetic.sensor_config import lidar_config
 from synthetic.trip import generate_trip, prepare_world

@@ -1,0 +1,243 @@
+"""``python -m synthetic trip``: a train-LiDAR trip with its sensor and GNSS options."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from synthetic.cli_options import (
+    GAUGE,
+    OVERWRITE,
+    PANEL_SCENE,
+    PANEL_SENSOR,
+    PROGRESS,
+    SEED,
+    ranged,
+)
+from synthetic.limits import check, check_duration
+
+
+class Poles(StrEnum):
+    many = "many"
+    few = "few"
+
+
+class Sensor(StrEnum):
+    generic = "generic"
+    os1_64 = "os1-64"
+    os1_128 = "os1-128"
+    os2_128 = "os2-128"
+    hdl_64e = "hdl-64e"
+
+
+class Trains(StrEnum):
+    none = "none"
+    parked = "parked"
+    passing = "passing"
+    both = "both"
+
+
+class Ego(StrEnum):
+    label = "label"
+    mask = "mask"
+    none = "none"
+
+
+def _preset(option: str) -> str:
+    return f"{option}; default: the --sensor preset's"
+
+
+def trip(
+    outdir: Annotated[Path, typer.Argument(help="Folder for the trip. Example: out/trip01")],
+    seed: Annotated[int, SEED] = 0,
+    duration: Annotated[
+        float,
+        typer.Option(
+            help=f"Seconds of driving, {ranged('duration')} and at least one scan period. "
+            "Example: --duration 60",
+            rich_help_panel=PANEL_SCENE,
+        ),
+    ] = 60.0,
+    poles: Annotated[
+        Poles,
+        typer.Option(
+            help="many: electrified, urban; few: mostly unelectrified. Example: --poles few",
+            rich_help_panel=PANEL_SCENE,
+        ),
+    ] = Poles.many,
+    gauge: Annotated[float | None, GAUGE] = None,
+    trains: Annotated[
+        Trains,
+        typer.Option(
+            help="Other trains: parked (1-2 on free track beside the route), passing (one on the "
+            "other main track at 80-160 km/h, oncoming in 75 %, seen with its motion), both or "
+            "none. Example: --trains none",
+            rich_help_panel=PANEL_SCENE,
+        ),
+    ] = Trains.both,
+    sensor: Annotated[
+        Sensor | None,
+        typer.Option(
+            help="Sensor preset from its datasheet: os1-64, os1-128 (Ouster OS1, 45 deg; default), "
+            "os2-128 (Ouster OS2, 22.5 deg), hdl-64e (Velodyne, +2..-24.9 deg), generic (seed "
+            "001's 64 x 1024 over 120 deg). Example: --sensor hdl-64e",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    randomise: Annotated[
+        bool,
+        typer.Option(
+            "--randomise",
+            help="Draw the sensor (unless --sensor is given), its columns, rate, "
+            "noise, range, beam gains, dropout, mount, ego box and the line speeds across their "
+            "documented ranges. Example: --randomise",
+            rich_help_panel=PANEL_SENSOR,
+        ),
+    ] = False,
+    channels: Annotated[
+        int | None,
+        typer.Option(
+            help=_preset(f"Beams kept, evenly spread, {ranged('channels')}")
+            + ". Example: --channels 32",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    columns: Annotated[
+        int | None,
+        typer.Option(
+            help=_preset(f"Columns per revolution (generic: per window), {ranged('columns')}")
+            + ". Example: --columns 2048",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    hfov_deg: Annotated[
+        float | None,
+        typer.Option(
+            help=_preset(f"Azimuth window centred ahead, {ranged('hfov-deg')} (360 for presets)")
+            + ". Example: --hfov-deg 120",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    rate_hz: Annotated[
+        float | None,
+        typer.Option(
+            help=_preset(f"Scan rate, {ranged('rate-hz')}") + ". Example: --rate-hz 20",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    max_range_m: Annotated[
+        float | None,
+        typer.Option(
+            help=_preset(f"Maximum range, {ranged('max-range-m')}")
+            + ". Example: --max-range-m 120",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    motion_distortion: Annotated[
+        bool,
+        typer.Option(
+            "--motion-distortion/--no-motion-distortion",
+            help="Cast each column from its own pose along the moving train, as a real sensor "
+            "sees it. Example: --no-motion-distortion",
+            rich_help_panel=PANEL_SENSOR,
+        ),
+    ] = True,
+    deskewed: Annotated[
+        bool,
+        typer.Option(
+            "--deskewed",
+            help="Write each scan corrected to its sweep-end pose (poses.txt). Example: --deskewed",
+            rich_help_panel=PANEL_SENSOR,
+        ),
+    ] = False,
+    dual_returns: Annotated[
+        bool,
+        typer.Option(
+            "--dual-returns",
+            help="Second echo per ray where the sensor has a dual mode "
+            "(Ouster: second strongest; HDL-64E: last). Example: --dual-returns",
+            rich_help_panel=PANEL_SENSOR,
+        ),
+    ] = False,
+    ego: Annotated[
+        Ego | None,
+        typer.Option(
+            help="Returns from the own train (roof, roof equipment): label (code 99, default), "
+            "mask (drop them) or none (no train body). Example: --ego mask",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    gnss_rate_hz: Annotated[
+        float | None,
+        typer.Option(
+            help=f"GNSS fix rate, {ranged('gnss-rate-hz')}; drawn if not set. "
+            "Example: --gnss-rate-hz 10",
+            rich_help_panel=PANEL_SENSOR,
+            show_default=False,
+        ),
+    ] = None,
+    overwrite: Annotated[bool, OVERWRITE] = False,
+    progress: Annotated[bool, PROGRESS] = True,
+) -> None:
+    """Write a train-LiDAR trip: SemanticKITTI scans, poses, GNSS, OSM map.
+
+    Example: python -m synthetic trip out/trip01 --seed 1 --duration 60 --sensor os2-128
+    """
+    for name, value in (
+        ("seed", seed),
+        ("gauge", gauge),
+        ("channels", channels),
+        ("columns", columns),
+        ("hfov-deg", hfov_deg),
+        ("rate-hz", rate_hz),
+        ("max-range-m", max_range_m),
+        ("gnss-rate-hz", gnss_rate_hz),
+    ):
+        check(name, value)
+    from synthetic.sensors import PRESETS
+
+    name = sensor.value if sensor else (None if randomise else "os1-128")
+    check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])
+    from synthetic.gnss import draw_gnss_config
+    from synthetic.trip import generate_trip
+    from synthetic.trip_world import rngs
+
+    gnss = None
+    if gnss_rate_hz is not None:
+        gnss = draw_gnss_config(rngs(seed)["gnss"], rate_hz=gnss_rate_hz)
+    given = {
+        "channels": channels,
+        "columns": columns,
+        "hfov_deg": hfov_deg,
+        "rate_hz": rate_hz,
+        "max_range_m": max_range_m,
+        "ego": ego.value if ego else None,
+        "dual_returns": dual_returns or None,
+    }
+    out = generate_trip(
+        outdir,
+        seed,
+        duration,
+        poles.value,
+        gnss=gnss,
+        gauge=gauge,
+        progress=progress,
+        overwrite=overwrite,
+        sensor=name,
+        randomise=randomise,
+        trains=trains.value,
+        motion_distortion=motion_distortion,
+        deskewed=deskewed,
+        **{k: v for k, v in given.items() if v is not None},
+    )
+    print(f"wrote {out}")
