@@ -53,9 +53,19 @@ class Augment:
 
 
 #: No augmentation at all: the whole cloud, as it is (validation).
-NO_AUGMENT = Augment(crop="none", centre_railway=0.0, rotate_deg=0.0, flip=False,
-                     scale_min=1.0, scale_max=1.0, jitter=0.0, dropout=0.0, density_min=1.0,
-                     intensity_gain=0.0, max_points=0)  # fmt: skip
+NO_AUGMENT = Augment(
+    crop="none",
+    centre_railway=0.0,
+    rotate_deg=0.0,
+    flip=False,
+    scale_min=1.0,
+    scale_max=1.0,
+    jitter=0.0,
+    dropout=0.0,
+    density_min=1.0,
+    intensity_gain=0.0,
+    max_points=0,
+)
 
 
 def _crop(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[np.ndarray, np.ndarray]:

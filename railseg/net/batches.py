@@ -50,8 +50,9 @@ def make_sample(cloud: Cloud, preset: str, intensity_norm: str = "raw") -> Sampl
     (``intensity_norm``: the model's ``NetConfig.intensity``)."""
     xyz = cloud.xyz.astype(np.float64) - crop_offset(cloud.xyz, preset)
     xyz = xyz.astype(np.float32)
-    feats = point_features(xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns,
-                           intensity_norm)  # fmt: skip
+    feats = point_features(
+        xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns, intensity_norm
+    )
     return {"feats": feats, "xyz": xyz, "labels": cloud.labels, "weights": cloud.weights}
 
 
@@ -70,8 +71,10 @@ class EpochSampler(DistributedSampler):
         if world < 1 or not 0 <= rank < world:
             raise ValueError(f"rank {rank} is not one of {world} processes")
         if n < world:
-            raise RailsegError(f"samples_per_epoch ({n}) is below the number of processes "
-                               f"({world}): every process needs at least one sample")  # fmt: skip
+            raise RailsegError(
+                f"samples_per_epoch ({n}) is below the number of processes "
+                f"({world}): every process needs at least one sample"
+            )
         super().__init__(range(n), num_replicas=world, rank=rank, shuffle=shuffle, seed=seed)
         self.n, self.world = n, world
 
@@ -93,9 +96,14 @@ class CropDataset(Dataset):
     """``samples_per_epoch`` augmented crops per epoch, cycling over the clouds."""
 
     def __init__(
-        self, clouds: Sequence[Cloud], aug: Augment, preset: str, seed: int, samples: int,
+        self,
+        clouds: Sequence[Cloud],
+        aug: Augment,
+        preset: str,
+        seed: int,
+        samples: int,
         intensity_norm: str = "raw",
-    ) -> None:  # fmt: skip
+    ) -> None:
         self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
         self.samples, self.intensity_norm = samples, intensity_norm
         self.order = np.random.default_rng([seed, 1 << 21]).permutation(len(self.clouds))

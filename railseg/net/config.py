@@ -56,7 +56,7 @@ class NetConfig(Section):
 PRESETS: dict[str, NetConfig] = {
     "als": NetConfig(preset="als", intensity="median"),
     # scans are sparse far out (a voxel per point at every fine scale): coarser voxels and
-    # a narrower point branch keep one 64x1024 scan within the 10 Hz budget (bench/net.py)
+    # a narrower point branch keep one 64x1024 scan within the 10 Hz budget (bench/speed/net.py)
     "scan": NetConfig(
         preset="scan",
         voxel_sizes=(0.3, 0.9, 2.7, 8.1),

@@ -26,7 +26,7 @@ import numpy as np
 from torch.utils.data import DataLoader
 
 from railseg.classes import IGNORE_INDEX, MAST
-from railseg.errors import RailsegError
+from railseg.errors import InputError, RailsegError
 from railseg.net.augment import Augment
 from railseg.net.batches import Collate, CropDataset, EpochSampler, WindowDataset
 from railseg.net.config import PRESETS
@@ -75,8 +75,14 @@ def read_scan_pseudo(
 def default_augment(preset: str) -> Augment:
     """ALS: 25-40 m square crops at full density, any heading. Scans: 40-80 m range, ±10°."""
     if preset == "scan":
-        return Augment(crop="range", crop_min=40.0, crop_max=80.0, rotate_deg=10.0,
-                       centre_railway=0.0, max_points=40_000)  # fmt: skip
+        return Augment(
+            crop="range",
+            crop_min=40.0,
+            crop_max=80.0,
+            rotate_deg=10.0,
+            centre_railway=0.0,
+            max_points=40_000,
+        )
     return Augment()
 
 
@@ -116,15 +122,42 @@ class RailDataModule(L.LightningDataModule):
         self.train_clouds: list[Cloud] = []
         self.val_clouds: list[Cloud] = []
 
-    def _files(self, folder: str, truth: bool) -> list[Path]:
+    def _files(self, folder: str, truth: bool, key: str) -> list[Path]:
+        """The files of ``folder`` (set as ``data.<key>``); an :class:`InputError` naming the
+        folder when it holds none (a folder set in the config is meant to hold data)."""
         if self.preset == "als":
-            return list_tiles(folder, truth=truth)
-        return list_scans(folder)[:: self.scan_stride]
+            files = list_tiles(folder, truth=truth)
+            what = "LAS/LAZ truth tiles" if truth else "LAS/LAZ tiles"
+        else:
+            files = list_scans(folder)[:: self.scan_stride]
+            what = "velodyne/*.bin scans"
+        if not files:
+            role = "validation" if key.startswith("val") else "training"
+            raise InputError(folder, f"no {role} data: the folder (data.{key}) has no {what}")
+        return files
 
-    def _read(self, folders: list[str], truth: bool) -> list[Cloud]:
+    def _sources(self, stage: str | None) -> list[tuple[str, list[str], bool]]:
+        """``(key, folders, truth)`` of the data that ``setup(stage)`` reads."""
+        train = [
+            ("train_truth", self.train_truth, True),
+            ("train_pseudo", self.train_pseudo, False),
+        ]
+        return (train if stage in (None, "fit") else []) + [("val_truth", self.val_truth, True)]
+
+    def check_folders(self, stage: str | None = "fit") -> None:
+        """Check, before anything is read, that every folder set holds data of the preset's
+        kind (an :class:`InputError` naming the first that does not) and, for ``fit``, that
+        training data is set at all (:class:`RailsegError`)."""
+        for key, folders, truth in self._sources(stage):
+            for folder in folders:
+                self._files(folder, truth, key)
+        if stage in (None, "fit") and not (self.train_truth or self.train_pseudo):
+            raise RailsegError("no training data: set data.train_truth or data.train_pseudo")
+
+    def _read(self, folders: list[str], truth: bool, key: str) -> list[Cloud]:
         out = []
         for folder in folders:
-            for f in self._files(folder, truth):
+            for f in self._files(folder, truth, key):
                 if truth:
                     reader = read_als_truth if self.preset == "als" else read_scan_truth
                     out.append(reader(f))
@@ -135,14 +168,18 @@ class RailDataModule(L.LightningDataModule):
         return out
 
     def setup(self, stage: str | None = None) -> None:
-        """Read every cloud once (pseudo-labels computed here, once per run)."""
-        if not self.train_clouds and stage in (None, "fit"):
-            self.train_clouds = self._read(self.train_truth, True)
-            self.train_clouds += self._read(self.train_pseudo, False)
+        """Read every cloud once (pseudo-labels computed here, once per run), after
+        :meth:`check_folders` (an empty folder is reported before any file is read)."""
+        read_train = not self.train_clouds and stage in (None, "fit")
+        if read_train or not self.val_clouds:
+            self.check_folders(stage)
+        if read_train:
+            self.train_clouds = self._read(self.train_truth, True, "train_truth")
+            self.train_clouds += self._read(self.train_pseudo, False, "train_pseudo")
             if not self.train_clouds:
                 raise RailsegError("no training data: set data.train_truth or data.train_pseudo")
         if not self.val_clouds:
-            self.val_clouds = self._read(self.val_truth, True)
+            self.val_clouds = self._read(self.val_truth, True, "val_truth")
 
     def collate(self) -> Collate:
         """The batch builder, with the voxel sizes of the model being trained."""
@@ -162,12 +199,23 @@ class RailDataModule(L.LightningDataModule):
         each rank draws its own disjoint shard of the epoch's ``samples_per_epoch`` crops
         (:class:`~railseg.net.batches.EpochSampler`); ``batch_size`` is per process."""
         coll = self.collate()
-        ds = CropDataset(self.train_clouds, self.augment, self.preset, self.seed,
-                         self.samples_per_epoch, coll.cfg.intensity)  # fmt: skip
+        ds = CropDataset(
+            self.train_clouds,
+            self.augment,
+            self.preset,
+            self.seed,
+            self.samples_per_epoch,
+            coll.cfg.intensity,
+        )
         rank, world = self.shard()
         sampler = EpochSampler(len(ds), self.seed, rank=rank, world=world)
-        return DataLoader(ds, batch_size=self.batch_size, sampler=sampler,
-                          collate_fn=coll, num_workers=self.num_workers)  # fmt: skip
+        return DataLoader(
+            ds,
+            batch_size=self.batch_size,
+            sampler=sampler,
+            collate_fn=coll,
+            num_workers=self.num_workers,
+        )
 
     def val_dataloader(self) -> DataLoader | list:
         """Every validation point once; an empty list when there is no validation data."""
@@ -175,5 +223,6 @@ class RailDataModule(L.LightningDataModule):
             return []
         coll = self.collate()
         ds = WindowDataset(self.val_clouds, self.preset, self.val_window_m, coll.cfg.intensity)
-        return DataLoader(ds, batch_size=1, shuffle=False, collate_fn=coll,
-                          num_workers=self.num_workers)  # fmt: skip
+        return DataLoader(
+            ds, batch_size=1, shuffle=False, collate_fn=coll, num_workers=self.num_workers
+        )

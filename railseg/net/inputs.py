@@ -34,6 +34,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from railseg.features import group_covariance, group_quantiles, occupied_cells
+from railseg.net.segments import Segments
 from railseg.net.voxels import group_keys, pack_coords
 
 FEATURES: tuple[str, ...] = (
@@ -74,8 +75,22 @@ def crop_offset(xyz: np.ndarray, preset: str) -> np.ndarray:
     return np.array([*mid, float(np.median(xyz[:, 2]))])
 
 
-def ground_height(xyz: np.ndarray, cell: float = GROUND_CELL) -> np.ndarray:
-    """Per point (N,) float32: the local ground (low quantile per cell, min of 3x3 cells)."""
+def crop_offsets(xyz: np.ndarray, preset: str, segments: Segments) -> np.ndarray:
+    """(G, 3) float64: :func:`crop_offset` of each run of ``segments`` (packed blocks)."""
+    xyz = np.asarray(xyz, np.float64)
+    if preset == "scan":
+        return np.zeros((len(segments), 3))
+    mid = [(segments.min(xyz[:, k]) + segments.max(xyz[:, k])) / 2 for k in range(2)]
+    return np.column_stack([*mid, segments.median(xyz[:, 2])])
+
+
+def ground_height(
+    xyz: np.ndarray, cell: float = GROUND_CELL, segments: Segments | None = None
+) -> np.ndarray:
+    """Per point (N,) float32: the local ground (low quantile per cell, min of 3x3 cells);
+    of each run apart when ``segments`` are given (packed blocks)."""
+    if segments is not None:
+        return _segment_ground(xyz, cell, segments)
     ids, keys, _ = occupied_cells(xyz[:, :2], cell)
     low = group_quantiles(ids, xyz[:, 2], [GROUND_QUANTILE])[:, 0]
     packed, bits = pack_coords(np.column_stack([keys + 1, np.zeros(len(keys), np.int64)]))
@@ -96,19 +111,49 @@ def ground_height(xyz: np.ndarray, cell: float = GROUND_CELL) -> np.ndarray:
     return best[ids].astype(np.float32)
 
 
-def column_features(xyz: np.ndarray, cell: float = COLUMN_CELL) -> np.ndarray:
-    """(N, 2) float32 ``height_cell`` and ``column_span`` of each point's xy cell."""
-    ids, _, _ = occupied_cells(xyz[:, :2], cell)
-    q = group_quantiles(ids, xyz[:, 2], COLUMN_QUANTILES)[ids]
-    return np.column_stack([np.tanh((xyz[:, 2] - q[:, 0]) / 0.3),
-                            np.tanh((q[:, 1] - q[:, 0]) / 5.0)]).astype(np.float32)  # fmt: skip
+def _segment_ground(xyz: np.ndarray, cell: float, segments: Segments) -> np.ndarray:
+    """:func:`ground_height` of each run of ``segments`` apart, all at once."""
+    ids, keys, step = segments.cells(xyz[:, :2], cell)
+    low = segments.quantiles(ids, xyz[:, 2], [GROUND_QUANTILE])[:, 0]
+    sk = np.append(keys, np.iinfo(np.int64).max)
+    best = low.copy()
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            if dx == dy == 0:
+                continue
+            q = keys + dx * step + dy
+            pos = np.searchsorted(keys, q)
+            hit = sk[pos] == q
+            np.minimum(best, np.where(hit, low[np.minimum(pos, len(keys) - 1)], np.inf), out=best)
+    return best[ids].astype(np.float32)
 
 
-def eigen_point_features(xyz: np.ndarray, voxel: float = EIGEN_VOXEL) -> np.ndarray:
-    """(N, 4) float32 linearity, planarity, scattering, verticality of each point's voxel."""
+def column_features(
+    xyz: np.ndarray, cell: float = COLUMN_CELL, segments: Segments | None = None
+) -> np.ndarray:
+    """(N, 2) float32 ``height_cell`` and ``column_span`` of each point's xy cell (cells of
+    each run of ``segments`` apart, when given)."""
+    if segments is None:
+        ids, _, _ = occupied_cells(xyz[:, :2], cell)
+        q = group_quantiles(ids, xyz[:, 2], COLUMN_QUANTILES)[ids]
+    else:
+        ids = segments.cells(xyz[:, :2], cell)[0]
+        q = segments.quantiles(ids, xyz[:, 2], COLUMN_QUANTILES)[ids]
+    cell_h = np.tanh((xyz[:, 2] - q[:, 0]) / 0.3)
+    return np.column_stack([cell_h, np.tanh((q[:, 1] - q[:, 0]) / 5.0)]).astype(np.float32)
+
+
+def eigen_point_features(
+    xyz: np.ndarray, voxel: float = EIGEN_VOXEL, segments: Segments | None = None
+) -> np.ndarray:
+    """(N, 4) float32 linearity, planarity, scattering, verticality of each point's voxel
+    (voxels of each run of ``segments`` apart, when given)."""
     c = np.column_stack([np.floor(xyz[:, k] / voxel).astype(np.int64) for k in range(3)])
-    key, _ = pack_coords(c - c.min(axis=0) + 1)
-    _, gid, _ = group_keys(key)
+    if segments is None:
+        key, _ = pack_coords(c - c.min(axis=0) + 1)
+        _, gid, _ = group_keys(key)
+    else:
+        gid = segments.voxels(c)
     cnt, _, cov = group_covariance(gid, xyz)
     out = np.zeros((len(cnt), 4), np.float32)
     full = cnt >= 3
@@ -140,8 +185,8 @@ def shape_features(cov: np.ndarray) -> np.ndarray:
     # rows of C - l1 I: (ax, xy, xz), (xy, by, yz), (xz, yz, cz); cross products of row pairs
     ax, by, cz = xx - l1, yy - l1, zz - l1
     best_n, best_z = np.zeros(len(a)), np.zeros(len(a))
-    for r0, r1 in (((ax, xy, xz), (xy, by, yz)), ((ax, xy, xz), (xz, yz, cz)),
-                   ((xy, by, yz), (xz, yz, cz))):  # fmt: skip
+    row_x, row_y, row_z = (ax, xy, xz), (xy, by, yz), (xz, yz, cz)
+    for r0, r1 in ((row_x, row_y), (row_x, row_z), (row_y, row_z)):
         cx = r0[1] * r1[2] - r0[2] * r1[1]
         cy = r0[2] * r1[0] - r0[0] * r1[2]
         cz_ = r0[0] * r1[1] - r0[1] * r1[0]
@@ -158,7 +203,9 @@ IntensityNorm = Literal["raw", "median"]
 INTENSITY_NORMS: tuple[str, ...] = get_args(IntensityNorm)
 
 
-def _intensity(v: np.ndarray | None, n: int, norm: str = "raw") -> np.ndarray:
+def _intensity(
+    v: np.ndarray | None, n: int, norm: str = "raw", segments: Segments | None = None
+) -> np.ndarray:
     if norm not in INTENSITY_NORMS:
         raise ValueError(f"intensity_norm must be one of {INTENSITY_NORMS}, got {norm!r}")
     if v is None:
@@ -166,7 +213,10 @@ def _intensity(v: np.ndarray | None, n: int, norm: str = "raw") -> np.ndarray:
     v = np.asarray(v)
     f = v.astype(np.float32) / 65535.0 if np.issubdtype(v.dtype, np.integer) else v
     f = np.nan_to_num(np.asarray(f, np.float32), nan=0.0, posinf=0.0, neginf=0.0)
-    if norm == "median":
+    if norm == "median" and segments is not None:  # each run by its own median
+        half = 2.0 * segments.median(f, f > 0)[segments.gid]
+        f = np.where(np.isnan(half), np.float32(0.0), f / half)
+    elif norm == "median":
         pos = f[f > 0]
         if not len(pos):
             return np.zeros(n, np.float32)
@@ -189,9 +239,11 @@ def point_features(
     return_number: np.ndarray | None = None,
     number_of_returns: np.ndarray | None = None,
     intensity_norm: str = "raw",
+    segments: Segments | None = None,
 ) -> np.ndarray:
     """(N, len(FEATURES)) float32 features of points in the model frame (module docstring);
-    ``intensity_norm`` is the model's ``NetConfig.intensity``."""
+    ``intensity_norm`` is the model's ``NetConfig.intensity``. With ``segments`` (packed
+    blocks, each in its own frame) every run gets the features it would get alone."""
     xyz = np.asarray(xyz_local, np.float32)
     n = len(xyz)
     out = np.zeros((n, len(FEATURES)), np.float32)
@@ -200,11 +252,11 @@ def point_features(
     out[:, 0] = xyz[:, 0] / XY_SCALE
     out[:, 1] = xyz[:, 1] / XY_SCALE
     out[:, 2] = xyz[:, 2] / Z_SCALE
-    out[:, 3] = _intensity(intensity, n, intensity_norm)
+    out[:, 3] = _intensity(intensity, n, intensity_norm, segments)
     out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n)
-    h = xyz[:, 2] - ground_height(xyz)
+    h = xyz[:, 2] - ground_height(xyz, segments=segments)
     out[:, 6] = np.tanh(h / 10.0)
     out[:, 7] = np.tanh(h / 0.5)
-    out[:, 8:10] = column_features(xyz)
-    out[:, 10:14] = eigen_point_features(xyz)
+    out[:, 8:10] = column_features(xyz, segments=segments)
+    out[:, 10:14] = eigen_point_features(xyz, segments=segments)
     return out

@@ -78,8 +78,15 @@ class RailSegModule(L.LightningModule):
             return
         self._initialised = True
         init = initial_model(self.hparams.init_from)
-        arch = ("preset", "voxel_sizes", "widths", "blocks", "point_width", "max_per_voxel",
-                "intensity")  # fmt: skip
+        arch = (
+            "preset",
+            "voxel_sizes",
+            "widths",
+            "blocks",
+            "point_width",
+            "max_per_voxel",
+            "intensity",
+        )
         ours, theirs = self.net_cfg.model_dump(), init.cfg.model_dump()
         differ = [f"{k} {ours[k]} vs {theirs[k]}" for k in arch if ours[k] != theirs[k]]
         if differ:
@@ -132,8 +139,15 @@ class RailSegModule(L.LightningModule):
         _, parts = self._losses(batch)
         n = int(batch["labels"].numel())
         for k, v in parts.items():  # sync_dist: under DDP the mean over ranks
-            self.log(f"train/{k}", v, on_step=True, on_epoch=True, batch_size=n,
-                     prog_bar=k == "loss", sync_dist=True)  # fmt: skip
+            self.log(
+                f"train/{k}",
+                v,
+                on_step=True,
+                on_epoch=True,
+                batch_size=n,
+                prog_bar=k == "loss",
+                sync_dist=True,
+            )
         return parts["loss"]
 
     def validation_step(self, batch: dict[str, Any], batch_idx: int) -> None:

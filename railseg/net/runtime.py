@@ -2,16 +2,21 @@
 
 ``OnnxSegmenter(path, threads=2, preset=None)`` loads the file (intra-op ``threads``, one
 inter-op thread, sequential execution) and checks it before any point is seen: a file that is
-missing or not ONNX, or whose metadata (:mod:`railseg.net.export`) names another format
-version, preset, feature order, class list or input set, is an
+missing or not ONNX, whose metadata (:mod:`railseg.net.export`) names another format
+version, preset, feature order, class list or input set, or whose scores on a small probe
+block (:mod:`railseg.net.probe`) are not finite or not one per class, is an
 :class:`~railseg.errors.InputError` of one line saying what differs.
 
 ``predict(xyz_local, intensity=None, return_number=None, number_of_returns=None)`` computes
 the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
 Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
 by ``overlap_m`` on every side; probabilities of points seen by several blocks are averaged.
-Blocks run in a fixed order, so outputs do not depend on the thread count or the run.
-Zero points, or non-finite coordinates, are an :class:`~railseg.errors.InputError`.
+Blocks of fewer than :data:`PACK_BELOW` points run packed, many to one onnxruntime call,
+each in its own crop frame with its own cells and voxels (:mod:`railseg.net.segments`): a
+sparse cloud costs time by its points, not by the area it spans. Blocks run in a fixed
+order, so outputs do not depend on the thread count or the run. Zero points, non-finite
+coordinates, or non-finite scores of the model on the input are an
+:class:`~railseg.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -27,10 +32,20 @@ import onnxruntime as ort
 from railseg.classes import CLASSES, NUM_CLASSES
 from railseg.errors import InputError
 from railseg.io.las import Tile
+from railseg.net.blocks import Blocks, block_index, spatial_blocks
 from railseg.net.config import NetConfig, conv_scales
-from railseg.net.inputs import FEATURES, crop_offset, point_features
+from railseg.net.inputs import FEATURES, crop_offset, crop_offsets, point_features
 from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
+from railseg.net.probe import check_scores, probe_feeds
+from railseg.net.segments import Segments
 from railseg.net.voxels import build_tables
+
+#: blocks with fewer points run packed (a block alone costs ~10 ms of fixed overhead)
+PACK_BELOW = 4096
+#: points per packed onnxruntime call (about one dense block)
+PACK_POINTS = 65536
+#: blocks taller than this (m) run alone (the voxel keys of a pack stay small)
+PACK_Z_SPAN = 1000.0
 
 
 def _session(path: Path, threads: int) -> ort.InferenceSession:
@@ -80,21 +95,40 @@ class OnnxSegmenter:
         graph = [i.name for i in self.session.get_inputs()]
         if graph != names:
             raise InputError(self.path, f"model inputs {graph} differ from the expected {names}")
+        outputs = [o.name for o in self.session.get_outputs()]
+        if "logits" not in outputs:
+            raise InputError(self.path, f"model outputs {outputs}; railseg reads 'logits'")
         self.metadata = meta
+        self._probe()
         #: Seconds spent per stage over this object's life (``features``, ``tables``, ``onnx``).
         self.timings = {"features": 0.0, "tables": 0.0, "onnx": 0.0}
+
+    def _probe(self) -> None:
+        """Run the probe block once; refuse scores that are not finite (n, classes)."""
+        feeds = probe_feeds(self.cfg)
+        try:
+            out = self.session.run(["logits"], feeds)[0]
+        except Exception as exc:  # onnxruntime's own classes for a graph that cannot run
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:160]
+            raise InputError(self.path, f"model fails on a probe block ({first})") from None
+        check_scores(self.path, out, len(feeds["feats"]))
 
     @property
     def preset(self) -> str:
         """The preset the model was trained for (``als`` or ``scan``)."""
         return self.cfg.preset
 
-    def logits(self, xyz_model: np.ndarray, feats: np.ndarray) -> np.ndarray:
-        """(N, K) float32 logits of one block of model-frame points and their features."""
+    def logits(
+        self, xyz_model: np.ndarray, feats: np.ndarray, segments: Segments | None = None
+    ) -> np.ndarray:
+        """(N, K) float32 logits of one block of model-frame points and their features (of
+        packed blocks, each in its own frame, with ``segments``)."""
         feeds = {"feats": np.ascontiguousarray(feats, np.float32)}
         cfg = self.cfg
         t0 = time.perf_counter()
-        tables = build_tables(xyz_model, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg))
+        tables = build_tables(
+            xyz_model, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg), segments
+        )
         t1 = time.perf_counter()
         out = self.session.run(["logits"], feeds | tables.as_inputs())[0]
         self.timings["tables"] += t1 - t0
@@ -111,7 +145,7 @@ class OnnxSegmenter:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Training indices uint8 (N,) and probabilities float32 (N, K) of local points.
 
-        ``source`` names the input in errors (zero points, non-finite coordinates).
+        ``source`` names the input in errors (zero points, non-finite coordinates or scores).
         """
         xyz = np.asarray(xyz_local)
         if xyz.ndim != 2 or xyz.shape[1] < 3:
@@ -129,17 +163,26 @@ class OnnxSegmenter:
         for a in extras:
             if a is not None and len(a) != n:
                 raise InputError(source, f"an attribute has {len(a)} values for {n} points")
-        blocks = list(self.blocks(xyz))
+        blocks = block_index(xyz, self.cfg.block_m, self.cfg.overlap_m)
         if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
             probs = self._block(xyz, extras, None)
-            return probs.argmax(axis=1).astype(np.uint8), probs
-        psum = np.zeros((n, NUM_CLASSES), np.float32)
-        seen = np.zeros(n, np.float32)
-        for idx in blocks:
-            psum[idx] += self._block(xyz, extras, idx)
-            seen[idx] += 1.0
-        psum /= seen[:, None]
-        return psum.argmax(axis=1).astype(np.uint8), psum
+        else:
+            probs = np.zeros((n, NUM_CLASSES), np.float32)
+            seen = np.zeros(n, np.float32)
+            packed = self._packable(xyz, blocks)
+            for b in np.flatnonzero(~packed):
+                idx = blocks[b]
+                probs[idx] += self._block(xyz, extras, idx)
+                seen[idx] += 1.0
+            for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
+                np.add.at(probs, idx, self._packed(xyz, extras, idx, sizes))
+                np.add.at(seen, idx, 1.0)
+            probs /= seen[:, None]
+        if not np.isfinite(probs).all():
+            raise InputError(
+                source, f"model {self.path} gives non-finite scores (NaN or infinity) here"
+            )
+        return probs.argmax(axis=1).astype(np.uint8), probs
 
     def _block(self, xyz: np.ndarray, extras: list, idx: np.ndarray | None) -> np.ndarray:
         """Probabilities (M, K) of the points ``idx`` (None: all) of ``xyz``."""
@@ -151,6 +194,26 @@ class OnnxSegmenter:
         self.timings["features"] += time.perf_counter() - t0
         return softmax(self.logits(local, feats))
 
+    def _packed(
+        self, xyz: np.ndarray, extras: list, idx: np.ndarray, sizes: np.ndarray
+    ) -> np.ndarray:
+        """Probabilities (M, K) of blocks packed one after another (``idx``, ``sizes``)."""
+        seg = Segments.of_sizes(sizes)
+        p = xyz[idx].astype(np.float64)
+        local = (p - crop_offsets(p, self.cfg.preset, seg)[seg.gid]).astype(np.float32)
+        t0 = time.perf_counter()
+        attrs = [a if a is None else a[idx] for a in extras]
+        feats = point_features(local, *attrs, intensity_norm=self.cfg.intensity, segments=seg)
+        self.timings["features"] += time.perf_counter() - t0
+        return softmax(self.logits(local, feats, seg))
+
+    def _packable(self, xyz: np.ndarray, blocks: Blocks) -> np.ndarray:
+        """(B,) bool: the blocks that run packed (few points, not too tall)."""
+        z = np.asarray(xyz[blocks.index, 2], np.float64)
+        first = blocks.starts[:-1]
+        tall = np.maximum.reduceat(z, first) - np.minimum.reduceat(z, first) > PACK_Z_SPAN
+        return (blocks.sizes < PACK_BELOW) & ~tall
+
     def predict_tile(self, tile: Tile) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`predict` on a tile read by :func:`railseg.io.las.read_tile` (with records):
         local coordinates, intensity and return numbers where the file has them."""
@@ -160,6 +223,18 @@ class OnnxSegmenter:
     def blocks(self, xyz: np.ndarray) -> Iterator[np.ndarray]:
         """Point indices of each block (occupied ``block_m`` squares grown by ``overlap_m``)."""
         yield from spatial_blocks(xyz, self.cfg.block_m, self.cfg.overlap_m)
+
+
+def _packs(blocks: Blocks, chosen: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Point indices and block sizes of each pack of the blocks ``chosen`` (in order), about
+    :data:`PACK_POINTS` points a pack."""
+    if not len(chosen):
+        return
+    sizes = blocks.sizes[chosen]
+    pack = (np.cumsum(sizes) - 1) // PACK_POINTS
+    cuts = np.flatnonzero(np.diff(pack)) + 1
+    for part in np.split(np.arange(len(chosen)), cuts):
+        yield blocks.gather(chosen[part]), sizes[part]
 
 
 def tile_attributes(tile: Tile) -> dict[str, np.ndarray | None]:
@@ -184,37 +259,3 @@ def softmax(logits: np.ndarray) -> np.ndarray:
     np.exp(z, out=z)
     z /= z.sum(axis=1, keepdims=True)
     return z.astype(np.float32, copy=False)
-
-
-def spatial_blocks(xyz: np.ndarray, block: float, overlap: float) -> Iterator[np.ndarray]:
-    """Sorted point indices per occupied ``block`` square, each grown by ``overlap``.
-
-    One block when everything fits in a grown square; the squares are sparse (only occupied
-    ones are visited), so memory follows the points, not the area.
-    """
-    x, y = (np.asarray(xyz[:, k], np.float64) for k in range(2))
-    lo = np.array([x.min(), y.min()])
-    if x.max() - lo[0] <= block + 2 * overlap and y.max() - lo[1] <= block + 2 * overlap:
-        yield np.arange(len(x))
-        return
-    i = np.floor((x - lo[0]) / block).astype(np.int64)
-    j = np.floor((y - lo[1]) / block).astype(np.int64)
-    ny = int(j.max()) + 3
-    cell = (i + 1) * ny + (j + 1)
-    order = np.argsort(cell, kind="stable")
-    sc = cell[order]
-    keys, starts = np.unique(sc, return_index=True)
-    ends = np.append(starts[1:], len(sc))
-    for key in keys:
-        ci, cj = divmod(int(key), ny)
-        parts = []
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                k = np.searchsorted(keys, (ci + di) * ny + cj + dj)
-                if k < len(keys) and keys[k] == (ci + di) * ny + cj + dj:
-                    parts.append(order[starts[k] : ends[k]])
-        cand = np.sort(np.concatenate(parts))
-        x0, y0 = lo[0] + (ci - 1) * block - overlap, lo[1] + (cj - 1) * block - overlap
-        inside = (x[cand] >= x0) & (x[cand] < x0 + block + 2 * overlap)
-        inside &= (y[cand] >= y0) & (y[cand] < y0 + block + 2 * overlap)
-        yield cand[inside]

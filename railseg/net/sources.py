@@ -130,8 +130,15 @@ def read_scan(path: Path | str) -> Cloud:
     if not np.isfinite(pts).all():
         raise InputError(path, "scan has NaN or infinite values")
     n = len(pts)
-    return Cloud(path.stem, pts[:, :3].copy(), pts[:, 3].copy(), None, None,
-                 np.zeros(n, np.uint8), np.ones(n, np.float32))  # fmt: skip
+    return Cloud(
+        path.stem,
+        pts[:, :3].copy(),
+        pts[:, 3].copy(),
+        None,
+        None,
+        np.zeros(n, np.uint8),
+        np.ones(n, np.float32),
+    )
 
 
 def read_scan_truth(path: Path | str) -> Cloud:

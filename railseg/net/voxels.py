@@ -19,6 +19,10 @@ Scale 0 voxels are ``floor(xyz / voxel_sizes[0])``; coarser ones are those coord
 floor-divided by the size ratios, so the grids nest. Voxels are hashed to packed integer keys
 that are sorted (no dense grid: memory grows with the points, not with the area). Voxel ids
 follow the sorted keys, so tables are deterministic.
+
+Packed blocks (``segments``, :mod:`railseg.net.segments`) get the tables each block would get
+alone, one after another: each block's grid starts where it would alone, and the blocks lie
+side by side along x with empty voxels between them, so no voxel, child or neighbour is shared.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railseg.errors import RailsegError
+from railseg.net.segments import Segments
 
 #: Neighbour offsets (27, 3) in the order of the ``nbr_s`` columns.
 OFFSETS = np.array([(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)])
@@ -152,15 +157,27 @@ def neighbour_table(keys: np.ndarray, bits: list[int]) -> np.ndarray:
     return np.ascontiguousarray(out.T)
 
 
+def _side_by_side(cols: list[np.ndarray], span: int, segments: Segments) -> np.ndarray:
+    """(N, 3) voxel coordinates of packed blocks: each block's own origin, then the blocks
+    along x, ``stride`` voxels apart (a multiple of ``span``, two coarsest voxels to spare)."""
+    g = segments.gid
+    rel = [c - (segments.min(c) // span * span)[g] for c in cols]
+    stride = (int(rel[0].max()) // span + 3) * span
+    rel[0] = rel[0] + g * stride
+    return np.column_stack(rel)
+
+
 def build_tables(
     xyz: np.ndarray,
     voxel_sizes: tuple[float, ...],
     max_per_voxel: int,
     conv_scales: tuple[bool, ...] | None = None,
+    segments: Segments | None = None,
 ) -> VoxelTables:
     """The :class:`VoxelTables` of (N, 3) points for nested voxel sizes (finest first).
 
-    ``conv_scales`` (default: all) says which scales get a neighbour table.
+    ``conv_scales`` (default: all) says which scales get a neighbour table; ``segments``
+    packs blocks (module docstring).
     """
     xyz = np.asarray(xyz)
     ratios = size_ratios(tuple(voxel_sizes))
@@ -172,7 +189,10 @@ def build_tables(
         np.floor(xyz[:, k].astype(np.float64) / voxel_sizes[0]).astype(np.int64) for k in range(3)
     ]
     span = int(np.prod(ratios)) if ratios else 1  # origin on a multiple of every scale
-    coords = np.column_stack([c - (c.min() // span) * span for c in cols])
+    if segments is None:
+        coords = np.column_stack([c - (c.min() // span) * span for c in cols])
+    else:
+        coords = _side_by_side(cols, span, segments)
     for s in range(len(voxel_sizes)):
         if s > 0:
             coords = coords // ratios[s - 1]

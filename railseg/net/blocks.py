@@ -1,0 +1,98 @@
+"""Inference blocks: occupied squares of a point set, each grown by an overlap on every side.
+
+:func:`block_index` gives every block's point indices at once (one sort, no loop over
+blocks), so a cloud spread over 100 km with a point every few blocks costs what its points
+cost, not what its area would. Blocks follow the row-major order of their squares; the indices
+of each block are sorted.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Blocks:
+    """Point indices of each block: block ``b`` is ``index[starts[b]:starts[b + 1]]``."""
+
+    index: np.ndarray  # (M,) int64, every block's sorted point indices one after another
+    starts: np.ndarray  # (B + 1,) int64
+
+    def __len__(self) -> int:
+        return len(self.starts) - 1
+
+    @property
+    def sizes(self) -> np.ndarray:
+        """(B,) points per block."""
+        return np.diff(self.starts)
+
+    def __getitem__(self, b: int) -> np.ndarray:
+        return self.index[self.starts[b] : self.starts[b + 1]]
+
+    def gather(self, chosen: np.ndarray) -> np.ndarray:
+        """The point indices of the blocks ``chosen`` (in that order), one after another."""
+        lo, sizes = self.starts[chosen], self.sizes[chosen]
+        pos = np.repeat(lo - np.cumsum(sizes) + sizes, sizes) + np.arange(int(sizes.sum()))
+        return self.index[pos]
+
+
+def block_index(xyz: np.ndarray, block: float, overlap: float) -> Blocks:
+    """The :class:`Blocks` of ``xyz``: occupied ``block`` squares grown by ``overlap``.
+
+    One block of every point when everything fits in a grown square. A point lies in the
+    block of its own square and in each occupied neighbour whose grown square holds it.
+    """
+    x, y = (np.asarray(xyz[:, k], np.float64) for k in range(2))
+    n = len(x)
+    lo = np.array([x.min(), y.min()])
+    if x.max() - lo[0] <= block + 2 * overlap and y.max() - lo[1] <= block + 2 * overlap:
+        return Blocks(np.arange(n), np.array([0, n]))
+    i = np.floor((x - lo[0]) / block).astype(np.int64)
+    j = np.floor((y - lo[1]) / block).astype(np.int64)
+    ny = int(j.max()) + 3
+    cell = (i + 1) * ny + (j + 1)
+    keys = np.unique(cell)
+    # a point can reach the grown square of a neighbour only within ``overlap`` of its side
+    near = overlap + 1e-9 * block
+    fx, fy = x - (lo[0] + i * block), y - (lo[1] + j * block)
+    side_x = np.where(fx < near, -1, np.where(fx >= block - near, 1, 0))
+    side_y = np.where(fy < near, -1, np.where(fy >= block - near, 1, 0))
+    hits_key, hits_pt = [], []
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            pts = np.arange(n)
+            if di != 0:
+                pts = pts[side_x[pts] == di]
+            if dj != 0:
+                pts = pts[side_y[pts] == dj]
+            if not len(pts):
+                continue
+            want = cell[pts] + di * ny + dj
+            if di or dj:
+                k = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+                occupied = keys[k] == want
+                pts, want = pts[occupied], want[occupied]
+            ci, cj = want // ny, want % ny
+            x0 = lo[0] + (ci - 1) * block - overlap
+            y0 = lo[1] + (cj - 1) * block - overlap
+            px, py = x[pts], y[pts]
+            inside = (px >= x0) & (px < x0 + block + 2 * overlap)
+            inside &= (py >= y0) & (py < y0 + block + 2 * overlap)
+            hits_key.append(want[inside])
+            hits_pt.append(pts[inside])
+    rank = np.searchsorted(keys, np.concatenate(hits_key))
+    pair = rank * np.int64(n) + np.concatenate(hits_pt)
+    pair.sort()
+    b = pair // n
+    first = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
+    return Blocks(pair % n, np.append(first, len(pair)).astype(np.int64))
+
+
+def spatial_blocks(xyz: np.ndarray, block: float, overlap: float) -> Iterator[np.ndarray]:
+    """The point indices of each block of :func:`block_index`, one array per block."""
+    blocks = block_index(xyz, block, overlap)
+    for b in range(len(blocks)):
+        yield blocks[b]
