@@ -37,7 +37,6 @@ localization:
     sigma_per_m: 0.006       # std growth per metre of range
     cluster_cell_m: 0.4      # column grid of NetPoles clustering
     trunk_radius_m: 0.5      # NetPoles: keep the points this near (xy) the lower half's mean
-    net_threads: 1           # onnxruntime threads of NetPoles (the replay runs it beside ICP)
     net_every_scans: 2       # NetPoles segments every n-th scan (5 Hz at 10 Hz scans)
     beside_odometry: true    # detect poles in a thread beside odometry (same result, less wall time)
   odometry:
@@ -102,7 +101,6 @@ localization:
     max_height_m: 2.5        # m, points this far above the window's 5 % height are dropped
     bin_m: 0.1               # m, bin of the lateral histogram
     contrast_m: 0.3          # m, a rail head's bin is compared with the bins this far beside
-    gauge_m: 1.507           # m, distance of a track's rail heads (centre to centre)
     min_gap_m: 2.5           # m, nearest neighbour track looked for
     max_gap_m: 8.5           # m, farthest neighbour track looked for
     min_score: 12.0          # metres along (1 m cells) of rail-head candidates both rails need
@@ -115,7 +113,6 @@ localization:
     max_along_m: 40.0        # m, farthest candidates used
     max_lateral_m: 4.0       # m, widest candidates used to each side
     max_height_m: 2.5        # m, points this far above the window's 5 % height are dropped
-    gauge_m: 1.507           # m, distance of a track's rail heads (centre to centre)
     fit_gate_m: 0.15         # m, candidates farther than this off the last fit are dropped
     min_points: 40           # fewest candidates of a fit
     min_reach_m: 12.0        # m, least extent along of the candidates of a fit

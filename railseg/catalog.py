@@ -144,7 +144,15 @@ class Catalog:
 
     @property
     def epsg(self) -> int | None:
-        return self.tiles[0].epsg if self.tiles else None
+        """The EPSG code of the survey's CRS: that of the first tile naming one (the tiles
+        that name one agree, :func:`index`)."""
+        return next((t.epsg for t in self.tiles if t.crs), None)
+
+    @property
+    def without_crs(self) -> list[TileInfo]:
+        """The tiles that name no CRS, in a survey where others do (taken to share theirs)."""
+        named = any(t.crs for t in self.tiles)
+        return [t for t in self.tiles if named and not t.crs]
 
     def neighbours(self, tile: TileInfo, buffer: float) -> list[TileInfo]:
         """The other tiles whose footprint comes within ``buffer`` m of ``tile``'s."""

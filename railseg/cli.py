@@ -201,7 +201,7 @@ def catalog(
     ],
     index: Annotated[
         Path | None,
-        typer.Option(help="GeoJSON of the tile footprints (default: ROOT_catalog.geojson here)."),
+        typer.Option(help="GeoJSON of the tile footprints (default: ROOT_catalog.geojson beside ROOT)."),
     ] = None,
 ) -> None:
     """Index a folder of tiles from their headers. Example: railseg catalog survey/"""
@@ -209,13 +209,18 @@ def catalog(
     from railseg.catalog import write_index
 
     cat = build(root)
-    out = write_index(cat, index or Path(f"{root.resolve().name}_catalog.geojson"))
+    top = root.resolve()
+    out = write_index(cat, index or top.parent / f"{top.name}_catalog.geojson")
     lo = [min(t.mins[k] for t in cat.tiles) for k in range(3)]
     hi = [max(t.maxs[k] for t in cat.tiles) for k in range(3)]
     table = Table(title=Text(f"catalogue of {root}"), show_header=False)
     table.add_row("tiles", f"{len(cat.tiles):,}")
     table.add_row("points", f"{cat.points:,}")
     table.add_row("CRS", f"EPSG:{cat.epsg}" if cat.epsg else "none named in the files")
+    if bare := cat.without_crs:
+        names = ", ".join(t.path.name for t in bare[:5]) + (" ..." if len(bare) > 5 else "")
+        msg = f"{len(bare)} tile(s) name no CRS ({names}); the index takes them to share the others'"
+        Console(stderr=True, highlight=False).print(Text.assemble(("warning: ", "yellow"), msg))
     table.add_row("bounds min (m)", _metres(lo))
     table.add_row("bounds max (m)", _metres(hi))
     for a, b in cat.duplicates():

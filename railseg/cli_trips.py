@@ -40,8 +40,8 @@ def build_landmarks(
 ) -> None:
     """Map the poles of a mapping run. Example: railseg build-landmarks trip/ poles.osm"""
     from railseg.errors import InputError
-    from railseg.localization.landmark_map import build_landmarks as build
     from railseg.localization.landmark_map import compare_to_trip
+    from railseg.localization.landmark_trip import build_landmarks as build
 
     if source not in ("truth", "gnss"):
         raise InputError(source, "unknown --source; use truth or gnss")
@@ -68,7 +68,10 @@ def segment_scans(
     model: Annotated[
         Path | None, typer.Option(help="Scan ONNX model (default: the shipped scan.onnx).")
     ] = None,
-    threads: Annotated[int, typer.Option(min=1, max=256, help="onnxruntime threads.")] = 2,
+    threads: Annotated[
+        int | None,
+        typer.Option(min=1, max=256, help="onnxruntime threads (default: net.threads, else the cores)."),
+    ] = None,
     min_pole_confidence: Annotated[
         float,
         typer.Option(
@@ -96,7 +99,8 @@ def segment_scans(
 
     if method not in ("classical", "net"):
         raise InputError(method, "unknown --method; use classical or net")
-    cfg = _settings(config).scans
+    settings = _settings(config)
+    cfg = settings.scans
     segmenter = verifier = None
     portals = cfg.merge_portals if merge_portals is None else merge_portals
     if method == "net":
@@ -104,7 +108,10 @@ def segment_scans(
         from railseg.pole_verify import load_verifier
         from railseg.segment import MODELS
 
-        segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=threads, preset="scan")
+        from railseg.threads import onnx_threads
+
+        n_threads = onnx_threads(threads or settings.net.threads, 0)
+        segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=n_threads, preset="scan")
         if cfg.verify_poles if verify_poles is None else verify_poles:
             verifier = load_verifier(cfg.verifier)
     notes: list[str] = []
@@ -122,14 +129,10 @@ def export(
     out: Annotated[Path, typer.Argument(help="ONNX file to write.")],
 ) -> None:
     """Export a trained network to ONNX (opset 18). Example: railseg export best.ckpt als.onnx"""
-    from railseg.net.export import example_inputs, export_onnx
-    from railseg.net.module import model_from_checkpoint
-    from railseg.net.runtime import OnnxSegmenter
+    from railseg.net.export import export_checkpoint
 
-    model = model_from_checkpoint(checkpoint)
-    export_onnx(model, out, example_inputs(model.cfg), {"checkpoint": checkpoint.name})
-    OnnxSegmenter(out, threads=1)  # reads back and checks what was written
-    msg = Text(f"wrote {out} ({model.cfg.preset})")
+    preset = export_checkpoint(checkpoint, out)
+    msg = Text(f"wrote {out} ({preset})")
     Console(stderr=True, highlight=False).print(msg, soft_wrap=True)
 
 
@@ -152,15 +155,21 @@ def replay(
     progress: Annotated[bool, typer.Option(help="Show a progress bar over scans.")] = True,
 ) -> None:
     """Localize a trip on its rail map. Example: railseg replay trip/ --out trip_result"""
-    from railseg.errors import InputError
+    from railseg.errors import InputError, Interrupted, Stopped
     from railseg.localization.replay import replay as run
     from railseg.localization.scoring import summary_table
 
     if landmarks not in ("classical", "net"):
         raise InputError(landmarks, "unknown --landmarks; use classical or net")
-    loc = _settings(config).localization
-    res = run(trip, out, map, landmarks, model, loc, seed, progress)
-    Console(highlight=False).print(summary_table(res.metrics))
+    s = _settings(config)
+    res = run(trip, out, map, landmarks, model, s.localization, seed, progress,
+              rails=s.classical.rails, net_threads=s.net.threads)  # fmt: skip
+    try:
+        Console(highlight=False).print(summary_table(res.metrics))
+    except KeyboardInterrupt as exc:  # the outputs are in place already
+        sig = exc if isinstance(exc, Interrupted) else Interrupted(2)
+        msg = f"the replay had finished: its outputs were all written to {out}"
+        raise Stopped(sig, msg) from None
 
 
 def register(app: typer.Typer) -> None:

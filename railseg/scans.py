@@ -19,8 +19,8 @@ import numpy as np
 from scipy import ndimage
 
 from railseg import classes
-from railseg.errors import InputError
-from railseg.io.atomic import atomic_path
+from railseg.errors import InputError, Interrupted, Stopped
+from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.pole_portals import merge_portals
 from railseg.pole_verify import (
     MAST_FLOOR,
@@ -34,7 +34,7 @@ from railseg.pole_verify import (
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 #: a least mean mast probability of network pole instances, chosen on development trips
 #: (seeds 7700/7701: median 0.96 for real masts against 0.76 for other poles; pole precision
-#: 0.74 -> 0.89, recall 0.83 -> 0.74). On the held-out trips of bench/scan_poles.py it gave
+#: 0.74 -> 0.89, recall 0.83 -> 0.74). On the held-out trips of bench/quality/scan_poles.py it gave
 #: precision 0.74 -> 0.80 and recall 0.87 -> 0.70, so it is an option, not the default.
 MIN_POLE_CONFIDENCE = 0.8
 
@@ -139,6 +139,18 @@ def encode(idx: np.ndarray, inst: np.ndarray) -> np.ndarray:
     return codes | (inst.astype(np.uint32) << 16)
 
 
+def trip_inputs(trip: Path, *extra: Path | None) -> list[Path]:
+    """What a command on a trip reads and no output may replace or lie inside: its scans, its
+    truth labels, its files (``times.txt``, ``poses.txt``, ``gnss.csv``, the map, ...) and
+    the ``extra`` paths given (a map or a model elsewhere; None is skipped)."""
+    parts = [trip / "velodyne", trip / "labels"]
+    try:
+        parts += sorted(p for p in trip.iterdir() if p.is_file())
+    except OSError:
+        pass
+    return parts + [p for p in extra if p is not None]
+
+
 def segment_scans(
     trip: Path,
     out: Path,
@@ -150,22 +162,38 @@ def segment_scans(
     notes: list[str] | None = None,
 ) -> tuple[int, int]:
     """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found).
+
+    All or nothing: the labels are written into a temporary folder and moved into ``out``
+    when every scan is done (:func:`railseg.io.atomic_dir.atomic_folder`), so a bad scan or a
+    signal leaves ``out`` as it was, and the error or the interrupt says so. ``out`` may not
+    be, or lie inside, the trip's scans, labels or files (checked before a scan is read).
     With the network, scans without a positive intensity are counted into one line of
     ``notes`` (the scan network reads intensity; README, "Scan intensity scale")."""
+    check_outside(out, trip_inputs(trip), "label folder", root=trip)
     scans = sorted((trip / "velodyne").glob("*.bin"))
     if not scans:
         raise InputError(trip / "velodyne", "no scans (*.bin) in the trip folder")
-    out.mkdir(parents=True, exist_ok=True)
-    poles = dark = 0
+    poles = dark = done = 0
     from rich.progress import track
 
-    for scan in track(scans, description=f"{method} scan segmentation", transient=True):
-        pts = read_bin(scan)
-        dark += int(method == "net" and len(pts) > 0 and not (pts[:, 3] > 0).any())
-        labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals)
-        poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
-        with atomic_path(out / f"{scan.stem}.label") as tmp:
-            labels.tofile(tmp)
+    nothing = f"no label file written to {out}"
+    try:
+        with atomic_folder(out) as tmp:
+            for scan in track(scans, description=f"{method} scan segmentation", transient=True):
+                pts = read_bin(scan)
+                dark += int(method == "net" and len(pts) > 0 and not (pts[:, 3] > 0).any())
+                labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals)
+                poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
+                labels.tofile(tmp / f"{scan.stem}.label")
+                done += 1
+    except InputError as exc:
+        raise InputError(exc.path, f"{exc.problem}; {nothing}") from None
+    except Interrupted as exc:
+        if getattr(exc, "after_commit", False):
+            said = f"all {len(scans)} label files were written to {out} before it took effect"
+        else:
+            said = f"labelled {done} of {len(scans)} scans; {nothing}; run the command again"
+        raise Stopped(exc, said) from None
     if dark and notes is not None:
         notes.append(
             f"{dark} of {len(scans)} scan(s) have no intensities; the scan network "

@@ -69,11 +69,28 @@ def test_catalog_command(tmp_path, capsys, monkeypatch):
     _grid(tmp_path / "s", n=2)
     shutil.copy(tmp_path / "s" / "t_0_0.laz", tmp_path / "s" / "copy.laz")
     make_las(tmp_path / "s" / "x.las", n=10)  # same CRS (RD) as the grid
-    monkeypatch.chdir(tmp_path)
+    elsewhere = tmp_path / "cwd"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
     main(["catalog", str(tmp_path / "s")])
     out = capsys.readouterr().out
     assert "510" in out and "EPSG:28992" in out and "duplicate" in out
-    assert (tmp_path / "s_catalog.geojson").is_file()
+    assert (tmp_path / "s_catalog.geojson").is_file()  # beside the folder, not in the cwd
+    assert list(elsewhere.iterdir()) == []
+
+
+def test_a_tile_without_crs_beside_named_ones_keeps_the_crs_and_warns(tmp_path, capsys):
+    _grid(tmp_path / "s", n=1, crs="EPSG:7415")
+    xyz = RD + np.random.default_rng(1).uniform(0, 5, (50, 3)) + [100.0, 0.0, 0.0]
+    write_points(tmp_path / "s" / "a_bare.laz", xyz)  # first by path, and names no CRS
+    cat = index(tmp_path / "s")
+    assert cat.tiles[0].crs is None and cat.epsg == 7415
+    assert [t.path.name for t in cat.without_crs] == ["a_bare.laz"]
+    main(["catalog", str(tmp_path / "s"), "--index", str(tmp_path / "i.geojson")])
+    out, err = capsys.readouterr()
+    assert "EPSG:7415" in out and "1 tile(s) name no CRS (a_bare.laz)" in err
+    gj = json.loads((tmp_path / "i.geojson").read_text())
+    assert gj["crs"]["properties"]["name"].endswith("7415")
 
 
 # --- the footprint index against the brute-force answers ---------------------------------

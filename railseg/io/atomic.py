@@ -74,7 +74,8 @@ def check_output_path(dst: Path | str) -> Path:
     return dst
 
 
-def _umask() -> int:
+def umask() -> int:
+    """This process's umask (read without changing it where /proc tells it)."""
     with contextlib.suppress(OSError, ValueError):
         with open("/proc/self/status") as f:
             for line in f:
@@ -90,7 +91,7 @@ def _final_mode(dst: Path) -> int:
     try:
         return stat.S_IMODE(os.stat(dst).st_mode)
     except OSError:
-        return 0o666 & ~_umask()
+        return 0o666 & ~umask()
 
 
 def _is_encoder_io_error(exc: BaseException) -> bool:

@@ -35,7 +35,8 @@ import numpy as np
 from pydantic import Field
 from scipy.ndimage import maximum_filter1d
 
-from railseg.localization.tracks_seen import rail_heads
+from railseg.classical.config import RailsConfig
+from railseg.localization.tracks_seen import head_distance, rail_heads
 from railseg.section import Section
 
 REACH_POINTS = 5  # map points per particle over the candidates' reach
@@ -46,14 +47,20 @@ class Track(Protocol):
     """What the term needs of a map (:class:`railseg.localization.railmap.RailMap`); its
     ``switches`` (S, 2), where it has them, mark where the term is left out."""
 
-    def pose(self, edge: np.ndarray, frac: np.ndarray,
-             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def pose(
+        self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Position (K, 2) and heading (K,)."""
         ...
 
-    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
-             distance: np.ndarray, rng: np.random.Generator,
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def move(
+        self,
+        edge: np.ndarray,
+        frac: np.ndarray,
+        direction: np.ndarray,
+        distance: np.ndarray,
+        rng: np.random.Generator,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Move along the graph."""
         ...
 
@@ -68,7 +75,6 @@ class BendConfig(Section):
     max_height_m: float = Field(
         2.5, gt=0, description="points this far above the window's 5 % height are dropped (m)"
     )
-    gauge_m: float = Field(1.507, gt=0, description="distance of a track's rail heads (m)")
     fit_gate_m: float = Field(0.15, gt=0, description="candidates farther off a fit are dropped")
     min_points: int = Field(40, ge=5, description="fewest candidates of a fit")
     min_reach_m: float = Field(12.0, gt=0, description="least extent along of a fit's candidates")
@@ -98,8 +104,9 @@ def _fit(x: np.ndarray, y: np.ndarray, deg: int = 2) -> tuple[np.ndarray, np.nda
     return coef, cov
 
 
-def _paired_centre(x: np.ndarray, y: np.ndarray, half: float, bin_m: float = 0.05,
-                   min_cells: int = 3) -> float | None:  # fmt: skip
+def _paired_centre(
+    x: np.ndarray, y: np.ndarray, half: float, bin_m: float = 0.05, min_cells: int = 3
+) -> float | None:
     """The own track's centre offset (m) within ``NEAR_M`` along: the offset within 1 m of the
     sensor whose two rails (+-``half``) both hold candidates in the most 1 m cells along (a
     ballast shoulder or a kerb is one line, not a pair); None below ``min_cells``."""
@@ -124,7 +131,7 @@ def _paired_centre(x: np.ndarray, y: np.ndarray, half: float, bin_m: float = 0.0
     return float(offs[best]) if score[best] >= min_cells else None
 
 
-def bend_of(cand: np.ndarray, cfg: BendConfig) -> Bend | None:
+def bend_of(cand: np.ndarray, cfg: BendConfig, head_m: float) -> Bend | None:
     """The bend of the own track from rail-head candidates (M, >=2), sensor frame: the centre
     line started at the best pair of rails within ``NEAR_M`` along, then fitted over windows
     growing by 5 m to ``max_along_m``, each time to the candidates about the last fit (tight
@@ -132,7 +139,7 @@ def bend_of(cand: np.ndarray, cfg: BendConfig) -> Bend | None:
     candidates reach ``min_reach_m`` along, then a parabola."""
     if len(cand) < cfg.min_points:
         return None
-    x, y, half = cand[:, 0], cand[:, 1], 0.5 * cfg.gauge_m
+    x, y, half = cand[:, 0], cand[:, 1], 0.5 * head_m
     centre = _paired_centre(x, y, half)
     if centre is None:
         return None
@@ -148,20 +155,38 @@ def bend_of(cand: np.ndarray, cfg: BendConfig) -> Bend | None:
         coef, cov = _fit(x[keep], yc[keep], 2 if np.ptp(x[keep]) >= cfg.min_reach_m else 1)
     if keep.sum() < cfg.min_points or np.ptp(x[keep]) < cfg.min_reach_m:
         return None
-    return Bend(float(coef[2]), float(np.sqrt(max(cov[2, 2], 0.0))), float(x[keep].min()),
-                float(x[keep].max()))  # fmt: skip
+    return Bend(
+        float(coef[2]),
+        float(np.sqrt(max(cov[2, 2], 0.0))),
+        float(x[keep].min()),
+        float(x[keep].max()),
+    )
 
 
-def detect_bend(pts: np.ndarray, cfg: BendConfig) -> Bend | None:
-    """The own track's bend in one deskewed scan (N, >=3), sensor frame (module docstring)."""
+def detect_bend(
+    pts: np.ndarray, cfg: BendConfig, rails: RailsConfig | None = None, gauge: float | None = None
+) -> Bend | None:
+    """The own track's bend in one deskewed scan (N, >=3), sensor frame (module docstring), for
+    the rail settings ``rails`` (default: classical.rails' defaults) and the track's ``gauge``
+    (None: ``rails.gauge``)."""
     if len(pts) == 0:
         return None
-    cand = rail_heads(pts, cfg.min_along_m, cfg.max_along_m, cfg.max_lateral_m, cfg.max_height_m)
-    return bend_of(cand, cfg)
+    rails = rails or RailsConfig()
+    cand = rail_heads(
+        pts, cfg.min_along_m, cfg.max_along_m, cfg.max_lateral_m, cfg.max_height_m, rails
+    )
+    return bend_of(cand, cfg, head_distance(rails, gauge))
 
 
-def map_bend(railmap: Track, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
-             x0: float, x1: float) -> np.ndarray:  # fmt: skip
+def map_bend(
+    railmap: Track,
+    edge: np.ndarray,
+    frac: np.ndarray,
+    dirn: np.ndarray,
+    h: np.ndarray,
+    x0: float,
+    x1: float,
+) -> np.ndarray:
     """Per particle, the bend ``c`` of its map centre line over ``x0``-``x1`` m along its
     direction of travel, in the frame of its heading ``h``."""
     origin = railmap.pose(edge, frac)[0]
@@ -182,8 +207,15 @@ def map_bend(railmap: Track, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarra
     return np.where(ok, np.linalg.solve(gram, rhs[..., None])[:, 2, 0], 0.0)
 
 
-def bend_loglik(railmap: Track, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, h: np.ndarray,
-                bend: Bend | None, cfg: BendConfig) -> np.ndarray:  # fmt: skip
+def bend_loglik(
+    railmap: Track,
+    edge: np.ndarray,
+    frac: np.ndarray,
+    dirn: np.ndarray,
+    h: np.ndarray,
+    bend: Bend | None,
+    cfg: BendConfig,
+) -> np.ndarray:
     """Per particle: the log weight of the seen bend (module docstring)."""
     ll = np.zeros(len(edge))
     if bend is None or cfg.weight <= 0 or len(edge) == 0:

@@ -5,8 +5,8 @@ the own track's bend) goes in; the loop picks the motion the filter moves by (th
 or the assumed speed where ICP cannot see along the track), feeds it the GNSS fixes that are
 due, steps :class:`~railseg.localization.mcl.RailMcl` and keeps the motion to assume for the
 next scan's deskew and ICP guess. :func:`railseg.localization.replay.replay` runs it beside its
-sensing; ``bench/localization_dev.py`` runs it again on the recorded sensing of a replay, with
-other settings or filter seeds.
+sensing; ``bench/experiments/localization_dev.py`` runs it again on the recorded sensing of a
+replay, with other settings or filter seeds.
 """
 
 from __future__ import annotations
@@ -45,8 +45,13 @@ def start_speed(t: np.ndarray, xy: np.ndarray, window_s: float = 3.0) -> float:
 class FilterLoop:
     """Per scan: motion, due fixes and one filter step; the estimates kept in arrays."""
 
-    def __init__(self, mcl: RailMcl, cfg: LocalizationConfig, times: np.ndarray,
-                 fixes: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:  # fmt: skip
+    def __init__(
+        self,
+        mcl: RailMcl,
+        cfg: LocalizationConfig,
+        times: np.ndarray,
+        fixes: tuple[np.ndarray, np.ndarray, np.ndarray],
+    ) -> None:
         self.mcl, self.cfg, self.times = mcl, cfg, times
         self.ft, self.fxy, self.fstd = fixes
         s = len(times)
@@ -71,8 +76,11 @@ class FilterLoop:
                 lag = self.times[k] - self.ft[self.fi]
                 h = self.head[k - 1] if k else 0.0
                 ahead = self.motion[0] / self.period * lag if k else 0.0
-                fix = (self.fxy[self.fi] + ahead * np.array([np.cos(h), np.sin(h)]),
-                       float(self.fstd[self.fi]), float(self.ft[self.fi]))  # fmt: skip
+                fix = (
+                    self.fxy[self.fi] + ahead * np.array([np.cos(h), np.sin(h)]),
+                    float(self.fstd[self.fi]),
+                    float(self.ft[self.fi]),
+                )
                 self.t_fix = self.ft[self.fi]
             self.fi += 1
         return fix
@@ -88,8 +96,9 @@ class FilterLoop:
             dx, dy, dyaw, bad = st.dx, st.dy, st.dyaw, False
         fix = self._due_fix(k)
         det = sensed.det
-        est = self.mcl.step(dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, sensed.seen,
-                            sensed.bend)  # fmt: skip
+        est = self.mcl.step(
+            dx, dy, dyaw, bad, det.foot_xy, det.sigma, fix, sensed.seen, sensed.bend
+        )
         self.xy[k], self.head[k] = est.xy, est.heading
         self.spread[k], self.mass[k], self.degen[k] = est.spread_m, est.mass, bad
         self.edges[k] = est.edge

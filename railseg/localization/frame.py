@@ -67,7 +67,8 @@ def frame_from_epsg(code: int | str, origin: tuple[float, float, float] = (0.0, 
 
 
 def read_frame(path: Path | str) -> Frame:
-    """Read ``frame.json``; one-line InputError for a missing file, bad JSON or unknown CRS."""
+    """Read ``frame.json``; one-line InputError for a missing file, bad JSON, a missing ``crs`` or
+    ``origin`` (never taken as zero: an origin is what makes the local frame), or an unknown CRS."""
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -75,9 +76,12 @@ def read_frame(path: Path | str) -> Frame:
         raise InputError(path, "frame file not found") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(path, f"cannot read the frame ({type(exc).__name__})") from None
+    need = "it needs a 'crs' and an 'origin' [E0, N0, U0]"
     if not isinstance(data, dict) or "crs" not in data:
-        raise InputError(path, "frame.json needs a 'crs' and an 'origin' [E0, N0, U0]")
-    origin = data.get("origin", [0.0, 0.0, 0.0])
+        raise InputError(path, f"frame.json has no 'crs': {need}")
+    if "origin" not in data:
+        raise InputError(path, f"frame.json has no 'origin': {need} (it is never taken as zero)")
+    origin = data["origin"]
     try:
         origin = np.asarray(origin, np.float64).reshape(3)
     except (TypeError, ValueError):

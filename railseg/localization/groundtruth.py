@@ -14,12 +14,34 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
+from pydantic import Field
 
 from railseg.errors import InputError
-from railseg.localization.config import GroundTruthConfig
 from railseg.localization.frame import Frame
 from railseg.localization.railmap import RailMap
-from railseg.localization.tripfiles import GnssFixes, read_gnss, read_times
+from railseg.localization.trip_io import GnssFixes, read_gnss, read_times
+from railseg.section import Section
+
+
+class GroundTruthConfig(Section):
+    lookahead_m: float = Field(7.0, gt=0, description="distance to the look-ahead fix (m)")
+    max_std_m: float = Field(10.0, gt=0, description="fixes with a larger std_m are dropped")
+    max_offset_m: float = Field(
+        15.0, gt=0, description="fixes farther than this from the matched path are dropped (m)"
+    )
+    target_slack_m: float = Field(
+        1.5, ge=0, description="look-ahead targets: edges this much farther than the nearest"
+    )
+    rewind_offset_m: float = Field(
+        3.0, gt=0, description="rms offset of the fixes a rewound path must keep (m)"
+    )
+    rewind_fixes: int = Field(
+        30, ge=1, description="anchors the matching may rewind when a fix is unreachable"
+    )
+    max_path_factor: float = Field(
+        3.0, gt=1, description="longest path searched, times the straight distance, plus 100 m"
+    )
+
 
 Piece = tuple[int, float, float, int]  # edge, s from, s to (m along the edge), direction
 
@@ -36,17 +58,11 @@ class GroundTruth:
     frac: np.ndarray
     direction: np.ndarray
     valid: np.ndarray
-    used_fixes: int = 0
-
-    def tum_rows(self) -> np.ndarray:
-        """(N, 8) rows ``t x y z qx qy qz qw`` (yaw-only orientation) for a TUM file."""
-        h = self.heading / 2
-        zero = np.zeros_like(h)
-        return np.column_stack([self.t, self.xy, self.z, zero, zero, np.sin(h), np.cos(h)])
 
 
-def _path(m: RailMap, cur: tuple[int, float, int], target: tuple[int, float],
-          limit: float) -> tuple[list[Piece], float] | None:  # fmt: skip
+def _path(
+    m: RailMap, cur: tuple[int, float, int], target: tuple[int, float], limit: float
+) -> tuple[list[Piece], float] | None:
     """Shortest path (pieces, length) from ``cur`` (edge, s, dir) to ``target`` (edge, s)."""
     e, s, d = cur
     et, st = target
@@ -113,8 +129,9 @@ def _state(m: RailMap, pieces: list[Piece], arc: float) -> tuple[int, float, int
     return int(e[0]), float(f[0] * m.length[e[0]]), int(d[0])
 
 
-def _start(m: RailMap, fxy: np.ndarray, i: int, cfg: GroundTruthConfig,
-           heading: float | None = None) -> tuple[int, float, int]:  # fmt: skip
+def _start(
+    m: RailMap, fxy: np.ndarray, i: int, cfg: GroundTruthConfig, heading: float | None = None
+) -> tuple[int, float, int]:
     """Fix ``i`` matched to the nearest edge; the direction that reaches the look-ahead fix by
     the shorter path (or, given ``heading``, the one closer to it)."""
     e, f, _, h = m.nearest(fxy[i : i + 1])
@@ -176,14 +193,16 @@ def _match(m: RailMap, ft: np.ndarray, fxy: np.ndarray, cfg: GroundTruthConfig) 
     return anchors, segs
 
 
-def ground_truth_from_gnss(m: RailMap, fixes: GnssFixes, times: np.ndarray,
-                           cfg: GroundTruthConfig | None = None) -> GroundTruth:  # fmt: skip
+def ground_truth_from_gnss(
+    m: RailMap, fixes: GnssFixes, times: np.ndarray, cfg: GroundTruthConfig | None = None
+) -> GroundTruth:
     """Map-matched positions at ``times`` from GNSS ``fixes`` on the rail map ``m``."""
     cfg = cfg or GroundTruthConfig()
     keep = fixes.std <= cfg.max_std_m
     if not keep.any():
         raise InputError(fixes.source, f"no GNSS fix with std_m <= {cfg.max_std_m:g} m")
     ft, fxy, fz = fixes.t[keep], fixes.xy[keep], fixes.z[keep]
+    m.check_fixes_inside(fxy, fixes.source)
     m.check_near(fxy[0])
     times = np.asarray(times, np.float64)
     anchors, segs = _match(m, ft, fxy, cfg)
@@ -203,30 +222,13 @@ def ground_truth_from_gnss(m: RailMap, fixes: GnssFixes, times: np.ndarray,
         valid[sel] = True
     xy, heading = m.pose(edge, frac, dirn)
     z = np.interp(times, ft, fz)
-    return GroundTruth(times, xy, z, heading, edge, frac, dirn, valid, len(anchors))
+    return GroundTruth(times, xy, z, heading, edge, frac, dirn, valid)
 
 
-def ground_truth_for_trip(trip_dir: Path | str, m: RailMap, frame: Frame,
-                          cfg: GroundTruthConfig | None = None) -> GroundTruth:  # fmt: skip
+def ground_truth_for_trip(
+    trip_dir: Path | str, m: RailMap, frame: Frame, cfg: GroundTruthConfig | None = None
+) -> GroundTruth:
     """Ground truth of a trip folder from its ``gnss.csv`` and ``times.txt``."""
     trip_dir = Path(trip_dir)
     fixes = read_gnss(trip_dir / "gnss.csv", frame)
     return ground_truth_from_gnss(m, fixes, read_times(trip_dir / "times.txt"), cfg)
-
-
-def errors_against(gt: GroundTruth, poses: np.ndarray) -> dict[str, float]:
-    """Along-track, cross-track and 2D error (m) of ``gt`` against KITTI poses (N, 3, 4)."""
-    p = np.asarray(poses).reshape(-1, 3, 4)
-    if len(p) != len(gt.t):
-        raise InputError("poses.txt", f"{len(p)} poses for {len(gt.t)} scan times")
-    yaw = np.arctan2(p[:, 1, 0], p[:, 0, 0])
-    err = (gt.xy - p[:, :2, 3])[gt.valid]
-    y = yaw[gt.valid]
-    along = err[:, 0] * np.cos(y) + err[:, 1] * np.sin(y)
-    cross = -err[:, 0] * np.sin(y) + err[:, 1] * np.cos(y)
-    d2 = np.hypot(along, cross)
-    out = {"scans": int(gt.valid.sum())}
-    for name, v in (("along", along), ("cross", cross), ("2d", d2)):
-        out |= {f"{name}_rmse_m": float(np.sqrt(np.mean(v**2))),
-                f"{name}_max_m": float(np.abs(v).max())}  # fmt: skip
-    return out

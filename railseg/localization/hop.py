@@ -27,13 +27,17 @@ ALONG_M = 2.0  # a snapped point farther along or behind than this is not beside
 class Rails(Protocol):
     """What a hop needs of a map (:class:`railseg.localization.railmap.RailMap`)."""
 
-    def nearest(self, xy: np.ndarray, k: int = 4,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def nearest(
+        self,
+        xy: np.ndarray,
+        k: int = 4,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Nearest rail point: (edge, frac, distance, heading)."""
         ...
 
-    def pose(self, edge: np.ndarray, frac: np.ndarray,
-             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def pose(
+        self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Position (K, 2) and heading (K,)."""
         ...
 
@@ -44,16 +48,28 @@ class RailGraph(Rails, Protocol):
     poles: np.ndarray
     edges: list
 
-    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
-             distance: np.ndarray, rng: np.random.Generator,
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def move(
+        self,
+        edge: np.ndarray,
+        frac: np.ndarray,
+        direction: np.ndarray,
+        distance: np.ndarray,
+        rng: np.random.Generator,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Move along the graph."""
         ...
 
 
-def parallel_hops(rails: Rails, xy: np.ndarray, heading: np.ndarray, rng: np.random.Generator,
-                  min_m: float, max_m: float, flip: float = 0.0, allow_flip: bool = True,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+def parallel_hops(
+    rails: Rails,
+    xy: np.ndarray,
+    heading: np.ndarray,
+    rng: np.random.Generator,
+    min_m: float,
+    max_m: float,
+    flip: float = 0.0,
+    allow_flip: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """For K positions (K, 2) travelling ``heading`` (K,): ``(ok, edge, frac, direction)`` of the
     same place on a parallel track (module docstring); ``ok`` is False where there is none.
     A share ``flip`` reverses while ``allow_flip``; its draw is made either way, so the random

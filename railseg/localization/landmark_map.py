@@ -1,36 +1,44 @@
-"""The pole landmark map: from OSM masts, a surveyed CSV, or a mapping run (seed 001, III-A).
+"""The pole landmark map: its files (OSM masts, a surveyed CSV), clustering, and the comparison
+with a synthetic trip's truth masts.
 
-The semi-automatic method: run a pole detector on every scan of a trip, place each foot point
-in the local frame with the truth (``poses.txt``) or the GNSS ground truth, cluster the
-detections and keep clusters seen in ``min_hits`` scans. Maps are written as OSM nodes tagged
-``power=catenary_mast`` or as a CSV of local ``x,y``; see docs/architecture.md ("Maps").
+Maps are written as OSM nodes tagged ``power=catenary_mast`` or as a CSV of local ``x,y``; see
+docs/architecture.md ("Maps"). A map from a mapping run: :mod:`railseg.localization.landmark_trip`.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+from pydantic import Field
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from railseg.classical.poles import detect_poles, read_scan
-from railseg.errors import InputError
-from railseg.localization.config import LandmarkMapConfig, LocalizationConfig
-from railseg.localization.frame import Frame, read_frame
-from railseg.localization.groundtruth import ground_truth_for_trip
+from railseg.errors import InputError, OutputError, os_problem
+from railseg.localization.frame import Frame
 from railseg.localization.osm import read_osm
-from railseg.localization.railmap import RailMap
-from railseg.localization.sweep import column_fraction, resolve_sweep
-from railseg.localization.tripfiles import read_poses, read_times
+from railseg.section import Section
 
-Detector = Callable[[np.ndarray], np.ndarray]  # scan (N, 4) float32 -> feet (P, 2), sensor frame
+
+class LandmarkMapConfig(Section):
+    cluster_m: float = Field(0.8, gt=0, description="detections closer than this are one pole")
+    min_hits: int = Field(3, ge=1, description="detections (scans) a mapped pole needs")
+    max_range_m: float = Field(40.0, gt=0, description="detections farther from the sensor unused")
+    compare_m: float = Field(1.5, gt=0, description="radius matching map poles to truth (m)")
+    deskew: bool = Field(
+        True, description="move each detection to the sweep end with the scan's motion"
+    )
+    sweep_start_deg: float | None = Field(
+        None, description="azimuth of a sweep's first column (deg, +y left); null: the trip's"
+    )
+    sweep_deg: float | None = Field(
+        None, gt=0, le=360, description="azimuth swept clockwise per sweep; null: the trip's"
+    )
 
 
 @dataclass
@@ -39,11 +47,6 @@ class Landmarks:
 
     xy: np.ndarray
     hits: np.ndarray
-
-
-def classical_feet(scan: np.ndarray) -> np.ndarray:
-    """Foot points (P, 2) of the classical pole detector in the sensor frame."""
-    return detect_poles(scan).xy
 
 
 def read_landmarks(path: Path | str, frame: Frame) -> np.ndarray:
@@ -73,8 +76,7 @@ def read_landmarks(path: Path | str, frame: Frame) -> np.ndarray:
     return a if cols == ("x", "y") else frame.to_local(a[:, 0], a[:, 1])
 
 
-def cluster_detections(xy: np.ndarray, scan: np.ndarray, radius: float,
-                       min_hits: int) -> Landmarks:  # fmt: skip
+def cluster_detections(xy: np.ndarray, scan: np.ndarray, radius: float, min_hits: int) -> Landmarks:
     """Single-linkage clusters of detections (D, 2) closer than ``radius``; a cluster seen in
     ``min_hits`` distinct scans becomes a pole at the median of its detections."""
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
@@ -95,61 +97,6 @@ def cluster_detections(xy: np.ndarray, scan: np.ndarray, radius: float,
     return Landmarks(np.asarray(centres).reshape(-1, 2), np.asarray(hits, np.int64))
 
 
-def _scan_poses(trip: Path, source: str, n: int, frame: Frame,
-                loc: LocalizationConfig) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Sensor position (n, 2) and yaw (n,) per scan from the truth or the GNSS ground truth."""
-    if source == "truth":
-        p = read_poses(trip / "poses.txt")
-        if len(p) != n:
-            raise InputError(trip / "poses.txt", f"{len(p)} poses for {n} scans")
-        return p[:, :2, 3], np.arctan2(p[:, 1, 0], p[:, 0, 0])
-    if source != "gnss":
-        raise InputError(trip, f"pose source must be 'truth' or 'gnss' (got {source!r})")
-    rail = RailMap.for_trip(trip, None, loc.railmap)
-    gt = ground_truth_for_trip(trip, rail, frame, loc.groundtruth)
-    return gt.xy, gt.heading
-
-
-def build_landmarks(trip_dir: Path | str, out_path: Path | str | None = None,
-                    source: str = "truth", detector: Detector | None = None,
-                    cfg: LocalizationConfig | None = None) -> Landmarks:  # fmt: skip
-    """Map the poles of a trip: detect in every scan, place with ``source`` poses (``truth``
-    from poses.txt or ``gnss``), cluster; write ``out_path`` (``.osm`` or ``.csv``) if given."""
-    trip, loc = Path(trip_dir), cfg or LocalizationConfig()
-    lm: LandmarkMapConfig = loc.landmark_map
-    detector = detector or classical_feet
-    scans = sorted((trip / "velodyne").glob("*.bin"))
-    if not scans:
-        raise InputError(trip / "velodyne", "no scans (*.bin) in the trip")
-    times = read_times(trip / "times.txt")
-    if len(times) != len(scans):
-        raise InputError(trip / "times.txt", f"{len(times)} times for {len(scans)} scans")
-    frame = read_frame(trip / "frame.json")
-    pos, yaw = _scan_poses(trip, source, len(scans), frame, loc)
-    step = np.diff(pos, axis=0) / np.diff(times)[:, None]  # velocity (m/s) over each period
-    vel = np.vstack([step[:1], step]) if len(step) else np.zeros((1, 2))
-    period = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
-    sweep = resolve_sweep(lm.sweep_start_deg, lm.sweep_deg, trip)  # the trip's sensor
-    found, which = [], []
-    for k, path in enumerate(scans):
-        if path.stat().st_size % 16:
-            raise InputError(path, "scan size is not a multiple of 16 bytes")
-        feet = np.asarray(detector(read_scan(path)), np.float64).reshape(-1, 2)
-        feet = feet[np.hypot(feet[:, 0], feet[:, 1]) <= lm.max_range_m]
-        c, s = np.cos(yaw[k]), np.sin(yaw[k])
-        world = feet @ np.array([[c, s], [-s, c]]) + pos[k]
-        if lm.deskew:  # a column seen before the sweep end: the sensor was behind pos[k]
-            frac = column_fraction(feet, *sweep)
-            world -= (1.0 - frac)[:, None] * vel[k] * period
-        found.append(world)
-        which.append(np.full(len(feet), k))
-    xy = np.vstack(found) if found else np.zeros((0, 2))
-    marks = cluster_detections(xy, np.concatenate(which), lm.cluster_m, lm.min_hits)
-    if out_path is not None:
-        write_landmarks(out_path, marks.xy, frame)
-    return marks
-
-
 def write_landmarks(path: Path | str, xy: np.ndarray, frame: Frame) -> None:
     """Write poles as OSM XML nodes (``power=catenary_mast``; ``.osm``) or CSV ``x,y``
     (local metres; any other suffix), through a temporary file and a rename."""
@@ -157,8 +104,10 @@ def write_landmarks(path: Path | str, xy: np.ndarray, frame: Frame) -> None:
     xy = np.asarray(xy, np.float64).reshape(-1, 2)
     if path.suffix.lower() == ".osm":
         lon, lat = frame.to_wgs84(xy)
-        rows = ["<?xml version='1.0' encoding='UTF-8'?>",
-                '<osm version="0.6" generator="railseg.localization" upload="false">']  # fmt: skip
+        rows = [
+            "<?xml version='1.0' encoding='UTF-8'?>",
+            '<osm version="0.6" generator="railseg.localization" upload="false">',
+        ]
         tag = f'\n    <tag k="power" v={quoteattr("catenary_mast")}/>\n  </node>'
         for i, (lo, la) in enumerate(zip(lon, lat, strict=True), start=1):
             rows.append(f'  <node id="-{i}" version="1" lat="{la:.9f}" lon="{lo:.9f}">{tag}')
@@ -171,7 +120,10 @@ def write_landmarks(path: Path | str, xy: np.ndarray, frame: Frame) -> None:
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise InputError(path, f"cannot write the landmark map ({exc.strerror})") from None
+        raise OutputError(f"{path}: cannot write the landmark map ({os_problem(exc)})") from None
+    except BaseException:  # an interrupt: no temporary is left
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def truth_masts(trip_dir: Path | str) -> np.ndarray:
@@ -193,8 +145,9 @@ def compare_landmarks(map_xy: np.ndarray, truth_xy: np.ndarray, radius: float) -
     if len(a) and len(b):
         d, j = cKDTree(b).query(a, k=min(4, len(b)), distance_upper_bound=radius)
         d, j = np.asarray(d).reshape(len(a), -1), np.asarray(j).reshape(len(a), -1)
-        pairs = sorted((float(d[i, q]), i, int(j[i, q])) for i, q in zip(*np.nonzero(d <= radius),
-                       strict=True))  # fmt: skip
+        pairs = sorted(
+            (float(d[i, q]), i, int(j[i, q])) for i, q in zip(*np.nonzero(d <= radius), strict=True)
+        )
     used_a, used_b, err = set(), set(), []
     for dist, i, k in pairs:
         if i not in used_a and k not in used_b:
@@ -202,16 +155,35 @@ def compare_landmarks(map_xy: np.ndarray, truth_xy: np.ndarray, radius: float) -
             used_b.add(k)
             err.append(dist)
     e = np.asarray(err)
-    stats = {"mean_m": float(e.mean()), "median_m": float(np.median(e)),
-             "rmse_m": float(np.sqrt(np.mean(e**2))), "max_m": float(e.max())} if len(e) else {
-             "mean_m": float("nan"), "median_m": float("nan"), "rmse_m": float("nan"),
-             "max_m": float("nan")}  # fmt: skip
-    return {"map": len(a), "truth": len(b), "matched": len(e), "missing": len(b) - len(e),
-            "spurious": len(a) - len(e), "radius_m": float(radius), **stats}  # fmt: skip
+    stats = (
+        {
+            "mean_m": float(e.mean()),
+            "median_m": float(np.median(e)),
+            "rmse_m": float(np.sqrt(np.mean(e**2))),
+            "max_m": float(e.max()),
+        }
+        if len(e)
+        else {
+            "mean_m": float("nan"),
+            "median_m": float("nan"),
+            "rmse_m": float("nan"),
+            "max_m": float("nan"),
+        }
+    )
+    return {
+        "map": len(a),
+        "truth": len(b),
+        "matched": len(e),
+        "missing": len(b) - len(e),
+        "spurious": len(a) - len(e),
+        "radius_m": float(radius),
+        **stats,
+    }
 
 
-def compare_to_trip(map_xy: np.ndarray, trip_dir: Path | str,
-                    cfg: LandmarkMapConfig | None = None) -> dict:  # fmt: skip
+def compare_to_trip(
+    map_xy: np.ndarray, trip_dir: Path | str, cfg: LandmarkMapConfig | None = None
+) -> dict:
     """:func:`compare_landmarks` against a synthetic trip's truth masts within ``compare_m``."""
     cfg = cfg or LandmarkMapConfig()
     return compare_landmarks(map_xy, truth_masts(trip_dir), cfg.compare_m)

@@ -43,9 +43,6 @@ class LandmarkConfig(Section):
     trunk_radius_m: float = Field(
         0.5, gt=0, description="NetPoles: keep the points this near (xy) the lower half's mean"
     )
-    net_threads: int = Field(
-        1, ge=1, description="onnxruntime threads of NetPoles (the replay runs it beside ICP)"
-    )
     net_every_scans: int = Field(
         2, ge=1, description="NetPoles segments every n-th scan it is given (others: no poles)"
     )
@@ -174,7 +171,9 @@ class NetPoles:
     """Poles from the ``scan`` ONNX network (a model of another preset is refused): its mast
     points clustered into column instances, then :func:`check_instances`."""
 
-    def __init__(self, model: Path | str | None, cfg: LandmarkConfig | None = None) -> None:
+    def __init__(
+        self, model: Path | str | None, cfg: LandmarkConfig | None = None, threads: int = 1
+    ) -> None:
         self.cfg = cfg or LandmarkConfig()
         try:
             from railseg.net.runtime import OnnxSegmenter
@@ -184,7 +183,7 @@ class NetPoles:
             ) from None
         if model is None:  # the shipped scan model (railseg/models/scan.json is its card)
             model = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
-        self.segmenter = OnnxSegmenter(model, threads=self.cfg.net_threads, preset="scan")
+        self.segmenter = OnnxSegmenter(model, threads=threads, preset="scan")
         self.calls = 0
 
     def detect(self, scan: np.ndarray) -> Detections:
@@ -200,10 +199,13 @@ class NetPoles:
         return check_instances(xyz, inst, self.cfg)
 
 
-def make_detector(kind: str, model: Path | str | None, cfg: LandmarkConfig) -> PoleDetector:
-    """``classical`` or ``net`` detector."""
+def make_detector(
+    kind: str, model: Path | str | None, cfg: LandmarkConfig, threads: int = 1
+) -> PoleDetector:
+    """``classical`` or ``net`` detector; ``threads``: the network's onnxruntime threads
+    (:func:`railseg.threads.onnx_threads`)."""
     if kind == "classical":
         return ClassicalPoles(cfg)
     if kind == "net":
-        return NetPoles(model, cfg)
+        return NetPoles(model, cfg, threads)
     raise RailsegError(f"--landmarks must be classical or net (got {kind!r})")

@@ -86,17 +86,21 @@ class Estimate:
     edge: int
     spread_m: float  # weighted std of all particles (m)
     mass: float  # weight share of the particles pooled into the estimate
-    n_eff: float
     recovered: bool
 
 
 class RailMcl:
     """The particle filter; :meth:`start`, then :meth:`step` once per scan."""
 
-    def __init__(self, railmap: RailGraph, cfg: FilterConfig | None = None,
-                 mcfg: MeasureConfig | None = None, seed: int = 0,
-                 tcfg: TracksSeenConfig | None = None,
-                 bcfg: BendConfig | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        railmap: RailGraph,
+        cfg: FilterConfig | None = None,
+        mcfg: MeasureConfig | None = None,
+        seed: int = 0,
+        tcfg: TracksSeenConfig | None = None,
+        bcfg: BendConfig | None = None,
+    ) -> None:
         self.map, self.bcfg = railmap, bcfg or BendConfig()
         self.cfg = cfg or FilterConfig()
         self.mcfg, self.tcfg = mcfg or MeasureConfig(), tcfg or TracksSeenConfig()
@@ -122,8 +126,9 @@ class RailMcl:
             self._cache = self._poses(self.edge, self.frac, self.dirn, self.lat)
         return self._cache
 
-    def _poses(self, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray,
-               lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def _poses(
+        self, edge: np.ndarray, frac: np.ndarray, dirn: np.ndarray, lat: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         m, w = self.map, self.cfg.heading_window_m
         xy, h0 = m.pose(edge, frac, dirn)
         ahead = m.move(edge, frac, dirn, w, np.random.default_rng(0))
@@ -163,16 +168,27 @@ class RailMcl:
         n = len(self.edge)
         old_xy, old_h = self.poses()
         dist = dx + self.rng.normal(0.0, 1.0, n) * (a0 + a1 * abs(dx))
-        self.edge, self.frac, self.dirn = self.map.move(self.edge, self.frac, self.dirn, dist,
-                                                        self.rng)  # fmt: skip
-        self.lat = np.clip(self.lat + self.rng.normal(0.0, c.lat_std_m, n), -c.lat_max_m,
-                           c.lat_max_m)  # fmt: skip
+        self.edge, self.frac, self.dirn = self.map.move(
+            self.edge, self.frac, self.dirn, dist, self.rng
+        )
+        self.lat = np.clip(
+            self.lat + self.rng.normal(0.0, c.lat_std_m, n), -c.lat_max_m, c.lat_max_m
+        )
         self._cache = None
         return old_xy, old_h
 
-    def step(self, dx: float, dy: float, dyaw: float, degenerate: bool, feet: np.ndarray,
-             sigma: np.ndarray, fix: tuple | None = None,
-             seen: np.ndarray | None = None, bend: Bend | None = None) -> Estimate:  # fmt: skip
+    def step(
+        self,
+        dx: float,
+        dy: float,
+        dyaw: float,
+        degenerate: bool,
+        feet: np.ndarray,
+        sigma: np.ndarray,
+        fix: tuple | None = None,
+        seen: np.ndarray | None = None,
+        bend: Bend | None = None,
+    ) -> Estimate:
         """One scan: odometry ``(dx, dy, dyaw)``, detections (P, 2) with ``sigma`` (P,), an
         optional good GNSS fix ``(xy, std[, t])`` moved to the scan time, and the offsets
         (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`) and the own
@@ -188,8 +204,11 @@ class RailMcl:
         if fix is not None and self.mcfg.gnss_tau_s > 0 and len(fix) > 2:
             ll += self.memory.loglik(xy, fix[0], fix[1], fix[2])
         elif fix is not None:
-            extra = 0.0 if self.heading is None else self.scatter.extra(fix[0], fix[1], self.xy,
-                                                                        self.heading)  # fmt: skip
+            extra = (
+                0.0
+                if self.heading is None
+                else self.scatter.extra(fix[0], fix[1], self.xy, self.heading)
+            )
             ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
         self.logw += ll
         self.logw -= self.logw.max()
@@ -210,8 +229,9 @@ class RailMcl:
             return
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()
-        ok, e, f, d = parallel_hops(self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m,
-                                    c.hop_flip, flip)  # fmt: skip
+        ok, e, f, d = parallel_hops(
+            self.map, xy[idx], h[idx], self.rng, c.hop_min_m, c.hop_max_m, c.hop_flip, flip
+        )
         if not len(idx := idx[ok]):
             return
         self.edge[idx], self.frac[idx], self.dirn[idx] = e[ok], f[ok], d[ok]
@@ -266,8 +286,7 @@ class RailMcl:
         head = float(np.arctan2((ws * np.sin(h[near])).sum(), (ws * np.cos(h[near])).sum()))
         mean = (w[:, None] * xy).sum(0)
         spread = float(np.sqrt((w * ((xy - mean) ** 2).sum(1)).sum()))
-        return Estimate(pos, head, best, spread, float(w[near].sum()), float(1.0 / (w**2).sum()),
-                        False)  # fmt: skip
+        return Estimate(pos, head, best, spread, float(w[near].sum()), False)
 
     def _resample_if_needed(self) -> None:
         w = self.weights()

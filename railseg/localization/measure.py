@@ -54,8 +54,16 @@ def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:
     return -np.log1p((r / scale) ** 2)
 
 
-def motion_loglik(old_xy: np.ndarray, old_h: np.ndarray, xy: np.ndarray, h: np.ndarray,
-                  dx: float, dy: float, dyaw: float, cfg: MeasureConfig) -> np.ndarray:  # fmt: skip
+def motion_loglik(
+    old_xy: np.ndarray,
+    old_h: np.ndarray,
+    xy: np.ndarray,
+    h: np.ndarray,
+    dx: float,
+    dy: float,
+    dyaw: float,
+    cfg: MeasureConfig,
+) -> np.ndarray:
     """(a) per particle: the cross-track part of the constrained-vs-unconstrained position
     difference (the along-track part is the motion noise itself), and the heading change."""
     c, s = np.cos(old_h), np.sin(old_h)
@@ -66,9 +74,16 @@ def motion_loglik(old_xy: np.ndarray, old_h: np.ndarray, xy: np.ndarray, h: np.n
     return _cauchy(cross, cfg.motion_scale_m) + _cauchy(dh, cfg.heading_scale_rad)
 
 
-def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.ndarray,
-                    poles: np.ndarray, cfg: MeasureConfig, spread: float = 0.0,
-                    tree: cKDTree | None = None) -> np.ndarray:  # fmt: skip
+def landmark_loglik(
+    xy: np.ndarray,
+    h: np.ndarray,
+    feet: np.ndarray,
+    sigma: np.ndarray,
+    poles: np.ndarray,
+    cfg: MeasureConfig,
+    spread: float = 0.0,
+    tree: cKDTree | None = None,
+) -> np.ndarray:
     """(b) per particle: sum over detections of -d^2 / (2 s^2), d = min(nearest pole, tau);
     tau is ``tau_m``, or up to ``tau_max_m`` while the particles spread (``spread``, m)."""
     tau = float(np.clip(cfg.tau_spread * spread, cfg.tau_m, max(cfg.tau_m, cfg.tau_max_m)))
@@ -79,15 +94,20 @@ def landmark_loglik(xy: np.ndarray, h: np.ndarray, feet: np.ndarray, sigma: np.n
     c, s = np.cos(h)[:, None], np.sin(h)[:, None]
     wx = xy[:, 0, None] + c * feet[None, :, 0] - s * feet[None, :, 1]
     wy = xy[:, 1, None] + s * feet[None, :, 0] + c * feet[None, :, 1]
-    d, _ = tree.query(np.column_stack([wx.ravel(), wy.ravel()]), k=1,
-                      distance_upper_bound=tau)  # fmt: skip
+    d, _ = tree.query(np.column_stack([wx.ravel(), wy.ravel()]), k=1, distance_upper_bound=tau)
     d = np.minimum(d, tau).reshape(n, p)
     var = sigma[None, :] ** 2 + cfg.map_sigma_m**2
     return -cfg.landmark_temper * (d**2 / (2.0 * var)).sum(1)
 
 
-def gnss_loglik(xy: np.ndarray, fix_xy: np.ndarray, std: float, cfg: MeasureConfig,
-                h: np.ndarray | None = None, extra: float = 0.0) -> np.ndarray:  # fmt: skip
+def gnss_loglik(
+    xy: np.ndarray,
+    fix_xy: np.ndarray,
+    std: float,
+    cfg: MeasureConfig,
+    h: np.ndarray | None = None,
+    extra: float = 0.0,
+) -> np.ndarray:
     """(c) per particle: Gaussian in the distance to the fix, std inflated by the bias; with the
     particles' headings ``h``, the cross-track part's variance also by ``extra`` (m^2)."""
     var = std**2 + cfg.gnss_bias_m**2

@@ -72,7 +72,6 @@ class OdomStep:
     dyaw: float  # rad
     forward_info: float  # information along x per keypoint (module docstring)
     degenerate: bool
-    keypoints: int
 
 
 def yaw_of(t: np.ndarray) -> float:
@@ -112,7 +111,7 @@ def deskew(xyz: np.ndarray, motion: tuple[float, float, float], cfg: OdometryCon
 def forward_information(points: np.ndarray, k: int = 10, most: int = 1000) -> float:
     """Mean of (n . x)^2 over points (an even subsample of at most ``most``), n the local
     plane normal (smallest covariance axis of the ``k`` nearest neighbours). On the trips of
-    bench/localization.py (values 0.07-0.18 against the 0.02 threshold) 1,000 samples differ
+    bench/quality/localization.py (values 0.07-0.18 against the 0.02 threshold) 1,000 samples differ
     from 3,000 by 0.007 on average and 0.026 at most, at a third of the time."""
     if len(points) < k + 1:
         return 0.0
@@ -168,13 +167,12 @@ class Odometry:
             self.icp.last_delta = np.asarray(prior, np.float64)
         before = self.icp.last_pose.copy()
         pts = np.ascontiguousarray(above_ground(xyz, self.cfg), np.float64)
-        _, source = self.icp.register_frame(pts, np.zeros(len(pts)))
+        self.icp.register_frame(pts, np.zeros(len(pts)))
         rel = np.linalg.inv(before) @ self.icp.last_pose
         info = forward_information(np.asarray(self._fine))  # what the local map keeps
         first = not self.started
         self.started = True
         if first:
-            return OdomStep(0.0, 0.0, 0.0, info, True, len(source))
+            return OdomStep(0.0, 0.0, 0.0, info, True)
         degenerate = info < self.cfg.min_forward_info
-        return OdomStep(float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel), info, degenerate,
-                        len(source))  # fmt: skip
+        return OdomStep(float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel), info, degenerate)

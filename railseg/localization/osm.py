@@ -15,8 +15,16 @@ import numpy as np
 from railseg.errors import InputError
 
 #: Way tags kept as edge attributes.
-WAY_TAGS = ("railway", "gauge", "electrified", "railway:track_ref", "service", "usage", "ref",
-            "name")  # fmt: skip
+WAY_TAGS = (
+    "railway",
+    "gauge",
+    "electrified",
+    "railway:track_ref",
+    "service",
+    "usage",
+    "ref",
+    "name",
+)
 
 
 @dataclass
@@ -55,8 +63,11 @@ def _runs(way_id: int, refs: list, tags: dict[str, str]) -> tuple[list[OsmWay], 
     return out, missing
 
 
-def read_osm(path: Path | str, railway: tuple[str, ...] | list[str] = ("rail",),
-             exclude_service: tuple[str, ...] | list[str] = ()) -> OsmRail:  # fmt: skip
+def read_osm(
+    path: Path | str,
+    railway: tuple[str, ...] | list[str] = ("rail",),
+    exclude_service: tuple[str, ...] | list[str] = (),
+) -> OsmRail:
     """Railway ways, switches and masts of an OSM XML (``.osm``) or PBF (``.osm.pbf``) file."""
     import osmium
     from osmium.filter import KeyFilter
@@ -87,8 +98,12 @@ def read_osm(path: Path | str, railway: tuple[str, ...] | list[str] = ("rail",),
                 if tags.get("service") in skip:
                     continue
                 nan = float("nan")
-                refs = [(n.ref, n.location.lon, n.location.lat) if n.location.valid()
-                        else (n.ref, nan, nan) for n in obj.nodes]  # fmt: skip
+                refs = [
+                    (n.ref, n.location.lon, n.location.lat)
+                    if n.location.valid()
+                    else (n.ref, nan, nan)
+                    for n in obj.nodes
+                ]
                 runs, missing = _runs(obj.id, refs, tags)
                 out.ways += runs
                 out.clipped_nodes += missing

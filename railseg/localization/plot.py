@@ -9,8 +9,9 @@ import numpy as np
 from railseg.localization.trajectory import track_errors
 
 
-def plot_replay(path: Path, rmap: object, res: object,
-                truth: tuple[np.ndarray, np.ndarray, str] | None) -> Path:  # fmt: skip
+def plot_replay(
+    path: Path, rmap: object, res: object, truth: tuple[np.ndarray, np.ndarray, str]
+) -> Path:
     """Write ``path`` (PNG): top view (rails, map poles, truth, estimate) and, below, the
     along/cross-track error and the particle spread per scan."""
     import matplotlib
@@ -23,8 +24,7 @@ def plot_replay(path: Path, rmap: object, res: object,
         ax.plot(e.xy[:, 0], e.xy[:, 1], color="0.6", lw=1)
     if len(rmap.poles):
         ax.plot(rmap.poles[:, 0], rmap.poles[:, 1], "k.", ms=3, label="map poles")
-    if truth is not None:
-        ax.plot(truth[0][:, 0], truth[0][:, 1], "g-", lw=2, label=f"truth ({truth[2]})")
+    ax.plot(truth[0][:, 0], truth[0][:, 1], "g-", lw=2, label=f"truth ({truth[2]})")
     ax.plot(res.xyz[:, 0], res.xyz[:, 1], "r--", lw=1, label="estimate")
     lo, hi = res.xyz[:, :2].min(0) - 50, res.xyz[:, :2].max(0) + 50
     ax.set_xlim(lo[0], hi[0])
@@ -34,15 +34,22 @@ def plot_replay(path: Path, rmap: object, res: object,
     ax.set_xlabel("x local (m)")
     ax.set_ylabel("y local (m)")
     t = res.times - res.times[0]
-    if truth is not None:
-        along, cross, _ = track_errors(res.xyz[:, :2], truth[0][:, :2], truth[1])
-        bx.plot(t, along, label="along-track error")
-        bx.plot(t, cross, label="cross-track error")
+    along, cross, _ = track_errors(res.xyz[:, :2], truth[0][:, :2], truth[1])
+    bx.plot(t, along, label="along-track error")
+    bx.plot(t, cross, label="cross-track error")
     bx.plot(t, res.spread, label="particle spread (std)", color="0.4")
     deg = np.asarray(res.degenerate, bool)
     if deg.any():
-        bx.fill_between(t, 0, 1, where=deg, transform=bx.get_xaxis_transform(), color="orange",
-                        alpha=0.15, label="degenerate odometry")  # fmt: skip
+        bx.fill_between(
+            t,
+            0,
+            1,
+            where=deg,
+            transform=bx.get_xaxis_transform(),
+            color="orange",
+            alpha=0.15,
+            label="degenerate odometry",
+        )
     bx.set_xlabel("time (s)")
     bx.set_ylabel("m")
     bx.legend(loc="best", fontsize=8)

@@ -48,8 +48,9 @@ def _clean(xy: np.ndarray, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xy[keep], ids[keep]
 
 
-def split_ways(ways: list[tuple[int, np.ndarray, np.ndarray, dict]], switch_ids: np.ndarray,
-               step: float) -> list[Edge]:  # fmt: skip
+def split_ways(
+    ways: list[tuple[int, np.ndarray, np.ndarray, dict]], switch_ids: np.ndarray, step: float
+) -> list[Edge]:
     """Edges from ways ``(way_id, node_ids, xy, tags)``, split where ways share a node, at way
     ends and at switch nodes."""
     uses: dict[int, int] = {}

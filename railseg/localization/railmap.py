@@ -8,24 +8,54 @@ frame (``frame.json``) or a configured EPSG code; see docs/architecture.md, "Map
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import networkx as nx
 import numpy as np
+from pydantic import Field
 from scipy.spatial import cKDTree
 
 from railseg.errors import InputError
-from railseg.localization.config import RailMapConfig
 from railseg.localization.frame import Frame, as_frame
 from railseg.localization.osm import OsmRail, parse_gauge, read_osm
 from railseg.localization.railgraph import Edge, Moves, build_moves, split_ways
+from railseg.section import Section
+
+
+class RailMapConfig(Section):
+    railway: list[str] = Field(
+        ["rail"], description="railway=* way values read (add tram, light_rail, subway)"
+    )
+    exclude_service: list[str] = Field(
+        [], description="service=* values left out (e.g. yard, spur, siding)"
+    )
+    epsg: int | None = Field(None, description="EPSG code used when the trip has no frame.json")
+    densify_m: float = Field(1.0, gt=0, description="longest polyline segment after densifying")
+    max_turn_deg: float = Field(
+        30.0, gt=0, lt=180, description="largest heading change of an allowed move at a node"
+    )
+    tangent_m: float = Field(
+        4.0, gt=0, description="length over which an edge's end heading is measured (m)"
+    )
+    branch: Literal["uniform", "straight"] = Field(
+        "uniform",
+        description="successor at a switch: uniform at random, or the smallest heading change",
+    )
+    near_m: float = Field(50.0, gt=0, description="a fix farther than this from rail: no rail")
 
 
 class RailMap:
     """Rail edges with their allowed moves, map poles (P, 2) and switches (S, 2), local xy."""
 
-    def __init__(self, edges: list[Edge], poles: np.ndarray, switches: np.ndarray,
-                 cfg: RailMapConfig | None = None, frame: Frame | None = None,
-                 source: str = "<map>") -> None:  # fmt: skip
+    def __init__(
+        self,
+        edges: list[Edge],
+        poles: np.ndarray,
+        switches: np.ndarray,
+        cfg: RailMapConfig | None = None,
+        frame: Frame | None = None,
+        source: str = "<map>",
+    ) -> None:
         self.cfg = cfg or RailMapConfig()
         self.source = source
         if not edges:
@@ -52,8 +82,12 @@ class RailMap:
         return self.moves.graph
 
     @classmethod
-    def from_osm(cls, path: Path | str, frame_or_epsg: Frame | int | str | Path,
-                 cfg: RailMapConfig | None = None) -> RailMap:  # fmt: skip
+    def from_osm(
+        cls,
+        path: Path | str,
+        frame_or_epsg: Frame | int | str | Path,
+        cfg: RailMapConfig | None = None,
+    ) -> RailMap:
         """Read an OSM XML/PBF map and project it to the frame (or EPSG code)."""
         cfg = cfg or RailMapConfig()
         frame = as_frame(frame_or_epsg)
@@ -61,8 +95,12 @@ class RailMap:
         return cls.from_osm_data(osm, frame, cfg, str(path))
 
     @classmethod
-    def for_trip(cls, trip_dir: Path | str, map_path: Path | str | None = None,
-                 cfg: RailMapConfig | None = None) -> RailMap:  # fmt: skip
+    def for_trip(
+        cls,
+        trip_dir: Path | str,
+        map_path: Path | str | None = None,
+        cfg: RailMapConfig | None = None,
+    ) -> RailMap:
         """The map of a trip folder (``map.osm`` unless ``map_path``) in its ``frame.json``, or
         in the configured ``epsg`` code when the trip has no frame.json."""
         cfg, trip = cfg or RailMapConfig(), Path(trip_dir)
@@ -74,12 +112,15 @@ class RailMap:
         return cls.from_osm(map_path or trip / "map.osm", frame, cfg)
 
     @classmethod
-    def from_osm_data(cls, osm: OsmRail, frame: Frame, cfg: RailMapConfig | None = None,
-                      source: str = "<map>") -> RailMap:  # fmt: skip
+    def from_osm_data(
+        cls, osm: OsmRail, frame: Frame, cfg: RailMapConfig | None = None, source: str = "<map>"
+    ) -> RailMap:
         """A RailMap from already-read OSM content."""
         cfg = cfg or RailMapConfig()
-        ways = [(w.way_id, w.node_ids, frame.to_local(w.lonlat[:, 0], w.lonlat[:, 1]), w.tags)
-                for w in osm.ways]  # fmt: skip
+        ways = [
+            (w.way_id, w.node_ids, frame.to_local(w.lonlat[:, 0], w.lonlat[:, 1]), w.tags)
+            for w in osm.ways
+        ]
         edges = split_ways(ways, osm.switch_ids, cfg.densify_m)
         poles = frame.to_local(osm.mast_lonlat[:, 0], osm.mast_lonlat[:, 1])
         switches = frame.to_local(osm.switch_lonlat[:, 0], osm.switch_lonlat[:, 1])
@@ -92,8 +133,9 @@ class RailMap:
         i = np.clip(i, self._off[edge], self._off[edge + 1] - 2)
         return i, gs
 
-    def pose(self, edge: np.ndarray, frac: np.ndarray,
-             direction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def pose(
+        self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Position (K, 2) and heading (K,) rad at ``(edge, frac)``; the heading is the edge's
         forward one, turned by pi where ``direction`` is -1."""
         edge = np.asarray(edge, np.int64).reshape(-1)
@@ -109,9 +151,14 @@ class RailMap:
             heading = (heading + np.pi) % (2 * np.pi) - np.pi
         return xy, heading
 
-    def move(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray,
-             distance: np.ndarray, rng: np.random.Generator,
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def move(
+        self,
+        edge: np.ndarray,
+        frac: np.ndarray,
+        direction: np.ndarray,
+        distance: np.ndarray,
+        rng: np.random.Generator,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Move K positions ``distance`` metres along their direction (backwards where
         negative), through switches onto a successor drawn with ``rng`` (uniformly, or the
         straightest with ``branch: straight``); a position stops at a dead end."""
@@ -158,8 +205,7 @@ class RailMap:
         dirn[back] *= -1
         return edge, np.clip(s / self.length[edge], 0.0, 1.0), dirn
 
-    def at_dead_end(self, edge: np.ndarray, frac: np.ndarray,
-                    direction: np.ndarray) -> np.ndarray:  # fmt: skip
+    def at_dead_end(self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray) -> np.ndarray:
         """True where a position sits at the end of its edge with no move onward."""
         edge = np.asarray(edge, np.int64).reshape(-1)
         d = np.broadcast_to(np.asarray(direction), edge.shape)
@@ -168,8 +214,11 @@ class RailMap:
         return at_end & (self.moves.count[2 * edge + (d < 0)] == 0)
 
     # -- queries ---------------------------------------------------------------------------
-    def nearest(self, xy: np.ndarray, k: int = 4,
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def nearest(
+        self,
+        xy: np.ndarray,
+        k: int = 4,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Nearest rail point to each of K points: (edge, frac, distance, forward heading)."""
         xy = np.asarray(xy, np.float64).reshape(-1, 2)
         k = min(k, len(self._xy))
@@ -202,11 +251,40 @@ class RailMap:
         bad = np.flatnonzero(~(d <= max_dist))
         if len(bad):
             x, y = pts[bad[0]]
-            raise InputError(self.source, f"no rail within {max_dist:g} m of ({x:.1f}, {y:.1f}) "
-                             f"(nearest {d[bad[0]]:.1f} m away)")  # fmt: skip
+            raise InputError(
+                self.source,
+                f"no rail within {max_dist:g} m of ({x:.1f}, {y:.1f}) "
+                f"(nearest {d[bad[0]]:.1f} m away)",
+            )
 
-    def edges_near(self, xy: np.ndarray, slack: float,
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def gauge_of(self, edge: int, default: float) -> float:
+        """The gauge (m, inner faces) of edge ``edge`` from its way's OSM ``gauge`` tag, or
+        ``default`` (the ``classical.rails.gauge`` setting) where the way has none."""
+        g = float(self.gauge[edge]) if 0 <= edge < len(self.gauge) else float("nan")
+        return g if np.isfinite(g) and g > 0 else default
+
+    def check_fixes_inside(self, xy: np.ndarray, source: str, first: int = 10) -> None:
+        """InputError naming the GNSS file ``source`` when none of the ``first`` fixes (K, 2)
+        lies within the map's extent (plus ``near_m``): the fixes, not the map, are wrong
+        (swapped latitude and longitude, or another frame)."""
+        pts = np.asarray(xy, np.float64).reshape(-1, 2)[:first]
+        lo, hi = self._xy.min(0) - self.cfg.near_m, self._xy.max(0) + self.cfg.near_m
+        inside = ((pts >= lo) & (pts <= hi)).all(axis=1)
+        if len(pts) and not inside.any():
+            x, y = pts[0]
+            raise InputError(
+                source,
+                f"the GNSS fixes lie outside the map: the first at ({x:.1f}, {y:.1f}) local, "
+                f"the rails span ({lo[0] + self.cfg.near_m:.1f}..{hi[0] - self.cfg.near_m:.1f}, "
+                f"{lo[1] + self.cfg.near_m:.1f}..{hi[1] - self.cfg.near_m:.1f}) "
+                "(latitude and longitude swapped?)",
+            )
+
+    def edges_near(
+        self,
+        xy: np.ndarray,
+        slack: float,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Edges passing within ``slack`` m of the nearest one to ``xy`` (2,): (edge, frac,
         distance), nearest first; one row per edge."""
         xy = np.asarray(xy, np.float64).reshape(2)

@@ -1,47 +1,52 @@
-"""Replay a trip folder through odometry, landmarks and the rail filter; write and score it.
+"""Replay a trip folder through odometry, landmarks and the rail filter; score it and write it.
 
-``replay(trip_dir, out_dir, ...)`` reads any trip in the layout of docs/architecture.md
-(:mod:`railseg.localization.trip_io`), runs per scan: deskew (the last motion), KISS-ICP
-(:mod:`~railseg.localization.odometry`), pole detection (:mod:`~railseg.localization.landmarks`;
-the shipped scan network by default, or the classical detector), the neighbour tracks and the
-own track's bend in view (:mod:`~railseg.localization.tracks_seen`,
-:mod:`~railseg.localization.bend`) and the filter (:mod:`~railseg.localization.mcl`), and
-writes ``estimate.tum`` (local frame, one line per scan at the scan's time), ``groundtruth.tum``
-(poses.txt, else GNSS matched to the map), ``metrics.json``
-(:mod:`~railseg.localization.scoring`) and ``replay.png``. A zero-point scan is counted and
-moved through by the last motion, with no detections. ``confidence.csv`` holds per scan the
-particle spread, the weight share of the estimate's track, its edge, and the
-odometry's forward information and degeneracy. Pole detection runs in a thread beside ICP
-(``landmarks.beside_odometry``, default on): onnxruntime and numpy release the GIL, so on two
-cores the two stages overlap; the trajectory is the same bit for bit either way, and the stage
-times in ``metrics.json`` are each stage's own wall time (beside each other, they overlap).
+``replay(trip_dir, out_dir, ...)`` runs four stages:
+
+1. reading and checking (:func:`prepare`): the outputs apart from every input
+   (:func:`railseg.localization.outputs.check_apart`, before anything is read), the trip in
+   the layout of docs/architecture.md (:mod:`railseg.localization.trip_io`), the map, the
+   first GNSS fixes against it, and the pole detector (a network model is loaded and checked
+   here, before the first scan);
+2. the per-scan loop (:mod:`railseg.localization.replay_scans`);
+3. scoring (:mod:`railseg.localization.scoring`) against ``poses.txt``, else GNSS matched to
+   the map;
+4. writing, all files or none (:func:`railseg.localization.outputs.publish`):
+   ``estimate.tum`` (local frame, one line per scan at the scan's time), ``groundtruth.tum``,
+   ``confidence.csv`` (per scan the particle spread, the weight share of the estimate's track,
+   its edge, and the odometry's degeneracy and forward information), ``metrics.json`` and
+   ``replay.png``.
+
+An interrupt (SIGINT, SIGTERM) becomes :class:`railseg.errors.Stopped`, whose line says
+what was written: nothing before the writing stage, every output once it has begun.
 """
 
 from __future__ import annotations
 
 import json
-import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from railseg.errors import InputError, OutputError
-from railseg.localization.bend import detect_bend
+from railseg.classical.config import RailsConfig
+from railseg.errors import InputError, Interrupted, Stopped
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.filterloop import FilterLoop, Sensed
 from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
-from railseg.localization.landmarks import SEARCH_MARGIN_M, in_range, make_detector, no_detections
+from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.mcl import RailMcl
-from railseg.localization.odometry import Odometry, deskew, se2
+from railseg.localization.odometry import OdometryConfig
+from railseg.localization.outputs import check_apart, check_out_folder, publish, trip_inputs
 from railseg.localization.railmap import RailMap
+from railseg.localization.replay_scans import ScanRun, Sensing, run_scans
 from railseg.localization.scoring import score
 from railseg.localization.sweep import resolve_sweep
-from railseg.localization.tracks_seen import detect_tracks
 from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
 from railseg.localization.trip_io import Trip, read_trip
+from railseg.threads import available_cores, onnx_threads
+
+OUTPUTS = ("estimate.tum", "groundtruth.tum", "confidence.csv", "metrics.json", "replay.png")
 
 
 @dataclass
@@ -59,10 +64,16 @@ class ReplayResult:
     inputs: list[Sensed] = field(default_factory=list)  # per scan, with ``keep_inputs``
 
 
-def _fixes(trip: Trip, max_std: float) -> tuple[np.ndarray, ...]:
-    g = trip.gnss
-    good = g.std <= max_std
-    return g.t[good], g.xy[good], g.std[good]
+@dataclass
+class Prepared:
+    """A checked trip, its map and good fixes, the detector and the sweep it is deskewed with."""
+
+    trip: Trip
+    rmap: RailMap
+    fixes: tuple[np.ndarray, np.ndarray, np.ndarray]  # t, xy, std of the good fixes
+    detector: PoleDetector
+    odometry: OdometryConfig  # with the trip's sweep
+    sweep: list[float]
 
 
 def truth_of(
@@ -76,126 +87,159 @@ def truth_of(
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
 
 
-def _write_confidence(path: Path, t: np.ndarray, spread: np.ndarray, mass: np.ndarray,
-                      edge: np.ndarray, degen: np.ndarray, info: np.ndarray) -> None:  # fmt: skip
+def detection_threads(cfg: LocalizationConfig, requested: int | None) -> int:
+    """onnxruntime threads of the scan network: ``net.threads`` (``requested``) when set, else
+    the cores less the ICP threads when the detection runs beside odometry (two cores: one)."""
+    icp = cfg.odometry.threads or available_cores()  # 0: ICP takes every core
+    return onnx_threads(requested, 0, icp if cfg.landmarks.beside_odometry else 0)
+
+
+def prepare(
+    trip_dir: Path,
+    out: Path,
+    map_path: Path | None,
+    landmarks: str,
+    model: Path | None,
+    cfg: LocalizationConfig,
+    net_threads: int | None,
+) -> Prepared:
+    """The reading and checking stage (module docstring, 1)."""
+    check_apart(
+        [out, *(out / n for n in OUTPUTS)], trip_inputs(trip_dir, map_path, model), trip_dir
+    )
+    check_out_folder(out, OUTPUTS)
+    trip = read_trip(trip_dir, map_path)
+    rmap = RailMap.from_osm(trip.map_path, trip.frame, cfg.railmap)
+    good = trip.gnss.std <= cfg.measure.gnss_max_std_m
+    fixes = trip.gnss.t[good], trip.gnss.xy[good], trip.gnss.std[good]
+    if len(fixes[0]) == 0:
+        raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
+    rmap.check_fixes_inside(fixes[1], trip.gnss.source)
+    rmap.check_near(fixes[1][0])
+    detector = make_detector(landmarks, model, cfg.landmarks, detection_threads(cfg, net_threads))
+    ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
+    start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
+    ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
+    return Prepared(trip, rmap, fixes, detector, ocfg, [start, sweep])
+
+
+def _metrics(
+    p: Prepared, run: ScanRun, xyz: np.ndarray, cfg: LocalizationConfig, truth: tuple
+) -> dict:
+    """The scoring stage (module docstring, 3)."""
+    loop = run.loop
+    counts = {
+        "scans": len(p.trip),
+        "empty_scans": run.empty,
+        "detections": run.detections,
+        "recoveries": loop.recoveries,
+        "degenerate_scans": int(loop.degen.sum()),
+    }
+    m = score(
+        p.trip,
+        p.rmap,
+        xyz,
+        loop.edges,
+        truth,
+        run.timing,
+        run.clock,
+        loop.period,
+        counts,
+        cfg.evaluation,
+    )
+    m["sweep_deg"] = p.sweep  # first column and azimuth swept, as deskewed
+    return m
+
+
+def _estimate_xyz(trip: Trip, loop: FilterLoop) -> np.ndarray:
+    """The estimate (S, 3): the filter's xy at the GNSS altitude."""
+    return np.column_stack([loop.xy, np.interp(trip.times, trip.gnss.t, trip.gnss.z)])
+
+
+def write_confidence(path: Path, t: np.ndarray, loop: FilterLoop, info: np.ndarray) -> None:
+    """``confidence.csv``: per scan the spread, mass, edge, degeneracy and forward information."""
     rows = ["t,spread_m,mass,edge,degenerate,forward_info"] + [
         f"{a:.6f},{b:.3f},{c:.3f},{e},{int(g)},{i:.4f}"
-        for a, b, c, e, g, i in zip(t, spread, mass, edge, degen, info, strict=True)
+        for a, b, c, e, g, i in zip(
+            t, loop.spread, loop.mass, loop.edges, loop.degen, info, strict=True
+        )
     ]
     path.write_text("\n".join(rows) + "\n")
 
 
-def _odometry_and_poles(odo: Odometry, detector, pts: np.ndarray, prior: np.ndarray,
-                        pool: ThreadPoolExecutor | None, timing: dict):  # fmt: skip
-    """ICP and pole detection of one scan: with ``pool``, the detection runs in its thread
-    while ICP runs here (onnxruntime and numpy release the GIL; the results are the same).
-    Adds each stage's own wall time to ``timing`` (beside each other, they overlap)."""
-
-    def detect():
-        t = time.perf_counter()
-        return detector.detect(pts), time.perf_counter() - t
-
-    job = pool.submit(detect) if pool is not None else None
-    t = time.perf_counter()
-    step = odo.step(pts[:, :3], prior)
-    timing["odometry"] += time.perf_counter() - t
-    det, spent = job.result() if job is not None else detect()
-    timing["landmarks"] += spent
-    return step, det
-
-
-def _progress(n: int, enabled: bool):  # rich progress over the scans, or a plain range
-    if not enabled:
-        return range(n)
-    from rich.progress import track
-
-    return track(range(n), description="replaying scans", transient=True)
-
-
-def replay(trip_dir: Path | str, out_dir: Path | str, map_path: Path | str | None = None,
-           landmarks: str = "net", model: Path | str | None = None,
-           cfg: LocalizationConfig | None = None, seed: int = 0,
-           progress: bool = True, keep_inputs: bool = False) -> ReplayResult:  # fmt: skip
-    """Localize every scan of a trip (module docstring); writes into ``out_dir``. With
-    ``keep_inputs``, the result keeps what each scan's sensing gave the filter."""
-    cfg = cfg or LocalizationConfig()
-    trip = read_trip(trip_dir, map_path)
-    frame = trip.frame
-    rmap = RailMap.from_osm(trip.map_path, frame, cfg.railmap)
-    ft, fxy, fstd = _fixes(trip, cfg.measure.gnss_max_std_m)
-    if len(ft) == 0:
-        raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
-    rmap.check_near(fxy[0])
-    detector = make_detector(landmarks, model, cfg.landmarks)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"{out}: cannot make the output folder ({exc.strerror})") from None
-    ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
-    start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
-    ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
-    odo = Odometry(ocfg)
-    mcl = RailMcl(rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-    loop = FilterLoop(mcl, cfg, trip.times, (ft, fxy, fstd))
-    s = len(trip)
-    info = np.zeros(s)
-    timing = {"landmarks": 0.0, "odometry": 0.0, "filter": 0.0, "read": 0.0}
-    n_empty, n_det = 0, 0
-    kept: list[Sensed] = []
-    lo = min(ocfg.min_range_m, cfg.landmarks.min_range_m)
-    hi = max(ocfg.max_range_m, cfg.landmarks.max_range_m + SEARCH_MARGIN_M)
-    pool = ThreadPoolExecutor(1, "railseg-poles") if cfg.landmarks.beside_odometry else None
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    try:
-        for k in _progress(s, progress):
-            t0 = time.perf_counter()
-            scan = trip.scan(k)
-            t1 = time.perf_counter()
-            motion = loop.motion
-            if len(scan) == 0:
-                n_empty += 1
-                step, det, pts = None, no_detections(), scan[:0, :3]
-            else:  # what no stage uses goes first (deskew moves points by at most the motion)
-                pts = scan[in_range(scan, lo, hi + abs(motion[0]))].astype(np.float64)
-                pts = deskew(pts, motion, ocfg)
-                step, det = _odometry_and_poles(odo, detector, pts, se2(*motion), pool, timing)
-            t3 = time.perf_counter()
-            seen = detect_tracks(pts, cfg.tracks_seen).offsets if cfg.tracks_seen.weight else None
-            bend = detect_bend(pts, cfg.bend) if cfg.bend.weight else None
-            sensed = Sensed(step, det, seen, bend)
-            loop.step(k, sensed)
-            timing["filter"] += time.perf_counter() - t3
-            timing["read"] += t1 - t0
-            info[k] = np.nan if step is None else step.forward_info
-            n_det += len(det)
-            if keep_inputs:
-                kept.append(sensed)
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    alt = np.interp(trip.times, trip.gnss.t, trip.gnss.z)
-    xyz, head = np.column_stack([loop.xy, alt]), loop.head
-    files = {"estimate": out / "estimate.tum"}
-    write_tum(files["estimate"], trip.times, xyz, head)
-    truth = truth_of(trip, rmap, frame, cfg)
-    counts = {"scans": s, "empty_scans": n_empty, "detections": n_det,
-              "recoveries": loop.recoveries, "degenerate_scans": int(loop.degen.sum())}  # fmt: skip
-    metrics = score(trip, rmap, xyz, loop.edges, truth, timing, (wall, cpu), loop.period, counts,
-                    cfg.evaluation)  # fmt: skip
-    metrics["sweep_deg"] = [start, sweep]  # first column and azimuth swept, as deskewed
-    if truth is not None:
-        files["groundtruth"] = out / "groundtruth.tum"
-        write_tum(files["groundtruth"], trip.times, truth[0], truth[1])
-    files["confidence"] = out / "confidence.csv"
-    _write_confidence(files["confidence"], trip.times, loop.spread, loop.mass, loop.edges,
-                      loop.degen, info)  # fmt: skip
-    files["metrics"] = out / "metrics.json"
-    files["metrics"].write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
-    res = ReplayResult(trip.times, xyz, head, loop.spread, loop.mass, loop.degen, metrics, files,
-                       kept)  # fmt: skip
+def _write(folder: Path, p: Prepared, run: ScanRun, res: ReplayResult, truth: tuple) -> None:
+    """The writing stage's files (module docstring, 4), into ``folder``."""
     from railseg.localization.plot import plot_replay
 
-    files["plot"] = plot_replay(out / "replay.png", rmap, res, truth)
+    times = p.trip.times
+    write_tum(folder / "estimate.tum", times, res.xyz, res.heading)
+    write_tum(folder / "groundtruth.tum", times, truth[0], truth[1])
+    write_confidence(folder / "confidence.csv", times, run.loop, run.info)
+    text = json.dumps(res.metrics, indent=1, sort_keys=True) + "\n"
+    (folder / "metrics.json").write_text(text)
+    plot_replay(folder / "replay.png", p.rmap, res, truth)
+
+
+def _interrupt(exc: KeyboardInterrupt) -> Interrupted:
+    return exc if isinstance(exc, Interrupted) else Interrupted(2)
+
+
+def replay(
+    trip_dir: Path | str,
+    out_dir: Path | str,
+    map_path: Path | str | None = None,
+    landmarks: str = "net",
+    model: Path | str | None = None,
+    cfg: LocalizationConfig | None = None,
+    seed: int = 0,
+    progress: bool = True,
+    keep_inputs: bool = False,
+    rails: RailsConfig | None = None,
+    net_threads: int | None = None,
+) -> ReplayResult:
+    """Localize every scan of a trip and write the outputs into ``out_dir`` (module
+    docstring). ``rails``: the rail settings (``classical.rails``: the gauge where the map has
+    none, the rail-head test); ``net_threads``: ``net.threads``. With ``keep_inputs``, the
+    result keeps what each scan's sensing gave the filter."""
+    cfg, rails = cfg or LocalizationConfig(), rails or RailsConfig()
+    trip_dir, out = Path(trip_dir), Path(out_dir)
+    mp, mod = (Path(v) if v is not None else None for v in (map_path, model))
+    at = [-1]
+    try:
+        p = prepare(trip_dir, out, mp, landmarks, mod, cfg, net_threads)
+        mcl = RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
+        loop = FilterLoop(mcl, cfg, p.trip.times, p.fixes)
+        sensing = Sensing(cfg, p.odometry, p.detector, rails)
+        run = run_scans(p.trip, p.rmap, loop, sensing, progress, keep_inputs, at)
+        at[0] = len(p.trip)
+        truth = truth_of(p.trip, p.rmap, p.trip.frame, cfg)
+        xyz = _estimate_xyz(p.trip, loop)
+        metrics = _metrics(p, run, xyz, cfg, truth)
+    except KeyboardInterrupt as exc:
+        raise Stopped(
+            _interrupt(exc),
+            f"{_where(at[0], p if at[0] >= 0 else None)}; nothing was written to {out}",
+        ) from None
+    res = ReplayResult(p.trip.times, xyz, loop.head, loop.spread, loop.mass, loop.degen, metrics)
+    res.inputs = run.kept
+    try:
+        late = publish(out, lambda folder: _write(folder, p, run, res, truth))
+    except KeyboardInterrupt as exc:
+        raise Stopped(
+            _interrupt(exc), f"stopped while writing; nothing was written to {out}"
+        ) from None
+    if late is not None:
+        raise Stopped(
+            late, f"the replay had finished: all {len(OUTPUTS)} outputs were written to {out}"
+        )
+    res.files = {n: out / n for n in OUTPUTS}
     return res
+
+
+def _where(k: int, p: Prepared | None) -> str:
+    """Where the replay stopped, for the line of an interrupt."""
+    if p is None:
+        return "stopped before the first scan"
+    if k >= len(p.trip):
+        return "stopped after the last scan, before writing"
+    return f"stopped at scan {k + 1} of {len(p.trip)}"

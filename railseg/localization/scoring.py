@@ -25,23 +25,32 @@ def on_track(rmap: RailMap, est_edge: np.ndarray, gt_xy: np.ndarray, tol: float)
     return ok
 
 
-def score(trip: Trip, rmap: RailMap, xyz: np.ndarray, edges: np.ndarray,
-          truth: tuple[np.ndarray, np.ndarray, str] | None, timing: dict[str, float],
-          clock: tuple[float, float], period: float, counts: dict[str, int],
-          cfg: EvaluationConfig | None = None) -> dict:  # fmt: skip
+def score(
+    trip: Trip,
+    rmap: RailMap,
+    xyz: np.ndarray,
+    edges: np.ndarray,
+    truth: tuple[np.ndarray, np.ndarray, str],
+    timing: dict[str, float],
+    clock: tuple[float, float],
+    period: float,
+    counts: dict[str, int],
+    cfg: EvaluationConfig | None = None,
+) -> dict:
     """metrics.json: errors along the track, correct track, timing per scan (wall), real-time
     factor by wall clock and by CPU time (``clock`` = (wall, cpu) seconds of the loop)."""
     cfg = cfg or EvaluationConfig()
     s = len(xyz)
     span = float(trip.times[-1] - trip.times[0]) + period
-    out: dict = {"counts": counts, "duration_s": span,
-                 "time_per_scan_s": {k: v / max(s, 1) for k, v in timing.items()},
-                 "wall_s": clock[0], "cpu_s": clock[1],
-                 "real_time_factor": span / clock[0] if clock[0] > 0 else None,
-                 "real_time_factor_cpu": span / clock[1] if clock[1] > 0 else None}  # fmt: skip
-    if truth is None:
-        out["truth"] = None
-        return out
+    out: dict = {
+        "counts": counts,
+        "duration_s": span,
+        "time_per_scan_s": {k: v / max(s, 1) for k, v in timing.items()},
+        "wall_s": clock[0],
+        "cpu_s": clock[1],
+        "real_time_factor": span / clock[0] if clock[0] > 0 else None,
+        "real_time_factor_cpu": span / clock[1] if clock[1] > 0 else None,
+    }
     gt_xyz, gt_yaw, source = truth
     out["truth"] = source
     out |= trajectory_metrics(xyz, gt_xyz, gt_yaw)
@@ -54,22 +63,24 @@ def score(trip: Trip, rmap: RailMap, xyz: np.ndarray, edges: np.ndarray,
 
 
 def summary_table(metrics: dict) -> object:
-    """A rich Table of the figures (Table I layout where truth exists)."""
+    """A rich Table of a replay's figures (Table I layout)."""
     from rich.table import Table
 
     t = Table(title="replay")
     t.add_column("figure")
     t.add_column("value", justify="right")
-    if metrics.get("truth"):
-        for key, name in (("ate_along", "ATE along"), ("rte_along", "RTE along"),
-                          ("cross_track", "cross-track")):  # fmt: skip
-            m = metrics[key]
-            t.add_row(
-                f"{name} rmse/mean/median/std (m)",
-                f"{m['rmse']:.2f} / {m['mean']:.2f} / {m['median']:.2f} / {m['std']:.2f}",
-            )
-        t.add_row("on the correct track", f"{100 * metrics['on_correct_track']:.1f} %")
-        t.add_row("length (m)", f"{metrics['length_m']:.0f}")
+    for key, name in (
+        ("ate_along", "ATE along"),
+        ("rte_along", "RTE along"),
+        ("cross_track", "cross-track"),
+    ):
+        m = metrics[key]
+        t.add_row(
+            f"{name} rmse/mean/median/std (m)",
+            f"{m['rmse']:.2f} / {m['mean']:.2f} / {m['median']:.2f} / {m['std']:.2f}",
+        )
+    t.add_row("on the correct track", f"{100 * metrics['on_correct_track']:.1f} %")
+    t.add_row("length (m)", f"{metrics['length_m']:.0f}")
     for k, v in metrics["time_per_scan_s"].items():
         t.add_row(f"{k} per scan (ms)", f"{1000 * v:.1f}")
     rtf = metrics["real_time_factor"]

@@ -70,12 +70,15 @@ def declared_sweep(trip_dir: Path | str) -> tuple[float, float] | None:
     return start, sweep
 
 
-def resolve_sweep(start_deg: float | None, sweep_deg: float | None,
-                  trip_dir: Path | str | None) -> tuple[float, float]:  # fmt: skip
+def resolve_sweep(
+    start_deg: float | None, sweep_deg: float | None, trip_dir: Path | str | None
+) -> tuple[float, float]:
     """(start, sweep) in degrees: the settings where given, else the trip's, else the default."""
     declared = None
     if trip_dir is not None and (start_deg is None or sweep_deg is None):
         declared = declared_sweep(trip_dir)
     base = declared or DEFAULT_SWEEP
-    return (base[0] if start_deg is None else float(start_deg),
-            base[1] if sweep_deg is None else float(sweep_deg))  # fmt: skip
+    return (
+        base[0] if start_deg is None else float(start_deg),
+        base[1] if sweep_deg is None else float(sweep_deg),
+    )

@@ -5,14 +5,16 @@ track's rails 4-5 m to one side. GNSS at a station stop can be biased towards th
 track by metres for many seconds, and a ``few``-mast map may hold no landmark there; the rails
 themselves still say on which side the other track runs.
 
-Detection (:func:`detect_tracks`, one deskewed scan in the sensor frame, x forward, y left, a
+Detection (:func:`tracks_in_view`, one deskewed scan in the sensor frame, x forward, y left, a
 few milliseconds): the points ``min_along_m``-``max_along_m`` ahead and behind and within
 ``max_lateral_m`` to the sides; rail-head candidates as the classical rail stage finds them
 (:func:`railseg.classical.rails.rail_candidates`: 0.10-0.32 m above the local bed of 1 m
 cells); a lateral histogram of their y (``bin_m``, smoothed over three bins); a track centred
 at ``c`` scores ``min(H(c - g/2), H(c + g/2))`` with ``g`` the rail head distance
-``gauge_m``. On each side, the best centre between ``min_gap_m`` and ``max_gap_m`` is a seen
-track when it scores at least ``min_score`` candidate points.
+(:func:`head_distance`: the gauge plus a head width of ``classical.rails``; the gauge is the
+map's where its way has a ``gauge`` tag, else ``rails.gauge``). On each side, the best centre
+between ``min_gap_m`` and ``max_gap_m`` is a seen track when it scores at least ``min_score``
+candidate points.
 
 Measurement (:func:`seen_loglik`): for a seen track at offset ``o`` (m, left positive), each
 particle's map point ``o`` to its left is snapped to the nearest rail; its distance ``d`` (the
@@ -56,7 +58,6 @@ class TracksSeenConfig(Section):
     contrast_m: float = Field(
         0.3, gt=0, description="a rail head's bin is compared with the bins this far beside (m)"
     )
-    gauge_m: float = Field(1.507, gt=0, description="distance of a track's rail heads (m)")
     min_gap_m: float = Field(2.5, gt=0, description="nearest neighbour track looked for (m)")
     max_gap_m: float = Field(8.5, gt=0, description="farthest neighbour track looked for (m)")
     min_score: float = Field(
@@ -74,9 +75,6 @@ class TracksSeen:
     offsets: np.ndarray
     scores: np.ndarray
     own_score: float  # the own track's score (its rails at about +-gauge/2)
-
-
-_RAILS = RailsConfig()
 
 
 def _none() -> TracksSeen:
@@ -99,29 +97,47 @@ def own_track(x: np.ndarray, y: np.ndarray, half: float) -> np.ndarray:
     return coef
 
 
-def rail_heads(pts: np.ndarray, min_along: float, max_along: float, max_lateral: float,
-               max_height: float) -> np.ndarray:  # fmt: skip
+def head_distance(rails: RailsConfig, gauge: float | None = None) -> float:
+    """Distance (m) between a track's rail-head centres: ``gauge`` (inner faces; None: the
+    setting ``rails.gauge``) plus one ``rails.head_width``, to 0.1 mm (gauges are whole mm)."""
+    return round((rails.gauge if gauge is None else gauge) + rails.head_width, 4)
+
+
+def rail_heads(
+    pts: np.ndarray,
+    min_along: float,
+    max_along: float,
+    max_lateral: float,
+    max_height: float,
+    rails: RailsConfig,
+) -> np.ndarray:
     """The rail-head candidates (M, >=3) of one scan (N, >=3), sensor frame, ``min_along``-
     ``max_along`` m ahead and behind and within ``max_lateral`` + 1 m to the sides, less what
-    stands ``max_height`` above the window's 5 % height (the classical rail stage's test)."""
+    stands ``max_height`` above the window's 5 % height (the classical rail stage's test with
+    the ``rails`` settings)."""
     ax = np.abs(pts[:, 0])
     win = pts[(ax >= min_along) & (ax <= max_along) & (np.abs(pts[:, 1]) <= max_lateral + 1.0)]
     win = win[np.isfinite(win[:, 2])]  # a NaN height would void the window's percentile
     if len(win) < 10:
         return win[:0]
     win = win[win[:, 2] <= np.percentile(win[:, 2], 5.0) + max_height]
-    return win[rail_candidates(np.ascontiguousarray(win[:, :3], np.float64), _RAILS)]
+    return win[rail_candidates(np.ascontiguousarray(win[:, :3], np.float64), rails)]
 
 
-def lateral_scores(pts: np.ndarray, cfg: TracksSeenConfig) -> tuple[np.ndarray, np.ndarray]:
+def lateral_scores(
+    pts: np.ndarray, cfg: TracksSeenConfig, rails: RailsConfig, head_m: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Track centres (B,) across the own track (m, left positive) and their scores (B,) for one
-    scan (N, >=3): the metres along (1 m cells) holding rail-head candidates at both rails."""
+    scan (N, >=3): the metres along (1 m cells) holding rail-head candidates at both rails,
+    ``head_m`` apart."""
     edges = np.arange(-cfg.max_lateral_m, cfg.max_lateral_m + 0.5 * cfg.bin_m, cfg.bin_m)
     centres = 0.5 * (edges[:-1] + edges[1:])
-    cand = rail_heads(pts, cfg.min_along_m, cfg.max_along_m, cfg.max_lateral_m, cfg.max_height_m)
+    cand = rail_heads(
+        pts, cfg.min_along_m, cfg.max_along_m, cfg.max_lateral_m, cfg.max_height_m, rails
+    )
     if len(cand) == 0:
         return centres, np.zeros(len(centres))
-    half = 0.5 * cfg.gauge_m
+    half = 0.5 * head_m
     y = cand[:, 1] - np.polyval(own_track(cand[:, 0], cand[:, 1], half)[::-1], cand[:, 0])
     nb, nx = len(centres), int(np.ceil(2 * cfg.max_along_m)) + 1
     xb = np.clip(np.floor(cand[:, 0] + cfg.max_along_m).astype(np.int64), 0, nx - 1)
@@ -142,11 +158,19 @@ def lateral_scores(pts: np.ndarray, cfg: TracksSeenConfig) -> tuple[np.ndarray, 
     return centres, np.minimum(left, right)
 
 
-def detect_tracks(pts: np.ndarray, cfg: TracksSeenConfig) -> TracksSeen:
-    """The neighbour tracks seen in one deskewed scan (N, >=3), sensor frame (module doc)."""
+def tracks_in_view(
+    pts: np.ndarray,
+    cfg: TracksSeenConfig,
+    rails: RailsConfig | None = None,
+    gauge: float | None = None,
+) -> TracksSeen:
+    """The neighbour tracks seen in one deskewed scan (N, >=3), sensor frame (module doc), for
+    the rail settings ``rails`` (default: classical.rails' defaults) and the track's ``gauge``
+    (None: ``rails.gauge``)."""
     if len(pts) == 0:
         return _none()
-    c, sc = lateral_scores(pts, cfg)
+    rails = rails or RailsConfig()
+    c, sc = lateral_scores(pts, cfg, rails, head_distance(rails, gauge))
     own = float(sc[np.abs(c) <= 0.5].max(initial=0.0))
     offs, scores = [], []
     for side in (1.0, -1.0):
@@ -177,13 +201,17 @@ class SeenHold:
         for o in offsets:
             self.last[bool(o > 0)] = (float(o), self.travel)
         sides = {bool(o > 0) for o in offsets}
-        held = [o for s, (o, t) in self.last.items()
-                if s not in sides and self.travel - t <= self.cfg.hold_m]  # fmt: skip
+        held = [
+            o
+            for s, (o, t) in self.last.items()
+            if s not in sides and self.travel - t <= self.cfg.hold_m
+        ]
         return np.concatenate([offsets, held]) if held else offsets
 
 
-def seen_loglik(rails: Rails, xy: np.ndarray, h: np.ndarray, offsets: np.ndarray,
-                cfg: TracksSeenConfig) -> np.ndarray:  # fmt: skip
+def seen_loglik(
+    rails: Rails, xy: np.ndarray, h: np.ndarray, offsets: np.ndarray, cfg: TracksSeenConfig
+) -> np.ndarray:
     """Per particle (positions (N, 2), headings (N,)): the log weight of the seen tracks at
     ``offsets`` (K,) m to the left (module docstring)."""
     ll = np.zeros(len(xy))

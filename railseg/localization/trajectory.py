@@ -55,10 +55,18 @@ def poses_to_xyz_yaw(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _stats(e: np.ndarray) -> dict[str, float]:
     a = np.abs(e[np.isfinite(e)])
     if len(a) == 0:
-        return {"rmse": float("nan"), "mean": float("nan"), "median": float("nan"),
-                "std": float("nan")}  # fmt: skip
-    return {"rmse": float(np.sqrt(np.mean(a**2))), "mean": float(a.mean()),
-            "median": float(np.median(a)), "std": float(a.std())}  # fmt: skip
+        return {
+            "rmse": float("nan"),
+            "mean": float("nan"),
+            "median": float("nan"),
+            "std": float("nan"),
+        }
+    return {
+        "rmse": float(np.sqrt(np.mean(a**2))),
+        "mean": float(a.mean()),
+        "median": float(np.median(a)),
+        "std": float(a.std()),
+    }
 
 
 def track_errors(
@@ -83,5 +91,9 @@ def trajectory_metrics(
     """ATE and RTE along the track, cross-track error and 3D ATE: RMSE, mean, median, std."""
     along, cross, rte = track_errors(est_xyz[:, :2], gt_xyz[:, :2], gt_yaw)
     ate3 = np.linalg.norm(est_xyz - gt_xyz, axis=1)
-    return {"ate_along": _stats(along), "rte_along": _stats(rte), "cross_track": _stats(cross),
-            "ate_3d": _stats(ate3)}  # fmt: skip
+    return {
+        "ate_along": _stats(along),
+        "rte_along": _stats(rte),
+        "cross_track": _stats(cross),
+        "ate_3d": _stats(ate3),
+    }

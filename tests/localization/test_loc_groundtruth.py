@@ -9,13 +9,10 @@ import pytest
 
 from railseg.errors import InputError
 from railseg.localization.frame import read_frame
-from railseg.localization.groundtruth import (
-    errors_against,
-    ground_truth_for_trip,
-    ground_truth_from_gnss,
-)
+from railseg.localization.groundtruth import ground_truth_for_trip, ground_truth_from_gnss
 from railseg.localization.railmap import RailMap
-from railseg.localization.tripfiles import GnssFixes, read_gnss, read_poses, read_times
+from railseg.localization.trajectory import poses_to_xyz_yaw, track_errors
+from railseg.localization.trip_io import GnssFixes, read_gnss, read_poses, read_times
 from synthetic.gnss import GnssConfig
 from synthetic.trip import generate_trip
 
@@ -44,18 +41,18 @@ def test_matches_the_truth_poses(trip: Path) -> None:
     gt = ground_truth_for_trip(trip, m, frame)
     assert len(gt.t) == len(read_times(trip / "times.txt")) and gt.valid.all()
     poses = read_poses(trip / "poses.txt")
-    err = errors_against(gt, poses)
-    assert err["cross_rmse_m"] < 0.35 and err["along_rmse_m"] < 1.0, err
+    xyz, yaw = poses_to_xyz_yaw(poses)  # (N, 3, 4): the rotation and translation columns
+    along, cross, _ = track_errors(gt.xy, xyz[:, :2], yaw)
+    rmse = {k: float(np.sqrt(np.mean(v**2))) for k, v in (("along", along), ("cross", cross))}
+    assert rmse["cross"] < 0.35 and rmse["along"] < 1.0, rmse
     fixes = read_gnss(trip / "gnss.csv", frame)  # GNSS itself, at the fix times
     t = read_times(trip / "times.txt")
     truth = np.column_stack([np.interp(fixes.t, t, poses[:, q, 3]) for q in (0, 1)])
     inside = (fixes.t >= t[0]) & (fixes.t <= t[-1])
     raw = np.sqrt(np.mean(np.sum((fixes.xy - truth)[inside] ** 2, axis=1)))
-    assert err["2d_rmse_m"] < raw + 0.35  # plus the map's meander (up to 0.3 m)
+    assert np.hypot(rmse["along"], rmse["cross"]) < raw + 0.35  # plus the map's meander (<= 0.3 m)
     again = ground_truth_for_trip(trip, m, frame)
     assert np.array_equal(gt.xy, again.xy)
-    rows = gt.tum_rows()
-    assert rows.shape == (len(gt.t), 8) and np.allclose(np.linalg.norm(rows[:, 4:], axis=1), 1)
 
 
 def test_walk_through_switches_with_an_outage() -> None:
@@ -114,5 +111,14 @@ def test_bad_gnss_is_one_line(tmp_path: Path, trip: Path) -> None:
         read_gnss(tmp_path / "gnss.csv", frame)
     m = RailMap.from_osm(trip / "map.osm", frame)
     far = GnssFixes(np.array([0.0]), np.array([[1e5, 1e5]]), np.zeros(1), np.ones(1), "g.csv")
-    with pytest.raises(InputError, match="no rail within"):
+    with pytest.raises(InputError, match=r"^g.csv: the GNSS fixes lie outside the map"):
         ground_truth_from_gnss(m, far, np.array([0.1]))
+    lo, hi = np.vstack([e.xy for e in m.edges]).min(0), np.vstack([e.xy for e in m.edges]).max(0)
+    grid = np.stack(np.meshgrid(*(np.linspace(lo[i], hi[i], 40) for i in (0, 1))), -1).reshape(
+        -1, 2
+    )
+    off = grid[np.argmax(m.nearest(grid)[2])]  # inside the map's extent, far from every rail
+    assert m.nearest(off[None])[2][0] > m.cfg.near_m
+    aside = GnssFixes(np.array([0.0]), off[None], np.zeros(1), np.ones(1), "g.csv")
+    with pytest.raises(InputError, match="map.osm: no rail within"):
+        ground_truth_from_gnss(m, aside, np.array([0.1]))

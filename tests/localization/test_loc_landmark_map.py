@@ -9,10 +9,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from railseg.errors import InputError
-from railseg.localization.config import LandmarkMapConfig, LocalizationConfig
+from railseg.localization.config import LocalizationConfig
 from railseg.localization.frame import read_frame
 from railseg.localization.landmark_map import (
-    build_landmarks,
+    LandmarkMapConfig,
     cluster_detections,
     compare_landmarks,
     compare_to_trip,
@@ -20,7 +20,8 @@ from railseg.localization.landmark_map import (
     truth_masts,
     write_landmarks,
 )
-from railseg.localization.tripfiles import read_poses
+from railseg.localization.landmark_trip import build_landmarks
+from railseg.localization.trip_io import read_poses
 from synthetic.trip import generate_trip
 
 

@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 
 from railseg.errors import InputError
-from railseg.localization.config import RailMapConfig
 from railseg.localization.frame import read_frame
 from railseg.localization.osm import read_osm
 from railseg.localization.railgraph import end_headings
-from railseg.localization.railmap import RailMap
+from railseg.localization.railmap import RailMap, RailMapConfig
 from synthetic.trip import generate_trip
 
 HELSINKI = Path(__file__).resolve().parents[1] / "data" / "helsinki.osm.pbf"

@@ -114,10 +114,11 @@ def test_bad_input_is_one_line(trip: Path, tmp_path: Path, how: str, match: str)
     assert "\n" not in str(exc.value)
 
 
-def test_first_fix_far_from_rail(trip: Path, tmp_path: Path) -> None:
+def test_fixes_far_from_the_map_blame_gnss_csv(trip: Path, tmp_path: Path) -> None:
     t2 = make_trip(tmp_path / "far", scans=3, gnss_offset=(0.0, 400.0))
-    with pytest.raises(InputError, match="no rail within"):
+    with pytest.raises(InputError, match="gnss.csv: the GNSS fixes lie outside the map"):
         replay(t2, tmp_path / "out", cfg=_cfg(), progress=False)
+    assert not (tmp_path / "out").exists()
 
 
 def test_read_trip_indexes_the_folder(trip: Path) -> None:

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from railseg.errors import InputError
-from railseg.localization.config import LandmarkMapConfig, LocalizationConfig
-from railseg.localization.landmark_map import build_landmarks, compare_landmarks
+from railseg.localization.config import LocalizationConfig
+from railseg.localization.landmark_map import LandmarkMapConfig, compare_landmarks
+from railseg.localization.landmark_trip import build_landmarks
 from railseg.localization.sweep import (
     DEFAULT_SWEEP,
     column_fraction,

@@ -16,7 +16,7 @@ from loc_trips import two_track_edges
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import MeasureConfig
 from railseg.localization.railmap import RailMap
-from railseg.localization.tracks_seen import TracksSeenConfig, detect_tracks, seen_loglik
+from railseg.localization.tracks_seen import TracksSeenConfig, seen_loglik, tracks_in_view
 
 HALF = 0.7535  # half the distance of the rail heads (m)
 GAP = 4.5  # m between the tracks
@@ -50,18 +50,18 @@ def test_detector_finds_the_neighbour_on_its_side() -> None:
     cfg = TracksSeenConfig()
     rng = np.random.default_rng(0)
     for radius in (0.0, 300.0, -300.0):
-        seen = detect_tracks(_scan(rng, -GAP, radius), cfg)
+        seen = tracks_in_view(_scan(rng, -GAP, radius), cfg)
         assert len(seen.offsets) == 1, (radius, seen)
         assert abs(seen.offsets[0] + GAP) < 0.15, (radius, seen)
         assert seen.own_score >= cfg.min_score
-    left = detect_tracks(_scan(rng, 5.0), cfg)
+    left = tracks_in_view(_scan(rng, 5.0), cfg)
     assert len(left.offsets) == 1 and abs(left.offsets[0] - 5.0) < 0.15
 
 
 def test_detector_sees_no_neighbour_on_single_track() -> None:
-    seen = detect_tracks(_scan(np.random.default_rng(1), None), TracksSeenConfig())
+    seen = tracks_in_view(_scan(np.random.default_rng(1), None), TracksSeenConfig())
     assert len(seen.offsets) == 0, seen
-    assert len(detect_tracks(np.zeros((0, 4)), TracksSeenConfig()).offsets) == 0
+    assert len(tracks_in_view(np.zeros((0, 4)), TracksSeenConfig()).offsets) == 0
 
 
 def _map() -> RailMap:

@@ -74,3 +74,15 @@ def test_sparse_blocks_run_packed_with_the_probabilities_of_single_blocks(monkey
     idx1, probs1 = seg.predict(x, inten)
     np.testing.assert_allclose(probs, probs1, atol=2e-5)
     assert (idx == idx1).mean() > 0.99
+
+
+def test_export_never_writes_over_its_checkpoint(tmp_path, capsys):
+    ckpt = tmp_path / "last.ckpt"
+    ckpt.write_bytes(b"weights")
+    (tmp_path / "link.onnx").symlink_to(ckpt)
+    for out in (ckpt, tmp_path / "." / "last.ckpt", tmp_path / "link.onnx"):
+        with pytest.raises(SystemExit) as exc:
+            main(["export", str(ckpt), str(out)])
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and "refusing to write over an input" in err
+        assert ckpt.read_bytes() == b"weights"
