@@ -38,7 +38,7 @@ demo: setup
 	$(PY) -m demo --out $(DEMO)
 
 bench: setup
-	$(PY) bench/io.py
+	$(PY) -m bench.speed.las_io
 
 clean:
 	rm -rf $(DEMO) .pytest_cache build *.egg-info

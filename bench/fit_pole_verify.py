@@ -1,7 +1,7 @@
 """Fit the pole verifier (``railseg/pole_verify.py``) on development trips; write its JSON.
 
 Development trips only (seeds 7700-7799, ``python -m synthetic trip --poles many``); the
-held-out seeds of ``bench/scan_poles.py`` (7600, 7601) are never read here. Every scan is
+held-out seeds of ``bench.quality.scan_poles`` (7600, 7601) are never read here. Every scan is
 labelled by the shipped network (outputs cached under ``--data``), its mast points grouped into
 instances (``railseg.scans.group_instances``), and each instance of >= 10 points gets its
 features (``railseg.pole_verify.instance_features``) and a truth label: a mast when at least
@@ -13,7 +13,7 @@ is fitted on the ``--train`` seeds. Its threshold is chosen at the pole level: o
 0.8, the one of the largest min(pole precision, pole recall) of the
 ``segment-scans`` default steps on the ``--train`` trips. The ``--val`` seeds report the figures.
 
-    python bench/fit_pole_verify.py --train 7700-7719 --val 7720-7729 --duration 3
+    python -m bench.fit_pole_verify --train 7700-7719 --val 7720-7729 --duration 3
 """
 
 from __future__ import annotations
@@ -25,15 +25,12 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from railseg.classes import MAST  # noqa: E402
-from railseg.pole_scores import PoleCounts, score_poles  # noqa: E402
-from railseg.pole_verify import (  # noqa: E402
+from bench.paths import DATA, ROOT
+from railseg.classes import MAST
+from railseg.pole_scores import PoleCounts, score_poles
+from railseg.pole_verify import (
     FEATURES,
     MAST_FLOOR,
     MODEL,
@@ -42,7 +39,7 @@ from railseg.pole_verify import (  # noqa: E402
     instance_features,
     widen,
 )
-from railseg.scans import encode, group_instances, net_instances, read_bin  # noqa: E402
+from railseg.scans import encode, group_instances, net_instances, read_bin
 
 HELD_OUT = {7600, 7601}
 
@@ -59,12 +56,12 @@ def seeds(text: str) -> list[int]:
 
 
 def trip_dir(root: Path, seed: int, duration: float) -> Path:
-    """A development trip, generated once (the call of ``bench/scan_poles.py``)."""
+    """A development trip, generated once (the call of ``bench.quality.scan_poles``)."""
     out = root / f"trip_{seed}_many_{duration:g}s"
     if not (out / "velodyne").is_dir():
-        subprocess.run([sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed),
-                        "--duration", str(duration), "--poles", "many", "--no-progress"],
-                       check=True)  # fmt: skip
+        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed)]
+        cmd += ["--duration", str(duration), "--poles", "many", "--no-progress"]
+        subprocess.run(cmd, check=True)
     return out
 
 
@@ -147,30 +144,40 @@ def main() -> None:
     ap.add_argument("--train", type=seeds, default=seeds("7700-7719"))
     ap.add_argument("--val", type=seeds, default=seeds("7720-7729"))
     ap.add_argument("--duration", type=float, default=3.0)
-    ap.add_argument("--data", type=Path, default=_HERE / "data" / "pole_verify")
-    ap.add_argument("--model", type=Path, default=_HERE.parent / "railseg/models/scan.onnx")
+    ap.add_argument("--data", type=Path, default=DATA / "pole_verify")
+    ap.add_argument("--model", type=Path, default=ROOT / "railseg/models/scan.onnx")
     ap.add_argument("--c", type=float, default=0.1, help="inverse L2 strength")
     ap.add_argument("--floor", type=float, default=MAST_FLOOR, help="railseg.pole_verify.widen")
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
-    data = {s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
-            for s in a.train + a.val}  # fmt: skip
+    data = {
+        s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
+        for s in a.train + a.val
+    }
     tables = {s: instance_table(d, a.floor) for s, d in data.items()}
-    command = "python bench/fit_pole_verify.py " + " ".join(sys.argv[1:])
+    command = "python -m bench.fit_pole_verify " + " ".join(sys.argv[1:])
     x, y = (np.concatenate([tables[s][i] for s in a.train]) for i in (0, 1))
     xv, yv = (np.concatenate([tables[s][i] for s in a.val]) for i in (0, 1))
     v = fit(x, y, a.c)
-    pole = {t: pole_scores([data[s] for s in a.train], replace(v, threshold=t), a.floor)
-            for t in THRESHOLDS}  # fmt: skip
+    pole = {
+        t: pole_scores([data[s] for s in a.train], replace(v, threshold=t), a.floor)
+        for t in THRESHOLDS
+    }
     v = replace(v, threshold=max(THRESHOLDS, key=lambda t: (min(pole[t]), t)))
     val = [data[s] for s in a.val]
-    fit_rep = {"train_seeds": a.train, "val_seeds": a.val, "c": a.c, "floor": a.floor,
-               "command": command, "train_masts_others": [int(y.sum()), int((~y).sum())],
-               "val_masts_others": [int(yv.sum()), int((~yv).sum())],
-               "pole_precision_recall_by_threshold_train": {f"{t:.1f}": pole[t] for t in pole},
-               "train_instance_precision_recall": _pr(v.probability(x), y, v.threshold),
-               "val_instance_precision_recall": _pr(v.probability(xv), yv, v.threshold),
-               "val_pole_precision_recall": pole_scores(val, v, a.floor)}  # fmt: skip
+    fit_rep = {
+        "train_seeds": a.train,
+        "val_seeds": a.val,
+        "c": a.c,
+        "floor": a.floor,
+        "command": command,
+        "train_masts_others": [int(y.sum()), int((~y).sum())],
+        "val_masts_others": [int(yv.sum()), int((~yv).sum())],
+        "pole_precision_recall_by_threshold_train": {f"{t:.1f}": pole[t] for t in pole},
+        "train_instance_precision_recall": _pr(v.probability(x), y, v.threshold),
+        "val_instance_precision_recall": _pr(v.probability(xv), yv, v.threshold),
+        "val_pole_precision_recall": pole_scores(val, v, a.floor),
+    }
     out = {"features": list(FEATURES)} | v.to_json()
     print(json.dumps(fit_rep))
     a.out.write_text(json.dumps(out | {"fit": fit_rep}, indent=1) + "\n")

@@ -17,7 +17,7 @@ import numpy as np
 from railseg.io.las import read_tile, write_points
 
 #: Test tiles come from a fixed-wing survey without sensor errors, so that a failing stage test
-#: points at the stage's logic; realistic figures come from bench/eval_classical.py.
+#: points at the stage's logic; realistic figures come from bench/quality/classical.py.
 CLEAN = {"survey": "fixed-wing", "ideal": True}
 #: ... and without turnouts, parked trains or catenary overlaps (tested in tests/synthetic).
 PLAIN = {"turnouts": 0, "parked_trains": 0, "overlap_prob": 0.0, "railway_bridge": False}

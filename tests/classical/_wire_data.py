@@ -13,7 +13,7 @@ from railseg.classical.tracks import Track, tracks_from_truth
 
 SIZE = 60.0
 #: The stage tests run on a fixed-wing survey without sensor errors, so that a failure points at
-#: the stage's logic; the realistic figures come from bench/eval_classical.py.
+#: the stage's logic; the realistic figures come from bench/quality/classical.py.
 CLEAN = {"survey": "fixed-wing", "ideal": True}
 #: ... and without turnouts, parked trains or catenary overlaps (tested in tests/synthetic).
 PLAIN = {"turnouts": 0, "parked_trains": 0, "overlap_prob": 0.0, "railway_bridge": False}

@@ -1,4 +1,4 @@
-"""Helpers shared by ``bench/scale.py`` and its parts: synthetic tile folders (a 2 x 2 grid of
+"""Helpers shared by ``bench.speed.scale`` and its parts: synthetic tile folders (a 2 x 2 grid of
 500 m tiles mirrored from one), timed runs, the breakdown of one buffered tile, and the
 catalogue part (10,000 tiles, headers only)."""
 
@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -14,9 +13,6 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 
 def gen_tiles(folder: Path, tiles: int, size: float, seed: int, density: float | None) -> Path:
@@ -109,8 +105,13 @@ def timed_cpu(inp: Path, out: Path, one_core: bool = False, **kw: object) -> dic
         cpu = cpu_seconds() - c0
     finally:
         _pin(cores)
-    return {"wall": wall, "in_run": report.seconds, "cpu": cpu, "points": report.points,
-            "load": round(os.getloadavg()[0], 2)}  # fmt: skip
+    return {
+        "wall": wall,
+        "in_run": report.seconds,
+        "cpu": cpu,
+        "points": report.points,
+        "load": round(os.getloadavg()[0], 2),
+    }
 
 
 def context_ratio(folder: Path, buffer: float) -> float:
@@ -156,14 +157,28 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
         clock("read_neighbours_first", partial(buf.read_buffer, cache=strips), *box)  # kept
         xyz, codes = clock("read_neighbours_held", partial(buf.read_buffer, cache=strips), *box)
         key = buf.file_key(src, buffer)
-        clock("remember_own_strip", buf.remember, key, tile.xyz, tile.classification, h.mins,
-              h.maxs, buf.StripCache())  # fmt: skip
+        clock(
+            "remember_own_strip",
+            buf.remember,
+            key,
+            tile.xyz,
+            tile.classification,
+            h.mins,
+            h.maxs,
+            buf.StripCache(),
+        )
         own, own_codes = tile.local_xyz(), tile.classification
         ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
         both = np.concatenate([own_codes, codes])
         idx, probs = clock("classify_own", classify_points, own, own_codes, settings, "classical")
-        clock("classify_with_context", partial(classify_points, own=len(own)), ctx, both,
-              settings, "classical")  # fmt: skip
+        clock(
+            "classify_with_context",
+            partial(classify_points, own=len(own)),
+            ctx,
+            both,
+            settings,
+            "classical",
+        )
         clock("write", write_prediction, tile, Path(tmp) / src.name, idx, probs)
     shutil.rmtree(tmp)
     times["own_points"], times["context_points"] = len(own), len(codes)

@@ -8,7 +8,7 @@ of an older commit: ``git worktree add /tmp/io_base <commit>``), each in its own
 alternating rounds; its older API is called the way its ``segment_file`` called it.
 Writes the table to bench/results/io.md.
 
-    python bench/io.py [--points 5000000] [--repeat 3] [--against /tmp/io_base]
+    python -m bench.speed.las_io [--points 5000000] [--repeat 3] [--against /tmp/io_base]
 """
 
 from __future__ import annotations
@@ -25,10 +25,8 @@ from pathlib import Path
 import laspy
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from railseg.io import las as L  # noqa: E402
+from bench.paths import RESULTS, ROOT
+from railseg.io import las as L
 
 
 def make_file(path: Path, n: int, seed: int = 0) -> None:
@@ -67,14 +65,14 @@ def side_by_side(
     return min(t_raw), min(t_ours)
 
 
-#: One prediction pass (read_tile, then write_prediction) with the railseg at argv[1], timed
-#: ``repeat`` times in this process; prints the times and the peak RSS (VmHWM, MB) as JSON.
+#: One prediction pass (read_tile, then write_prediction) with the railseg of the current
+#: directory (``python -c`` puts it first on the path), timed ``repeat`` times in this process;
+#: prints the times and the peak RSS (VmHWM, MB) as JSON.
 PASS = """
 import inspect, json, sys, time
-sys.path.insert(0, sys.argv[1])
 import numpy as np
 from railseg.io import las as L
-src, dst, repeat = sys.argv[2], sys.argv[3], int(sys.argv[4])
+src, dst, repeat = sys.argv[1], sys.argv[2], int(sys.argv[3])
 tile_api = "tile" in inspect.signature(L.write_prediction).parameters
 def hwm():
     for line in open("/proc/self/status"):
@@ -97,9 +95,9 @@ print(json.dumps({"times": times, "base": base, "peak": hwm()}))
 
 
 def run_pass(root: Path, src: Path, dst: Path, repeat: int) -> dict:
-    """Run :data:`PASS` with the railseg at ``root`` in a fresh process."""
+    """Run :data:`PASS` with the railseg at ``root`` in a fresh process (run in ``root``)."""
     out = subprocess.run(
-        [sys.executable, "-c", PASS, str(root), str(src), str(dst), str(repeat)],
+        [sys.executable, "-c", PASS, str(src), str(dst), str(repeat)],
         capture_output=True,
         text=True,
         check=True,
@@ -177,9 +175,8 @@ def main() -> None:
             )
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "bench" / "results"
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "io.md").write_text(text)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "io.md").write_text(text)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""The markdown report of ``bench/scale.py`` (``bench/results/scale.md``)."""
+"""The markdown report of ``bench.speed.scale`` (``bench/results/scale.md``)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ CLASSES = {"rail": 10, "contact": 14, "catenary": 64, "mast": 15}  # name -> LAS
 
 def markdown(r: dict) -> str:
     """The figures as markdown (parts not run yet are left out)."""
-    out = ["# Survey scale (`python bench/scale.py`)", ""]
+    out = ["# Survey scale (`python -m bench.speed.scale`)", ""]
     if "speed" in r:
         out += _speed(r["speed"])
     if "buffer" in r:
@@ -96,8 +96,9 @@ def _buffer(b: dict) -> list[str]:
                 f"{b[f'{g}_points_b{w:g}']:.2f}× |"
             )
             if k + "_loads" in b:
-                runs = ", ".join(f"{x} ({ld})" for x, ld in zip(b[k + "_all"], b[k + "_loads"],
-                                 strict=True))  # fmt: skip
+                runs = ", ".join(
+                    f"{x} ({ld})" for x, ld in zip(b[k + "_all"], b[k + "_loads"], strict=True)
+                )
                 every.append(f"{_SHORT[g]} {w:g} m: {runs}")
     out += [
         f"| 40 tiles of 100 m with no neighbours (headers only) | {d:g} | "
@@ -115,16 +116,19 @@ def _buffer(b: dict) -> list[str]:
 def _breakdown(k: dict, d: float, what: str) -> str:
     own = k["read_own"] + k["classify_own"] + k["write"]
     floor = (k["read_own"] + k["classify_with_context"] + k["write"]) / own
-    first = (k["read_own"] + k["read_neighbours_first"] + k["classify_with_context"]
-             + k["write"]) / own  # fmt: skip
+    first = (
+        k["read_own"] + k["read_neighbours_first"] + k["classify_with_context"] + k["write"]
+    ) / own
     line = (
         f"{what} at {d:g} m ({k.get('tile', 't0_00.laz')}, {k['own_points']:,} points, "
         f"{k['neighbours']} neighbours, {k['context_points']:,} context points), best of the "
         f"runs: read own {k['read_own']:.2f} s; read the neighbours' points "
     )
     if "read_neighbours_all_fields" in k:
-        line += (f"{k['read_neighbours_all_fields']:.2f} s decoding every field, "
-                 f"{k['read_neighbours']:.2f} s decoding x, y, z and the code, ")  # fmt: skip
+        line += (
+            f"{k['read_neighbours_all_fields']:.2f} s decoding every field, "
+            f"{k['read_neighbours']:.2f} s decoding x, y, z and the code, "
+        )
     else:
         line += f"{k['read_neighbours']:.2f} s decoding each, "
     line += (
@@ -156,21 +160,37 @@ def _speed(s: dict) -> list[str]:
     runs = [k for k in _RUNS if k in s]
     for k in runs:
         cpu = s.get(k + "_cpu", float("nan"))
-        out.append(f"| {_RUNS[k]} | {s[k]:.1f} | {s[k + '_in_run']:.1f} | {cpu:.1f} | "
-                   f"{s['serial'] / s[k]:.2f}× |")  # fmt: skip
-    every = [f"{k} " + ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
-             strict=True)) for k in runs]  # fmt: skip
+        out.append(
+            f"| {_RUNS[k]} | {s[k]:.1f} | {s[k + '_in_run']:.1f} | {cpu:.1f} | "
+            f"{s['serial'] / s[k]:.2f}× |"
+        )
+    every = [
+        f"{k} "
+        + ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"], strict=True))
+        for k in runs
+    ]
     out += ["", "Every run, wall s (1-minute load after it): " + "; ".join(every) + "."]
     if "cli_serial" in s:
-        cli = {k: ", ".join(f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"],
-               strict=True)) for k in ("cli_serial", "cli_workers2")}  # fmt: skip
-        out += ["", f"`railseg segment` in a fresh process each time: serial "
-                f"{s['cli_serial']:.1f} s, `--workers 2` {s['cli_workers2']:.1f} s: "
-                f"**{s['cli_serial'] / s['cli_workers2']:.2f}×** (every run: serial "
-                f"{cli['cli_serial']}; `--workers 2` {cli['cli_workers2']})."]  # fmt: skip
-    out += ["", f"Speed-up on 2 workers: **{s['speedup']:.2f}×** wall "
-            f"({s['speedup_in_run']:.2f}× without the pool's start; target ≥ 1.7×); "
-            f"outputs byte-identical to serial: {s['identical']}.", ""]  # fmt: skip
+        cli = {
+            k: ", ".join(
+                f"{w} ({ld})" for w, ld in zip(s[k + "_all"], s[k + "_loads"], strict=True)
+            )
+            for k in ("cli_serial", "cli_workers2")
+        }
+        out += [
+            "",
+            f"`railseg segment` in a fresh process each time: serial "
+            f"{s['cli_serial']:.1f} s, `--workers 2` {s['cli_workers2']:.1f} s: "
+            f"**{s['cli_serial'] / s['cli_workers2']:.2f}×** (every run: serial "
+            f"{cli['cli_serial']}; `--workers 2` {cli['cli_workers2']}).",
+        ]
+    out += [
+        "",
+        f"Speed-up on 2 workers: **{s['speedup']:.2f}×** wall "
+        f"({s['speedup_in_run']:.2f}× without the pool's start; target ≥ 1.7×); "
+        f"outputs byte-identical to serial: {s['identical']}.",
+        "",
+    ]
     return out
 
 

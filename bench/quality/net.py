@@ -6,7 +6,7 @@ way ``railseg segment --method net`` runs it: blocks with overlap, probabilities
 The classical robust pipeline labels the same input files. Both are scored, every point once,
 against the truth tile; IoU is pooled per folder.
 
-    python bench/eval_net.py --ckpt a=runs/net_als/version_3/checkpoints/best.ckpt \\
+    python -m bench.quality.net --ckpt a=runs/net_als/version_3/checkpoints/best.ckpt \\
         --tiles bench/data/exp16_test_7400 bench/data/heldout_7410_d10 --name exp_abc
 """
 
@@ -17,21 +17,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from railseg.classes import NAMES, RAILWAY_INDICES  # noqa: E402
-from railseg.config import Settings  # noqa: E402
-from railseg.io.las import read_tile  # noqa: E402
-from railseg.metrics import new_metric  # noqa: E402
-from railseg.net.runtime import OnnxSegmenter  # noqa: E402
-from railseg.net.sources import list_tiles, read_als_truth  # noqa: E402
-from railseg.segment import classify_tile  # noqa: E402
-
-RESULTS = _HERE / "results"
+from bench.paths import RESULTS
+from railseg.classes import NAMES, RAILWAY_INDICES
+from railseg.config import Settings
+from railseg.io.las import read_tile
+from railseg.metrics import new_metric
+from railseg.net.runtime import OnnxSegmenter
+from railseg.net.sources import list_tiles, read_als_truth
+from railseg.segment import classify_tile
 
 
 def export_ckpt(ckpt: Path, out: Path) -> Path:
@@ -54,8 +49,9 @@ def pooled(folder: Path, label: object) -> np.ndarray:
         tile = read_tile(inp if inp.exists() else truth_path, keep_records=True)
         pred = label(tile)
         truth = read_als_truth(truth_path).labels
-        metric.update(torch.from_numpy(pred.astype(np.int64)),
-                      torch.from_numpy(truth.astype(np.int64)))  # fmt: skip
+        metric.update(
+            torch.from_numpy(pred.astype(np.int64)), torch.from_numpy(truth.astype(np.int64))
+        )
     return metric.compute().numpy()
 
 
@@ -77,7 +73,7 @@ def main() -> None:
     ap.add_argument("--name", default="eval_net")
     a = ap.parse_args()
     head = "| | " + " | ".join(NAMES) + " | mIoU (railway) |\n|" + "---|" * (len(NAMES) + 2)
-    lines = [f"# {a.name}", "", f"`python bench/eval_net.py {' '.join(sys.argv[1:])}`", ""]
+    lines = [f"# {a.name}", "", f"`python -m bench.quality.net {' '.join(sys.argv[1:])}`", ""]
     with tempfile.TemporaryDirectory() as tmp:
         models = {}
         for spec in a.ckpt:
@@ -86,8 +82,12 @@ def main() -> None:
             onnx = p if p.suffix == ".onnx" else export_ckpt(p, Path(tmp) / f"{name}.onnx")
             models[name] = OnnxSegmenter(onnx, threads=a.threads, preset="als")
         for folder in a.tiles:
-            lines += [f"## {folder.name}", "", head,
-                      row("classical robust", pooled(folder, classical_label))]  # fmt: skip
+            lines += [
+                f"## {folder.name}",
+                "",
+                head,
+                row("classical robust", pooled(folder, classical_label)),
+            ]
             for name, seg in models.items():
                 lines.append(row(name, pooled(folder, lambda t, s=seg: s.predict_tile(t)[0])))
             lines.append("")

@@ -18,7 +18,7 @@ The network runs once per scan; each network row's time is the network's plus it
 The mast IoU is given twice: with every truth point, and with the points of truth code 0
 (*ignore*: cantilevers, registration arms) left out, as the class map says.
 
-    python bench/scan_poles.py --seeds 7600 7601 --duration 3
+    python -m bench.quality.scan_poles --seeds 7600 7601 --duration 3
 """
 
 from __future__ import annotations
@@ -30,16 +30,13 @@ import sys
 import time
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from railseg.net.runtime import OnnxSegmenter  # noqa: E402
-from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles  # noqa: E402
-from railseg.pole_verify import load_verifier  # noqa: E402
-from railseg.scans import (  # noqa: E402
+from bench.paths import DATA, RESULTS, ROOT
+from railseg.net.runtime import OnnxSegmenter
+from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles
+from railseg.pole_verify import load_verifier
+from railseg.scans import (
     MIN_POLE_CONFIDENCE,
     encode,
     label_scan,
@@ -47,17 +44,16 @@ from railseg.scans import (  # noqa: E402
     read_bin,
 )
 
-RESULTS = _HERE / "results"
-SHIPPED = _HERE.parent / "railseg" / "models" / "scan.onnx"
+SHIPPED = ROOT / "railseg" / "models" / "scan.onnx"
 
 
 def trip_dir(root: Path, seed: int, duration: float, poles: str) -> Path:
     """A held-out trip folder, generated once (``python -m synthetic trip``)."""
     out = root / f"trip_{seed}_{poles}_{duration:g}s"
     if not (out / "velodyne").is_dir():
-        subprocess.run([sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed),
-                        "--duration", str(duration), "--poles", poles, "--no-progress"],
-                       check=True)  # fmt: skip
+        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed)]
+        cmd += ["--duration", str(duration), "--poles", poles, "--no-progress"]
+        subprocess.run(cmd, check=True)
     return out
 
 
@@ -92,22 +88,33 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[7600, 7601])
     ap.add_argument("--duration", type=float, default=4.0, help="seconds of each trip")
     ap.add_argument("--poles", choices=["many", "few"], default="many")
-    ap.add_argument("--data", type=Path, default=_HERE / "data" / "scan_poles")
+    ap.add_argument("--data", type=Path, default=DATA / "scan_poles")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--name", default="scan_poles")
     ap.add_argument("--verifier", type=Path, default=None, help="pole verifier JSON (shipped)")
-    ap.add_argument("--intensity-gain", type=float, default=1.0,
-                    help="multiply every scan's intensities (another sensor's scale)")  # fmt: skip
+    ap.add_argument(
+        "--intensity-gain",
+        type=float,
+        default=1.0,
+        help="multiply every scan's intensities (another sensor's scale)",
+    )
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
     ver = load_verifier(a.verifier)
-    rows = {"classical": "classical detector", "net": "network",
-            "net_sure": f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`",
-            "verified": "network + pole verifier + portal merge (`segment-scans` default)",
-            "verify_only": "network + pole verifier, `--no-merge-portals`"}  # fmt: skip
+    rows = {
+        "classical": "classical detector",
+        "net": "network",
+        "net_sure": f"network, `--min-pole-confidence {MIN_POLE_CONFIDENCE}`",
+        "verified": "network + pole verifier + portal merge (`segment-scans` default)",
+        "verify_only": "network + pole verifier, `--no-merge-portals`",
+    }
     sure = MIN_POLE_CONFIDENCE
-    steps = {"net": (0.0, None, False), "net_sure": (sure, None, False),
-             "verified": (0.0, ver, True), "verify_only": (0.0, ver, False)}  # fmt: skip
+    steps = {
+        "net": (0.0, None, False),
+        "net_sure": (sure, None, False),
+        "verified": (0.0, ver, True),
+        "verify_only": (0.0, ver, False),
+    }
     scores = {k: Score() for k in rows}
     trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
     for trip in trips:
@@ -128,15 +135,23 @@ def main() -> None:
                 scores[key].add(pts[:, :3], truth, encode(*out), ms)
     n = len(scores["net"].ms)
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
-    lines = [f"# {a.name}", "", f"`python bench/scan_poles.py {' '.join(sys.argv[1:])}`", "",
-             f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
-             f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end; "
-             f"verifier `{a.verifier or 'shipped'}`; intensities x {a.intensity_gain:g}",
-             "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
-             f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts", "",
-             "| method | mast point IoU | mast IoU, code 0 ignored | pole precision | pole recall "
-             "| TP / predicted / truth | ms per scan (median) |", "|---|---|---|---|---|---|---|",
-             *(scores[k].row(name) for k, name in rows.items()), ""]  # fmt: skip
+    lines = [
+        f"# {a.name}",
+        "",
+        f"`python -m bench.quality.scan_poles {' '.join(sys.argv[1:])}`",
+        "",
+        f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
+        f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end; "
+        f"verifier `{a.verifier or 'shipped'}`; intensities x {a.intensity_gain:g}",
+        "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
+        f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts",
+        "",
+        "| method | mast point IoU | mast IoU, code 0 ignored | pole precision | pole recall "
+        "| TP / predicted / truth | ms per scan (median) |",
+        "|---|---|---|---|---|---|---|",
+        *(scores[k].row(name) for k, name in rows.items()),
+        "",
+    ]
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{a.name}.md").write_text("\n".join(lines))
     print("\n".join(lines))

@@ -28,9 +28,9 @@ skips the main rows). The paper section, when run, replaces (or is appended as) 
 section of that file, the rest of which (gauge sections included) is kept. ``--data`` moves the
 cache of tiles and predictions (default ``bench/data``).
 
-    python bench/eval_classical.py --seed 2026 --tiles 10
-    python bench/eval_classical.py --seed 2026 --tiles 10 --rows none  # paper section only
-    python bench/eval_classical.py --seed 2030 --tiles 5 --rows robust --gauge 1.524
+    python -m bench.quality.classical --seed 2026 --tiles 10
+    python -m bench.quality.classical --seed 2026 --tiles 10 --rows none  # paper section only
+    python -m bench.quality.classical --seed 2030 --tiles 5 --rows robust --gauge 1.524
 """
 
 from __future__ import annotations
@@ -38,29 +38,23 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import sys
 import time
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
+from rich.progress import track
 
-import numpy as np  # noqa: E402
+from bench import paths
+from bench.quality.classical_report import NOTES, PAPER_NOTES, describe, spread
+from railseg import classes
+from railseg.classical import classify
+from railseg.config import Settings
+from railseg.evaluate import REPORTED, evaluate_pairs, pair_files
+from railseg.evaluate import to_markdown as markdown
+from railseg.io.las import read_tile, write_prediction
+from railseg.segment import segment_file
 
-sys.path.append(str(_HERE))  # after the standard library: bench/io.py must not shadow io
-from eval_report import NOTES, PAPER_NOTES, describe, spread  # noqa: E402
-from rich.progress import track  # noqa: E402
-
-from railseg import classes  # noqa: E402
-from railseg.classical import classify  # noqa: E402
-from railseg.config import Settings  # noqa: E402
-from railseg.evaluate import REPORTED, evaluate_pairs, pair_files  # noqa: E402
-from railseg.evaluate import to_markdown as markdown  # noqa: E402
-from railseg.io.las import read_tile, write_prediction  # noqa: E402
-from railseg.segment import segment_file  # noqa: E402
-
-DATA = _HERE / "data"
+DATA = paths.DATA
 
 
 def _generate_tiles():
@@ -82,9 +76,13 @@ def test_set(
     scene = None if gauge is None else {"gauge": gauge}
     if len(list(out.glob("tile_*_input.laz"))) < tiles:
         _generate_tiles()(
-            out, tiles=tiles, seed=seed, ground_preclassified=preclassified, scene_overrides=scene,
+            out,
+            tiles=tiles,
+            seed=seed,
+            ground_preclassified=preclassified,
+            scene_overrides=scene,
             **{k: v for k, v in survey.items() if v is not None},
-        )  # fmt: skip
+        )
     return out
 
 
@@ -198,8 +196,11 @@ def main() -> None:
     )
     ap.add_argument("--density", type=float, help="ALS density (pts/m²) of the test sets")
     ap.add_argument("--ideal", action="store_true", help="test sets without the ALS error model")
-    ap.add_argument("--densities", help="realism section instead: robust rows at these densities "
-                    "(e.g. 10,30,100), ideal and with the error model")  # fmt: skip
+    ap.add_argument(
+        "--densities",
+        help="realism section instead: robust rows at these densities "
+        "(e.g. 10,30,100), ideal and with the error model",
+    )
     ap.add_argument(
         "--paper-conditions",
         action=argparse.BooleanOptionalAction,
@@ -213,7 +214,7 @@ def main() -> None:
     rows = [] if args.rows == "none" else args.rows.split(",")
     if unknown := set(rows) - set(ROWS):
         ap.error(f"unknown rows {sorted(unknown)}; choose from {list(ROWS)}")
-    res = _HERE / "results" / "classical.md"
+    res = paths.RESULTS / "classical.md"
     old = res.read_text() if res.exists() else ""
     if args.densities:
         dens = [float(v) for v in args.densities.split(",")]
@@ -269,11 +270,14 @@ def realism(seed: int, tiles: int, preclassified: bool, densities: list[float], 
             ev, _ = run_row("robust", data, seed, tag="_" + _survey_tag(**opts))
             n = sum(json.loads(j.read_text())["n_points"] for j in data.glob("tile_*.json"))
             cells = " | ".join(f"{ev.pooled[k]:.3f}" for k in REPORTED)
-            lines.append(f"| {dens:g} | {'ideal' if ideal else 'errors'} | {cells} | "
-                         f"{n / 1e6:.1f} M |")  # fmt: skip
+            lines.append(
+                f"| {dens:g} | {'ideal' if ideal else 'errors'} | {cells} | {n / 1e6:.1f} M |"
+            )
     title = f"{REALISM_HEAD}: held-out seed {seed}, {tiles} tiles, survey {survey or 'default'}"
-    note = ("Robust variant, pooled IoU over every point (truth 0 ignored). `ideal`: the same "
-            "tiles without the error model (`--ideal`).")  # fmt: skip
+    note = (
+        "Robust variant, pooled IoU over every point (truth 0 ignored). `ideal`: the same "
+        "tiles without the error model (`--ideal`)."
+    )
     return title, f"{title}\n\n" + "\n".join(lines) + f"\n\n{note}\n"
 
 

@@ -1,6 +1,6 @@
 """Localization benchmark: replays of synthetic trips, in the layout of the seed's Table I.
 
-    python bench/localization.py --work /tmp/locbench --many 104:150 107:150 \
+    python -m bench.quality.localization --work /tmp/locbench --many 104:150 107:150 \
         --few 203:150 208:150 [--scans N] [--variants --variant-start 300 --variant-scans 800] \
         [--config YAML] [--out bench/results/x.md]
 
@@ -32,23 +32,20 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from railseg.config import load_settings  # noqa: E402
-from railseg.localization.config import LocalizationConfig  # noqa: E402
-from railseg.localization.frame import read_frame  # noqa: E402
-from railseg.localization.railmap import RailMap  # noqa: E402
-from railseg.localization.replay import replay  # noqa: E402
-from railseg.localization.scoring import on_track  # noqa: E402
+from bench.paths import RESULTS, ROOT
+from railseg.config import load_settings
+from railseg.localization.config import LocalizationConfig
+from railseg.localization.frame import read_frame
+from railseg.localization.railmap import RailMap
+from railseg.localization.replay import replay
+from railseg.localization.scoring import on_track
 
 
 def make_trip(work: Path, seed: int, poles: str, duration: float) -> Path:
     out = work / f"{poles}{seed}"
     if not (out / "trip.json").is_file():
-        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed),
-               "--duration", str(duration), "--poles", poles, "--no-progress",
-               "--overwrite"]  # fmt: skip
+        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed)]
+        cmd += ["--duration", str(duration), "--poles", poles, "--no-progress", "--overwrite"]
         subprocess.run(cmd, check=True, cwd=ROOT)
     return out
 
@@ -82,8 +79,9 @@ def gnss_outage(trip: Path, t0: float, t1: float) -> None:
     (trip / "gnss.csv").write_text("\n".join(keep) + "\n")
 
 
-def shift_first_fix(trip: Path, dxy: np.ndarray, truth: Path | None = None,
-                    max_std: float = 3.0) -> None:  # fmt: skip
+def shift_first_fix(
+    trip: Path, dxy: np.ndarray, truth: Path | None = None, max_std: float = 3.0
+) -> None:
     """Move the first fix the filter starts from (std_m <= ``max_std``) by ``dxy`` (m): from
     where it is, or with ``truth`` (a trip with poses.txt and times.txt) from the true
     position at the fix's time, so that its own error does not matter."""
@@ -104,8 +102,10 @@ def shift_first_fix(trip: Path, dxy: np.ndarray, truth: Path | None = None,
 def degrade_masts(trip: Path, rng: np.random.Generator, missing: float, off_m: float) -> None:
     text = (trip / "map.osm").read_text()
     frame = read_frame(trip / "frame.json")
-    pat = re.compile(r'<node id="(\d+)"([^>]*) lat="([-\d.]+)" lon="([-\d.]+)">(\s*<tag k="power" '
-                     r'v="catenary_mast"/>\s*)</node>')  # fmt: skip
+    pat = re.compile(
+        r'<node id="(\d+)"([^>]*) lat="([-\d.]+)" lon="([-\d.]+)">(\s*<tag k="power" '
+        r'v="catenary_mast"/>\s*)</node>'
+    )
 
     def edit(m: re.Match) -> str:
         if rng.random() < missing:
@@ -131,8 +131,10 @@ def recovery(res_dir: Path, trip: Path, ok_m: float = 2.0) -> list[str]:
     good = on_track(RailMap.for_trip(trip), edge, gt, tol)
     travel = np.r_[0.0, np.cumsum(np.hypot(*np.diff(gt, axis=0).T))]
     out = []
-    for what, bad in (("error < 2 m", np.flatnonzero(np.hypot(*(est[:, 1:] - gt).T) > ok_m)),
-                      ("on the correct track", np.flatnonzero(~good))):  # fmt: skip
+    for what, bad in (
+        ("error < 2 m", np.flatnonzero(np.hypot(*(est[:, 1:] - gt).T) > ok_m)),
+        ("on the correct track", np.flatnonzero(~good)),
+    ):
         if len(bad) and bad[-1] == len(gt) - 1:
             out.append(f"{what}: never")
         else:
@@ -163,26 +165,41 @@ DETECTOR: dict[str, str | None] = {"landmarks": "net", "model": None}
 
 def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0) -> dict:
     load0 = os.getloadavg()[0]
-    m = replay(trip, out, landmarks=DETECTOR["landmarks"], model=DETECTOR["model"], cfg=cfg,
-               seed=seed, progress=False).metrics  # fmt: skip
+    m = replay(
+        trip,
+        out,
+        landmarks=DETECTOR["landmarks"],
+        model=DETECTOR["model"],
+        cfg=cfg,
+        seed=seed,
+        progress=False,
+    ).metrics
     m["load"] = (load0, os.getloadavg()[0])
-    print(f"{trip.name} -> {out.name}: ATE {m['ate_along']['rmse']:.2f} m, "
-          f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}"
-          f" (CPU {m['real_time_factor_cpu']:.2f}), load {m['load'][0]:.1f}-{m['load'][1]:.1f}",
-          flush=True)  # fmt: skip
+    print(
+        f"{trip.name} -> {out.name}: ATE {m['ate_along']['rmse']:.2f} m, "
+        f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}"
+        f" (CPU {m['real_time_factor_cpu']:.2f}), load {m['load'][0]:.1f}-{m['load'][1]:.1f}",
+        flush=True,
+    )
     return m
 
 
 def _row(name: str, poles: str, m: dict, note: str = "") -> str:
     a, r = m["ate_along"], m["rte_along"]
     t = m["time_per_scan_s"]
-    cells = [poles, name, f"{m['length_m'] / 1000:.1f} km",
-             *(f"{a[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
-             *(f"{r[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
-             f"{m['cross_track']['rmse']:.2f}", f"{100 * m['on_correct_track']:.1f}",
-             f"{1000 * t['landmarks']:.0f} / {1000 * t['odometry']:.0f} / {1000 * t['filter']:.0f}",
-             f"{m['real_time_factor']:.2f} / {m['real_time_factor_cpu']:.2f}",
-             "{:.1f}-{:.1f}".format(*m["load"]), note]  # fmt: skip
+    cells = [
+        poles,
+        name,
+        f"{m['length_m'] / 1000:.1f} km",
+        *(f"{a[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
+        *(f"{r[k]:.2f}" for k in ("rmse", "mean", "median", "std")),
+        f"{m['cross_track']['rmse']:.2f}",
+        f"{100 * m['on_correct_track']:.1f}",
+        f"{1000 * t['landmarks']:.0f} / {1000 * t['odometry']:.0f} / {1000 * t['filter']:.0f}",
+        f"{m['real_time_factor']:.2f} / {m['real_time_factor_cpu']:.2f}",
+        "{:.1f}-{:.1f}".format(*m["load"]),
+        note,
+    ]
     return "| " + " | ".join(cells) + " |"
 
 
@@ -199,8 +216,16 @@ def _spec(text: str) -> tuple[int, float | None]:
     return int(seed), float(dur) if dur else None
 
 
-def variants(first: Path, few: list[Path], work: Path, scans: int | None, start: int,
-             cfg: LocalizationConfig, rows: list[str], extra: list[str]) -> None:  # fmt: skip
+def variants(
+    first: Path,
+    few: list[Path],
+    work: Path,
+    scans: int | None,
+    start: int,
+    cfg: LocalizationConfig,
+    rows: list[str],
+    extra: list[str],
+) -> None:
     """The robustness rows on the first ``many`` trip from scan ``start`` (module docstring);
     the parallel-track starts also on every ``few`` trip, and without hops."""
     rng = np.random.default_rng(7)
@@ -222,9 +247,11 @@ def variants(first: Path, few: list[Path], work: Path, scans: int | None, start:
         if side is None:
             extra.append(f"- parallel ({trip.name}): no track beside the train at the start")
             continue
-        cases += [("parallel", poles, trip, side, cfg),
-                  ("parallel-locked", poles, trip, side, locked),
-                  ("locked, no hops", poles, trip, side, no_hops)]  # fmt: skip
+        cases += [
+            ("parallel", poles, trip, side, cfg),
+            ("parallel-locked", poles, trip, side, locked),
+            ("locked, no hops", poles, trip, side, no_hops),
+        ]
     for name, poles, trip, d, c in cases:
         tag = f"{name}_{trip.name}".replace(" ", "").replace(",", "")
         v = linked_copy(trip, work / f"v_{tag}", scans, start)
@@ -232,9 +259,11 @@ def variants(first: Path, few: list[Path], work: Path, scans: int | None, start:
         m = run(v, work / f"r_{tag}", c)
         note = "; ".join(recovery(work / f"r_{tag}", v))
         rows.append(_row(f"{name} ({trip.name})", poles, m, note))
-        extra.append(f"- {name} ({trip.name}): first fix moved by {np.hypot(*d):.1f} m (initial "
-                     f"spread {c.filter.init_radius_m:g} m, hops {c.filter.hop_fraction:g}); "
-                     f"{note}")  # fmt: skip
+        extra.append(
+            f"- {name} ({trip.name}): first fix moved by {np.hypot(*d):.1f} m (initial "
+            f"spread {c.filter.init_radius_m:g} m, hops {c.filter.hop_fraction:g}); "
+            f"{note}"
+        )
 
 
 def main() -> None:
@@ -250,7 +279,7 @@ def main() -> None:
     ap.add_argument("--config", type=Path, default=None, help="settings YAML (railseg's)")
     ap.add_argument("--landmarks", choices=["classical", "net"], default="net")
     ap.add_argument("--model", default=None, help="scan ONNX model (--landmarks net)")
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "localization.md")
+    ap.add_argument("--out", type=Path, default=RESULTS / "localization.md")
     args = ap.parse_args()
     cfg = load_settings(args.config).localization
     DETECTOR.update(landmarks=args.landmarks, model=args.model)
@@ -267,15 +296,23 @@ def main() -> None:
         (args.work / f"res_{poles}{seed}" / "trip").write_text(str(src))
     if args.variants and made["many"]:
         vs = args.variant_scans or args.scans
-        variants(made["many"][0], made["few"], args.work, vs, args.variant_start, cfg, rows,
-                 extra)  # fmt: skip
-    text = ["# Localization benchmark (bench/localization.py)", "",
-            "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
-            "of scans on the correct track, wall time per scan (segmentation / odometry / "
-            "filter), real-time factor at 10 Hz on this 2-core machine by wall clock and by "
-            "the process's CPU time, and the 1-minute load average before and after each run.",
-            "", f"Command: `python bench/localization.py {' '.join(sys.argv[1:])}`", "",
-            HEADER, *rows, "", *extra, ""]  # fmt: skip
+        variants(made["many"][0], made["few"], args.work, vs, args.variant_start, cfg, rows, extra)
+    text = [
+        "# Localization benchmark (`python -m bench.quality.localization`)",
+        "",
+        "All errors along the track (m), as in the seed's Table I; cross-track RMSE, share "
+        "of scans on the correct track, wall time per scan (segmentation / odometry / "
+        "filter), real-time factor at 10 Hz on this 2-core machine by wall clock and by "
+        "the process's CPU time, and the 1-minute load average before and after each run.",
+        "",
+        f"Command: `python -m bench.quality.localization {' '.join(sys.argv[1:])}`",
+        "",
+        HEADER,
+        *rows,
+        "",
+        *extra,
+        "",
+    ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(text))
     print("\n".join(text))

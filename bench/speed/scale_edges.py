@@ -1,4 +1,4 @@
-"""The edge study of ``bench/scale.py``: IoU near the cuts of a 2 x 2 grid, with and
+"""The edge study of ``bench.speed.scale``: IoU near the cuts of a 2 x 2 grid, with and
 without the buffer, against the uncut tiles; and the sweep of buffer widths that chose the
 default, on tiles of another seed (2050) than the held-out ones (2040) the edge part reports."""
 
@@ -8,8 +8,9 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scale_common import context_ratio, gen_tiles, timed, timed_cpu
-from scale_report import CLASSES
+
+from bench.speed.scale_common import context_ratio, gen_tiles, timed, timed_cpu
+from bench.speed.scale_report import CLASSES
 
 HELD_OUT, TUNING = 2040, 2050  # tile seeds: the edge part reports on one, the sweep chose on one
 SWEEP = (0.0, 5.0, 8.0, 10.0, 12.0, 15.0, 20.0)
@@ -32,10 +33,12 @@ def edge_grid(data: Path, seed: int = HELD_OUT) -> dict:
         truth = np.asarray(laspy.read(folder / f"tile_{k:03d}.laz").classification)
         xyz = np.column_stack([las.x, las.y, las.z])
         cx, cy = np.asarray(meta["origin"][:2]) + meta["size_m"] / 2
-        quads = {f"t{k}_{i}{j}": ((xyz[:, 0] >= cx) == i) & ((xyz[:, 1] >= cy) == j)
-                 for i in (0, 1) for j in (0, 1)}  # fmt: skip
-        tiles.append({"name": f"t{k}", "xyz": xyz, "truth": truth, "cut": (cx, cy),
-                      "quads": quads})  # fmt: skip
+        quads = {
+            f"t{k}_{i}{j}": ((xyz[:, 0] >= cx) == i) & ((xyz[:, 1] >= cy) == j)
+            for i in (0, 1)
+            for j in (0, 1)
+        }
+        tiles.append({"name": f"t{k}", "xyz": xyz, "truth": truth, "cut": (cx, cy), "quads": quads})
         if not (grid / f"t{k}_11.laz").is_file():
             wkt = las.header.parse_crs().to_wkt()
             codes = np.asarray(las.classification)

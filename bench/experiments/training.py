@@ -9,7 +9,7 @@
 4. ``bench/results/<name>.png`` (validation IoU against training minutes, training loss
    against steps) and ``bench/results/<name>.md`` (the table and the commands).
 
-    python bench/train.py --config configs/net_als.yaml --minutes 10
+    python -m bench.experiments.training --config configs/net_als.yaml --minutes 10
 """
 
 from __future__ import annotations
@@ -21,23 +21,18 @@ import sys
 import time
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
+import torch
+from torchmetrics.classification import MulticlassJaccardIndex
 
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from torchmetrics.classification import MulticlassJaccardIndex  # noqa: E402
-
-import train as train_cli  # noqa: E402
-from railseg.classes import NAMES, NUM_CLASSES, RAILWAY_INDICES  # noqa: E402
-from railseg.classical import classify  # noqa: E402
-from railseg.classical.config import ClassicalConfig  # noqa: E402
-from railseg.net.data import RailDataModule  # noqa: E402
-from railseg.net.module import RailSegModule  # noqa: E402
-from railseg.net.sources import list_tiles, read_als, read_als_truth  # noqa: E402
-
-RESULTS = _HERE / "results"
+import train as train_cli
+from bench.paths import RESULTS
+from railseg.classes import NAMES, NUM_CLASSES, RAILWAY_INDICES
+from railseg.classical import classify
+from railseg.classical.config import ClassicalConfig
+from railseg.net.data import RailDataModule
+from railseg.net.module import RailSegModule
+from railseg.net.sources import list_tiles, read_als, read_als_truth
 
 
 def classical_iou(folder: Path) -> np.ndarray:
@@ -99,24 +94,27 @@ def main() -> None:
         subprocess.run([sys.executable, "train.py", "prepare", "--out", str(a.data)], check=True)
     test = a.data.parent / f"{a.data.name}_test_{a.test_seed}"
     if not test.is_dir():
-        subprocess.run([sys.executable, "-m", "synthetic", "als", str(test), "--tiles",
-                        str(a.test_tiles), "--seed", str(a.test_seed), "--size", "100",
-                        "--no-progress"], check=True)  # fmt: skip
+        cmd = [sys.executable, "-m", "synthetic", "als", str(test), "--tiles", str(a.test_tiles)]
+        cmd += ["--seed", str(a.test_seed), "--size", "100", "--no-progress"]
+        subprocess.run(cmd, check=True)
     m = int(a.minutes)
     limit = f"00:00:{m:02d}:{int(round((a.minutes - m) * 60)):02d}"
     t0 = time.perf_counter()
     configs = [arg for c in a.config for arg in ("--config", c)]
-    cli = train_cli.main(["fit", *configs, "--trainer.max_time", limit,
-                          "--data.train_truth", f"[{a.data / 'train'}]",
-                          "--data.val_truth", f"[{a.data / 'val'}]", *extra])  # fmt: skip
+    folders = ["--data.train_truth", f"[{a.data / 'train'}]"]
+    folders += ["--data.val_truth", f"[{a.data / 'val'}]"]
+    cli = train_cli.main(["fit", *configs, "--trainer.max_time", limit, *folders, *extra])
     fit_s = time.perf_counter() - t0
     trainer = cli.trainer
     best = trainer.checkpoint_callback.best_model_path
     log_dir = Path(trainer.log_dir)
     RESULTS.mkdir(exist_ok=True)
     png = RESULTS / f"{a.name}.png"
-    plot(log_dir / "metrics.csv", png, f"{' + '.join(a.config)}: {trainer.current_epoch} epochs, "
-         f"{fit_s / 60:.1f} min")  # fmt: skip
+    plot(
+        log_dir / "metrics.csv",
+        png,
+        f"{' + '.join(a.config)}: {trainer.current_epoch} epochs, {fit_s / 60:.1f} min",
+    )
     model = RailSegModule.load_from_checkpoint(best)
     dm = RailDataModule(preset=model.hparams.preset, val_truth=[str(test)])
     res = trainer.validate(model, datamodule=dm, verbose=False)[0]
@@ -124,16 +122,26 @@ def main() -> None:
     cls = classical_iou(test)
     rw = list(RAILWAY_INDICES)
     head = "| | " + " | ".join(NAMES) + " | mIoU (railway) |\n|" + "---|" * (len(NAMES) + 2)
-    cmd = " ".join(["python bench/train.py", *sys.argv[1:]])
-    lines = [f"# {a.name}", "", f"`{cmd}`", "",
-             f"- training: {fit_s / 60:.1f} min wall ({trainer.current_epoch} epochs, "
-             f"{trainer.global_step} steps), run folder `{log_dir}`, best `{Path(best).name}`",
-             f"- held-out test: {a.test_tiles} tiles of 100 m from seed {a.test_seed}, "
-             "every point once; training tiles from `train.py prepare` defaults", "",
-             head,
-             "| net | " + " | ".join(f"{v:.3f}" for v in net) + f" | {net[rw].mean():.3f} |",
-             "| classical robust | " + " | ".join(f"{v:.3f}" for v in cls)
-             + f" | {cls[rw].mean():.3f} |", "", f"![learning curve]({png.name})", ""]  # fmt: skip
+    cmd = " ".join(["python -m bench.experiments.training", *sys.argv[1:]])
+    lines = [
+        f"# {a.name}",
+        "",
+        f"`{cmd}`",
+        "",
+        f"- training: {fit_s / 60:.1f} min wall ({trainer.current_epoch} epochs, "
+        f"{trainer.global_step} steps), run folder `{log_dir}`, best `{Path(best).name}`",
+        f"- held-out test: {a.test_tiles} tiles of 100 m from seed {a.test_seed}, "
+        "every point once; training tiles from `train.py prepare` defaults",
+        "",
+        head,
+        "| net | " + " | ".join(f"{v:.3f}" for v in net) + f" | {net[rw].mean():.3f} |",
+        "| classical robust | "
+        + " | ".join(f"{v:.3f}" for v in cls)
+        + f" | {cls[rw].mean():.3f} |",
+        "",
+        f"![learning curve]({png.name})",
+        "",
+    ]
     (RESULTS / f"{a.name}.md").write_text("\n".join(lines))
     print("\n".join(lines))
 

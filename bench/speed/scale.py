@@ -1,9 +1,9 @@
 """Survey-scale figures: speed-up (process pool, Dask), buffer overhead and width, memory per
 worker, resume, edges.
 
-    python bench/scale.py                          # every part, results to bench/results/scale.md
-    python bench/scale.py --parts edges,memory     # some parts; earlier parts' figures are kept
-    python bench/scale.py --data /big/disk/scale --wait 20
+    python -m bench.speed.scale                       # every part, to bench/results/scale.md
+    python -m bench.speed.scale --parts edges,memory  # some parts; earlier parts' figures kept
+    python -m bench.speed.scale --data /big/disk/scale --wait 20
 
 Data (generated once under ``--data``, default ``bench/data/scale``): 40 synthetic tiles of
 100 m at 20 pts/m² (seed 77) for the speed and resume parts; one 200 m tile at 50 pts/m²
@@ -32,8 +32,8 @@ import sys
 import time
 from pathlib import Path
 
-from scale_common import (
-    ROOT,
+from bench.paths import DATA, RESULTS, ROOT
+from bench.speed.scale_common import (
     breakdown,
     context_ratio,
     gen_tiles,
@@ -42,8 +42,8 @@ from scale_common import (
     timed,
     timed_cpu,
 )
-from scale_edges import edge_grid, part_edges, part_sweep
-from scale_report import markdown
+from bench.speed.scale_edges import edge_grid, part_edges, part_sweep
+from bench.speed.scale_report import markdown
 
 BIG_SEED = 2060  # the 500 m tile mirrored into a 2 x 2 grid (a seed of its own, not tuned on)
 PARTS = ("edges", "memory", "speed", "buffer", "resume", "catalog", "sweep")
@@ -89,8 +89,15 @@ def part_speed(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
         res[name + "_cpu_all"] = [round(r["cpu"], 2) for r in runs[name]]
         res[name + "_loads"] = [r["load"] for r in runs[name]]  # 1-minute load after each run
         res["points"] = best["points"]
-        print(name, res[name + "_all"], "cpu", res[name + "_cpu_all"], "load after each",
-              res[name + "_loads"], flush=True)  # fmt: skip
+        print(
+            name,
+            res[name + "_all"],
+            "cpu",
+            res[name + "_cpu_all"],
+            "load after each",
+            res[name + "_loads"],
+            flush=True,
+        )
     cli: dict = {"cli_serial": (), "cli_workers2": ("--workers", "2")}  # fresh processes
     for _ in range(reps):
         for name, extra in cli.items():
@@ -129,8 +136,9 @@ def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
         for _ in range(reps):  # interleaved, so that all see the same load
             for b in runs:
                 runs[b].append(timed_cpu(grid, work / f"{name}{b:g}", buffer=b, **kw))
-                print(name, b, round(runs[b][-1]["wall"], 2), "load", runs[b][-1]["load"],
-                      flush=True)  # fmt: skip
+                print(
+                    name, b, round(runs[b][-1]["wall"], 2), "load", runs[b][-1]["load"], flush=True
+                )
         for b in runs:
             res[f"{name}_b{b:g}"] = min(r["wall"] for r in runs[b])
             res[f"{name}_cpu_b{b:g}"] = min(r["cpu"] for r in runs[b])
@@ -182,15 +190,25 @@ def part_memory(data: Path, work: Path) -> dict:
 
     src = gen_tiles(data / "mem", 1, 200.0, 78, 50.0) / "tile_000.laz"
     work.mkdir(parents=True, exist_ok=True)
-    out = subprocess.run([sys.executable, "-c", _PEAK, str(src), str(work / "one.laz")],
-                         capture_output=True, text=True, check=True, cwd=ROOT).stdout  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", _PEAK, str(src), str(work / "one.laz")],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    ).stdout
     base, peak, points, seconds, _ = out.split()
-    res = {"points": int(points), "fresh_import_mb": int(base) / 1024,
-           "fresh_peak_mb": int(peak) / 1024, "tile_seconds": float(seconds)}  # fmt: skip
+    res = {
+        "points": int(points),
+        "fresh_import_mb": int(base) / 1024,
+        "fresh_peak_mb": int(peak) / 1024,
+        "tile_seconds": float(seconds),
+    }
     settings = load_settings(None)
     jobs = [TileJob(src, work / f"w{k}.laz", settings, "classical") for k in range(4)]
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)  # fmt: skip
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+    )
     with Client(cluster) as client:
         results = client.gather(client.map(process_tile, jobs, pure=False))
         assert all(r.ok for r in results), [r.error for r in results]
@@ -214,8 +232,9 @@ def _subrun(inp: Path, out: Path, kill_at: int = 0, *extra: str) -> tuple[float,
 
     cmd = [sys.executable, "-m", "railseg", "segment", str(inp), str(out), "--no-progress", *extra]
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
     if kill_at:
         while done() < kill_at and proc.poll() is None:
             time.sleep(0.01)
@@ -242,11 +261,11 @@ def part_resume(data: Path, work: Path, wait: float) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", type=Path, default=ROOT / "bench" / "data" / "scale")
+    ap.add_argument("--data", type=Path, default=DATA / "scale")
     ap.add_argument("--parts", default=",".join(PARTS))
     ap.add_argument("--wait", type=float, default=20.0, help="minutes to wait for a quiet machine")
     ap.add_argument("--reps", type=int, default=2, help="interleaved runs of each timed setting")
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "scale.md")
+    ap.add_argument("--out", type=Path, default=RESULTS / "scale.md")
     args = ap.parse_args()
     work = args.data / "work"
     store = args.data / "results.json"

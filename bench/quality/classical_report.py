@@ -1,4 +1,4 @@
-"""Text of ``bench/eval_classical.py``'s report: tile descriptions, spreads and notes."""
+"""Text of ``bench.quality.classical``'s report: tile descriptions, spreads and notes."""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """Speed and memory of the segmentation network, side by side with what it is compared to.
 
-    python bench/net.py [--als FILE.onnx] [--scan FILE.onnx] [--threads 2] [--memory] [--data DIR]
+    python -m bench.speed.net [--als FILE.onnx] [--scan FILE.onnx] [--threads 2] [--memory] \
+        [--data DIR]
 
 1. onnxruntime beside torch eager on the same block (features and tables built once);
 2. ALS end to end (read -> features + tables + onnxruntime -> write) on a ~2.2M-point synthetic
@@ -25,14 +26,12 @@ import tempfile
 import time
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
+from bench import paths
 
-DATA = _HERE / "data" / "net_bench"
-SIZE_M, DENSITY = 260.0, 33.0  # the tile of bench/classical.py: about 2.2 M points
+DATA = paths.DATA / "net_bench"
+SIZE_M, DENSITY = 260.0, 33.0  # the tile of bench.speed.classical: about 2.2 M points
 
 
 def bench_tile(data: Path) -> Path:
@@ -51,7 +50,7 @@ def bench_scan(data: Path) -> Path:
     scan = trip / "velodyne" / "000000.bin"
     if not scan.exists():
         cmd = [sys.executable, "-m", "synthetic", "trip", str(trip), "--seed", "3"]
-        subprocess.run([*cmd, "--duration", "1", "--overwrite"], check=True, cwd=_HERE.parent)
+        subprocess.run([*cmd, "--duration", "1", "--overwrite"], check=True, cwd=paths.ROOT)
     return scan
 
 
@@ -216,8 +215,10 @@ def main() -> None:
     sc = scan_latency(scan_model, scan, a.threads)
     mem = None
     if a.memory:
-        cmd = [sys.executable, __file__, "--threads", str(a.threads), "--memory-child"]
-        r = subprocess.run([*cmd, str(als), str(tile), "5"], capture_output=True, text=True)
+        cmd = [sys.executable, "-m", __spec__.name, "--threads", str(a.threads), "--memory-child"]
+        r = subprocess.run(
+            [*cmd, str(als), str(tile), "5"], capture_output=True, text=True, cwd=paths.ROOT
+        )
         if r.returncode:
             sys.exit(r.stderr)
         mem = [float(v) for v in r.stdout.split()[-4:]]
@@ -230,7 +231,7 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
     net_rate, cl_rate = n / e2e["net"], n / e2e["classical"]
     st = e2e["stages"]
     lines = [
-        "# Network speed and memory (`python bench/net.py" + (" --memory" if mem else "") + "`)",
+        f"# Network speed and memory (`python -m bench.speed.net{' --memory' if mem else ''}`)",
         "",
         f"Models: ALS `{als.name}`, scan `{scan_model.name}`; onnxruntime and torch at "
         f"{a.threads} threads; load average {load[0]:.1f} at the start, {load[1]:.1f} at the end "
@@ -275,7 +276,7 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
         "memory do not depend on the weights).",
     ]
     text = "\n".join(lines) + "\n"
-    out = _HERE / "results" / "net.md"
+    out = paths.RESULTS / "net.md"
     out.write_text(text)
     print(text)
 

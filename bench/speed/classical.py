@@ -1,6 +1,6 @@
 """Time read → classify → write on a ~2M-point tile, beside a plain laspy read + write.
 
-    python bench/classical.py [--variant robust] [--memory] [--data DIR]
+    python -m bench.speed.classical [--variant robust] [--memory] [--data DIR]
 
 Uses a synthetic tile cached under ``bench/data/`` (or ``--data``; LAS and LAZ copies).
 ``--memory`` also builds a >= 10M-point tile (shifted copies) and reports the peak RSS of
@@ -18,14 +18,12 @@ import tempfile
 import time
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import laspy
+import numpy as np
 
-import laspy  # noqa: E402
-import numpy as np  # noqa: E402
+from bench import paths
 
-DATA = _HERE / "data" / "bench_classical_2m"
+DATA = paths.DATA / "bench_classical_2m"
 SIZE_M, DENSITY = 260.0, 33.0  # about 2.2 M points
 
 
@@ -88,7 +86,7 @@ def big_tile(src: Path, points: int = 10_000_000) -> Path:
 def peak_rss(src: Path, variant: str) -> float:
     """Peak resident memory (GB) of ``infer.py`` on ``src``, in a child process."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, str(_HERE.parent / "infer.py"), str(src), f"{tmp}/o.las"]
+        cmd = [sys.executable, str(paths.ROOT / "infer.py"), str(src), f"{tmp}/o.las"]
         cmd += ["--variant", variant, "--no-progress"]
         if Path("/usr/bin/time").exists():
             r = subprocess.run(["/usr/bin/time", "-v", *cmd], capture_output=True, text=True)
@@ -113,8 +111,9 @@ def main() -> None:
     for src in (las, las.with_suffix(".laz")):
         with tempfile.TemporaryDirectory() as tmp:
             raw = min(raw_io(src, Path(tmp) / f"raw{src.suffix}") for _ in range(2))
-            ours, cls = min(railseg_run(src, Path(tmp) / f"o{src.suffix}", args.variant)
-                            for _ in range(2))  # fmt: skip
+            ours, cls = min(
+                railseg_run(src, Path(tmp) / f"o{src.suffix}", args.variant) for _ in range(2)
+            )
         lines.append(
             f"{src.suffix}: laspy read+write {raw:.2f} s ({n / raw / 1e6:.2f} Mpts/s) | railseg "
             f"{ours:.2f} s ({n / ours / 1e6:.2f} Mpts/s, classify {cls:.2f} s = "
@@ -128,9 +127,8 @@ def main() -> None:
         )
     text = "\n".join(lines)
     print(text)
-    res = _HERE / "results"
-    res.mkdir(exist_ok=True)
-    with open(res / "classical.txt", "a") as f:
+    paths.RESULTS.mkdir(exist_ok=True)
+    with open(paths.RESULTS / "classical.txt", "a") as f:
         f.write(text + "\n\n")
 
 

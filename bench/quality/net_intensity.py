@@ -4,9 +4,9 @@ Sensors and processing chains write intensity at very different scales (8-bit co
 to 16 bits, gain-corrected or not). Each model labels the ``*_input`` copy of every tile of the
 ``--tiles`` folders with its intensities multiplied by each ``--gains`` factor (clipped to
 65535), and with no intensity at all ("none": every count 0). Pooled IoU per class against the
-truth tile, every point once, as ``bench/eval_net.py`` scores it.
+truth tile, every point once, as ``bench.quality.net`` scores it.
 
-    python bench/net_intensity.py --model new=railseg/models/als.onnx \\
+    python -m bench.quality.net_intensity --model new=railseg/models/als.onnx \\
         --tiles bench/data/dev_7301 bench/data/dev_7302r --name net_intensity
 """
 
@@ -16,20 +16,15 @@ import argparse
 import sys
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
+import torch
 
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-from railseg.classes import NAMES, RAILWAY_INDICES  # noqa: E402
-from railseg.io.las import read_tile  # noqa: E402
-from railseg.metrics import new_metric  # noqa: E402
-from railseg.net.runtime import OnnxSegmenter, tile_attributes  # noqa: E402
-from railseg.net.sources import list_tiles, read_als_truth  # noqa: E402
-
-RESULTS = _HERE / "results"
+from bench.paths import RESULTS
+from railseg.classes import NAMES, RAILWAY_INDICES
+from railseg.io.las import read_tile
+from railseg.metrics import new_metric
+from railseg.net.runtime import OnnxSegmenter, tile_attributes
+from railseg.net.sources import list_tiles, read_als_truth
 
 
 def scaled(values: np.ndarray | None, gain: str) -> np.ndarray | None:
@@ -68,12 +63,19 @@ def main() -> None:
                 metrics[m, g].update(torch.from_numpy(pred.astype(np.int64)), truth)
         print(f"{truth_path.parent.name}/{truth_path.name} done", flush=True)
     rw = list(RAILWAY_INDICES)
-    lines = [f"# {a.name}", "", f"`python bench/net_intensity.py {' '.join(sys.argv[1:])}`", "",
-             f"{len(tiles)} tiles of {', '.join(f.name for f in a.tiles)}; pooled IoU "
-             f"{' / '.join(NAMES[i] for i in rw)}, then railway mIoU", "",
-             "| model | " + " | ".join(f"intensity × {g}" if g != "none" else "no intensity"
-                                       for g in a.gains) + " |",
-             "|---|" + "---|" * len(a.gains)]  # fmt: skip
+    lines = [
+        f"# {a.name}",
+        "",
+        f"`python -m bench.quality.net_intensity {' '.join(sys.argv[1:])}`",
+        "",
+        f"{len(tiles)} tiles of {', '.join(f.name for f in a.tiles)}; pooled IoU "
+        f"{' / '.join(NAMES[i] for i in rw)}, then railway mIoU",
+        "",
+        "| model | "
+        + " | ".join(f"intensity × {g}" if g != "none" else "no intensity" for g in a.gains)
+        + " |",
+        "|---|" + "---|" * len(a.gains),
+    ]
     for m in models:
         cells = []
         for g in a.gains:

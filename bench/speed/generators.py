@@ -5,22 +5,20 @@ scan per sensor preset (target <= 0.2 s; ``--scans-only`` skips the ALS part) an
 ``--trip 60``, of a whole 60 s os1-128 trip at 10 Hz with the command line's default trains
 (parked and passing; target < 3 min). Writes ``bench/results/synthetic.txt`` afresh, with the
 load average before and after (``--append`` adds to it instead).
+
+    python -m bench.speed.generators [--trip 60] [--scans-only] [--append]
 """
 
 from __future__ import annotations
 
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-# run as a script, this file would shadow the ``synthetic`` package: import from the repo root
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
+from bench import paths
 
 
 def bench_als(
@@ -38,11 +36,17 @@ def bench_als(
     r_cor, r_scene, r_als = (np.random.default_rng(s) for s in ss)
     t0 = time.perf_counter()
     cor = draw_corridor(r_cor, size * np.sqrt(2) + 120, centre=(size / 2, size / 2, 5.0))
-    scene = build_scene(cor.axes, SceneParams.draw(r_scene), r_scene,
-                        extent=(-15.0, -15.0, size + 15, size + 15))  # fmt: skip
+    scene = build_scene(
+        cor.axes, SceneParams.draw(r_scene), r_scene, extent=(-15.0, -15.0, size + 15, size + 15)
+    )
     t1 = time.perf_counter()
-    als = ALSParams.draw(r_als, density=density, track_heading=cor.heading,
-                         track_point=(size / 2, size / 2), errors=not ideal)  # fmt: skip
+    als = ALSParams.draw(
+        r_als,
+        density=density,
+        track_heading=cor.heading,
+        track_point=(size / 2, size / 2),
+        errors=not ideal,
+    )
     pts = sample_als(scene, als, r_als, (0, 0, size, size))
     t2 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -51,9 +55,13 @@ def bench_als(
         t4 = time.perf_counter()
         n_files = len(list(Path(tmp).iterdir()))
     return {
-        "scene_s": t1 - t0, "als_s": t2 - t1, "points": len(pts["xyz"]),
-        "triangles": len(scene.meshes.triangles), "tile_total_s": t4 - t3, "files": n_files,
-    }  # fmt: skip
+        "scene_s": t1 - t0,
+        "als_s": t2 - t1,
+        "points": len(pts["xyz"]),
+        "triangles": len(scene.meshes.triangles),
+        "tile_total_s": t4 - t3,
+        "files": n_files,
+    }
 
 
 def bench_trip(duration: float, seed: int = 9, trains: str = "both") -> float:
@@ -62,8 +70,14 @@ def bench_trip(duration: float, seed: int = 9, trains: str = "both") -> float:
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        generate_trip(Path(tmp) / "trip", seed=seed, duration=duration, progress=False,
-                      sensor="os1-128", trains=trains)  # fmt: skip
+        generate_trip(
+            Path(tmp) / "trip",
+            seed=seed,
+            duration=duration,
+            progress=False,
+            sensor="os1-128",
+            trains=trains,
+        )
         return time.perf_counter() - t0
 
 
@@ -74,8 +88,9 @@ def bench_scan(n: int = 10, sensor: str = "generic", seed: int = 0) -> tuple[flo
     from synthetic.trip import prepare_world
 
     cfg, _ = lidar_config(np.random.default_rng(seed), sensor)
-    world = prepare_world(np.random.default_rng(seed), duration=max(n / cfg.rate_hz, 5.0),
-                          poles="many", lidar=cfg)  # fmt: skip
+    world = prepare_world(
+        np.random.default_rng(seed), duration=max(n / cfg.rate_hz, 5.0), poles="many", lidar=cfg
+    )
     rng, period = np.random.default_rng(seed), 1.0 / cfg.rate_hz
     times = (np.arange(n + 1) + 1) * period
     world.lidar.scan(world.traj.poses(times[0]), rng)  # builds the BVH
@@ -108,18 +123,23 @@ def main() -> None:
         ]
     for sensor in ("generic", "os1-64", "os1-128", "os2-128", "hdl-64e"):
         dt, pts = bench_scan(sensor=sensor)
-        lines.append(f"train-LiDAR scan, {sensor}: {dt:.3f} s, {pts / 1e3:.1f} k points "
-                     "(target <= 0.2 s)")  # fmt: skip
+        lines.append(
+            f"train-LiDAR scan, {sensor}: {dt:.3f} s, {pts / 1e3:.1f} k points (target <= 0.2 s)"
+        )
     if args.trip:
         t = bench_trip(args.trip, trains=args.trains)
-        lines.append(f"trip of {args.trip:.0f} s at 10 Hz, os1-128, trains {args.trains}: "
-                     f"{t:.1f} s (target < 180 s for 60 s)")  # fmt: skip
+        lines.append(
+            f"trip of {args.trip:.0f} s at 10 Hz, os1-128, trains {args.trains}: "
+            f"{t:.1f} s (target < 180 s for 60 s)"
+        )
     load = "load average (1/5/15 min) {:.2f} {:.2f} {:.2f}"
-    lines.append(f"{os.cpu_count()} cores; before: {load.format(*load0)}; after: "
-                 f"{load.format(*os.getloadavg())}")  # fmt: skip
+    lines.append(
+        f"{os.cpu_count()} cores; before: {load.format(*load0)}; after: "
+        f"{load.format(*os.getloadavg())}"
+    )
     text = "\n".join(lines)
     print(text)
-    out = _HERE / "results" / "synthetic.txt"
+    out = paths.RESULTS / "synthetic.txt"
     out.parent.mkdir(exist_ok=True)
     with out.open("a" if args.append else "w") as f:
         f.write(time.strftime("%Y-%m-%d %H:%M ") + text.replace("\n", "\n  ") + "\n")

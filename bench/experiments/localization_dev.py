@@ -1,7 +1,7 @@
 """Development runs of the rail filter on recorded sensing: many settings, seconds each.
 
-    python bench/localization_dev.py record --work W TRIP_DIR [TRIP_DIR ...]
-    python bench/localization_dev.py rerun --work W [--set filter.a0_m=0.02 ...] \
+    python -m bench.experiments.localization_dev record --work W TRIP_DIR [TRIP_DIR ...]
+    python -m bench.experiments.localization_dev rerun --work W [--set filter.a0_m=0.02 ...] \
         [--seeds 0 1 2] [--flip none across along both] [--scans N]
 
 ``record`` replays each trip once (the scan network as pole detector, as ``railseg replay``
@@ -16,7 +16,7 @@ minus truth, in the truth's track frame) are mirrored across the track, along it
 same error statistics, other errors. Prints the along-track ATE RMSE (m) and the share of scans
 on the correct track per trip and flip (mean over seeds) and their mean.
 
-Never run it on the held-out trips of ``bench/localization.py`` (seeds 104, 107, 203, 208).
+Never run it on the held-out trips of ``bench.quality.localization`` (seeds 104, 107, 203, 208).
 """
 
 from __future__ import annotations
@@ -30,17 +30,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from railseg.localization.config import LocalizationConfig  # noqa: E402
-from railseg.localization.filterloop import FilterLoop  # noqa: E402
-from railseg.localization.mcl import RailMcl  # noqa: E402
-from railseg.localization.railmap import RailMap  # noqa: E402
-from railseg.localization.replay import replay, truth_of  # noqa: E402
-from railseg.localization.scoring import on_track  # noqa: E402
-from railseg.localization.trajectory import trajectory_metrics  # noqa: E402
-from railseg.localization.trip_io import read_trip  # noqa: E402
+from railseg.localization.config import LocalizationConfig
+from railseg.localization.filterloop import FilterLoop
+from railseg.localization.mcl import RailMcl
+from railseg.localization.railmap import RailMap
+from railseg.localization.replay import replay, truth_of
+from railseg.localization.scoring import on_track
+from railseg.localization.trajectory import trajectory_metrics
+from railseg.localization.trip_io import read_trip
 
 HELD_OUT = {"many104", "many107", "few203", "few208"}
 
@@ -49,13 +46,16 @@ def record(work: Path, trips: list[Path]) -> None:
     work.mkdir(parents=True, exist_ok=True)
     for trip in trips:
         if trip.name in HELD_OUT:
-            sys.exit(f"{trip}: a held-out trip of bench/localization.py; not for development")
+            sys.exit(f"{trip}: a held-out trip of bench.quality.localization; not for development")
         res = replay(trip, work / f"r_{trip.name}", progress=False, keep_inputs=True)
         m = res.metrics
         with open(work / f"{trip.name}.pkl", "wb") as f:
             pickle.dump({"trip": str(trip), "inputs": res.inputs}, f)
-        print(f"{trip.name}: ATE {m['ate_along']['rmse']:.2f} m, on track "
-              f"{100 * m['on_correct_track']:.1f} %", flush=True)  # fmt: skip
+        print(
+            f"{trip.name}: ATE {m['ate_along']['rmse']:.2f} m, on track "
+            f"{100 * m['on_correct_track']:.1f} %",
+            flush=True,
+        )
 
 
 def settings(pairs: list[str]) -> LocalizationConfig:
@@ -72,8 +72,9 @@ def settings(pairs: list[str]) -> LocalizationConfig:
     return LocalizationConfig.model_validate(data)
 
 
-def flipped(fxy: np.ndarray, ft: np.ndarray, times: np.ndarray, gt: np.ndarray,
-            yaw: np.ndarray, how: str) -> np.ndarray:  # fmt: skip
+def flipped(
+    fxy: np.ndarray, ft: np.ndarray, times: np.ndarray, gt: np.ndarray, yaw: np.ndarray, how: str
+) -> np.ndarray:
     """The fixes with their errors mirrored across and/or along the truth's track."""
     if how == "none":
         return fxy
@@ -109,8 +110,15 @@ def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
     good = g.std <= cfg.measure.gnss_max_std_m
     gt_xyz, gt_yaw, _ = truth_of(trip, rmap, trip.frame, cfg)
     s = min(len(trip), scans or len(trip))
-    return Prepared(rec["inputs"], rmap, trip.times[:s], (g.t[good], g.xy[good], g.std[good]),
-                    trip.times, gt_xyz, gt_yaw)  # fmt: skip
+    return Prepared(
+        rec["inputs"],
+        rmap,
+        trip.times[:s],
+        (g.t[good], g.xy[good], g.std[good]),
+        trip.times,
+        gt_xyz,
+        gt_yaw,
+    )
 
 
 def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tuple[float, float]:
@@ -127,8 +135,9 @@ def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tupl
     return float(ate), float(ok.mean())
 
 
-def rerun(work: Path, pairs: list[str], seeds: list[int], flips: list[str],
-          scans: int | None) -> None:  # fmt: skip
+def rerun(
+    work: Path, pairs: list[str], seeds: list[int], flips: list[str], scans: int | None
+) -> None:
     cfg = settings(pairs)
     recs = sorted(work.glob("*.pkl"))
     if not recs:
@@ -147,8 +156,11 @@ def rerun(work: Path, pairs: list[str], seeds: list[int], flips: list[str],
     print("| | " + " | ".join(names) + " | mean |")
     print("|---" * (len(names) + 2) + "|")
     print("| ATE | " + " | ".join(f"{a:.2f}" for a in ates) + f" | **{np.mean(ates):.2f}** |")
-    print("| on track % | " + " | ".join(f"{100 * o:.1f}" for o in oks)
-          + f" | **{100 * np.mean(oks):.1f}** |")  # fmt: skip
+    print(
+        "| on track % | "
+        + " | ".join(f"{100 * o:.1f}" for o in oks)
+        + f" | **{100 * np.mean(oks):.1f}** |"
+    )
 
 
 def main() -> None:
@@ -161,8 +173,9 @@ def main() -> None:
     q.add_argument("--work", type=Path, required=True)
     q.add_argument("--set", dest="pairs", nargs="*", default=[])
     q.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2])
-    q.add_argument("--flip", nargs="*", default=["none"],
-                   choices=["none", "across", "along", "both"])  # fmt: skip
+    q.add_argument(
+        "--flip", nargs="*", default=["none"], choices=["none", "across", "along", "both"]
+    )
     q.add_argument("--scans", type=int, default=None)
     a = ap.parse_args()
     if a.cmd == "record":

@@ -7,27 +7,23 @@ of a predicted rail point and between ``dz`` m below and 0.03 m above the highes
 rail point within 0.3 m, for a grid of ``lat`` and ``dz``, and prints the pooled rail IoU of
 each against the network's own.
 
-    python bench/rail_band.py --model railseg/models/als.onnx \\
+    python -m bench.experiments.rail_band --model railseg/models/als.onnx \\
         --tiles bench/data/dev_7301 bench/data/exp16_test_7300
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
+from scipy.spatial import cKDTree
 
-import numpy as np  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
-
-from railseg.classes import IGNORE_INDEX, OTHER, RAIL  # noqa: E402
-from railseg.io.las import read_tile  # noqa: E402
-from railseg.net.runtime import OnnxSegmenter  # noqa: E402
-from railseg.net.sources import list_tiles, read_als_truth  # noqa: E402
+from bench.paths import ROOT
+from railseg.classes import IGNORE_INDEX, OTHER, RAIL
+from railseg.io.las import read_tile
+from railseg.net.runtime import OnnxSegmenter
+from railseg.net.sources import list_tiles, read_als_truth
 
 LATS = (0.05, 0.08, 0.1, 0.12)
 DZS = (-0.1, -0.15, -0.2)
@@ -41,7 +37,7 @@ def counts(truth: np.ndarray, rail: np.ndarray) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--model", type=Path, default=_HERE.parent / "railseg/models/als.onnx")
+    ap.add_argument("--model", type=Path, default=ROOT / "railseg/models/als.onnx")
     ap.add_argument("--tiles", type=Path, nargs="+", required=True)
     a = ap.parse_args()
     seg = OnnxSegmenter(a.model, threads=2, preset="als")

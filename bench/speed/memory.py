@@ -1,6 +1,6 @@
 """Peak memory per stage of a tile run, and of the whole run, by points and by area.
 
-    python bench/memory.py [--points 10_000_000] [--data DIR]
+    python -m bench.speed.memory [--points 10_000_000] [--data DIR]
 
 Stage figures (read, classify, write) are tracemalloc peaks in one process (numpy reports
 its buffers to tracemalloc); the whole run is the peak RSS of a fresh ``railseg segment``
@@ -18,11 +18,9 @@ import time
 import tracemalloc
 from pathlib import Path
 
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-sys.path.insert(0, str(_HERE.parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
+from bench import paths
 
 # VmHWM of this process's own memory map: ru_maxrss would carry over the RSS that the parent
 # (a large pytest process) had when it forked this child (Linux keeps it across exec).
@@ -88,7 +86,7 @@ def scatter(path: Path, n: int, span_m: float) -> Path:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=10_000_000)
-    ap.add_argument("--data", type=Path, default=_HERE / "data")
+    ap.add_argument("--data", type=Path, default=paths.DATA)
     a = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,7 +101,7 @@ def main() -> None:
         st = stages(src, tmp / "big2.las")
     n = int(st.pop("points"))
     lines = [
-        f"## bench/memory.py, {time.strftime('%Y-%m-%d %H:%M')}",
+        f"## python -m bench.speed.memory, {time.strftime('%Y-%m-%d %H:%M')}",
         "",
         "| case | peak |",
         "|---|---|",
@@ -114,7 +112,7 @@ def main() -> None:
     ]
     text = "\n".join(lines)
     print(text)
-    out = _HERE / "results" / "memory.md"
+    out = paths.RESULTS / "memory.md"
     out.write_text(text)
 
 

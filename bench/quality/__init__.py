@@ -1,0 +1,1 @@
+"""Quality on held-out synthetic data: IoU of the segmenters, poles in scans, localization."""
