@@ -70,7 +70,9 @@ def segment_scans(
     ] = None,
     threads: Annotated[
         int | None,
-        typer.Option(min=1, max=256, help="onnxruntime threads (default: net.threads, else the cores)."),
+        typer.Option(
+            min=1, max=256, help="onnxruntime threads (default: net.threads, else the cores)."
+        ),
     ] = None,
     min_pole_confidence: Annotated[
         float,
@@ -107,7 +109,6 @@ def segment_scans(
         from railseg.net.runtime import OnnxSegmenter
         from railseg.pole_verify import load_verifier
         from railseg.segment import MODELS
-
         from railseg.threads import onnx_threads
 
         n_threads = onnx_threads(threads or settings.net.threads, 0)

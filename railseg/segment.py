@@ -75,15 +75,22 @@ def segment_file(
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
     if Method(method) is Method.net:
-        from railseg.net.runtime import tile_attributes
+        from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
 
         attrs = tile_attributes(tile)
         if notes is not None and not _any_positive(attrs["intensity"]):
             notes.append(
-                f"{src.name}: the file has no intensities; the network reads them and "
+                f"{src}: the file has no intensities; the network reads them and "
                 "finds rails poorly without (--method classical does not need them)"
             )
-        indices, probs = segmenter(settings).predict(tile.local_xyz(), **attrs, source=str(src))
+        net = segmenter(settings)
+        indices, probs = net.predict(tile.local_xyz(), **attrs, source=str(src))
+        if net.skipped and notes is not None:
+            notes.append(
+                f"{src}: {net.skipped:,} of {len(tile):,} points lie in "
+                f"{net.cfg.block_m:g} m blocks of under {MIN_BLOCK_POINTS} points, too sparse "
+                "to show a railway: labelled other without the network"
+            )
     else:
         if buffered:
             xyz, codes = _with_context(tile, neighbours, settings, notes)

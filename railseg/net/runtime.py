@@ -11,7 +11,9 @@ block (:mod:`railseg.net.probe`) are not finite or not one per class, is an
 the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
 Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
 by ``overlap_m`` on every side; probabilities of points seen by several blocks are averaged.
-Blocks of fewer than :data:`PACK_BELOW` points run packed, many to one onnxruntime call,
+Blocks of fewer than :data:`MIN_BLOCK_POINTS` points cannot show a railway and are not run
+(their points, where no other block holds them, are labelled other; :attr:`skipped` counts
+them). Blocks of fewer than :data:`PACK_BELOW` points run packed, many to one onnxruntime call,
 each in its own crop frame with its own cells and voxels (:mod:`railseg.net.segments`): a
 sparse cloud costs time by its points, not by the area it spans. Blocks run in a fixed
 order, so outputs do not depend on the thread count or the run. Zero points, non-finite
@@ -46,6 +48,10 @@ PACK_BELOW = 4096
 PACK_POINTS = 65536
 #: blocks taller than this (m) run alone (the voxel keys of a pack stay small)
 PACK_Z_SPAN = 1000.0
+#: blocks (45 m squares grown by their overlap) with fewer points cannot show a railway (a
+#: survey that resolves rail heads holds thousands of points there): they are not run, and a
+#: point that no run block holds is labelled other with probability 1 (``skipped``)
+MIN_BLOCK_POINTS = 32
 
 
 def _session(path: Path, threads: int) -> ort.InferenceSession:
@@ -100,6 +106,8 @@ class OnnxSegmenter:
             raise InputError(self.path, f"model outputs {outputs}; railseg reads 'logits'")
         self.metadata = meta
         self._probe()
+        #: Points of the last :meth:`predict` labelled other unseen, in too sparse blocks.
+        self.skipped = 0
         #: Seconds spent per stage over this object's life (``features``, ``tables``, ``onnx``).
         self.timings = {"features": 0.0, "tables": 0.0, "onnx": 0.0}
 
@@ -164,19 +172,24 @@ class OnnxSegmenter:
             if a is not None and len(a) != n:
                 raise InputError(source, f"an attribute has {len(a)} values for {n} points")
         blocks = block_index(xyz, self.cfg.block_m, self.cfg.overlap_m)
+        self.skipped = 0
         if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
             probs = self._block(xyz, extras, None)
         else:
             probs = np.zeros((n, NUM_CLASSES), np.float32)
             seen = np.zeros(n, np.float32)
-            packed = self._packable(xyz, blocks)
-            for b in np.flatnonzero(~packed):
+            run = blocks.sizes >= MIN_BLOCK_POINTS
+            packed = self._packable(xyz, blocks) & run
+            for b in np.flatnonzero(~packed & run):
                 idx = blocks[b]
                 probs[idx] += self._block(xyz, extras, idx)
                 seen[idx] += 1.0
             for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
                 np.add.at(probs, idx, self._packed(xyz, extras, idx, sizes))
                 np.add.at(seen, idx, 1.0)
+            alone = seen == 0  # only in blocks too sparse to show a railway
+            self.skipped = int(alone.sum())
+            probs[alone, 0], seen[alone] = 1.0, 1.0
             probs /= seen[:, None]
         if not np.isfinite(probs).all():
             raise InputError(

@@ -66,10 +66,11 @@ def test_segment_with_a_bad_model_is_one_line_and_exit_2(tmp_path, capsys):
 def test_sparse_blocks_run_packed_with_the_probabilities_of_single_blocks(monkeypatch):
     seg = OnnxSegmenter(tiny_onnx()[0], threads=1)
     rng = np.random.default_rng(5)
-    parts = [cloud(40, seed=s, extent=8.0) + [k * 300.0, 0.0, 0.0] for k, s in enumerate(range(9))]
-    x = np.concatenate(parts).astype(np.float64)[rng.permutation(360)]
+    parts = [cloud(60, seed=s, extent=8.0) + [k * 300.0, 0.0, 0.0] for k, s in enumerate(range(9))]
+    x = np.concatenate(parts).astype(np.float64)[rng.permutation(540)]
     inten = rng.integers(100, 5000, len(x)).astype(np.uint16)
     idx, probs = seg.predict(x, inten)
+    assert seg.skipped == 0
     monkeypatch.setattr(runtime, "PACK_BELOW", 0)  # every block on its own
     idx1, probs1 = seg.predict(x, inten)
     np.testing.assert_allclose(probs, probs1, atol=2e-5)
@@ -86,3 +87,17 @@ def test_export_never_writes_over_its_checkpoint(tmp_path, capsys):
         err = capsys.readouterr().err
         assert exc.value.code == 2 and "refusing to write over an input" in err
         assert ckpt.read_bytes() == b"weights"
+
+
+def test_blocks_too_sparse_for_a_railway_are_labelled_other_and_counted():
+    seg = OnnxSegmenter(tiny_onnx()[0], threads=1)
+    dense = cloud(400, seed=1, extent=10.0).astype(np.float64)
+    lone = np.array([[500.0, 0.0, 1.0], [500.0, 900.0, 2.0], [-700.0, 300.0, 0.5]])
+    x = np.concatenate([dense, lone])
+    idx, probs = seg.predict(x)
+    assert seg.skipped == 3
+    assert (idx[-3:] == 0).all() and np.array_equal(
+        probs[-3:], np.eye(5, dtype=np.float32)[[0] * 3]
+    )
+    _, alone = seg.predict(dense)  # the dense block is run as if the lone points were absent
+    np.testing.assert_allclose(probs[:400], alone, atol=2e-5)

@@ -103,7 +103,11 @@ def test_missing_training_data_is_one_line_and_exit_2(tmp_path, capsys):
     ])  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2
-    assert err[-1] == "error: no training data: set data.train_truth or data.train_pseudo"
+    assert err[-1] == (
+        f"error: {tmp_path}: no training data: the folder (data.train_truth) has no LAS/LAZ "
+        "truth tiles"
+    )
+    assert not (tmp_path / "runs").exists()  # a failed fit leaves no run folder
 
 
 def _weights_after_steps(tiles: str, data_seed: int, steps: int = 2) -> dict[str, torch.Tensor]:
