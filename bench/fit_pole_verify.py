@@ -1,13 +1,13 @@
-"""Fit the pole verifier (``railseg/pole_verify.py``) on development trips; write its JSON.
+"""Fit the pole verifier (``railseg/scans/pole_verify.py``) on development trips; write its JSON.
 
 Development trips only (seeds 7700-7799, ``python -m synthetic trip --poles many``); the
 held-out seeds of ``bench.quality.scan_poles`` (7600, 7601) are never read here. Every scan is
 labelled by the shipped network (outputs cached under ``--data``), its mast points grouped into
-instances (``railseg.scans.group_instances``), and each instance of >= 10 points gets its
-features (``railseg.pole_verify.instance_features``) and a truth label: a mast when at least
-half of its points belong to one truth mast instance (the rule of ``railseg.pole_scores``).
+instances (``railseg.scans.labels.group_instances``), and each instance of >= 10 points gets its
+features (``railseg.scans.pole_verify.instance_features``) and a truth label: a mast when at least
+half of its points belong to one truth mast instance (the rule of ``railseg.scans.pole_scores``).
 With the verifier, network points of a mast probability >= ``--floor`` are mast points too
-(``railseg.pole_verify.widen``), here as in ``segment-scans``. A logistic regression
+(``railseg.scans.pole_verify.widen``), here as in ``segment-scans``. A logistic regression
 (scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
 is fitted on the ``--train`` seeds. Its threshold is chosen at the pole level: of 0.2, 0.3, ...
 0.8, the one of the largest min(pole precision, pole recall) of the
@@ -29,8 +29,9 @@ import numpy as np
 
 from bench.paths import DATA, ROOT
 from railseg.classes import MAST
-from railseg.pole_scores import PoleCounts, score_poles
-from railseg.pole_verify import (
+from railseg.scans.labels import encode, group_instances, net_instances, read_bin
+from railseg.scans.pole_scores import PoleCounts, score_poles
+from railseg.scans.pole_verify import (
     FEATURES,
     MAST_FLOOR,
     MODEL,
@@ -39,7 +40,6 @@ from railseg.pole_verify import (
     instance_features,
     widen,
 )
-from railseg.scans import encode, group_instances, net_instances, read_bin
 
 HELD_OUT = {7600, 7601}
 
@@ -126,7 +126,7 @@ THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 
 
 def pole_scores(trips: list, v: Verifier, floor: float) -> list[float]:
-    """Pole precision and recall (``railseg.pole_scores``) of the segment-scans default steps
+    """Pole precision and recall (``railseg.scans.pole_scores``) of the segment-scans default steps
     (verifier and portal merge) on the cached network outputs of ``trips``."""
     counts = PoleCounts()
     for d in trips:
@@ -147,7 +147,9 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=DATA / "pole_verify")
     ap.add_argument("--model", type=Path, default=ROOT / "railseg/models/scan.onnx")
     ap.add_argument("--c", type=float, default=0.1, help="inverse L2 strength")
-    ap.add_argument("--floor", type=float, default=MAST_FLOOR, help="railseg.pole_verify.widen")
+    ap.add_argument(
+        "--floor", type=float, default=MAST_FLOOR, help="railseg.scans.pole_verify.widen"
+    )
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
     data = {

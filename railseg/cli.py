@@ -18,6 +18,7 @@ from rich.table import Table
 from rich.text import Text
 
 from railseg import __version__
+from railseg.cli_survey import metres as _metres
 from railseg.errors import (
     Interrupted,
     RailsegError,
@@ -55,10 +56,6 @@ def _root(
     """railseg command line. Example: railseg info tile.laz"""
 
 
-def _metres(values: object) -> str:
-    return "  ".join(f"{float(v):.3f}" for v in values)
-
-
 @app.command()
 def info(
     path: Annotated[Path, typer.Argument(help="LAS/LAZ file to describe.")],
@@ -93,6 +90,13 @@ def dump_config(config: Annotated[Path | None, _CONFIG] = None) -> None:
     print(dump_settings(load_settings(config)), end="")
 
 
+def _buffer_range(value: float | None) -> float | None:
+    """--buffer: metres from 0 to 500 (a NaN says so, not that it is over 500)."""
+    if value is not None and not 0.0 <= value <= 500.0:
+        raise typer.BadParameter(f"must be a number of metres from 0 to 500 (got {value:g})")
+    return value
+
+
 @app.command()
 def segment(
     input: Annotated[Path, typer.Argument(help="LAS/LAZ tile, or a directory of tiles.")],
@@ -108,8 +112,7 @@ def segment(
     buffer: Annotated[
         float | None,
         typer.Option(
-            min=0,
-            max=500,
+            callback=_buffer_range,
             help="m of neighbouring tiles read as context (default run.buffer: 20).",
             rich_help_panel="Survey runs",
         ),
@@ -156,7 +159,7 @@ def segment(
     ] = None,
 ) -> None:
     """Label rails, wires and masts. Example: railseg segment tiles/ out/ --workers 2"""
-    from railseg.run import SegmentRequest, run_cli
+    from railseg.survey.run import SegmentRequest, run_cli
 
     run_cli(
         SegmentRequest(
@@ -194,46 +197,10 @@ def evaluate(
     Console(highlight=False).print(render_table(ev, f"IoU: {pred} vs {truth}"))
 
 
-@app.command()
-def catalog(
-    root: Annotated[
-        Path, typer.Argument(help="Folder of LAS/LAZ/COPC tiles (searched recursively).")
-    ],
-    index: Annotated[
-        Path | None,
-        typer.Option(help="GeoJSON of the tile footprints (default: ROOT_catalog.geojson beside ROOT)."),
-    ] = None,
-) -> None:
-    """Index a folder of tiles from their headers. Example: railseg catalog survey/"""
-    from railseg.catalog import index as build
-    from railseg.catalog import write_index
-
-    cat = build(root)
-    top = root.resolve()
-    out = write_index(cat, index or top.parent / f"{top.name}_catalog.geojson")
-    lo = [min(t.mins[k] for t in cat.tiles) for k in range(3)]
-    hi = [max(t.maxs[k] for t in cat.tiles) for k in range(3)]
-    table = Table(title=Text(f"catalogue of {root}"), show_header=False)
-    table.add_row("tiles", f"{len(cat.tiles):,}")
-    table.add_row("points", f"{cat.points:,}")
-    table.add_row("CRS", f"EPSG:{cat.epsg}" if cat.epsg else "none named in the files")
-    if bare := cat.without_crs:
-        names = ", ".join(t.path.name for t in bare[:5]) + (" ..." if len(bare) > 5 else "")
-        msg = f"{len(bare)} tile(s) name no CRS ({names}); the index takes them to share the others'"
-        Console(stderr=True, highlight=False).print(Text.assemble(("warning: ", "yellow"), msg))
-    table.add_row("bounds min (m)", _metres(lo))
-    table.add_row("bounds max (m)", _metres(hi))
-    for a, b in cat.duplicates():
-        table.add_row("duplicate", Text(f"{a.path.name} = {b.path.name}"))
-    for _, why in cat.skipped:
-        table.add_row("skipped", Text(why))
-    table.add_row("index", Text(str(out)))
-    Console(highlight=False).print(table)
-
-
 def _register() -> None:
-    from railseg import cli_trips
+    from railseg import cli_survey, cli_trips
 
+    cli_survey.register(app)
     cli_trips.register(app)
 
 

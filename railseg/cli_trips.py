@@ -97,7 +97,7 @@ def segment_scans(
 ) -> None:
     """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
     from railseg.errors import InputError
-    from railseg.scans import segment_scans as run
+    from railseg.scans.labels import segment_scans as run
 
     if method not in ("classical", "net"):
         raise InputError(method, "unknown --method; use classical or net")
@@ -107,7 +107,7 @@ def segment_scans(
     portals = cfg.merge_portals if merge_portals is None else merge_portals
     if method == "net":
         from railseg.net.runtime import OnnxSegmenter
-        from railseg.pole_verify import load_verifier
+        from railseg.scans.pole_verify import load_verifier
         from railseg.segment import MODELS
         from railseg.threads import onnx_threads
 
@@ -130,7 +130,7 @@ def export(
     out: Annotated[Path, typer.Argument(help="ONNX file to write.")],
 ) -> None:
     """Export a trained network to ONNX (opset 18). Example: railseg export best.ckpt als.onnx"""
-    from railseg.net.export import export_checkpoint
+    from railseg.net.ckpt_export import export_checkpoint
 
     preset = export_checkpoint(checkpoint, out)
     msg = Text(f"wrote {out} ({preset})")

@@ -9,42 +9,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import yaml
-from pydantic import Field, ValidationError
+from pydantic import ValidationError
 
 from railseg.classical.config import ClassicalConfig
 from railseg.errors import InputError, os_problem
+from railseg.io.config import IOConfig
 from railseg.localization.config import LocalizationConfig
-from railseg.pole_verify import ScanPolesConfig
+from railseg.net.config import NetRunConfig
+from railseg.scans.pole_verify import ScanPolesConfig
 from railseg.section import Section
-
-
-class IOConfig(Section):
-    chunk_size: int = Field(1_000_000, gt=0, description="points per chunk when streaming")
-    write_probabilities: bool = Field(True, description="write prob_<class> and entropy dims")
-
-
-class RunConfig(Section):
-    # 20 m, where the issue put it. Against --buffer 0 (bench.speed.scale, bench/results/scale.md):
-    # 1.12x wall serially and 1.21x in a one-thread worker on 500 m tiles, 1.44x on 100 m
-    # sub-tiles (with the neighbours' 20 m they classify 1.47x the points); 10 m kept the edges
-    # as well (seeds 2050 and 2040) at 1.26x on those sub-tiles
-    buffer: float = Field(
-        20.0, ge=0, le=500, description="m of neighbouring tiles read around a tile (0: off)"
-    )
-
-
-class NetRunConfig(Section):
-    model: Path | None = Field(
-        None,
-        description="ONNX model of --method net (default: the shipped railseg/models/als.onnx)",
-    )
-    threads: int | None = Field(
-        None,
-        ge=1,
-        le=256,
-        description="onnxruntime intra-op threads per process, in every command (unset: the "
-        "cores available, shared among the workers: railseg/threads.py)",
-    )
+from railseg.survey.config import RunConfig
 
 
 class Settings(Section):

@@ -177,12 +177,6 @@ def read_pair(
     return p_codes, t_codes
 
 
-def read_codes(path: Path) -> np.ndarray:
-    """The classification codes of a file (validated, chunked; no coordinates kept)."""
-    with open_chunks(path) as (_, chunks):
-        return np.concatenate([np.asarray(c.classification, np.uint8) for c in chunks])
-
-
 def evaluate_pairs(
     pairs: list[tuple[Path, Path]] | Pairing, chunk_size: int = DEFAULT_CHUNK
 ) -> Evaluation:

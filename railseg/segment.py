@@ -2,8 +2,8 @@
 
 Outputs keep the contract of ``docs/architecture.md`` (LAS 1.4, every point and dimension
 kept, ``prob_<class>`` and ``entropy`` extra dims), written atomically by
-:func:`railseg.io.las.write_prediction`. Runs over many tiles are in :mod:`railseg.batch`,
-the command line's run in :mod:`railseg.run`.
+:func:`railseg.io.las.write_prediction`. Runs over many tiles are in :mod:`railseg.survey.batch`,
+the command line's run in :mod:`railseg.survey.run`.
 """
 
 from __future__ import annotations

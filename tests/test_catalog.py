@@ -10,10 +10,10 @@ import pyproj
 import pytest
 from lasfiles import RD, make_las
 
-from railseg.catalog import index, write_index
 from railseg.cli import main
 from railseg.errors import InputError
 from railseg.io.las import write_points
+from railseg.survey.catalog import index, write_index
 
 
 def _grid(folder, n=2, size=50.0, crs="EPSG:28992"):
@@ -100,8 +100,14 @@ from pathlib import Path  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from railseg.batch import duplicate_notes, neighbour_table  # noqa: E402
-from railseg.catalog import Catalog, FootprintIndex, TileInfo, duplicate_pairs  # noqa: E402
+from railseg.survey.batch import duplicate_notes  # noqa: E402
+from railseg.survey.catalog import Catalog  # noqa: E402
+from railseg.survey.neighbours import (  # noqa: E402
+    FootprintIndex,
+    TileInfo,
+    duplicate_pairs,
+    neighbour_table,  # noqa: E402
+)
 
 
 def _info(k, x0, y0, w, h):
@@ -169,7 +175,7 @@ def _brute_groups(infos):
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(_layouts(), st.sampled_from([0.0, 0.005, 1.0, 20.0, 120.0, 5000.0]))
 def test_footprint_index_matches_brute_force(infos, buffer):
-    assert neighbour_table([], buffer, infos) == _brute_neighbours(infos, buffer)
+    assert neighbour_table(infos, buffer) == _brute_neighbours(infos, buffer)
     grid = FootprintIndex(infos)
     for a in infos:
         want = [i for i, b in enumerate(infos) if a.overlaps(b, buffer)]
@@ -198,7 +204,7 @@ def test_footprint_index_is_fast_on_10000_tiles():
     infos = [_info(i * 100 + j, i * 500.0, j * 500.0, 500.0, 500.0)
              for i in range(100) for j in range(100)]  # fmt: skip
     t0 = time.perf_counter()
-    table = neighbour_table([], 20.0, infos)
+    table = neighbour_table(infos, 20.0)
     dups = duplicate_pairs(infos)
     seconds = time.perf_counter() - t0
     assert len(table[infos[0].path]) == 3 and len(table[infos[5050].path]) == 8 and not dups

@@ -1,7 +1,6 @@
 """The end-to-end demo on its smallest setting: every stage runs and the summary holds figures."""
 
 import json
-from pathlib import Path
 
 import demo
 
@@ -25,8 +24,7 @@ def test_demo_end_to_end(tmp_path, capsys):
     assert "IoU, classical robust" in text and "IoU, classical seed" in text
     data = json.loads((out / "summary.json").read_text())
     assert {"robust", "seed"} <= set(data["iou"])
-    if (Path(demo.__file__).parents[1] / "railseg" / "models" / "als.onnx").is_file():
-        assert "net, shipped model" in data["iou"] and "Network" in text
+    assert "net, shipped model" in data["iou"] and "Network" in text  # the model ships
     assert data["throughput_pts_s"]["robust"] > 0
     for png in ("iou.png", "truth_tile_000.png", "robust_tile_000.png"):
         assert (out / png).stat().st_size > 10_000

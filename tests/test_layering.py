@@ -18,13 +18,84 @@ FORBIDDEN = {
     "railseg.features": ("railseg.io", "railseg.classical", "railseg.segment", "railseg.cli"),
     "railseg.classical": ("railseg.io", "railseg.segment", "railseg.cli", "railseg.metrics"),
     "railseg.metrics": ("railseg.segment", "railseg.cli", "railseg.classical"),
-    "railseg.segment": ("railseg.cli", "railseg.batch", "railseg.run"),
-    "railseg.batch": ("railseg.cli", "railseg.run"),
-    "railseg.runplan": ("railseg.segment", "railseg.cli"),
-    "railseg.manifest": ("railseg.segment", "railseg.cli"),
-    "railseg.catalog": ("railseg.segment", "railseg.cli"),
-    "railseg.net": ("railseg.segment", "railseg.batch", "railseg.run", "railseg.cli"),
-    "railseg.localization": ("railseg.segment", "railseg.batch", "railseg.run", "railseg.cli"),
+    "railseg.segment": ("railseg.cli", "railseg.survey.batch", "railseg.survey.run"),
+    "railseg.survey.batch": ("railseg.cli", "railseg.survey.run"),
+    "railseg.survey.runplan": ("railseg.segment", "railseg.cli"),
+    "railseg.survey.manifest": ("railseg.segment", "railseg.cli"),
+    "railseg.survey.catalog": ("railseg.segment", "railseg.cli"),
+    "railseg.net": ("railseg.segment", "railseg.survey.batch", "railseg.survey.run", "railseg.cli"),
+    "railseg.localization": (
+        "railseg.segment",
+        "railseg.survey.batch",
+        "railseg.survey.run",
+        "railseg.cli",
+    ),
+}
+#: The "may import" column of docs/architecture.md: the parts of railseg each layer may use
+#: (besides itself). The most specific layer of a module applies.
+BASE = ("railseg.errors", "railseg.section", "railseg.classes")
+SURVEY_LOW = ("railseg.io", "railseg.errors")
+MAY_IMPORT = {
+    "railseg.errors": (),
+    "railseg.section": (),
+    "railseg.classes": (),
+    "railseg.threads": (),
+    "railseg.io": ("railseg.errors", "railseg.classes"),
+    "railseg.io.config": ("railseg.section",),
+    "railseg.features": (),
+    "railseg.classical": ("railseg.features", "railseg.classes", "railseg.section"),
+    "railseg.config": (
+        *BASE,
+        "railseg.classical.config",
+        "railseg.localization.config",
+        "railseg.scans.pole_verify",
+        "railseg.io.config",
+        "railseg.net.config",
+        "railseg.survey.config",
+    ),
+    "railseg.metrics": ("railseg.io", "railseg.classes", "railseg.errors"),
+    "railseg.net": (*BASE, "railseg.features", "railseg.io"),
+    "railseg.net.data": (*BASE, "railseg.features", "railseg.io", "railseg.classical"),
+    "railseg.segment": (
+        *BASE,
+        "railseg.io",
+        "railseg.classical",
+        "railseg.net.runtime",
+        "railseg.config",
+        "railseg.threads",
+    ),
+    "railseg.survey.runplan": SURVEY_LOW,
+    "railseg.survey.manifest": SURVEY_LOW,
+    "railseg.survey.catalog": SURVEY_LOW,
+    "railseg.survey.neighbours": SURVEY_LOW,
+    "railseg.survey.config": ("railseg.section",),
+    "railseg.survey.batch": (*SURVEY_LOW, "railseg.segment", "railseg.config", "railseg.survey"),
+    "railseg.survey.dask_run": (
+        *SURVEY_LOW,
+        "railseg.segment",
+        "railseg.survey",
+        "railseg.classical",
+    ),
+    "railseg.survey.run": (
+        *SURVEY_LOW,
+        "railseg.segment",
+        "railseg.config",
+        "railseg.survey",
+        "railseg.threads",
+    ),  # fmt: skip
+    "railseg.scans": (*BASE, "railseg.io", "railseg.classical.poles"),
+    "railseg.localization": (
+        *BASE,
+        "railseg.io",
+        "railseg.classical.poles",
+        "railseg.classical.rails",
+        "railseg.classical.config",
+        "railseg.net.runtime",
+        "railseg.net.inputs",
+        "railseg.scans",
+        "railseg.threads",
+    ),
+    "railseg.evaluate": ("railseg.io", "railseg.classes", "railseg.errors", "railseg.metrics"),
 }
 #: The only parts of railseg that the synthetic generators may use.
 SYNTHETIC_MAY_USE = ("railseg.io.las", "railseg.classes", "railseg.errors")
@@ -88,6 +159,38 @@ def test_layers_import_only_downwards(layer):
         if any(t == f or t.startswith(f + ".") for f in FORBIDDEN[layer])
     ]
     assert not bad, bad
+
+
+def _layer(module: str) -> str | None:
+    found = [k for k in MAY_IMPORT if module == k or module.startswith(k + ".")]
+    return max(found, key=len) if found else None
+
+
+def test_each_layer_imports_only_what_the_architecture_table_allows():
+    bad = []
+    for m, targets in GRAPH.items():
+        if (layer := _layer(m)) is None:
+            continue
+        own = layer.rsplit(".", 1)[0] if layer.count(".") > 1 else layer  # survey.x: survey
+        for t in targets:
+            allowed = (own, layer, *MAY_IMPORT[layer])
+            if t.startswith("railseg") and not any(
+                t == a or t.startswith(a + ".") for a in allowed
+            ):
+                bad.append(f"{m} imports {t}")
+    assert not bad, bad
+
+
+def test_every_railseg_module_has_a_layer():
+    free = {
+        "railseg",
+        "railseg.__main__",
+        "railseg.cli",
+        "railseg.cli_trips",
+        "railseg.cli_survey",
+        "railseg.survey",
+    }
+    assert [m for m in GRAPH if m.startswith("railseg") and m not in free and not _layer(m)] == []
 
 
 def test_synthetic_uses_only_public_io_and_the_class_map():

@@ -1,10 +1,10 @@
-"""Per-pole precision and recall of scan labels (railseg.pole_scores) on built scans."""
+"""Per-pole precision and recall of scan labels (railseg.scans.pole_scores) on built scans."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from railseg.pole_scores import PoleCounts, score_poles
+from railseg.scans.pole_scores import PoleCounts, score_poles
 
 
 def _pole(x: float, y: float, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -1,5 +1,5 @@
-"""The pole verifier and the portal merge after the scan network (railseg.pole_verify,
-railseg.pole_portals), on hand-made scenes in the sensor frame (z 0 at the sensor, rails at
+"""The pole verifier and the portal merge after the scan network (railseg.scans.pole_verify,
+railseg.scans.pole_portals), on hand-made scenes in the sensor frame (z 0 at the sensor, rails at
 -3.9 m, contact wire at +1.7 m and messenger at +3.0 m, as on the synthetic trips)."""
 
 from __future__ import annotations
@@ -11,15 +11,15 @@ import pytest
 
 from railseg import classes
 from railseg.errors import InputError
-from railseg.pole_portals import merge_portals
-from railseg.pole_verify import (
+from railseg.scans.labels import group_instances, net_instances
+from railseg.scans.pole_portals import merge_portals
+from railseg.scans.pole_verify import (
     FEATURES,
     MODEL,
     instance_features,
     load_verifier,
     verify_poles,
 )
-from railseg.scans import group_instances, net_instances
 
 OTHER, RAIL, MAST = classes.OTHER, classes.RAIL, classes.MAST
 

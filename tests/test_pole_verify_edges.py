@@ -11,8 +11,8 @@ import pytest
 
 from railseg import classes
 from railseg.errors import InputError
-from railseg.pole_verify import MIN_POINTS, MODEL, instance_features, load_verifier
-from railseg.scans import drop_unsure_poles, group_instances, net_instances
+from railseg.scans.labels import drop_unsure_poles, group_instances, net_instances
+from railseg.scans.pole_verify import MIN_POINTS, MODEL, instance_features, load_verifier
 
 OTHER, MAST = classes.OTHER, classes.MAST
 

@@ -107,7 +107,7 @@ def test_a_target_that_is_a_directory_fails_that_tile_only(tile_dir, tmp_path, c
 def test_unwritable_output_directory(tile_dir, tmp_path, capsys, monkeypatch):
     out = tmp_path / "ro"
     out.mkdir()
-    monkeypatch.setattr("railseg.runplan._writable", lambda folder: False)
+    monkeypatch.setattr("railseg.survey.runplan._writable", lambda folder: False)
     assert _run(["segment", tile_dir, out, "--no-progress"]) == 2
     lines = _err_lines(capsys)
     assert len(lines) == 1 and str(out) in lines[0] and "permission denied" in lines[0]

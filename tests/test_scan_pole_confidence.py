@@ -1,11 +1,13 @@
-"""Network pole instances the network is unsure of are given back (railseg.scans)."""
+"""Network pole instances the network is unsure of are given back (railseg.scans.labels)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from railseg import classes
-from railseg.scans import MIN_POLE_CONFIDENCE, drop_unsure_poles
+from railseg.scans.labels import drop_unsure_poles
+
+MIN_POLE_CONFIDENCE = 0.8  # the option's value that bench/quality/scan_poles.py measures
 
 
 def _probs(mast: float, second: int, n: int) -> np.ndarray:

@@ -18,12 +18,12 @@ import pytest
 from cliruns import run_cli as _run
 from tiledata import small_tile_data
 
-import railseg.batch
-import railseg.manifest
 import railseg.segment
+import railseg.survey.batch
+import railseg.survey.manifest
 from railseg.errors import OutputError
 from railseg.io.las import write_points
-from railseg.manifest import NAME
+from railseg.survey.manifest import NAME
 
 SUBS = ["sub_00.laz", "sub_01.laz", "sub_10.laz", "sub_11.laz"]
 
@@ -101,7 +101,7 @@ def test_tile_changed_during_the_run_fails_and_is_redone(grid, tmp_path, monkeyp
     out = tmp_path / "out"
     inp = tmp_path / "in"
     shutil.copytree(grid[0], inp)
-    process, segment = railseg.batch.process_tile, railseg.segment.segment_file
+    process, segment = railseg.survey.batch.process_tile, railseg.segment.segment_file
 
     def touched_before(job):  # changed between planning and processing
         if job.src.name == "sub_01.laz":
@@ -115,7 +115,7 @@ def test_tile_changed_during_the_run_fails_and_is_redone(grid, tmp_path, monkeyp
                 f.write(b"\0")
         return res
 
-    monkeypatch.setattr(railseg.batch, "process_tile", touched_before)
+    monkeypatch.setattr(railseg.survey.batch, "process_tile", touched_before)
     monkeypatch.setattr(railseg.segment, "segment_file", touched_after)
     capsys.readouterr()
     assert _run(["segment", inp, out, "--no-progress"]) == 2
@@ -178,7 +178,7 @@ def test_manifest_that_cannot_be_saved_is_a_warning(grid, tmp_path, monkeypatch,
     def full(self, entry):
         raise OutputError(f"{self.folder / NAME}: cannot write: disk full (no space left)")
 
-    monkeypatch.setattr(railseg.manifest.Manifest, "record", full)
+    monkeypatch.setattr(railseg.survey.manifest.Manifest, "record", full)
     out = tmp_path / "out"
     capsys.readouterr()
     assert _run(["segment", grid[0], out, "--no-progress"]) == 0

@@ -23,7 +23,7 @@ from tiledata import small_tile_data
 
 from railseg.io.atomic import is_temp_name
 from railseg.io.las import write_points
-from railseg.manifest import NAME
+from railseg.survey.manifest import NAME
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -95,7 +95,7 @@ def test_a_run_killed_half_way_resumes_to_the_same_bytes(tmp_path, capsys):
 def test_manifest_saves_at_most_a_share_of_the_time_and_flush_writes_the_rest(tmp_path):
     """Every record is saved while saving is cheap; once saves cost more than SAVE_SHARE of
     the time, records wait for the next save, and flush writes them."""
-    from railseg.manifest import Entry, Manifest
+    from railseg.survey.manifest import Entry, Manifest
 
     def entry(k: int) -> Entry:
         return Entry(f"/in/t{k}.laz", str(tmp_path / f"t{k}.laz"), 1, 1, "s", "m", "done")

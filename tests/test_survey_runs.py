@@ -12,7 +12,7 @@ import pytest
 from cliruns import run_cli as _run
 
 from railseg.io.las import write_points
-from railseg.manifest import NAME
+from railseg.survey.manifest import NAME
 
 
 def _cut(small_tile, folder):
@@ -84,9 +84,9 @@ def test_two_workers_match_serial_byte_for_byte(small_tile, tmp_path, extra):
 
 
 def test_largest_tiles_go_first():
-    from railseg.batch import TileJob
     from railseg.config import Settings
-    from railseg.dask_run import largest_first
+    from railseg.survey.batch import TileJob
+    from railseg.survey.dask_run import largest_first
 
     jobs = [TileJob(Path(f"{k}.laz"), Path("o"), Settings(), "classical", size=s)
             for k, s in enumerate((5, 9, 5, 1))]  # fmt: skip

@@ -1,18 +1,18 @@
 """Scan quality of the pole landmark sources: the network beside the classical detector.
 
 On held-out synthetic trips (seeds never used for training or selection), every scan is
-labelled by ``railseg.scans.label_scan`` with ``--method classical`` and with the network
+labelled by ``railseg.scans.labels.label_scan`` with ``--method classical`` and with the network
 (``--model``, the shipped ``railseg/models/scan.onnx`` by default), and scored against the
 trip's ``labels/``:
 
 - mast/pole point IoU, pooled over all scans (lamp and signal posts are not masts);
-- per pole (``railseg.pole_scores``: an instance with >= 10 points within 60 m): precision and
+- per pole (``railseg.scans.pole_scores``: an instance with >= 10 points within 60 m): precision and
   recall, with the counts;
 - median milliseconds per scan of each method (one process, side by side);
-- the network again with ``--min-pole-confidence`` (``railseg.scans.MIN_POLE_CONFIDENCE``):
+- the network again with ``--min-pole-confidence`` (``MIN_POLE_CONFIDENCE`` here):
   pole instances of a lower mean mast probability dropped;
-- the network with the pole verifier and the portal merge (``railseg.pole_verify``,
-  ``railseg.pole_portals``: the ``segment-scans`` default), and with the verifier alone.
+- the network with the pole verifier and the portal merge (``railseg.scans.pole_verify``,
+  ``railseg.scans.pole_portals``: the ``segment-scans`` default), and with the verifier alone.
 
 The network runs once per scan; each network row's time is the network's plus its own steps.
 The mast IoU is given twice: with every truth point, and with the points of truth code 0
@@ -34,15 +34,21 @@ import numpy as np
 
 from bench.paths import DATA, RESULTS, ROOT
 from railseg.net.runtime import OnnxSegmenter
-from railseg.pole_scores import MAST_CODE, PoleCounts, score_poles
-from railseg.pole_verify import load_verifier
-from railseg.scans import (
-    MIN_POLE_CONFIDENCE,
+from railseg.scans.labels import (
     encode,
     label_scan,
     net_instances,
     read_bin,
 )
+from railseg.scans.pole_scores import MAST_CODE, PoleCounts, score_poles
+from railseg.scans.pole_verify import load_verifier
+
+#: a least mean mast probability of network pole instances (``--min-pole-confidence``),
+#: chosen on development trips (seeds 7700/7701: median 0.96 for real masts against 0.76 for
+#: other poles; pole precision 0.74 -> 0.89, recall 0.83 -> 0.74). On the held-out trips of
+#: this bench it gave
+#: precision 0.74 -> 0.80 and recall 0.87 -> 0.70, so it is an option, not the default.
+MIN_POLE_CONFIDENCE = 0.8
 
 SHIPPED = ROOT / "railseg" / "models" / "scan.onnx"
 
@@ -143,7 +149,7 @@ def main() -> None:
         f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
         f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end; "
         f"verifier `{a.verifier or 'shipped'}`; intensities x {a.intensity_gain:g}",
-        "- a pole: a mast instance with >= 10 points within 60 m (`railseg/pole_scores.py`); "
+        "- a pole: a mast instance with >= 10 points within 60 m (`railseg/scans/pole_scores.py`); "
         f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts",
         "",
         "| method | mast point IoU | mast IoU, code 0 ignored | pole precision | pole recall "

@@ -119,8 +119,8 @@ def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
     """The default buffer (and 20 m and 10 m) against ``--buffer 0``, serial, wall and CPU, on
     the 100 m sub-tiles of the edge grid, and the default against 0 on a 2 x 2 grid of 500 m
     tiles (the issue's survey tiles), serial and in one pool worker (one thread)."""
-    from railseg.batch import tile_infos
-    from railseg.config import RunConfig
+    from railseg.survey.batch import tile_infos
+    from railseg.survey.config import RunConfig
 
     default = RunConfig().buffer
     res: dict = {"buffer": default, **wait_quiet(wait)}
@@ -165,7 +165,7 @@ def part_buffer(data: Path, work: Path, wait: float, reps: int = 2) -> dict:
 _PEAK = """
 import sys, time
 from pathlib import Path
-from railseg.batch import TileJob, process_tile
+from railseg.survey.batch import TileJob, process_tile
 from railseg.config import load_settings
 def kb(key):
     return int(next(l for l in open('/proc/self/status') if l.startswith(key)).split()[1])
@@ -185,8 +185,8 @@ def part_memory(data: Path, work: Path) -> dict:
     """Peak RSS (VmHWM) of one tile in a fresh process, and of Dask worker processes."""
     from dask.distributed import Client, LocalCluster
 
-    from railseg.batch import TileJob, process_tile
     from railseg.config import load_settings
+    from railseg.survey.batch import TileJob, process_tile
 
     src = gen_tiles(data / "mem", 1, 200.0, 78, 50.0) / "tile_000.laz"
     work.mkdir(parents=True, exist_ok=True)
@@ -221,7 +221,7 @@ def part_memory(data: Path, work: Path) -> dict:
 def _subrun(inp: Path, out: Path, kill_at: int = 0, *extra: str) -> tuple[float, str]:
     """Wall seconds of ``python -m railseg segment`` (with ``extra`` options) in a fresh
     process (SIGKILL at ``kill_at`` tiles recorded as done, when given) and its stderr."""
-    from railseg.manifest import NAME
+    from railseg.survey.manifest import NAME
 
     def done() -> int:
         try:

@@ -60,7 +60,7 @@ def mirror_grid(folder: Path, seed: int, size: float = 500.0, density: float = 3
 
 def timed(inp: Path, out: Path, **kw: object) -> tuple[float, object]:
     """Wall seconds of ``railseg segment inp out`` in this process (fresh output folder)."""
-    from railseg.run import run_cli
+    from railseg.survey.run import run_cli
 
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
@@ -116,11 +116,12 @@ def timed_cpu(inp: Path, out: Path, one_core: bool = False, **kw: object) -> dic
 
 def context_ratio(folder: Path, buffer: float) -> float:
     """(own + neighbours' points within ``buffer``) / own points, over a folder's tiles."""
-    from railseg.batch import neighbour_table, tile_infos
     from railseg.io.buffer import read_buffer
+    from railseg.survey.batch import tile_infos
+    from railseg.survey.neighbours import neighbour_table
 
     infos = tile_infos(sorted(folder.glob("*.laz")))
-    near = neighbour_table([], buffer, infos)
+    near = neighbour_table(infos, buffer)
     own = sum(t.points for t in infos)
     ctx = sum(len(read_buffer(list(near[t.path]), t.mins, t.maxs, buffer)[1]) for t in infos)
     return (own + ctx) / own
@@ -131,12 +132,13 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
     import laspy
 
     import railseg.io.buffer as buf
-    from railseg.batch import neighbour_table, tile_infos
     from railseg.config import load_settings
     from railseg.io.las import read_tile, write_prediction
     from railseg.segment import classify_points
+    from railseg.survey.batch import tile_infos
+    from railseg.survey.neighbours import neighbour_table
 
-    near = neighbour_table([], buffer, tile_infos(sorted(src.parent.glob("*.laz"))))[src]
+    near = neighbour_table(tile_infos(sorted(src.parent.glob("*.laz"))), buffer)[src]
     settings, times, fields = load_settings(None), {}, buf.XYZC
 
     def clock(key: str, fn: Callable, *args: object) -> object:
@@ -214,15 +216,16 @@ def part_catalog(data: Path, buffer: float = 20.0, brute_upto: int = 2500) -> di
     """Seconds to catalogue 10,000 tiles (headers, CRS check) and to find every tile's
     neighbours and the duplicates, against the former all-pairs search on the first
     ``brute_upto`` tiles (it grows with the square of the count)."""
-    from railseg.batch import duplicate_notes, neighbour_table
-    from railseg.catalog import index
+    from railseg.survey.batch import duplicate_notes
+    from railseg.survey.catalog import index
+    from railseg.survey.neighbours import neighbour_table
 
     folder = catalog_tiles(data / "catalog10k")
     t0 = time.perf_counter()
     cat = index(folder)
     res: dict = {"tiles": len(cat.tiles), "index_s": time.perf_counter() - t0}
     t0 = time.perf_counter()
-    table = neighbour_table([], buffer, cat.tiles)
+    table = neighbour_table(cat.tiles, buffer)
     res["neighbours_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     res["duplicates"] = len(cat.duplicates()) + len(duplicate_notes(cat.tiles))
@@ -230,7 +233,7 @@ def part_catalog(data: Path, buffer: float = 20.0, brute_upto: int = 2500) -> di
     res["most_neighbours"] = max(len(v) for v in table.values())
     sub = cat.tiles[:brute_upto]
     for name, fn in (
-        ("grid", lambda: neighbour_table([], buffer, sub)),
+        ("grid", lambda: neighbour_table(sub, buffer)),
         ("brute", lambda: _brute(sub, buffer)),
     ):
         t0 = time.perf_counter()
@@ -244,7 +247,7 @@ def part_catalog(data: Path, buffer: float = 20.0, brute_upto: int = 2500) -> di
 
 
 def _brute(infos: list, buffer: float) -> dict:
-    """The all-pairs neighbour search that ``railseg.batch.neighbour_table`` replaced."""
+    """The all-pairs neighbour search that ``railseg.survey.batch.neighbour_table`` replaced."""
     table = {}
     for a in infos:
         keep: list = []

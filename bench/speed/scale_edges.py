@@ -64,7 +64,7 @@ def iou(pred: np.ndarray, truth: np.ndarray) -> dict:
 def part_edges(data: Path, work: Path, buffers: tuple[float, ...] | None = None) -> dict:
     """IoU within 10 m of the cuts of the held-out grid, per buffer (default: the configured
     one, the former 20 m and 0), against the uncut tiles."""
-    from railseg.config import RunConfig
+    from railseg.survey.config import RunConfig
 
     g = edge_grid(data)
     buffers = buffers or tuple(dict.fromkeys((RunConfig().buffer, 20.0, 0.0)))

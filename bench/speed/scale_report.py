@@ -27,7 +27,8 @@ def markdown(r: dict) -> str:
         out += [
             f"## Catalogue: {c['tiles']:,} tiles of 500 m (headers only), load {c['load']}",
             "",
-            f"`railseg.catalog.index` {c['index_s']:.1f} s (every header read, one CRS checked); "
+            f"`railseg.survey.catalog.index` {c['index_s']:.1f} s (every header read, one CRS "
+            "checked); "
             f"every tile's neighbours within 20 m {c['neighbours_s']:.2f} s (at most "
             f"{c['most_neighbours']}); duplicates {c['duplicates_s']:.2f} s. On the first {n:,} "
             f"tiles: grid index {c[f'grid_{n}_s']:.2f} s against {c[f'brute_{n}_s']:.1f} s for "

@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from railseg.errors import InputError
+from railseg.localization.fix_checks import check_fixes
 from railseg.localization.frame import Frame
 from railseg.localization.railmap import RailMap
 from railseg.localization.trip_io import GnssFixes, read_gnss, read_times
@@ -202,8 +203,7 @@ def ground_truth_from_gnss(
     if not keep.any():
         raise InputError(fixes.source, f"no GNSS fix with std_m <= {cfg.max_std_m:g} m")
     ft, fxy, fz = fixes.t[keep], fixes.xy[keep], fixes.z[keep]
-    m.check_fixes_inside(fxy, fixes.source)
-    m.check_near(fxy[0])
+    check_fixes(m, fxy, fixes.source)
     times = np.asarray(times, np.float64)
     anchors, segs = _match(m, ft, fxy, cfg)
     n = len(times)

@@ -8,7 +8,6 @@ docs/architecture.md ("Maps"). A map from a mapping run: :mod:`railseg.localizat
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -19,7 +18,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from railseg.errors import InputError, OutputError, os_problem
+from railseg.errors import InputError
+from railseg.io.atomic import atomic_path
 from railseg.localization.frame import Frame
 from railseg.localization.osm import read_osm
 from railseg.section import Section
@@ -114,16 +114,8 @@ def write_landmarks(path: Path | str, xy: np.ndarray, frame: Frame) -> None:
         text = "\n".join([*rows, "</osm>", ""])
     else:
         text = "x,y\n" + "".join(f"{x:.4f},{y:.4f}\n" for x, y in xy)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise OutputError(f"{path}: cannot write the landmark map ({os_problem(exc)})") from None
-    except BaseException:  # an interrupt: no temporary is left
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def truth_masts(trip_dir: Path | str) -> np.ndarray:

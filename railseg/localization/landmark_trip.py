@@ -28,7 +28,7 @@ from railseg.localization.outputs import check_apart, trip_inputs
 from railseg.localization.railmap import RailMap
 from railseg.localization.sweep import column_fraction, resolve_sweep
 from railseg.localization.trip_io import read_poses, read_times
-from railseg.scans import read_bin
+from railseg.scans.labels import read_bin
 
 Detector = Callable[[np.ndarray], np.ndarray]  # scan (N, 4) float32 -> feet (P, 2), sensor frame
 

@@ -22,7 +22,7 @@ from pydantic import Field
 from railseg.classes import MAST
 from railseg.classical.poles import detect_poles
 from railseg.errors import RailsegError
-from railseg.scans import group_instances
+from railseg.scans.labels import group_instances
 from railseg.section import Section
 
 

@@ -17,13 +17,13 @@ Per scan:
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
-directions. Recovery: while good fixes disagree with the estimate for ``recover_after`` fixes
-in a row, ``inject_fraction`` of the particles are drawn anew around the fix; and after every
-scan ``hop_fraction`` of them are offered the same place on a parallel track
-(:mod:`railseg.localization.hop`), so that a filter locked on the adjacent track comes back,
-their weight cut by ``hop_weight``; ``hop_flip`` of them reverse, only while the scan's motion is
-under ``flip_below_m`` (standing, the other track backwards is the twin of the right one forwards;
-moving, the twin lies elsewhere along). One seeded Generator: same seed, same trajectory.
+directions. Recovery: after ``recover_after`` good fixes in a row disagree with the estimate,
+``inject_fraction`` of the particles are drawn anew around the fix. After every scan
+``hop_fraction`` of them are offered the same place on a parallel track
+(:mod:`railseg.localization.hop`, weight cut by ``hop_weight``), so that a filter locked on the
+adjacent track comes back; ``hop_flip`` of those reverse while the motion is under
+``flip_below_m`` (standing, the other track backwards is the twin of the right one forwards).
+One seeded Generator: same seed, same trajectory.
 """
 
 from __future__ import annotations
@@ -65,14 +65,10 @@ class FilterConfig(Section):
     group_radius_m: float = Field(20.0, gt=0, description="particles pooled into the estimate")
     motion_smoothing: float = Field(10.0, ge=1, description="scans smoothing the speed (replay)")
     max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
-    hop_fraction: float = Field(
-        0.01, ge=0, le=1, description="share of particles offered a parallel track per scan"
-    )
+    hop_fraction: float = Field(0.01, ge=0, le=1, description="particles offered a hop per scan")
     hop_min_m: float = Field(2.5, gt=0, description="nearest parallel track offered (m)")
     hop_max_m: float = Field(8.0, gt=0, description="farthest parallel track offered (m)")
-    hop_weight: float = Field(
-        1.0, gt=0, le=1, description="weight factor of a hop (a track change is improbable)"
-    )
+    hop_weight: float = Field(1.0, gt=0, le=1, description="weight factor of a hop to a track")
     hop_flip: float = Field(0.5, ge=0, le=1, description="share of hops that reverse direction")
     flip_below_m: float = Field(0.05, gt=0, description="hops reverse only below this motion (m)")
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from railseg.errors import Interrupted, OutputError
 from railseg.io.atomic_dir import atomic_folder, check_outside
-from railseg.scans import trip_inputs
+from railseg.scans.labels import trip_inputs
 
 __all__ = ["check_apart", "check_out_folder", "publish", "trip_inputs"]
 

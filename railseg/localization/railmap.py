@@ -242,43 +242,11 @@ class RailMap:
         heading = np.arctan2(v[r, j, 1], v[r, j, 0])
         return edge, frac, d[r, j], heading
 
-    def check_near(self, xy: np.ndarray, max_dist: float | None = None) -> None:
-        """InputError naming the map when a point (2,) or any of (K, 2) is farther than
-        ``max_dist`` (default ``near_m``) from every rail."""
-        max_dist = self.cfg.near_m if max_dist is None else max_dist
-        pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        _, _, d, _ = self.nearest(pts)
-        bad = np.flatnonzero(~(d <= max_dist))
-        if len(bad):
-            x, y = pts[bad[0]]
-            raise InputError(
-                self.source,
-                f"no rail within {max_dist:g} m of ({x:.1f}, {y:.1f}) "
-                f"(nearest {d[bad[0]]:.1f} m away)",
-            )
-
     def gauge_of(self, edge: int, default: float) -> float:
         """The gauge (m, inner faces) of edge ``edge`` from its way's OSM ``gauge`` tag, or
         ``default`` (the ``classical.rails.gauge`` setting) where the way has none."""
         g = float(self.gauge[edge]) if 0 <= edge < len(self.gauge) else float("nan")
         return g if np.isfinite(g) and g > 0 else default
-
-    def check_fixes_inside(self, xy: np.ndarray, source: str, first: int = 10) -> None:
-        """InputError naming the GNSS file ``source`` when none of the ``first`` fixes (K, 2)
-        lies within the map's extent (plus ``near_m``): the fixes, not the map, are wrong
-        (swapped latitude and longitude, or another frame)."""
-        pts = np.asarray(xy, np.float64).reshape(-1, 2)[:first]
-        lo, hi = self._xy.min(0) - self.cfg.near_m, self._xy.max(0) + self.cfg.near_m
-        inside = ((pts >= lo) & (pts <= hi)).all(axis=1)
-        if len(pts) and not inside.any():
-            x, y = pts[0]
-            raise InputError(
-                source,
-                f"the GNSS fixes lie outside the map: the first at ({x:.1f}, {y:.1f}) local, "
-                f"the rails span ({lo[0] + self.cfg.near_m:.1f}..{hi[0] - self.cfg.near_m:.1f}, "
-                f"{lo[1] + self.cfg.near_m:.1f}..{hi[1] - self.cfg.near_m:.1f}) "
-                "(latitude and longitude swapped?)",
-            )
 
     def edges_near(
         self,

@@ -32,6 +32,7 @@ from railseg.classical.config import RailsConfig
 from railseg.errors import InputError, Interrupted, Stopped
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.filterloop import FilterLoop, Sensed
+from railseg.localization.fix_checks import check_fixes
 from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
 from railseg.localization.landmarks import PoleDetector, make_detector
@@ -114,8 +115,7 @@ def prepare(
     fixes = trip.gnss.t[good], trip.gnss.xy[good], trip.gnss.std[good]
     if len(fixes[0]) == 0:
         raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
-    rmap.check_fixes_inside(fixes[1], trip.gnss.source)
-    rmap.check_near(fixes[1][0])
+    check_fixes(rmap, fixes[1], trip.gnss.source)
     detector = make_detector(landmarks, model, cfg.landmarks, detection_threads(cfg, net_threads))
     ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
     start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)

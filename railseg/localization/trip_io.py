@@ -20,7 +20,7 @@ import numpy as np
 
 from railseg.errors import InputError, os_problem
 from railseg.localization.frame import Frame, read_frame
-from railseg.scans import read_bin
+from railseg.scans.labels import read_bin
 
 GNSS_COLUMNS = ("t", "lat", "lon", "alt", "std_m")
 
@@ -110,7 +110,7 @@ def read_times(path: Path | str) -> np.ndarray:
     bad = np.flatnonzero(np.diff(t) <= 0)
     if len(bad):
         i = int(bad[0])
-        raise InputError(path, f"scan times not strictly increasing at line {i + 2} ({t[i + 1]!r})")
+        raise InputError(path, f"scan times not strictly increasing at line {i + 2} ({t[i + 1]:g})")
     return t
 
 

@@ -7,9 +7,10 @@ back from the ONNX metadata without importing torch.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Literal
 
-from pydantic import model_validator
+from pydantic import Field, model_validator
 
 from railseg.classes import NUM_CLASSES
 from railseg.net.inputs import FEATURES, IntensityNorm
@@ -70,3 +71,17 @@ PRESETS: dict[str, NetConfig] = {
 def conv_scales(cfg: NetConfig) -> tuple[bool, ...]:
     """Which scales convolve (and need a neighbour table)."""
     return tuple(b > 0 for b in cfg.blocks)
+
+
+class NetRunConfig(Section):
+    model: Path | None = Field(
+        None,
+        description="ONNX model of --method net (default: the shipped railseg/models/als.onnx)",
+    )
+    threads: int | None = Field(
+        None,
+        ge=1,
+        le=256,
+        description="onnxruntime intra-op threads per process, in every command (unset: the "
+        "cores available, shared among the workers: railseg/threads.py)",
+    )

@@ -14,7 +14,7 @@ from railseg.localization.landmarks import (
     make_detector,
     trunks,
 )
-from railseg.scans import group_instances
+from railseg.scans.labels import group_instances
 
 
 def _column(x: float, y: float, h: float = 6.0, r: float = 0.12, n: int = 40) -> np.ndarray:

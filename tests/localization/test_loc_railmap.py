@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from railseg.errors import InputError
+from railseg.localization.fix_checks import check_near
 from railseg.localization.frame import read_frame
 from railseg.localization.osm import read_osm
 from railseg.localization.railgraph import end_headings
@@ -49,9 +50,9 @@ def test_synthetic_map_follows_the_truth(trip: Path) -> None:
     assert off.max() < np.radians(3)
     xy, _ = m.pose(edge, frac)
     assert np.allclose(np.linalg.norm(xy - p[:, :2, 3], axis=1), dist, atol=1e-6)
-    m.check_near(p[0, :2, 3])
+    check_near(m, p[0, :2, 3])
     with pytest.raises(InputError, match="no rail within 50 m"):
-        m.check_near(p[0, :2, 3] + 500.0)
+        check_near(m, p[0, :2, 3] + 500.0)
 
 
 def test_helsinki_counts_and_projection(helsinki: RailMap) -> None:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from railseg.net.runtime import OnnxSegmenter
-from railseg.scans import label_scan, read_bin
+from railseg.scans.labels import label_scan, read_bin
 from railseg.segment import MODELS
 
 

@@ -132,12 +132,10 @@ def test_randomise_spans_the_ranges_and_leaves_other_fields():
     a = SceneParams.draw(np.random.default_rng(5))
     b = SceneParams.draw(np.random.default_rng(5), randomise=True)
     keys = set(draw_params(np.random.default_rng(0), randomise=True))
-    try:  # the railway objects (turnouts, trains, ...) have a randomise path of their own
-        from synthetic.track_objects import draw_params as railway
+    # the railway objects (turnouts, trains, ...) have a randomise path of their own
+    from synthetic.track_objects import draw_params as railway
 
-        keys |= set(railway(np.random.default_rng(0), True))
-    except ImportError:
-        pass
+    keys |= set(railway(np.random.default_rng(0), True))
     assert {k: v for k, v in vars(a).items() if k not in keys} == {
         k: v for k, v in vars(b).items() if k not in keys
     }

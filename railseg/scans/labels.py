@@ -7,8 +7,9 @@ points and its mast points are grouped into instances by connected 0.5 m cells. 
 ``min_confidence`` > 0 (``railseg segment-scans --min-pole-confidence``), an instance whose
 mean mast probability is below it is taken back (:func:`drop_unsure_poles`: lamp, lighting
 and telegraph posts are the network's usual false masts, and it is less sure of them). With a
-verifier (``segment-scans`` default, :mod:`railseg.pole_verify`), each instance is judged by its
-geometry and wires instead, and portal legs are joined (:mod:`railseg.pole_portals`).
+verifier (``segment-scans`` default, :mod:`railseg.scans.pole_verify`), each instance is judged
+by its geometry and wires instead, and portal legs are joined
+(:mod:`railseg.scans.pole_portals`).
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from scipy import ndimage
 from railseg import classes
 from railseg.errors import InputError, Interrupted, Stopped
 from railseg.io.atomic_dir import atomic_folder, check_outside
-from railseg.pole_portals import merge_portals
-from railseg.pole_verify import (
+from railseg.scans.pole_portals import merge_portals
+from railseg.scans.pole_verify import (
     MAST_FLOOR,
     MIN_POINTS,
     Verifier,
@@ -32,11 +33,6 @@ from railseg.pole_verify import (
 )
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
-#: a least mean mast probability of network pole instances, chosen on development trips
-#: (seeds 7700/7701: median 0.96 for real masts against 0.76 for other poles; pole precision
-#: 0.74 -> 0.89, recall 0.83 -> 0.74). On the held-out trips of bench/quality/scan_poles.py it gave
-#: precision 0.74 -> 0.80 and recall 0.87 -> 0.70, so it is an option, not the default.
-MIN_POLE_CONFIDENCE = 0.8
 
 
 def read_bin(path: Path) -> np.ndarray:
@@ -94,9 +90,10 @@ def net_instances(
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
-    :func:`railseg.pole_verify.widen`), then :func:`drop_unsure_poles` (``min_confidence`` > 0),
-    the verifier (:func:`railseg.pole_verify.verify_poles`) and the portal merge
-    (:func:`railseg.pole_portals.merge_portals`, with ``portals``). The confidence of
+    :func:`railseg.scans.pole_verify.widen`), then :func:`drop_unsure_poles`
+    (``min_confidence`` > 0),
+    the verifier (:func:`railseg.scans.pole_verify.verify_poles`) and the portal merge
+    (:func:`railseg.scans.pole_portals.merge_portals`, with ``portals``). The confidence of
     ``min_confidence`` is the mean over the network's own mast points, so widening does not
     change it; points that widening made mast go back to their class where their instance is
     too small to judge (fewer than ``pole_verify.MIN_POINTS``)."""

@@ -1,8 +1,8 @@
 """Tiles on many processes: a local process pool (``--workers N``), a Dask LocalCluster
 (``--scheduler local``) or an existing Dask cluster (``--scheduler ADDRESS``).
 
-The per-tile function is :func:`railseg.batch.process_tile`; results come back as they finish,
-the largest tiles (by file size) sent first so that no big tile is left for the end. Each
+The per-tile function is :func:`railseg.survey.batch.process_tile`; results come back as they
+finish, the largest tiles (by file size) sent first so that no big tile is left for the end. Each
 worker is one process running one tile at a time, so its memory is that of one tile.
 """
 
@@ -12,11 +12,11 @@ import contextlib
 import multiprocessing
 from collections.abc import Iterator
 
-from railseg.batch import Executor, TileJob, TileResult, process_tile
 from railseg.errors import RailsegError
+from railseg.survey.batch import Executor, TileJob, TileResult, process_tile
 
 #: What the process pool's fork server imports once; each worker is a fork of it.
-PRELOAD = ["railseg.batch", "railseg.segment", "railseg.classical.pipeline"]
+PRELOAD = ["railseg.survey.batch", "railseg.segment", "railseg.classical.pipeline"]
 
 
 def largest_first(jobs: list[TileJob]) -> list[TileJob]:

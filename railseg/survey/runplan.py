@@ -14,6 +14,7 @@ from pathlib import Path
 
 from railseg.errors import InputError, OutputError, os_problem
 from railseg.io.atomic import clean_stale_temps
+from railseg.io.atomic_dir import check_outside
 from railseg.io.paths import check_output_name, is_copc, list_tiles, output_name
 
 
@@ -50,6 +51,7 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
             raise InputError(inp, "directory holds no .las/.laz files")
         if out.exists() and _same(inp, out):
             raise OutputError(f"{out}: output directory is the input directory; refusing")
+        check_outside(out, [inp], "output folder")  # its tiles would be read as inputs next run
         found.pairs = [(t, out / output_name(t)) for t in listing.tiles]
         _check_unique(found.pairs)
         _make_dir(out, notes)

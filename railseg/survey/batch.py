@@ -13,17 +13,14 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from railseg.config import Settings, dump_settings
 from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
 from railseg.io.buffer import STRIPS, begin_run
-from railseg.manifest import Entry, Manifest, digest, file_digest
-from railseg.runplan import Plan
 from railseg.segment import Method, model_path
-
-if TYPE_CHECKING:
-    from railseg.catalog import TileInfo
+from railseg.survey.manifest import Entry, Manifest, digest, file_digest
+from railseg.survey.neighbours import TileInfo, duplicate_groups, neighbour_table
+from railseg.survey.runplan import Plan
 
 
 @dataclass(frozen=True)
@@ -123,7 +120,7 @@ def output_identity(settings: Settings, method: Method | str) -> tuple[str, str]
 
 def tile_infos(tiles: list[Path]) -> list[TileInfo]:
     """The header summaries of the tiles that can be read (the others report themselves)."""
-    from railseg.catalog import tile_info
+    from railseg.survey.catalog import tile_info
 
     infos = []
     for t in tiles:
@@ -134,44 +131,10 @@ def tile_infos(tiles: list[Path]) -> list[TileInfo]:
     return infos
 
 
-def neighbour_table(
-    tiles: list[Path], buffer: float, infos: list[TileInfo] | None = None
-) -> dict[Path, tuple[Path, ...]]:
-    """For each tile, the others whose header footprint comes within ``buffer`` m. Of tiles
-    that cover the same footprint (duplicates) one at most is a neighbour, and never a tile's
-    own duplicate, so no point is counted twice."""
-    from railseg.catalog import FootprintIndex
-
-    infos = tile_infos(tiles) if infos is None else infos
-    grid = FootprintIndex(infos)
-    table = {}
-    for a in infos:
-        keep: list[TileInfo] = []
-        for b in (infos[i] for i in grid.near(a, buffer)):
-            if b.path == a.path or a.same_area(b):
-                continue
-            if not any(b.same_area(c) for c in keep):
-                keep.append(b)
-        table[a.path] = tuple(b.path for b in keep)
-    return table
-
-
 def duplicate_notes(infos: list[TileInfo], most: int = 10) -> list[str]:
     """One line per group of tiles that cover the same footprint (``most`` lines and names per
     line at most; ``railseg catalog`` lists them all)."""
-    from railseg.catalog import SAME_AREA_TOL, FootprintIndex
-
-    grid, by_head, groups = FootprintIndex(infos), {}, []
-    for i, a in enumerate(infos):
-        # the first group (by its first tile) whose first tile covers the same footprint
-        heads = (j for j in grid.candidates(a, SAME_AREA_TOL) if j in by_head)
-        head = next((j for j in heads if infos[j].same_area(a)), None)
-        if head is None:
-            by_head[i] = [a]
-            groups.append(by_head[i])
-        else:
-            by_head[head].append(a)
-    groups = [g for g in groups if len(g) > 1]
+    groups = duplicate_groups(infos)
     lines = []
     for g in groups[:most]:
         names = ", ".join(t.path.name for t in g[:most])
@@ -231,7 +194,7 @@ def run_tiles(
     # only the classical method reads the neighbours (output_identity)
     classical = Method(method) is Method.classical
     buffer = settings.run.buffer if plan.directory and classical else 0.0
-    near = neighbour_table([], buffer, infos) if buffer > 0 else {}
+    near = neighbour_table(infos, buffer) if buffer > 0 else {}
     known = {t.path: (t.size, t.mtime_ns) for t in infos}
     run = uuid.uuid4().hex
     jobs = [

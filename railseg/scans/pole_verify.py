@@ -1,6 +1,6 @@
 """An instance-level check of the network's pole instances: is each one a catenary mast?
 
-The scan network labels points; :func:`railseg.scans.group_instances` groups its mast points
+The scan network labels points; :func:`railseg.scans.labels.group_instances` groups its mast points
 into instances. Lamp, lighting and telegraph posts, signal posts and trees are its usual false
 masts. A catenary mast differs from them by where it stands and what it carries: predicted
 contact and catenary wire points pass within a few metres of it (the cantilever reaches from
@@ -12,7 +12,7 @@ in ``railseg/models/pole_verify.json``) gives each instance a probability of bei
 their most probable other class, and instance id 0. With the verifier, points the network
 calls other but gives a mast probability of at least MAST_FLOOR are mast points too
 (:func:`widen`): faint, far masts are found, and the verifier judges what they make.
-:mod:`railseg.pole_portals` then joins the legs of portals.
+:mod:`railseg.scans.pole_portals` then joins the legs of portals.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from railseg.classes import CATENARY_WIRE, CONTACT_WIRE, MAST, OTHER, RAIL
 from railseg.errors import InputError
 from railseg.section import Section
 
-MODEL = Path(__file__).resolve().parent / "models" / "pole_verify.json"
+MODEL = Path(__file__).resolve().parents[1] / "models" / "pole_verify.json"
 #: per-instance features, in the order of the model's coefficients
 FEATURES = (
     "mast_prob",  # mean network mast probability of the instance's points

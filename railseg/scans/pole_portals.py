@@ -1,6 +1,6 @@
 """The legs of a portal as one pole: a portal (two legs and the beam across the tracks) is one
 mast instance in the truth, but the network's mast points of its legs fall into two instances
-(:func:`railseg.scans.group_instances` joins connected cells only) when the beam is not seen
+(:func:`railseg.scans.labels.group_instances` joins connected cells only) when the beam is not seen
 whole. :func:`merge_portals` joins two instances when a thin horizontal beam is seen between
 their tops, and labels the beam points as mast; a pair with no beam seen is joined when it
 looks like a portal passing over the sensor, its beam above the field of view (OVERHEAD_*).
@@ -15,7 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from railseg.classes import MAST, OTHER
-from railseg.pole_verify import MIN_POINTS, instance_groups, trunk_axis
+from railseg.scans.pole_verify import MIN_POINTS, instance_groups, trunk_axis
 
 PORTAL_SPAN = (4.0, 25.0)  # m between the two legs' axes
 PORTAL_GAP = 3.0  # m: at most this much of the beam unseen between the legs' top arms, or ...

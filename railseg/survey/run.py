@@ -1,6 +1,6 @@
 """What ``railseg segment`` and ``infer.py`` run: settings, checked paths, the run, a summary.
 
-Every path is checked before the first tile is read (:func:`railseg.runplan.plan`). In a
+Every path is checked before the first tile is read (:func:`railseg.survey.runplan.plan`). In a
 directory run a bad tile is reported and the others go on; the run then fails with exit code
 2. A signal stops the run with a line saying what was finished; a rerun resumes it.
 """
@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from railseg.batch import Executor, RunReport, run_tiles
 from railseg.errors import RailsegError
-from railseg.runplan import plan
 from railseg.segment import Method, Variant, segmenter
+from railseg.survey.batch import Executor, RunReport, run_tiles
+from railseg.survey.runplan import plan
 
 if TYPE_CHECKING:
     from railseg.config import Settings
@@ -72,12 +72,20 @@ def run_cli(req: SegmentRequest) -> RunReport:
     settings = settings_for(req)
     if method is Method.net:
         segmenter(settings)  # the model is found, loaded and checked before any tile is read
+    made = not Path(req.output).exists()
     plan_ = plan(req.input, req.output)
-    if req.workers or req.scheduler:
-        with executor_for(req.workers, req.scheduler) as executor:
-            report = run_tiles(plan_, settings, method.value, executor, req.force, req.progress)
-    else:
-        report = run_tiles(plan_, settings, method.value, force=req.force, progress=req.progress)
+    try:
+        if req.workers or req.scheduler:
+            with executor_for(req.workers, req.scheduler) as executor:
+                report = run_tiles(plan_, settings, method.value, executor, req.force, req.progress)
+        else:
+            report = run_tiles(
+                plan_, settings, method.value, force=req.force, progress=req.progress
+            )
+    except BaseException:
+        if made:  # a run that failed before writing leaves no empty output folder
+            _remove_empty(Path(req.output))
+        raise
     if report.failed and not plan_.directory:
         raise RailsegError(report.failed[0][1])
     print_summary(report, len(plan_.pairs) + len(plan_.unreadable))
@@ -88,9 +96,17 @@ def run_cli(req: SegmentRequest) -> RunReport:
     return report
 
 
+def _remove_empty(folder: Path) -> None:
+    try:
+        if folder.is_dir() and not folder.is_symlink() and not any(folder.iterdir()):
+            folder.rmdir()
+    except OSError:
+        pass
+
+
 def executor_for(workers: int, scheduler: str | None) -> AbstractContextManager[Executor]:
     """The executor of ``--workers`` / ``--scheduler`` (see :func:`run_cli`)."""
-    from railseg import dask_run
+    from railseg.survey import dask_run
 
     if scheduler == "local":
         return dask_run.dask_executor(workers or 2)
