@@ -53,8 +53,10 @@ def build_landmarks(
     if (trip / "trip.json").is_file():
         cmp = compare_to_trip(lm.xy, trip, loc.landmark_map)
         table.add_row("truth poles", str(cmp["truth"]))
-        table.add_row("matched / missing / spurious",
-                      f"{cmp['matched']} / {cmp['missing']} / {cmp['spurious']}")  # fmt: skip
+        table.add_row(
+            "matched / missing / spurious",
+            f"{cmp['matched']} / {cmp['missing']} / {cmp['spurious']}",
+        )
         table.add_row("error mean / max (m)", f"{cmp['mean_m']:.3f} / {cmp['max_m']:.3f}")
     Console(highlight=False).print(table)
 
@@ -163,8 +165,18 @@ def replay(
     if landmarks not in ("classical", "net"):
         raise InputError(landmarks, "unknown --landmarks; use classical or net")
     s = _settings(config)
-    res = run(trip, out, map, landmarks, model, s.localization, seed, progress,
-              rails=s.classical.rails, net_threads=s.net.threads)  # fmt: skip
+    res = run(
+        trip,
+        out,
+        map,
+        landmarks,
+        model,
+        s.localization,
+        seed,
+        progress,
+        rails=s.classical.rails,
+        net_threads=s.net.threads,
+    )
     try:
         Console(highlight=False).print(summary_table(res.metrics))
     except KeyboardInterrupt as exc:  # the outputs are in place already

@@ -80,11 +80,14 @@ def main(argv: list[str] | None = None) -> None:
     rows = [
         (f"{a.points:,} points in a {a.dense:g} m tile", dense, a.points),
         (f"the same along a {km:g} km x {a.width:g} m corridor", corridor, a.points),
-        (f"the same over a {km:g} km square ({skipped:,} points in too sparse blocks)",
-         square, a.points),
+        (
+            f"the same over a {km:g} km square ({skipped:,} points in too sparse blocks)",
+            square,
+            a.points,
+        ),
         (f"the same over the {km:g} km square, every block run (packed)", packed, a.points),
         (f"{m:,} of them over the {km:g} km square, block by block (before packing)", alone, m),
-    ]  # fmt: skip
+    ]
     print(f"| case | wall s | features | tables | onnx | us/point |  (threads {a.threads})")
     print("|---|---|---|---|---|---|")
     for name, t, n in rows:

@@ -36,6 +36,7 @@ from pydantic import Field
 from scipy.ndimage import maximum_filter1d
 
 from railseg.classical.config import RailsConfig
+from railseg.localization.hop import Mover
 from railseg.localization.tracks_seen import head_distance, rail_heads
 from railseg.section import Section
 
@@ -43,7 +44,7 @@ REACH_POINTS = 5  # map points per particle over the candidates' reach
 NEAR_M = 15.0  # the first fit: candidates this near along (m)
 
 
-class Track(Protocol):
+class Track(Mover, Protocol):
     """What the term needs of a map (:class:`railseg.localization.railmap.RailMap`); its
     ``switches`` (S, 2), where it has them, mark where the term is left out."""
 
@@ -51,17 +52,6 @@ class Track(Protocol):
         self, edge: np.ndarray, frac: np.ndarray, direction: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Position (K, 2) and heading (K,)."""
-        ...
-
-    def move(
-        self,
-        edge: np.ndarray,
-        frac: np.ndarray,
-        direction: np.ndarray,
-        distance: np.ndarray,
-        rng: np.random.Generator,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Move along the graph."""
         ...
 
 

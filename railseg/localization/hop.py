@@ -42,11 +42,8 @@ class Rails(Protocol):
         ...
 
 
-class RailGraph(Rails, Protocol):
-    """What the rail filter needs of a map (:mod:`railseg.localization.mcl`)."""
-
-    poles: np.ndarray
-    edges: list
+class Mover(Protocol):
+    """A map that moves positions along its graph (:meth:`RailMap.move`)."""
 
     def move(
         self,
@@ -58,6 +55,13 @@ class RailGraph(Rails, Protocol):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Move along the graph."""
         ...
+
+
+class RailGraph(Rails, Mover, Protocol):
+    """What the rail filter needs of a map (:mod:`railseg.localization.mcl`)."""
+
+    poles: np.ndarray
+    edges: list
 
 
 def parallel_hops(

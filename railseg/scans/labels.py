@@ -68,9 +68,12 @@ def group_instances(xyz: np.ndarray, mask: np.ndarray, cell: float = CELL) -> np
 
 
 def drop_unsure_poles(
-    idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, least: float,
+    idx: np.ndarray,
+    probs: np.ndarray,
+    inst: np.ndarray,
+    least: float,
     counted: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+) -> tuple[np.ndarray, np.ndarray]:
     """Labels and instance ids with every instance whose mean mast probability is below
     ``least`` given back: its points take their most probable other class, and id 0. The mean
     is over the points of ``counted`` (default: all; an instance with none counted is unsure)."""
@@ -85,9 +88,14 @@ def drop_unsure_poles(
 
 
 def net_instances(
-    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, min_confidence: float = 0.0,
-    verifier: Verifier | None = None, portals: bool = False, floor: float = MAST_FLOOR,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    xyz: np.ndarray,
+    idx: np.ndarray,
+    probs: np.ndarray,
+    min_confidence: float = 0.0,
+    verifier: Verifier | None = None,
+    portals: bool = False,
+    floor: float = MAST_FLOOR,
+) -> tuple[np.ndarray, np.ndarray]:
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
     :func:`railseg.scans.pole_verify.widen`), then :func:`drop_unsure_poles`
@@ -113,9 +121,14 @@ def net_instances(
     return idx, inst
 
 
-def label_scan(points: np.ndarray, method: str, segmenter: object | None = None,
-               min_confidence: float = 0.0, verifier: Verifier | None = None,
-               portals: bool = False) -> np.ndarray:  # fmt: skip
+def label_scan(
+    points: np.ndarray,
+    method: str,
+    segmenter: object | None = None,
+    min_confidence: float = 0.0,
+    verifier: Verifier | None = None,
+    portals: bool = False,
+) -> np.ndarray:
     """uint32 SemanticKITTI labels of one scan (N, 4) (the options: :func:`net_instances`)."""
     if len(points) == 0:
         return np.zeros(0, np.uint32)

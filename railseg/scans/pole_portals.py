@@ -42,8 +42,11 @@ def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]
     u = u / span
     ea = float(((xyz[ma, :2] - pa) @ u).max())  # how far each leg's points reach across
     eb = float(span - ((xyz[mb, :2] - pa) @ u).min())
-    overhead = (abs(u[0]) < OVERHEAD_ACROSS and abs(pa[0] + pb[0]) / 2 < OVERHEAD_AHEAD
-                and max(ea, eb) < OVERHEAD_REACH)  # fmt: skip
+    overhead = (
+        abs(u[0]) < OVERHEAD_ACROSS
+        and abs(pa[0] + pb[0]) / 2 < OVERHEAD_AHEAD
+        and max(ea, eb) < OVERHEAD_REACH
+    )
     if abs(za - zb) > PORTAL_DTOP:
         return None, overhead
     gap = span - ea - eb
@@ -55,8 +58,9 @@ def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]
     return (beam if gap <= PORTAL_GAP or cover >= PORTAL_COVER else None), overhead
 
 
-def merge_portals(xyz: np.ndarray, idx: np.ndarray, inst: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def merge_portals(
+    xyz: np.ndarray, idx: np.ndarray, inst: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the legs of each portal joined (the lower id) and the beam points
     between them (network class other) labelled mast with that id (module docstring)."""
     ids, members = instance_groups(inst, MIN_POINTS)

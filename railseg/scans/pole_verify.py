@@ -90,9 +90,13 @@ class Verifier:
 
     def to_json(self) -> dict:
         """The plain numbers that :func:`load_verifier` reads back."""
-        return {"mean": self.mean.tolist(), "scale": self.scale.tolist(),
-                "coef": self.coef.tolist(), "intercept": float(self.intercept),
-                "threshold": float(self.threshold)}  # fmt: skip
+        return {
+            "mean": self.mean.tolist(),
+            "scale": self.scale.tolist(),
+            "coef": self.coef.tolist(),
+            "intercept": float(self.intercept),
+            "threshold": float(self.threshold),
+        }
 
 
 def verifier_from_json(d: dict) -> Verifier:
@@ -147,9 +151,12 @@ def trunk_axis(p: np.ndarray) -> np.ndarray:
 
 
 def instance_features(
-    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray,
+    xyz: np.ndarray,
+    idx: np.ndarray,
+    probs: np.ndarray,
+    inst: np.ndarray,
     min_points: int = MIN_POINTS,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+) -> tuple[np.ndarray, np.ndarray]:
     """(ids (K,), features (K, len(FEATURES))) of the instances of >= ``min_points`` points."""
     ids, members = instance_groups(inst, min_points)
     feats = np.zeros((len(ids), len(FEATURES)))
@@ -181,9 +188,19 @@ def instance_features(
                 over = float(np.clip(top - np.median(xyz[wsel[near], 2]), -3.0, 3.0))
         r = float(np.hypot(*c))
         at_range = np.diff(np.searchsorted(wire_range, [r - WIRE_NEAR, r + WIRE_NEAR]))[0]
-        feats[k] = (probs[mem, MAST].mean(), np.log10(len(mem)), r,
-                    top - ground, top - float(p[:, 2].min()), float(np.quantile(rad, 0.9)),
-                    rail_m, wire_m, np.log10(1 + n_wire), over, np.log10(1 + at_range))  # fmt: skip
+        feats[k] = (
+            probs[mem, MAST].mean(),
+            np.log10(len(mem)),
+            r,
+            top - ground,
+            top - float(p[:, 2].min()),
+            float(np.quantile(rad, 0.9)),
+            rail_m,
+            wire_m,
+            np.log10(1 + n_wire),
+            over,
+            np.log10(1 + at_range),
+        )
     return ids, feats
 
 
@@ -192,8 +209,9 @@ def widen(idx: np.ndarray, probs: np.ndarray, floor: float = MAST_FLOOR) -> np.n
     return np.where((idx == OTHER) & (probs[:, MAST] >= floor), MAST, idx).astype(idx.dtype)
 
 
-def give_back(idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def give_back(
+    idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the ``drop`` points given their most probable other class, id 0."""
     if not drop.any():
         return idx, inst
@@ -206,8 +224,12 @@ def give_back(idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, drop: np.nda
 
 
 def verify_poles(
-    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, inst: np.ndarray, verifier: Verifier,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    xyz: np.ndarray,
+    idx: np.ndarray,
+    probs: np.ndarray,
+    inst: np.ndarray,
+    verifier: Verifier,
+) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the instances the verifier rejects given back (module docstring).
     Instances of fewer than MIN_POINTS points are kept as they are (too few to judge)."""
     ids, feats = instance_features(xyz, idx, probs, inst)

@@ -138,10 +138,12 @@ def _crs_key(header: object) -> tuple:
     if header.evlrs is not None:
         records += header.evlrs.get_by_id("LASF_Projection")
     return tuple(
-        ("wkt", r.string) if isinstance(r, WktCoordinateSystemVlr) else
-        ("geokeys", tuple((k.id, k.value_offset) for k in r.geo_keys))
-        for r in records if isinstance(r, WktCoordinateSystemVlr | GeoKeyDirectoryVlr)
-    )  # fmt: skip
+        ("wkt", r.string)
+        if isinstance(r, WktCoordinateSystemVlr)
+        else ("geokeys", tuple((k.id, k.value_offset) for k in r.geo_keys))
+        for r in records
+        if isinstance(r, WktCoordinateSystemVlr | GeoKeyDirectoryVlr)
+    )
 
 
 def tile_files(root: Path, recursive: bool = True) -> list[Path]:
