@@ -133,17 +133,23 @@ def test_an_interrupted_segment_scans_writes_no_label_and_says_so(long_trip, tmp
     assert list(tmp_path.iterdir()) == []  # the temporary folder is gone too
 
 
-@pytest.mark.parametrize(("sig", "after"), [(signal.SIGINT, 2.5), (signal.SIGTERM, 4.0)])
-def test_an_interrupted_replay_writes_every_output_or_none(long_trip, cfg, tmp_path, sig, after):
+@pytest.fixture(scope="module")
+def longer_trip(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_trip(tmp_path_factory.mktemp("tr") / "trip", scans=200)
+
+
+@pytest.mark.parametrize(("sig", "after"), [(signal.SIGINT, 1.5), (signal.SIGTERM, 2.5)])
+def test_an_interrupted_replay_writes_every_output_or_none(longer_trip, cfg, tmp_path, sig, after):
     out = tmp_path / "result"
-    rc, text = _interrupted(_replay(long_trip, out, cfg), sig, after)
+    rc, text = _interrupted(_replay(longer_trip, out, cfg), sig, after)
     names = sorted(p.name for p in out.iterdir()) if out.exists() else []
     full = ["confidence.csv", "estimate.tum", "groundtruth.tum", "metrics.json", "replay.png"]
     assert "Traceback" not in text
     if rc == 0 or "outputs were written" in text or "outputs were all written" in text:
         assert names == full
     else:
-        assert rc == 128 + sig and "nothing was written" in text and names == []
+        assert rc == 128 + sig and names == [], text
+        assert "nothing was written" in text or "nothing was read or written" in text
         assert list(tmp_path.iterdir()) == []
 
 
