@@ -281,5 +281,12 @@ def _outcome(argv: list[str] | None) -> tuple[int, tuple[str, str, str] | None]:
 
 
 def entry() -> None:
-    """The console script ``railseg``: :func:`main` keeping its signal handlers to the end."""
-    main(restore_signals=False)
+    """The console script ``railseg``: :func:`main` keeping its signal handlers to the end,
+    then SIGINT and SIGTERM ignored while the interpreter shuts down (its finalization resets
+    Python handlers to the default, so a late signal would kill the finished process, rc -2,
+    with no line; the command's line has been said and its outputs are complete)."""
+    try:
+        main(restore_signals=False)
+    finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)

@@ -33,3 +33,26 @@ def test_an_output_folder_inside_the_input_folder_is_refused(tmp_path, no_railwa
     assert run_cli(["segment", tiles, f"{tiles / 'pred'}/", "--no-progress"]) == 2
     assert "lies inside the input" in capsys.readouterr().err
     assert sorted(p.name for p in tiles.iterdir()) == ["a.laz"]
+
+
+def test_a_signal_during_shutdown_cannot_kill_a_finished_command():
+    """Interpreter finalization resets Python's handlers to the default, so a signal there
+    killed a finished replay (rc -2, no line); the console script ignores them by then. Here
+    the signals come from an object torn down with the script's globals."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os, signal, sys\n"
+        "class Late:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "        os.kill(os.getpid(), signal.SIGTERM)\n"
+        "late = Late()\n"
+        "sys.argv = ['railseg', 'dump-config']\n"
+        "from railseg.__main__ import run\n"
+        "run()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
+    assert "classical:" in done.stdout  # the command's own output came first
