@@ -42,6 +42,10 @@ class Interrupted(KeyboardInterrupt):
     interrupt and removes its temporary file.
     """
 
+    #: set by :func:`railseg.io.atomic_dir.atomic_folder` when it came while the outputs were
+    #: moved into place and they all are: the command finished writing
+    after_commit: bool = False
+
     def __init__(self, signum: int) -> None:
         self.signum = signum
         self.exit_code = 128 + signum

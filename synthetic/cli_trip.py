@@ -208,13 +208,8 @@ def trip(
 
     name = sensor.value if sensor else (None if randomise else "os1-128")
     check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])
-    from synthetic.gnss import draw_gnss_config
     from synthetic.trip import generate_trip
-    from synthetic.trip_world import rngs
 
-    gnss = None
-    if gnss_rate_hz is not None:
-        gnss = draw_gnss_config(rngs(seed)["gnss"], rate_hz=gnss_rate_hz)
     given = {
         "channels": channels,
         "columns": columns,
@@ -229,7 +224,7 @@ def trip(
         seed,
         duration,
         poles.value,
-        gnss=gnss,
+        gnss_rate_hz=gnss_rate_hz,
         gauge=gauge,
         progress=progress,
         overwrite=overwrite,

@@ -106,6 +106,8 @@ class LidarScene:
         n_beams = len(self.dirs) // max(self.n_columns, 1)
         self.beam_gain = np.repeat(beam_gains(self.cfg, n_beams), self.n_columns)
         self.ego_t, self.ego_cos = ego_hits(self.dirs, self.cfg)
+        self.ego = np.isfinite(self.ego_t)  # rays the own train stops
+        self.free = np.flatnonzero(~self.ego)
 
     @classmethod
     def from_scene(cls, scene, cfg: LidarConfig | None = None) -> LidarScene:
@@ -215,13 +217,13 @@ class LidarScene:
             "refl": np.zeros((3, n)),
             "cos": np.ones((3, n)),
         }
-        free = np.flatnonzero(~np.isfinite(self.ego_t))
+        free = self.free
         self._cast(o, d, rng, echo, free)
         if extra is not None:  # nearest hit wins (before the wires, which a train hides)
             hit = extra(o, d, free)
             merge_solid(echo, free, *hit, self.table[hit[1]])
         self._wires(o, d, echo, free)
-        ego = np.isfinite(self.ego_t)  # the own train: opaque, nothing cast behind it
+        ego = self.ego  # the own train: opaque, nothing cast behind it
         echo["t"][1, ego], echo["cos"][1, ego] = self.ego_t[ego], self.ego_cos[ego]
         echo["share"][1, ego], echo["code"][1, ego] = 1, EGO_CODE
         echo["refl"][1, ego] = self.table[EGO_CODE]
@@ -240,7 +242,7 @@ class LidarScene:
         s.flat[k] = np.where(rng.random(len(k)) < detect_probability(sk, cfg), sk, 0.0)
         e, ray = choose_returns(s, t, cfg.dual, cfg.dual_returns)
         if cfg.ego == "mask":
-            keep = (e != 1) | ~np.isfinite(self.ego_t)[ray]
+            keep = (e != 1) | ~self.ego[ray]
             e, ray = e[keep], ray[keep]
         se, te = s[e, ray], t[e, ray]
         r = te + rng.normal(0.0, 1.0, len(ray)) * range_sigma(se, cfg)

@@ -19,7 +19,7 @@ from synthetic.lidar import LidarConfig
 from synthetic.limits import SettingError, check, check_duration
 from synthetic.outdir import TRIP_OUTPUTS, prepare_outdir
 from synthetic.sensor_config import lidar_config
-from synthetic.trip_output import progress_over, write_trip_files
+from synthetic.trip_output import write_trip_files
 from synthetic.trip_world import LOOKAHEAD_M, World, prepare_world, rngs
 
 __all__ = ["cast_scans", "check_settings", "generate_trip", "prepare_world"]
@@ -35,6 +35,7 @@ def generate_trip(
     sensor: str | None = None,
     randomise: bool = False,
     gnss: GnssConfig | None = None,
+    gnss_rate_hz: float | None = None,
     gauge: float | None = None,
     trains: str = "none",
     progress: bool = True,
@@ -50,7 +51,8 @@ def generate_trip(
     documented ranges (:data:`synthetic.sensors.RANDOM_RANGES`). ``gauge`` (m, default 1.435)
     sets the rails, sleepers, the OSM ``gauge`` tag and the roll the cant gives the train.
     ``trains``: none, parked (beside the route), passing (on the other main track) or both
-    (:mod:`synthetic.trip_trains`).
+    (:mod:`synthetic.trip_trains`). ``gnss`` sets the receiver; else it is drawn from the seed,
+    at ``gnss_rate_hz`` when given.
     Settings are checked against :data:`synthetic.limits.RANGES` first. ``overwrite``: None
     writes into ``outdir`` as it is; False refuses a non-empty folder; True first removes the
     trip files there (:func:`synthetic.outdir.prepare_outdir`).
@@ -63,12 +65,15 @@ def generate_trip(
     if gauge is not None:
         scene_opts["gauge"] = float(check("gauge", gauge, "gauge"))
     check("seed", seed, "seed")
-    cfg, v_range = lidar_config(rngs(seed)["sensor"], sensor, randomise, lidar, **lidar_opts)
+    r = rngs(seed)  # one generator per part: each is drawn from by its own stage only
+    cfg, v_range = lidar_config(r["sensor"], sensor, randomise, lidar, **lidar_opts)
     check_settings(seed, duration, poles, cfg, gnss, trains)
+    if gnss_rate_hz is not None:
+        check("gnss-rate-hz", gnss_rate_hz, "gnss rate_hz")
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
     world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
-    r = rngs(seed)
-    gcfg = gnss or draw_gnss_config(r["gnss"])
+    rate = {} if gnss_rate_hz is None else {"rate_hz": float(gnss_rate_hz)}
+    gcfg = gnss or draw_gnss_config(r["gnss"], **rate)
     period = 1.0 / cfg.rate_hz
     times = (np.arange(int(round(duration * cfg.rate_hz))) + 1) * period  # sweep ends
     poses = world.traj.poses(times)
@@ -131,3 +136,13 @@ def check_settings(
         raise SettingError(f"poles must be 'many' or 'few' (got {poles!r})")
     if trains not in trip_trains.MODES:
         raise SettingError(f"trains must be one of {', '.join(trip_trains.MODES)} (got {trains!r})")
+
+
+def progress_over(items, enabled: bool, label: str):
+    """``items``, with a transient progress bar when ``enabled``."""
+    if not enabled:
+        yield from items
+        return
+    from rich.progress import track
+
+    yield from track(items, description=label, transient=True)

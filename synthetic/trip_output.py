@@ -29,16 +29,6 @@ def write_poses(outdir: Path, times: np.ndarray, poses: np.ndarray) -> None:
     (outdir / "times.txt").write_text("\n".join(f"{t:.6e}" for t in times) + "\n")
 
 
-def progress_over(items, enabled: bool, label: str):
-    """``items``, with a transient progress bar when ``enabled``."""
-    if not enabled:
-        yield from items
-        return
-    from rich.progress import track
-
-    yield from track(items, description=label, transient=True)
-
-
 def _plain(x):
     """JSON-safe copy (numpy scalars and arrays, tuples)."""
     if isinstance(x, dict):
@@ -87,12 +77,8 @@ def write_trip_files(
         gauge=float(truth["params"]["gauge"]),
     )
     meta = {
-        "seed": run["seed"],
-        "duration_s": run["duration_s"],
-        "poles": run["poles"],
+        **run,
         "lidar": world.lidar.cfg.model_dump(),
-        "randomise": run["randomise"],
-        "v_range_kmh": run["v_range_kmh"],
         "gnss": {
             **gcfg.model_dump(),
             "n_fixes": len(fixes),
@@ -120,7 +106,6 @@ def write_trip_files(
         ],
         "map_errors": map_err,
         "counts": {"scans": len(times), "points_per_code": counts},
-        "trains": run["trains"],
         "turnouts": truth.get("turnouts", []),
     }
     (outdir / "trip.json").write_text(json.dumps(_plain(meta), indent=1, sort_keys=True) + "\n")

@@ -108,7 +108,7 @@ def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
     rmap = RailMap.from_osm(trip.map_path, trip.frame, cfg.railmap)
     g = trip.gnss
     good = g.std <= cfg.measure.gnss_max_std_m
-    gt_xyz, gt_yaw, _ = truth_of(trip, rmap, trip.frame, cfg)
+    gt_xyz, gt_yaw, _ = truth_of(trip, rmap, cfg)
     s = min(len(trip), scans or len(trip))
     return Prepared(
         rec["inputs"],

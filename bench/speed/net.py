@@ -83,6 +83,7 @@ def torch_vs_ort(model: Path, tile: Path, threads: int) -> dict:
     import torch
 
     from railseg.io.las import read_tile
+    from railseg.net.blocks import block_index
     from railseg.net.inputs import crop_offset, point_features
     from railseg.net.model import build_model, folded, model_tables
     from railseg.net.runtime import OnnxSegmenter
@@ -90,7 +91,7 @@ def torch_vs_ort(model: Path, tile: Path, threads: int) -> dict:
     torch.set_num_threads(threads)
     seg = OnnxSegmenter(model, threads=threads)
     xyz = read_tile(tile, keep_records=False).local_xyz()
-    idx = next(iter(seg.blocks(xyz)))
+    idx = block_index(xyz, seg.cfg.block_m, seg.cfg.overlap_m)[0]
     p = xyz[idx].astype(np.float64)
     local = (p - crop_offset(p, seg.cfg.preset)).astype(np.float32)
     feats = point_features(local)

@@ -34,15 +34,21 @@ def is_temp_name(name: str) -> bool:
     return bool(_TEMP_RE.match(name))
 
 
+def same_file(a: Path | str, b: Path | str) -> bool:
+    """Whether two paths name one file or folder (links resolved; hard links and bind mounts
+    by their inode)."""
+    a, b = Path(a), Path(b)
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
 def check_not_same(src: Path | None, dst: Path) -> None:
     """Refuse to overwrite an input file with an output."""
-    if src is None:
-        return
-    src, dst = Path(src), Path(dst)
-    same = src.resolve() == dst.resolve()
-    if not same and src.exists() and dst.exists():
-        same = os.path.samefile(src, dst)
-    if same:
+    if src is not None and same_file(src, dst):
         raise OutputError(f"{dst}: output path is the input file; refusing to overwrite the input")
 
 
@@ -174,18 +180,37 @@ def clean_stale_temps(directory: Path | str) -> list[Path]:
     return removed
 
 
-def _remove_unlocked(path: Path) -> bool:
-    """Unlink ``path`` while holding its lock, unless a live writer holds it."""
+@contextlib.contextmanager
+def no_live_writer(path: Path) -> Iterator[bool]:
+    """Whether no live writer holds the lock of ``path`` (a temporary file, or a temporary
+    folder's lock file); while the body runs, this process holds it, so the leftover can be
+    removed without racing a writer that starts meanwhile."""
     try:
         fd = os.open(path, os.O_RDONLY)
     except OSError:
-        return False
+        yield not path.exists()  # no lock file: nothing is writing there
+        return
     try:
         if fcntl is not None:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        path.unlink()
+        free = True
     except OSError:
-        return False
+        free = False
+    try:
+        yield free
     finally:
         os.close(fd)
+
+
+def _remove_unlocked(path: Path) -> bool:
+    """Unlink ``path`` while holding its lock, unless a live writer holds it."""
+    if not path.exists():
+        return False
+    with no_live_writer(path) as free:
+        if not free:
+            return False
+        try:
+            path.unlink()
+        except OSError:
+            return False
     return True

@@ -22,7 +22,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from railseg.errors import Interrupted, OutputError, interrupts_held
-from railseg.io.atomic import TEMP_MARK, TEMP_SUFFIX, reason, umask
+from railseg.io.atomic import TEMP_MARK, TEMP_SUFFIX, no_live_writer, reason, same_file, umask
 
 try:
     import fcntl
@@ -46,12 +46,12 @@ def check_outside(
     folder ``root`` the inputs are read from (a trip; links and relative paths resolved): an
     output must never replace what the command reads."""
     dst = _resolved(Path(out))
-    if root is not None and dst == _resolved(Path(root)):
+    if root is not None and same_file(out, root):
         raise OutputError(f"{out}: the {what} is the input folder {root}; write into a new folder")
     for inp in inputs:
         src = _resolved(Path(inp))
-        if dst == src or src in dst.parents:
-            where = "is" if dst == src else "lies inside"
+        if (same := same_file(out, inp)) or src in dst.parents:
+            where = "is" if same else "lies inside"
             raise OutputError(
                 f"{out}: the {what} {where} the input {inp}; refusing to write over an input "
                 "(choose another output path)"
@@ -64,23 +64,10 @@ def _stale(parent: Path, name: str) -> None:
     with contextlib.suppress(OSError):
         for entry in parent.iterdir():
             if entry.name.startswith(prefix) and entry.name.endswith(TEMP_SUFFIX):
-                if entry.is_dir() and not entry.is_symlink() and _unlocked(entry / LOCK):
-                    shutil.rmtree(entry, ignore_errors=True)
-
-
-def _unlocked(lock: Path) -> bool:
-    try:
-        fd = os.open(lock, os.O_RDONLY)
-    except OSError:
-        return True  # no lock file: nothing is writing there
-    try:
-        if fcntl is not None:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        return True
-    except OSError:
-        return False
-    finally:
-        os.close(fd)
+                if entry.is_dir() and not entry.is_symlink():
+                    with no_live_writer(entry / LOCK) as free:
+                        if free:
+                            shutil.rmtree(entry, ignore_errors=True)
 
 
 @contextlib.contextmanager

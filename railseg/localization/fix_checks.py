@@ -9,6 +9,8 @@ import numpy as np
 from railseg.errors import InputError
 from railseg.localization.railmap import RailMap, RailMapConfig
 
+FIRST = 10  # fixes of which one at least must lie within the map
+
 
 def check_fixes(rmap: RailMap, xy: np.ndarray, source: str) -> None:
     """:func:`check_fixes_inside` for the first fixes, then :func:`check_near` for the first."""
@@ -16,11 +18,11 @@ def check_fixes(rmap: RailMap, xy: np.ndarray, source: str) -> None:
     check_near(rmap, np.asarray(xy, np.float64).reshape(-1, 2)[0])
 
 
-def check_near(rmap: RailMap, xy: np.ndarray, max_dist: float | None = None) -> None:
+def check_near(rmap: RailMap, xy: np.ndarray) -> None:
     """InputError naming the map when a point (2,) or any of (K, 2) is farther than
-    ``max_dist`` (default ``near_m``) from every rail."""
+    ``near_m`` from every rail."""
     cfg: RailMapConfig = rmap.cfg
-    max_dist = cfg.near_m if max_dist is None else max_dist
+    max_dist = cfg.near_m
     pts = np.asarray(xy, np.float64).reshape(-1, 2)
     _, _, d, _ = rmap.nearest(pts)
     bad = np.flatnonzero(~(d <= max_dist))
@@ -32,14 +34,14 @@ def check_near(rmap: RailMap, xy: np.ndarray, max_dist: float | None = None) -> 
         )
 
 
-def check_fixes_inside(rmap: RailMap, xy: np.ndarray, source: str, first: int = 10) -> None:
-    """InputError naming the GNSS file ``source`` when none of the ``first`` fixes (K, 2)
-    lies within the map's extent (plus ``near_m``): the fixes, not the map, are wrong
+def check_fixes_inside(rmap: RailMap, xy: np.ndarray, source: str) -> None:
+    """InputError naming the GNSS file ``source`` when none of the first :data:`FIRST` fixes
+    (K, 2) lies within the map's extent (plus ``near_m``): the fixes, not the map, are wrong
     (swapped latitude and longitude, or another frame)."""
-    pts = np.asarray(xy, np.float64).reshape(-1, 2)[:first]
+    pts = np.asarray(xy, np.float64).reshape(-1, 2)[:FIRST]
     cfg: RailMapConfig = rmap.cfg
     near = cfg.near_m
-    lo, hi = rmap._xy.min(0) - near, rmap._xy.max(0) + near
+    lo, hi = rmap.extent[0] - near, rmap.extent[1] + near
     inside = ((pts >= lo) & (pts <= hi)).all(axis=1)
     if len(pts) and not inside.any():
         x, y = pts[0]

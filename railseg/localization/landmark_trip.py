@@ -15,6 +15,7 @@ import numpy as np
 
 from railseg.classical.poles import detect_poles
 from railseg.errors import InputError
+from railseg.io.atomic_dir import check_outside
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.frame import Frame, read_frame
 from railseg.localization.groundtruth import ground_truth_for_trip
@@ -24,11 +25,11 @@ from railseg.localization.landmark_map import (
     cluster_detections,
     write_landmarks,
 )
-from railseg.localization.outputs import check_apart, trip_inputs
 from railseg.localization.railmap import RailMap
 from railseg.localization.sweep import column_fraction, resolve_sweep
-from railseg.localization.trip_io import read_poses, read_times
-from railseg.scans.labels import read_bin
+from railseg.localization.trajectory import poses_to_xyz_yaw
+from railseg.localization.trip_io import scan_files, scan_poses, scan_times
+from railseg.scans.labels import read_bin, trip_inputs
 
 Detector = Callable[[np.ndarray], np.ndarray]  # scan (N, 4) float32 -> feet (P, 2), sensor frame
 
@@ -43,10 +44,11 @@ def _scan_poses(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sensor position (n, 2) and yaw (n,) per scan from the truth or the GNSS ground truth."""
     if source == "truth":
-        p = read_poses(trip / "poses.txt")
-        if len(p) != n:
-            raise InputError(trip / "poses.txt", f"{len(p)} poses for {n} scans")
-        return p[:, :2, 3], np.arctan2(p[:, 1, 0], p[:, 0, 0])
+        poses = scan_poses(trip / "poses.txt", n)
+        if poses is None:
+            raise InputError(trip / "poses.txt", "poses.txt is missing (use --source gnss)")
+        xyz, yaw = poses_to_xyz_yaw(poses)
+        return xyz[:, :2], yaw
     if source != "gnss":
         raise InputError(trip, f"pose source must be 'truth' or 'gnss' (got {source!r})")
     rail = RailMap.for_trip(trip, None, loc.railmap)
@@ -65,15 +67,11 @@ def build_landmarks(
     from poses.txt or ``gnss``), cluster; write ``out_path`` (``.osm`` or ``.csv``) if given."""
     trip, loc = Path(trip_dir), cfg or LocalizationConfig()
     if out_path is not None:  # before anything is read
-        check_apart([Path(out_path)], trip_inputs(trip), trip)
+        check_outside(out_path, trip_inputs(trip), "landmark map", root=trip)
     lm: LandmarkMapConfig = loc.landmark_map
     detector = detector or classical_feet
-    scans = sorted((trip / "velodyne").glob("*.bin"))
-    if not scans:
-        raise InputError(trip / "velodyne", "no scans (*.bin) in the trip")
-    times = read_times(trip / "times.txt")
-    if len(times) != len(scans):
-        raise InputError(trip / "times.txt", f"{len(times)} times for {len(scans)} scans")
+    scans = scan_files(trip)
+    times = scan_times(trip / "times.txt", len(scans))
     frame = read_frame(trip / "frame.json")
     pos, yaw = _scan_poses(trip, source, len(scans), frame, loc)
     step = np.diff(pos, axis=0) / np.diff(times)[:, None]  # velocity (m/s) over each period

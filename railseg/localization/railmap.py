@@ -242,6 +242,11 @@ class RailMap:
         heading = np.arctan2(v[r, j, 1], v[r, j, 0])
         return edge, frac, d[r, j], heading
 
+    @property
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        """The least and greatest local xy (2,) of the rails."""
+        return self._xy.min(0), self._xy.max(0)
+
     def gauge_of(self, edge: int, default: float) -> float:
         """The gauge (m, inner faces) of edge ``edge`` from its way's OSM ``gauge`` tag, or
         ``default`` (the ``classical.rails.gauge`` setting) where the way has none."""

@@ -3,14 +3,14 @@
 ``replay(trip_dir, out_dir, ...)`` runs four stages:
 
 1. reading and checking (:func:`prepare`): the outputs apart from every input
-   (:func:`railseg.localization.outputs.check_apart`, before anything is read), the trip in
+   (:func:`railseg.io.atomic_dir.check_outside`, before anything is read), the trip in
    the layout of docs/architecture.md (:mod:`railseg.localization.trip_io`), the map, the
    first GNSS fixes against it, and the pole detector (a network model is loaded and checked
    here, before the first scan);
 2. the per-scan loop (:mod:`railseg.localization.replay_scans`);
 3. scoring (:mod:`railseg.localization.scoring`) against ``poses.txt``, else GNSS matched to
    the map;
-4. writing, all files or none (:func:`railseg.localization.outputs.publish`):
+4. writing, all files or none (:func:`railseg.io.atomic_dir.atomic_folder`):
    ``estimate.tum`` (local frame, one line per scan at the scan's time), ``groundtruth.tum``,
    ``confidence.csv`` (per scan the particle spread, the weight share of the estimate's track,
    its edge, and the odometry's degeneracy and forward information), ``metrics.json`` and
@@ -29,22 +29,22 @@ from pathlib import Path
 import numpy as np
 
 from railseg.classical.config import RailsConfig
-from railseg.errors import InputError, Interrupted, Stopped
+from railseg.errors import InputError, Interrupted, OutputError, Stopped
+from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.filterloop import FilterLoop, Sensed
 from railseg.localization.fix_checks import check_fixes
-from railseg.localization.frame import Frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
 from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.mcl import RailMcl
 from railseg.localization.odometry import OdometryConfig
-from railseg.localization.outputs import check_apart, check_out_folder, publish, trip_inputs
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay_scans import ScanRun, Sensing, run_scans
 from railseg.localization.scoring import score
 from railseg.localization.sweep import resolve_sweep
 from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
 from railseg.localization.trip_io import Trip, read_trip
+from railseg.scans.labels import trip_inputs
 from railseg.threads import available_cores, onnx_threads
 
 OUTPUTS = ("estimate.tum", "groundtruth.tum", "confidence.csv", "metrics.json", "replay.png")
@@ -67,18 +67,19 @@ class ReplayResult:
 
 @dataclass
 class Prepared:
-    """A checked trip, its map and good fixes, the detector and the sweep it is deskewed with."""
+    """A checked trip, its map, good fixes and truth, and the detector and odometry settings
+    (with the sweep the trip's scans are deskewed with)."""
 
     trip: Trip
     rmap: RailMap
     fixes: tuple[np.ndarray, np.ndarray, np.ndarray]  # t, xy, std of the good fixes
+    truth: tuple[np.ndarray, np.ndarray, str]  # :func:`truth_of`
     detector: PoleDetector
     odometry: OdometryConfig  # with the trip's sweep
-    sweep: list[float]
 
 
 def truth_of(
-    trip: Trip, rmap: RailMap, frame: Frame, cfg: LocalizationConfig
+    trip: Trip, rmap: RailMap, cfg: LocalizationConfig
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """(xyz (S, 3), yaw (S,), source): poses.txt, else GNSS matched to the map (seed IV-A)."""
     if trip.poses is not None:
@@ -86,6 +87,15 @@ def truth_of(
         return xyz, yaw, "poses.txt"
     gt = ground_truth_from_gnss(rmap, trip.gnss, trip.times, cfg.groundtruth)
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
+
+
+def check_out_folder(out: Path, names: tuple[str, ...]) -> None:
+    """OutputError before any work when ``out`` is a file, or one of its ``names`` a folder."""
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: the output folder is a file")
+    for n in names:
+        if (out / n).is_dir():
+            raise OutputError(f"{out / n}: an output is an existing folder")
 
 
 def detection_threads(cfg: LocalizationConfig, requested: int | None) -> int:
@@ -105,9 +115,9 @@ def prepare(
     net_threads: int | None,
 ) -> Prepared:
     """The reading and checking stage (module docstring, 1)."""
-    check_apart(
-        [out, *(out / n for n in OUTPUTS)], trip_inputs(trip_dir, map_path, model), trip_dir
-    )
+    inputs = trip_inputs(trip_dir, map_path, model)
+    for dst in (out, *(out / n for n in OUTPUTS)):
+        check_outside(dst, inputs, root=trip_dir)
     check_out_folder(out, OUTPUTS)
     trip = read_trip(trip_dir, map_path)
     rmap = RailMap.from_osm(trip.map_path, trip.frame, cfg.railmap)
@@ -116,11 +126,12 @@ def prepare(
     if len(fixes[0]) == 0:
         raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
     check_fixes(rmap, fixes[1], trip.gnss.source)
+    truth = truth_of(trip, rmap, cfg)  # before the scans: a trip without truth fails now
     detector = make_detector(landmarks, model, cfg.landmarks, detection_threads(cfg, net_threads))
     ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
     start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
     ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
-    return Prepared(trip, rmap, fixes, detector, ocfg, [start, sweep])
+    return Prepared(trip, rmap, fixes, truth, detector, ocfg)
 
 
 def _metrics(
@@ -147,7 +158,7 @@ def _metrics(
         counts,
         cfg.evaluation,
     )
-    m["sweep_deg"] = p.sweep  # first column and azimuth swept, as deskewed
+    m["sweep_deg"] = [p.odometry.sweep_start_deg, p.odometry.sweep_deg]  # as deskewed
     return m
 
 
@@ -212,7 +223,7 @@ def replay(
         sensing = Sensing(cfg, p.odometry, p.detector, rails)
         run = run_scans(p.trip, p.rmap, loop, sensing, progress, keep_inputs, at)
         at[0] = len(p.trip)
-        truth = truth_of(p.trip, p.rmap, p.trip.frame, cfg)
+        truth = p.truth
         xyz = _estimate_xyz(p.trip, loop)
         metrics = _metrics(p, run, xyz, cfg, truth)
     except KeyboardInterrupt as exc:
@@ -223,15 +234,15 @@ def replay(
     res = ReplayResult(p.trip.times, xyz, loop.head, loop.spread, loop.mass, loop.degen, metrics)
     res.inputs = run.kept
     try:
-        late = publish(out, lambda folder: _write(folder, p, run, res, truth))
+        with atomic_folder(out) as folder:
+            _write(folder, p, run, res, truth)
     except KeyboardInterrupt as exc:
-        raise Stopped(
-            _interrupt(exc), f"stopped while writing; nothing was written to {out}"
-        ) from None
-    if late is not None:
-        raise Stopped(
-            late, f"the replay had finished: all {len(OUTPUTS)} outputs were written to {out}"
-        )
+        sig = _interrupt(exc)
+        if sig.after_commit:
+            msg = f"the replay had finished: all {len(OUTPUTS)} outputs were written to {out}"
+        else:
+            msg = f"stopped while writing; nothing was written to {out}"
+        raise Stopped(sig, msg) from None
     res.files = {n: out / n for n in OUTPUTS}
     return res
 

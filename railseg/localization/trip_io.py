@@ -149,10 +149,12 @@ class Trip:
         return sum(p.stat().st_size == 0 for p in self.scans)
 
 
-def _scans(root: Path) -> list[Path]:
+def scan_files(root: Path) -> list[Path]:
+    """The scans of a trip folder (``velodyne/*.bin``, sorted), each of a whole number of
+    points; an InputError when there are none."""
     vel = root / "velodyne"
     if not vel.is_dir():
-        raise InputError(vel, "no velodyne/ folder of scans in the trip")
+        raise InputError(vel, "no scans: the trip has no velodyne/ folder")
     scans = sorted(vel.glob("*.bin"))
     if not scans:
         raise InputError(vel, "no scans (*.bin) in velodyne/")
@@ -163,7 +165,8 @@ def _scans(root: Path) -> list[Path]:
     return scans
 
 
-def _times(path: Path, n: int) -> np.ndarray:
+def scan_times(path: Path, n: int) -> np.ndarray:
+    """``times.txt`` (:func:`read_times`), one time for each of the ``n`` scans."""
     if not path.is_file():
         raise InputError(path, "times.txt is missing")
     t = read_times(path)
@@ -172,7 +175,8 @@ def _times(path: Path, n: int) -> np.ndarray:
     return t
 
 
-def _poses(path: Path, n: int) -> np.ndarray | None:
+def scan_poses(path: Path, n: int) -> np.ndarray | None:
+    """``poses.txt`` as (n, 4, 4), one pose per scan; None when the file is absent."""
     if not path.is_file():
         return None
     rows = read_poses(path)
@@ -188,9 +192,9 @@ def read_trip(root: Path | str, map_path: Path | str | None = None) -> Trip:
     root = Path(root)
     if not root.is_dir():
         raise InputError(root, "trip folder not found")
-    scans = _scans(root)
-    times = _times(root / "times.txt", len(scans))
-    poses = _poses(root / "poses.txt", len(scans))
+    scans = scan_files(root)
+    times = scan_times(root / "times.txt", len(scans))
+    poses = scan_poses(root / "poses.txt", len(scans))
     frame_path = root / "frame.json"
     if not frame_path.is_file():
         raise InputError(frame_path, "frame.json is missing (CRS and origin of the local frame)")

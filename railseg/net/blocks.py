@@ -8,7 +8,6 @@ of each block are sorted.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,10 +88,3 @@ def block_index(xyz: np.ndarray, block: float, overlap: float) -> Blocks:
     b = pair // n
     first = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
     return Blocks(pair % n, np.append(first, len(pair)).astype(np.int64))
-
-
-def spatial_blocks(xyz: np.ndarray, block: float, overlap: float) -> Iterator[np.ndarray]:
-    """The point indices of each block of :func:`block_index`, one array per block."""
-    blocks = block_index(xyz, block, overlap)
-    for b in range(len(blocks)):
-        yield blocks[b]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from railseg.errors import InputError
+from railseg.io.atomic import atomic_path
 from railseg.io.atomic_dir import check_outside
 from railseg.net.export import example_inputs, export_onnx
 from railseg.net.module import model_from_checkpoint
@@ -12,12 +14,16 @@ from railseg.net.runtime import OnnxSegmenter
 
 def export_checkpoint(checkpoint: Path | str, out: Path | str) -> str:
     """``railseg export``: the network of a ``train.py`` checkpoint written to ``out`` as ONNX,
-    then loaded back and checked (:class:`~railseg.net.runtime.OnnxSegmenter`: metadata and a
-    probe block); returns the model's preset. ``out`` may not be the checkpoint (checked
-    before anything is read)."""
+    loaded back and checked (:class:`~railseg.net.runtime.OnnxSegmenter`: metadata and a
+    probe block) before it replaces ``out``; returns the model's preset. ``out`` may not be
+    the checkpoint (checked before anything is read)."""
     checkpoint, out = Path(checkpoint), Path(out)
     check_outside(out, [checkpoint], "ONNX file")
     model = model_from_checkpoint(checkpoint)
-    export_onnx(model, out, example_inputs(model.cfg), {"checkpoint": checkpoint.name})
-    OnnxSegmenter(out, threads=1)  # reads back and checks what was written
+    with atomic_path(out) as tmp:  # a file that fails the check never replaces ``out``
+        export_onnx(model, tmp, example_inputs(model.cfg), {"checkpoint": checkpoint.name})
+        try:
+            OnnxSegmenter(tmp, threads=1)
+        except InputError as exc:
+            raise InputError(out, exc.problem) from None
     return model.cfg.preset

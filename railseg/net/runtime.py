@@ -34,7 +34,7 @@ import onnxruntime as ort
 from railseg.classes import CLASSES, NUM_CLASSES
 from railseg.errors import InputError
 from railseg.io.las import Tile
-from railseg.net.blocks import Blocks, block_index, spatial_blocks
+from railseg.net.blocks import Blocks, block_index
 from railseg.net.config import NetConfig, conv_scales
 from railseg.net.inputs import FEATURES, crop_offset, crop_offsets, point_features
 from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
@@ -174,19 +174,17 @@ class OnnxSegmenter:
         blocks = block_index(xyz, self.cfg.block_m, self.cfg.overlap_m)
         self.skipped = 0
         if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
-            probs = self._block(xyz, extras, None)
+            probs = self._run(xyz, extras, None)
         else:
             probs = np.zeros((n, NUM_CLASSES), np.float32)
-            seen = np.zeros(n, np.float32)
             run = blocks.sizes >= MIN_BLOCK_POINTS
+            seen = np.bincount(blocks.gather(np.flatnonzero(run)), minlength=n).astype(np.float32)
             packed = self._packable(xyz, blocks) & run
             for b in np.flatnonzero(~packed & run):
                 idx = blocks[b]
-                probs[idx] += self._block(xyz, extras, idx)
-                seen[idx] += 1.0
+                probs[idx] += self._run(xyz, extras, idx)
             for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
-                np.add.at(probs, idx, self._packed(xyz, extras, idx, sizes))
-                np.add.at(seen, idx, 1.0)
+                np.add.at(probs, idx, self._run(xyz, extras, idx, sizes))
             alone = seen == 0  # only in blocks too sparse to show a railway
             self.skipped = int(alone.sum())
             probs[alone, 0], seen[alone] = 1.0, 1.0
@@ -197,25 +195,18 @@ class OnnxSegmenter:
             )
         return probs.argmax(axis=1).astype(np.uint8), probs
 
-    def _block(self, xyz: np.ndarray, extras: list, idx: np.ndarray | None) -> np.ndarray:
-        """Probabilities (M, K) of the points ``idx`` (None: all) of ``xyz``."""
+    def _run(
+        self, xyz: np.ndarray, extras: list, idx: np.ndarray | None, sizes: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Probabilities (M, K) of the points ``idx`` (None: all) of ``xyz``: one block, or
+        with ``sizes`` blocks packed one after another, each in its own crop frame."""
+        seg = None if sizes is None else Segments.of_sizes(sizes)
         p = (xyz if idx is None else xyz[idx]).astype(np.float64)
-        local = (p - crop_offset(p, self.cfg.preset)).astype(np.float32)
+        preset = self.cfg.preset
+        off = crop_offset(p, preset) if seg is None else crop_offsets(p, preset, seg)[seg.gid]
+        local = (p - off).astype(np.float32)
         t0 = time.perf_counter()
         attrs = [a if a is None or idx is None else a[idx] for a in extras]
-        feats = point_features(local, *attrs, intensity_norm=self.cfg.intensity)
-        self.timings["features"] += time.perf_counter() - t0
-        return softmax(self.logits(local, feats))
-
-    def _packed(
-        self, xyz: np.ndarray, extras: list, idx: np.ndarray, sizes: np.ndarray
-    ) -> np.ndarray:
-        """Probabilities (M, K) of blocks packed one after another (``idx``, ``sizes``)."""
-        seg = Segments.of_sizes(sizes)
-        p = xyz[idx].astype(np.float64)
-        local = (p - crop_offsets(p, self.cfg.preset, seg)[seg.gid]).astype(np.float32)
-        t0 = time.perf_counter()
-        attrs = [a if a is None else a[idx] for a in extras]
         feats = point_features(local, *attrs, intensity_norm=self.cfg.intensity, segments=seg)
         self.timings["features"] += time.perf_counter() - t0
         return softmax(self.logits(local, feats, seg))
@@ -232,10 +223,6 @@ class OnnxSegmenter:
         local coordinates, intensity and return numbers where the file has them."""
         attrs = tile_attributes(tile)
         return self.predict(tile.local_xyz(), **attrs, source=str(tile.path))
-
-    def blocks(self, xyz: np.ndarray) -> Iterator[np.ndarray]:
-        """Point indices of each block (occupied ``block_m`` squares grown by ``overlap_m``)."""
-        yield from spatial_blocks(xyz, self.cfg.block_m, self.cfg.overlap_m)
 
 
 def _packs(blocks: Blocks, chosen: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:

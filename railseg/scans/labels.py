@@ -199,7 +199,7 @@ def segment_scans(
     except InputError as exc:
         raise InputError(exc.path, f"{exc.problem}; {nothing}") from None
     except Interrupted as exc:
-        if getattr(exc, "after_commit", False):
+        if exc.after_commit:
             said = f"all {len(scans)} label files were written to {out} before it took effect"
         else:
             said = f"labelled {done} of {len(scans)} scans; {nothing}; run the command again"

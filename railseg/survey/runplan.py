@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railseg.errors import InputError, OutputError, os_problem
-from railseg.io.atomic import clean_stale_temps
+from railseg.io.atomic import clean_stale_temps, same_file
 from railseg.io.atomic_dir import check_outside
 from railseg.io.paths import check_output_name, is_copc, list_tiles, output_name
 
@@ -49,8 +49,6 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
         found = Plan(listing.tiles, listing.skipped, directory=True, notes=notes)
         if not listing.tiles and not found.unreadable:
             raise InputError(inp, "directory holds no .las/.laz files")
-        if out.exists() and _same(inp, out):
-            raise OutputError(f"{out}: output directory is the input directory; refusing")
         check_outside(out, [inp], "output folder")  # its tiles would be read as inputs next run
         found.pairs = [(t, out / output_name(t)) for t in listing.tiles]
         _check_unique(found.pairs)
@@ -68,7 +66,7 @@ def plan(inp: Path | str, out: Path | str) -> Plan:
             raise OutputError(f"{dst}: output folder is not writable (permission denied)")
         check_output_name(dst)
         _clean(dst.parent, notes)
-    if _same(inp, dst):
+    if same_file(inp, dst):
         raise OutputError(f"{dst}: output path is the input file; refusing to overwrite the input")
     if dst.is_dir():
         raise OutputError(f"{dst}: output is an existing directory")
@@ -109,10 +107,6 @@ def _clean(folder: Path, notes: list[str]) -> None:
 
 def _writable(folder: Path) -> bool:
     return os.access(folder, os.W_OK | os.X_OK)
-
-
-def _same(a: Path, b: Path) -> bool:
-    return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
 
 
 def _copc_note(copc: list[Path], notes: list[str]) -> None:

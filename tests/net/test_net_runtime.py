@@ -9,8 +9,9 @@ from netmodels import cloud, tiny_onnx
 
 from railseg.classes import NUM_CLASSES
 from railseg.errors import InputError
+from railseg.net.blocks import block_index
 from railseg.net.metadata import META_KEYS
-from railseg.net.runtime import OnnxSegmenter, spatial_blocks
+from railseg.net.runtime import OnnxSegmenter
 
 
 def _rewrite(tmp_path, key: str, value: str):
@@ -35,12 +36,13 @@ def test_predict_gives_indices_and_probabilities():
 
 def test_blocks_cover_every_point_and_overlap():
     x = cloud(4000, seed=4, extent=60.0).astype(np.float64)
-    blocks = list(spatial_blocks(x, 20.0, 2.0))
+    index = block_index(x, 20.0, 2.0)
+    blocks = [index[b] for b in range(len(index))]
     seen = np.zeros(len(x), int)
     for b in blocks:
         seen[b] += 1
     assert len(blocks) > 4 and (seen >= 1).all() and (seen > 1).any()
-    assert len(list(spatial_blocks(x, 100.0, 2.0))) == 1
+    assert len(block_index(x, 100.0, 2.0)) == 1
 
 
 def test_blocked_prediction_is_deterministic_across_threads():

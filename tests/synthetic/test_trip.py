@@ -146,7 +146,7 @@ def test_gnss_outage_and_multipath():
 
 def test_gnss_outage_while_in_tunnel():
     from synthetic.gnss import GnssConfig, simulate_gnss
-    from synthetic.trip_world import gnss_zones as _zones
+    from synthetic.trip_world import gnss_zones
 
     cfg = LidarConfig(channels=8, columns=64)
     world = prepare_world(5, 30.0, "many", cfg, tunnel=True)  # this route runs through it
@@ -154,9 +154,9 @@ def test_gnss_outage_while_in_tunnel():
     t = np.arange(0.0, 30.0, 0.1)
     inside = tun.contains(world.traj.poses(t)[:, :2, 3])
     assert inside.sum() >= 10
-    outages, _ = _zones(world)
+    outages, _ = gnss_zones(world)
     gcfg = GnssConfig(rate_hz=10, p_dropout=0.0)
-    fix = simulate_gnss(np.random.default_rng(0), world.traj, 30.0, gcfg, *_zones(world))
+    fix = simulate_gnss(np.random.default_rng(0), world.traj, 30.0, gcfg, *gnss_zones(world))
     assert len(fix) > 100
     assert not tun.contains(world.traj.poses(fix[:, 0])[:, :2, 3]).any()
     s = world.speed.distance(t[inside])
@@ -164,7 +164,7 @@ def test_gnss_outage_while_in_tunnel():
 
 
 def test_station_stop_at_the_platform_with_multipath():
-    from synthetic.trip_world import gnss_zones as _zones
+    from synthetic.trip_world import gnss_zones
 
     world = prepare_world(0, 40.0, "many", LidarConfig(channels=8, columns=64))
     plat = world.scene.truth["platform"]
@@ -173,7 +173,7 @@ def test_station_stop_at_the_platform_with_multipath():
     stop = world.traj.poses(np.array([world.speed.stops[-1][0]]))[0, :2, 3]
     assert np.linalg.norm(stop - xy) < 25.0  # the train halts beside the platform
     s_stop = world.speed.stops[-1][2]
-    assert any(a <= s_stop <= b for a, b in _zones(world)[1])
+    assert any(a <= s_stop <= b for a, b in gnss_zones(world)[1])
 
 
 def test_gauge_sets_the_roll_and_the_scene():
