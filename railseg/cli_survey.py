@@ -45,7 +45,8 @@ def catalog(
         msg = (
             f"{len(bare)} tile(s) name no CRS ({names}); the index takes them to share the others'"
         )
-        Console(stderr=True, highlight=False).print(Text.assemble(("warning: ", "yellow"), msg))
+        warning = Text.assemble(("warning: ", "yellow"), msg)
+        Console(stderr=True, highlight=False).print(warning, soft_wrap=True)
     table.add_row("bounds min (m)", metres(lo))
     table.add_row("bounds max (m)", metres(hi))
     for a, b in cat.duplicates():
