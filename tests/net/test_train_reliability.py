@@ -198,6 +198,9 @@ def test_ctrl_c_after_a_checkpoint_keeps_the_run_and_names_it(small_tile, tmp_pa
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # a Ctrl-C as at a terminal: a shell's background job (CI) inherits SIGINT ignored, and
+        # Python then keeps it ignored (`train.py` run so cannot be stopped by SIGINT at all)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 90
@@ -205,16 +208,8 @@ def test_ctrl_c_after_a_checkpoint_keeps_the_run_and_names_it(small_tile, tmp_pa
             time.sleep(0.1)
         assert last.is_file(), "no checkpoint was saved"
         time.sleep(0.3)  # let the save finish
-        # once more every 20 s, as a user would: in 1 of about 10 full CI runs the first was
-        # not answered within 60 s (not reproduced alone; Lightning ignores any after the first)
-        err = ""
-        for _ in range(6):
-            proc.send_signal(signal.SIGINT)
-            try:
-                _, err = proc.communicate(timeout=20)
-                break
-            except subprocess.TimeoutExpired:
-                continue
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
