@@ -103,7 +103,13 @@ def segment(
     output: Annotated[  # a str: the trailing "/" of "make this directory" must survive
         str, typer.Argument(help="Output file, or directory (a directory run, or ending in /).")
     ],
-    method: Annotated[Method, typer.Option(help="Segmenter.")] = Method.classical,
+    method: Annotated[
+        Method,
+        typer.Option(
+            help="Segmenter: the rules (classical), the network (net), or the network where "
+            "it agrees with the rules and the rules where it does not (auto)."
+        ),
+    ] = Method.classical,
     variant: Annotated[
         Variant | None, typer.Option(help="Classical variant (default from the config: robust).")
     ] = None,
@@ -143,7 +149,7 @@ def segment(
     model: Annotated[
         Path | None,
         typer.Option(
-            help="ONNX model for --method net (default: the shipped als.onnx).",
+            help="ONNX model for --method net or auto (default: the shipped als.onnx).",
             rich_help_panel="Network",
         ),
     ] = None,
@@ -198,10 +204,11 @@ def evaluate(
 
 
 def _register() -> None:
-    from railseg import cli_survey, cli_trips
+    from railseg import cli_adapt, cli_survey, cli_trips
 
     cli_survey.register(app)
     cli_trips.register(app)
+    cli_adapt.register(app)
 
 
 _register()

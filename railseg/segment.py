@@ -26,10 +26,13 @@ if TYPE_CHECKING:
 
 
 class Method(StrEnum):
-    """How tiles are segmented: the rules, or the point network (ONNX)."""
+    """How tiles are segmented: the rules, the point network (ONNX), or ``auto``: the
+    network where it agrees with the rules, the rules where it does not
+    (:mod:`railseg.agreement`)."""
 
     classical = "classical"
     net = "net"
+    auto = "auto"
 
 
 #: Where the trained default models ship (``railseg/models/<preset>.onnx``).
@@ -48,7 +51,7 @@ def classify_tile(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read (the network
     sees the tile's intensity and return numbers too)."""
-    if Method(method) is Method.net:
+    if Method(method) is not Method.classical:
         return segmenter(settings).predict_tile(tile)
     return classify_points(tile.local_xyz(), tile.classification, settings, method)
 
@@ -60,47 +63,83 @@ def segment_file(
     method: Method | str = Method.classical,
     neighbours: tuple[Path, ...] = (),
     notes: list[str] | None = None,
+    checks: dict | None = None,
 ) -> tuple[bool, int]:
     """Segment one tile into ``dst``; returns (any railway class found, points).
 
     The file is opened and decoded once: the :class:`Tile` carries its records to the writer.
-    With the classical method, points of ``neighbours`` within ``settings.run.buffer`` m of
-    the tile are classified with it as context, and only the tile's own points are written (a
-    neighbour that cannot be read is left out, with a line in ``notes``). The network
-    classifies a tile in overlapping blocks of its own.
+    The classical teacher runs in every method: points of ``neighbours`` within
+    ``settings.run.buffer`` m of the tile are classified with it as context, and only the
+    tile's own points are written (a neighbour that cannot be read is left out, with a line in
+    ``notes``). The network classifies a tile in overlapping blocks of its own; with it,
+    ``checks`` receives the per-class ``agreement`` with the teacher and the classes that fell
+    back to it (``fallback``, ``auto`` only), and ``notes`` a line where they do not agree.
     """
-    buffered = Method(method) is Method.classical and bool(neighbours) and settings.run.buffer > 0
+    method = Method(method)
+    buffered = bool(neighbours) and settings.run.buffer > 0
     key = file_key(src, settings.run.buffer) if buffered else None
     tile = read_tile(src, settings.io.chunk_size)
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
-    if Method(method) is Method.net:
-        from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
-
-        attrs = tile_attributes(tile)
-        if notes is not None and not _any_positive(attrs["intensity"]):
-            notes.append(
-                f"{src}: the file has no intensities; the network reads them and "
-                "finds rails poorly without (--method classical does not need them)"
-            )
-        net = segmenter(settings)
-        indices, probs = net.predict(tile.local_xyz(), **attrs, source=str(src))
-        if net.skipped and notes is not None:
-            notes.append(
-                f"{src}: {net.skipped:,} of {len(tile):,} points lie in "
-                f"{net.cfg.block_m:g} m blocks of under {MIN_BLOCK_POINTS} points, too sparse "
-                "to show a railway: labelled other without the network"
-            )
+    if buffered:
+        xyz, codes = _with_context(tile, neighbours, settings, notes)
     else:
-        if buffered:
-            xyz, codes = _with_context(tile, neighbours, settings, notes)
-        else:
-            xyz, codes = tile.local_xyz(), tile.classification
-        indices, probs = classify_points(xyz, codes, settings, method, own=len(tile))
+        xyz, codes = tile.local_xyz(), tile.classification
+    indices, probs = classify_points(xyz, codes, settings, Method.classical, own=len(tile))
+    if method is not Method.classical:
+        indices, probs = _with_network(tile, src, settings, method, indices, probs, notes, checks)
     n = len(tile)
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
     write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
     return found, n
+
+
+def _with_network(
+    tile: Tile,
+    src: Path,
+    settings: Settings,
+    method: Method,
+    teacher: np.ndarray,
+    teacher_probs: np.ndarray,
+    notes: list[str] | None,
+    checks: dict | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The network's labels of a tile, checked against the teacher's (``auto``: blended)."""
+    from railseg import agreement as ag
+    from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
+
+    notes = notes if notes is not None else []
+    attrs = tile_attributes(tile)
+    if not _any_positive(attrs["intensity"]):
+        notes.append(
+            f"{src}: the file has no intensities; the network reads them and "
+            "finds rails poorly without (--method classical does not need them)"
+        )
+    net = segmenter(settings)
+    indices, probs = net.predict(tile.local_xyz(), **attrs, source=str(src))
+    if net.skipped:
+        notes.append(
+            f"{src}: {net.skipped:,} of {len(tile):,} points lie in "
+            f"{net.cfg.block_m:g} m blocks of under {MIN_BLOCK_POINTS} points, too sparse "
+            "to show a railway: labelled other without the network"
+        )
+    cfg = settings.net
+    agree = ag.agreement(indices, teacher, teacher_probs, cfg.agree_confidence)
+    low = ag.disagreeing(agree, cfg.agree_min)
+    fallback = low if method is Method.auto else []
+    if checks is not None:
+        checks.update(agreement=agree, fallback=fallback)
+    if low:
+        what = (
+            "the teacher's labels taken for " + ", ".join(low)
+            if fallback
+            else "the network may not suit this survey (--method auto falls back to the rules)"
+        )
+        notes.append(
+            f"{src}: network agrees with the classical teacher below {cfg.agree_min:g} "
+            f"({ag.describe(agree)}): {what}"
+        )
+    return ag.blend(indices, probs, teacher, teacher_probs, fallback)
 
 
 def _any_positive(values: np.ndarray | None) -> bool:

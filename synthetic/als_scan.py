@@ -122,6 +122,7 @@ def sample_als(
         )
 
     m = scene.meshes
+    reflectance = REFLECTANCE * _material_gain(p)
     wires = scene.wires
     wdia = np.array([w.diameter for w in wires] + [0.0])
     wcode = np.array([w.code for w in wires] + [0], np.uint8)
@@ -146,7 +147,7 @@ def sample_als(
         sp = np.where(isw, 0, pid)
         code = np.where(isw, 0, m.tri_code[sp]).astype(np.uint8)
         inst = np.where(isw, 0, m.tri_instance[sp]).astype(np.uint32)
-        refl = REFLECTANCE[m.tri_material[sp]]
+        refl = reflectance[m.tri_material[sp]]
         por = np.where(isw, 1.0, POROSITY[m.tri_material[sp]])
         cos = np.abs(np.einsum("ij,ij->i", nrm, d[alive]))
         gain = refl * (0.25 + 0.75 * np.where(isw, 1.0, cos))
@@ -189,7 +190,7 @@ def sample_als(
             pw = np.clip(p.wire_gain * wdia[wi] / fp, 0, 1)
             keep[isw] = u2[isw] < pw
             code[isw] = wcode[wi]
-            gain[isw] = REFLECTANCE[mat("wire")] * pw
+            gain[isw] = reflectance[mat("wire")] * pw
             pos[isw] = _snap(wires, wi, si, pos[isw]) + rng.normal(0, 0.01, (len(wi), 3))
         keep &= (rng_ - last[alive]) > p.min_separation
         keep &= nret[alive] < p.max_returns
@@ -224,10 +225,35 @@ def sample_als(
         "scan_angle": ang[ray].astype(np.float32),
         "point_source_id": (strip[ray] + 1).astype(np.uint16),
     }
+    _number_returns(out, rn, nret[ray], p.returns)
     inside = (pos[:, 0] >= bbox[0]) & (pos[:, 0] < bbox[2])
     inside &= (pos[:, 1] >= bbox[1]) & (pos[:, 1] < bbox[3])
+    if p.returns == "first_last":
+        inside &= (rn == 0) | (rn == nret[ray] - 1)
     out = {k: v[inside] for k, v in out.items()}  # a tile holds what lies over it
     return _add_noise(out, p, len(org), bbox, scene, rng)
+
+
+def _material_gain(p: ALSParams) -> np.ndarray:
+    """(16,) reflectance factor per material id: ones unless the survey draws them."""
+    gain = np.ones(len(REFLECTANCE))
+    given = np.asarray(p.material_gain, float)[: len(gain)]
+    gain[: len(given)] = given
+    return gain
+
+
+def _number_returns(out: dict, rn: np.ndarray, n: np.ndarray, convention: str) -> None:
+    """Rewrite ``return_number`` / ``number_of_returns`` (in place) to the file's convention;
+    ``first_last`` points other than first and last are then dropped by the caller."""
+    if convention == "single":
+        out["return_number"] = np.ones(len(rn), np.uint8)
+        out["number_of_returns"] = np.ones(len(rn), np.uint8)
+    elif convention == "first_last":
+        two = np.minimum(n, 2)
+        out["return_number"] = np.where(rn == 0, 1, 2).astype(np.uint8)
+        out["number_of_returns"] = two.astype(np.uint8)
+    elif convention != "full":
+        raise ValueError(f"returns must be one of full, single, first_last (got {convention!r})")
 
 
 def _snap(wires, wi: np.ndarray, si: np.ndarray, pos: np.ndarray) -> np.ndarray:

@@ -182,7 +182,7 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
                 **({"ceiling": True} if q.get("ceiling") else {}),
             }
         )
-    k_overlap = anchors.pick(ctx, i, sup)  # B of an overlap A-B-C-D, or None
+    k_overlap = None if p.trolley else anchors.pick(ctx, i, sup)  # B of A-B-C-D, or None
     for j, (qa, qb) in enumerate(zip(sup[:-1], sup[1:], strict=False)):
         va, vb = qa["v"], qb["v"]
         span = float(s[vb] - s[va])
@@ -196,10 +196,13 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
         ks = np.arange(va, vb + 1)
         u = (s[ks] - s[va]) / span
         xy = (1 - u)[:, None] * qa["wire_xy"] + u[:, None] * qb["wire_xy"]
-        sag = min(p.sag_60m * (span / 60) ** 2, hs - 0.4)
+        sag = max(min(p.sag_60m * (span / 60) ** 2, hs - 0.4), 0.0)
         zc = z[ks] + hc
         zm = zc + hs - 4 * sag * u * (1 - u)
         ctx.wires.append(Wire(np.column_stack([xy, zc]), CONTACT, p.contact_diameter, "contact", i))
+        if p.trolley:  # a single wire: no messenger, no droppers
+            ctx.truth["spans"].append(_span(i, va, vb, span, 0.0, qa, qb) | {"trolley": True})
+            continue
         ctx.wires.append(
             Wire(np.column_stack([xy, zm]), MESSENGER, p.messenger_diameter, "messenger", i)
         )
@@ -209,19 +212,22 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
             zr = np.interp(ud, u, z[ks])
             zlo, zhi = zr + hc, zr + hc + hs - 4 * sag * ud * (1 - ud)
             ctx.wires.append(Wire(np.array([[*pxy, zlo], [*pxy, zhi]]), IGNORE, 0.005, "dropper"))
-        ctx.truth["spans"].append(
-            {
-                "axis": i,
-                "v0": int(va),
-                "v1": int(vb),
-                "length": span,
-                "sag": float(sag),
-                "stagger0": qa["stagger"],
-                "stagger1": qb["stagger"],
-            }
-        )
+        ctx.truth["spans"].append(_span(i, va, vb, span, float(sag), qa, qb))
     if k_overlap is not None:
         anchors.anchors(ctx, i, sup, k_overlap, hc, hs)
+
+
+def _span(i: int, va, vb, span: float, sag: float, qa: dict, qb: dict) -> dict:
+    """The truth record of one span between supports ``qa`` and ``qb``."""
+    return {
+        "axis": i,
+        "v0": int(va),
+        "v1": int(vb),
+        "length": span,
+        "sag": sag,
+        "stagger0": qa["stagger"],
+        "stagger1": qb["stagger"],
+    }
 
 
 def _sagged(p0, p1, sag: float, step: float = 1.0) -> np.ndarray:

@@ -36,6 +36,7 @@ class SceneParams:
     electrified_fraction: float = 1.0  # of each axis' length, from a random start
     contact_height: float = 5.5
     system_height: float = 1.4
+    trolley: bool = False  # a single contact (trolley) wire, no messenger or droppers
     stagger: float = 0.3
     sag_60m: float = 0.4  # messenger sag of a 60 m span; scales with span squared
     mast_spacing: float = 55.0
@@ -140,10 +141,21 @@ class SceneParams:
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise TypeError(f"unknown scene parameters: {sorted(unknown)}")
+        if (
+            randomise
+        ):  # OHL_RANDOMISED: compact catenary to 2 m systems, and tram-style trolley wires
+            ohl = side_rng(rng, 4)
+            d["system_height"] = float(ohl.uniform(0.3, 2.0))
+            d["contact_height"] = float(ohl.uniform(4.95, 6.5))
+            d["trolley"] = bool(ohl.random() < 0.15)
         prob = float(overrides.get("tunnel_prob", cls.tunnel_prob))
         d["tunnel_prob"] = prob
         d["tunnel"] = bool(side_rng(rng, 1).random() < prob)
         return cls(**{**d, **overrides})
+
+
+#: Scene fields that ``randomise`` draws over a wider range than a plain draw.
+OHL_RANDOMISED = ("system_height", "contact_height", "trolley")
 
 
 @dataclass

@@ -66,6 +66,10 @@ RANGES: dict[str, dict[str, tuple[tuple[float, float], tuple[float, float]]]] = 
 }
 
 
+#: Return numbering conventions of ALS files (``ALSParams.returns``).
+RETURN_CONVENTIONS = ("full", "single", "first_last")
+
+
 def _range(name: str, survey: str, full: bool) -> tuple[float, float]:
     r = RANGES[name]
     return r.get(survey, r.get("*"))[1 if full else 0]
@@ -97,6 +101,12 @@ class ALSParams:
     strip_dxy: float = 0.10  # m, per-strip plan offset, magnitude drawn in 0.5-1 x this
     boresight_deg: float = 0.003  # per-strip roll, pitch, yaw drawn in +- this
     intensity_gain: float = 0.08  # per-strip intensity gain drawn in 1 +- this
+    # material id -> reflectance factor (synthetic.mesh.MATERIALS order); () = all 1: with
+    # ``randomise`` each is drawn in exp(+-0.7), so rails may return darker than their ballast
+    material_gain: tuple[float, ...] = ()
+    # return numbering of the file: "full" (every echo, r of n), "single" (every point 1 of 1:
+    # a survey that numbers no returns) or "first_last" (only the first and last echo kept)
+    returns: str = "full"
 
     @classmethod
     def draw(
@@ -131,6 +141,9 @@ class ALSParams:
             d[name] = u(name)
         d["boresight_deg"] = u("boresight_deg")
         d["intensity_gain"] = u("intensity_gain")
+        if randomise:  # drawn last: the draws above stay those of earlier versions
+            d["material_gain"] = tuple(float(g) for g in np.exp(rng.uniform(-0.7, 0.7, 16)))
+            d["returns"] = str(rng.choice(RETURN_CONVENTIONS))
         m = {**d, **overrides}
         if survey != "fixed-wing" and track_heading is not None and track_point is not None:
             lo, hi = _range("n_strips", survey, randomise)

@@ -40,6 +40,7 @@ MAY_IMPORT = {
     "railseg.section": (),
     "railseg.classes": (),
     "railseg.threads": (),
+    "railseg.agreement": ("railseg.classes",),
     "railseg.io": ("railseg.errors", "railseg.classes"),
     "railseg.io.config": ("railseg.section",),
     "railseg.features": (),
@@ -56,6 +57,13 @@ MAY_IMPORT = {
     "railseg.metrics": ("railseg.io", "railseg.classes", "railseg.errors"),
     "railseg.net": (*BASE, "railseg.features", "railseg.io"),
     "railseg.net.data": (*BASE, "railseg.features", "railseg.io", "railseg.classical"),
+    "railseg.net.adapt": (
+        *BASE,
+        "railseg.features",
+        "railseg.io",
+        "railseg.classical",
+        "railseg.agreement",
+    ),
     "railseg.segment": (
         *BASE,
         "railseg.io",
@@ -63,6 +71,7 @@ MAY_IMPORT = {
         "railseg.net.runtime",
         "railseg.config",
         "railseg.threads",
+        "railseg.agreement",
     ),
     "railseg.survey.runplan": SURVEY_LOW,
     "railseg.survey.manifest": SURVEY_LOW,
@@ -188,6 +197,7 @@ def test_every_railseg_module_has_a_layer():
         "railseg.cli",
         "railseg.cli_trips",
         "railseg.cli_survey",
+        "railseg.cli_adapt",
         "railseg.survey",
     }
     assert [m for m in GRAPH if m.startswith("railseg") and m not in free and not _layer(m)] == []

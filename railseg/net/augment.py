@@ -32,6 +32,14 @@ class Augment:
     1 +- up to this; ``intensity_gamma``: raised to exp(u), u uniform in +- this (the contrast
     between materials differs between sensors); ``intensity_drop``: the probability that a
     crop has none (all zeros, as a file without intensities is read).
+
+    Survey conventions that one generator holds fixed (``docs/network.md``, "Zero-shot"):
+    ``class_intensity``: the intensities of each class's points times exp(u), u uniform in
+    +- this, drawn per crop and class (rails return brighter or darker than their ballast with
+    the sensor's wavelength and the rails' polish; wires and masts likewise);
+    ``returns_single``: the probability that every point of a crop reads return 1 of 1 (a
+    survey that numbers no returns, or a first-return file); ``returns_drop``: the
+    probability that a crop has no return numbers at all (zeros, as a format without them).
     """
 
     crop: Literal["square", "range", "none"] = "square"
@@ -48,6 +56,9 @@ class Augment:
     intensity_gain: float = 0.1
     intensity_gamma: float = 0.0
     intensity_drop: float = 0.0
+    class_intensity: float = 0.0
+    returns_single: float = 0.0
+    returns_drop: float = 0.0
     max_points: int = 40_000
     min_points: int = 64
 
@@ -138,6 +149,22 @@ def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud
     if aug.intensity_gamma > 0:
         gamma = np.exp(rng.uniform(-aug.intensity_gamma, aug.intensity_gamma))
         out.intensity = np.power(np.maximum(out.intensity, 0.0), gamma).astype(np.float32)
+    if aug.class_intensity > 0:
+        gains = np.exp(rng.uniform(-aug.class_intensity, aug.class_intensity, 256))
+        out.intensity = (out.intensity * gains[out.labels]).astype(np.float32)
     if aug.intensity_drop > 0 and rng.random() < aug.intensity_drop:
         out.intensity = np.zeros_like(out.intensity)
+    _returns(out, rng, aug)
     return out, idx
+
+
+def _returns(out: Cloud, rng: np.random.Generator, aug: Augment) -> None:
+    """Another survey's return numbering, in place: every point 1 of 1, or none at all."""
+    if out.return_number is None or (aug.returns_single <= 0 and aug.returns_drop <= 0):
+        return
+    u = rng.random()
+    if u < aug.returns_single:
+        out.return_number = np.ones_like(out.return_number)
+        out.number_of_returns = np.ones_like(out.return_number)
+    elif u < aug.returns_single + aug.returns_drop:
+        out.return_number = out.number_of_returns = None

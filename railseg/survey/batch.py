@@ -49,6 +49,7 @@ class TileResult:
     notes: list[str] = field(default_factory=list)
     size: int = -1  # the input's identity the output was made from (for the manifest)
     mtime_ns: int = -1
+    checks: dict = field(default_factory=dict)  # the network's agreement with the teacher
 
 
 @dataclass
@@ -57,6 +58,7 @@ class RunReport:
     failed: list[tuple[Path, str]] = field(default_factory=list)
     skipped: list[Path] = field(default_factory=list)  # up to date in the manifest
     no_railway: list[Path] = field(default_factory=list)
+    checks: dict[Path, dict] = field(default_factory=dict)  # per written tile (network runs)
     points: int = 0
     seconds: float = 0.0
 
@@ -71,12 +73,14 @@ def process_tile(job: TileJob) -> TileResult:
     from railseg.segment import segment_file
 
     begin_run(job.run)
-    t0, notes = time.perf_counter(), []
+    t0, notes, checks = time.perf_counter(), [], {}
     planned = (job.size, job.mtime_ns)
     if job.size >= 0 and _stat(job.src) != planned:
         return TileResult(job.src, job.dst, False, error=_changed(job.src, "not read"))
     try:
-        found, n = segment_file(job.src, job.dst, job.settings, job.method, job.neighbours, notes)
+        found, n = segment_file(
+            job.src, job.dst, job.settings, job.method, job.neighbours, notes, checks
+        )
         if job.size >= 0 and _stat(job.src) != planned:
             job.dst.unlink(missing_ok=True)
             return TileResult(job.src, job.dst, False, error=_changed(job.src, "output removed"))
@@ -88,6 +92,7 @@ def process_tile(job: TileJob) -> TileResult:
         where = exc.filename or job.src
         return TileResult(job.src, job.dst, False, error=f"{where}: {os_problem(exc)}")
     res = TileResult(job.src, job.dst, True, found, n, time.perf_counter() - t0, notes=notes)
+    res.checks = checks
     res.size, res.mtime_ns = planned
     return res
 
@@ -191,9 +196,10 @@ def run_tiles(
             report.skipped.append(dst)
         else:
             todo.append((src, dst))
-    # only the classical method reads the neighbours (output_identity)
-    classical = Method(method) is Method.classical
-    buffer = settings.run.buffer if plan.directory and classical else 0.0
+    # the network alone reads no neighbour (output_identity; its teacher's agreement is
+    # measured without context)
+    context = Method(method) is not Method.net
+    buffer = settings.run.buffer if plan.directory and context else 0.0
     near = neighbour_table(infos, buffer) if buffer > 0 else {}
     known = {t.path: (t.size, t.mtime_ns) for t in infos}
     run = uuid.uuid4().hex
@@ -235,6 +241,8 @@ def _account(
         say("warning", "yellow", note)
     if res.ok:
         report.written.append(res.dst)
+        if res.checks:
+            report.checks[res.src] = res.checks
         report.points += res.points
         if not res.found:
             report.no_railway.append(res.src)
@@ -248,6 +256,8 @@ def _account(
         status = "done" if res.ok else "failed"
         entry = Entry(str(res.src), str(res.dst), size, mtime, *hashes, status, res.error)
         entry.seconds, entry.points = round(res.seconds, 3), res.points
+        if res.ok and res.checks:
+            entry.agreement, entry.fallback = res.checks["agreement"], res.checks["fallback"]
         manifest.record_or_warn(entry, lambda msg: say("warning", "yellow", msg))
 
 

@@ -43,6 +43,10 @@ class Entry:
     error: str = ""
     seconds: float = 0.0
     points: int = 0
+    # network runs: the agreement with the classical teacher per railway class
+    # (railseg.agreement) and the classes that took the teacher's labels (auto)
+    agreement: dict | None = None
+    fallback: list | None = None
 
 
 def digest(text: str) -> str:

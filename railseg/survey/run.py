@@ -70,7 +70,7 @@ def run_cli(req: SegmentRequest) -> RunReport:
     """What ``railseg segment`` and ``infer.py`` run: settings, paths, the run, a summary."""
     method = Method(req.method)
     settings = settings_for(req)
-    if method is Method.net:
+    if method is not Method.classical:
         segmenter(settings)  # the model is found, loaded and checked before any tile is read
     made = not Path(req.output).exists()
     plan_ = plan(req.input, req.output)
@@ -89,6 +89,7 @@ def run_cli(req: SegmentRequest) -> RunReport:
     if report.failed and not plan_.directory:
         raise RailsegError(report.failed[0][1])
     print_summary(report, len(plan_.pairs) + len(plan_.unreadable))
+    print_agreement(report)
     if report.failed:
         names = ", ".join(p.name for p, _ in report.failed)
         total = len(plan_.pairs) + len(plan_.unreadable)
@@ -138,3 +139,45 @@ def print_summary(report: RunReport, total: int) -> None:
     table.add_row("points written", f"{report.points:,}")
     table.add_row("speed", f"{rate / 1e6:.2f} Mpts/s over {report.seconds:.1f} s")
     console.print(table)
+
+
+def print_agreement(report: RunReport, most: int = 20) -> None:
+    """The network's agreement with the classical teacher per tile and railway class (each
+    tile's is in the output folder's manifest too); past ``most`` tiles, the lowest and the
+    median of each class."""
+    if not report.checks:
+        return
+    import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    checks = sorted(report.checks.items(), key=lambda kv: str(kv[0]))
+    names = list(checks[0][1]["agreement"])
+    table = Table(title="network vs classical teacher (IoU on the teacher's confident points)")
+    table.add_column("tile", overflow="fold")
+    for col in (*(n.removesuffix("_wire") for n in names), "rules used for"):
+        table.add_column(col, justify="right")
+
+    def fell(c: dict) -> str:
+        got = c["fallback"]
+        return "every class" if len(got) == len(names) else ", ".join(got)
+
+    def cell(v: float | None) -> str:
+        return "-" if v is None else f"{v:.2f}"
+
+    rows = checks if len(checks) <= most else []
+    for src, c in rows:
+        table.add_row(
+            Path(src).name, *(cell(c["agreement"][k]) for k in names), ", ".join(c["fallback"])
+        )
+    if not rows:
+        for label, fn in (("lowest", np.min), ("median", np.median)):
+            vals = []
+            for k in names:
+                got = [c["agreement"][k] for _, c in checks if c["agreement"][k] is not None]
+                vals.append(cell(float(fn(got)) if got else None))
+            fell = sum(bool(c["fallback"]) for _, c in checks)
+            table.add_row(
+                f"{label} of {len(checks)}", *vals, f"{fell} tiles" if label == "lowest" else ""
+            )
+    Console(stderr=True, highlight=False).print(table)

@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 from synthetic import poles as P
 from synthetic.alignment import draw_corridor
 from synthetic.lineside import SIGNALS, draw_params
-from synthetic.scene import SceneParams, build_scene
+from synthetic.scene import OHL_RANDOMISED, SceneParams, build_scene
 from synthetic.vegetation import LINESIDE_GAP
 
 QUIET = dict(electrified=True, electrified_fraction=1.0, overbridge=False, level_crossing=False,
@@ -135,7 +135,7 @@ def test_randomise_spans_the_ranges_and_leaves_other_fields():
     # the railway objects (turnouts, trains, ...) have a randomise path of their own
     from synthetic.track_objects import draw_params as railway
 
-    keys |= set(railway(np.random.default_rng(0), True))
+    keys |= set(railway(np.random.default_rng(0), True)) | set(OHL_RANDOMISED)
     assert {k: v for k, v in vars(a).items() if k not in keys} == {
         k: v for k, v in vars(b).items() if k not in keys
     }

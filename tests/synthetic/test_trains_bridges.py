@@ -90,4 +90,4 @@ def test_randomise_railway_objects():
     assert max(g["turnouts"] for g in plain) <= 2 and max(g["parked_trains"] for g in plain) <= 1
     a = SceneParams.draw(np.random.default_rng(7), randomise=True)
     b = SceneParams.draw(np.random.default_rng(7), randomise=False)
-    assert a.contact_height == b.contact_height  # the other fields do not move
+    assert a.stagger == b.stagger  # the other fields do not move
