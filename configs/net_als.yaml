@@ -1,5 +1,5 @@
 # ALS preset: the training run behind the shipped railseg/models/als.onnx (from scratch,
-# 150 epochs x 32 crops, one-cycle lr 0.01), on the folders made by the Data commands below;
+# 100 epochs x 32 crops, one-cycle lr 0.01), on the folders made by the Data commands below;
 # railseg/models/als.json ("commands") has the exact commands of the run and of its scoring.
 # Widened for surveys this generator does not make (docs/network.md, "Zero-shot"): half the
 # tiles are --randomise draws (materials' reflectance, return numbering, system heights
@@ -21,7 +21,7 @@ trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 150
+  max_epochs: 100
   max_time: "00:00:24:00"
   log_every_n_steps: 5
   check_val_every_n_epoch: 5  # 6 validation tiles of 100 m take as long as an epoch

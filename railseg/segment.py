@@ -47,13 +47,24 @@ class Variant(StrEnum):
 
 
 def classify_tile(
-    tile: Tile, settings: Settings, method: Method | str = Method.classical
+    tile: Tile,
+    settings: Settings,
+    method: Method | str = Method.classical,
+    context: tuple[np.ndarray, np.ndarray] | None = None,
+    notes: list[str] | None = None,
+    checks: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read (the network
-    sees the tile's intensity and return numbers too)."""
-    if Method(method) is not Method.classical:
-        return segmenter(settings).predict_tile(tile)
-    return classify_points(tile.local_xyz(), tile.classification, settings, method)
+    """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read.
+
+    The classical teacher runs in every method, on ``context`` (the tile's local xyz and codes
+    followed by its neighbours' points) when given; the network sees the tile's intensity and
+    return numbers too, and is checked against the teacher (:func:`_with_network`).
+    """
+    xyz, codes = context if context is not None else (tile.local_xyz(), tile.classification)
+    indices, probs = classify_points(xyz, codes, settings, Method.classical, own=len(tile))
+    if Method(method) is Method.classical:
+        return indices, probs
+    return _with_network(tile, settings, Method(method), indices, probs, notes, checks)
 
 
 def segment_file(
@@ -81,13 +92,8 @@ def segment_file(
     tile = read_tile(src, settings.io.chunk_size)
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
-    if buffered:
-        xyz, codes = _with_context(tile, neighbours, settings, notes)
-    else:
-        xyz, codes = tile.local_xyz(), tile.classification
-    indices, probs = classify_points(xyz, codes, settings, Method.classical, own=len(tile))
-    if method is not Method.classical:
-        indices, probs = _with_network(tile, src, settings, method, indices, probs, notes, checks)
+    context = _with_context(tile, neighbours, settings, notes) if buffered else None
+    indices, probs = classify_tile(tile, settings, method, context, notes, checks)
     n = len(tile)
     found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
     write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
@@ -96,7 +102,6 @@ def segment_file(
 
 def _with_network(
     tile: Tile,
-    src: Path,
     settings: Settings,
     method: Method,
     teacher: np.ndarray,
@@ -108,6 +113,7 @@ def _with_network(
     from railseg import agreement as ag
     from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
 
+    src = tile.path
     notes = notes if notes is not None else []
     attrs = tile_attributes(tile)
     if not _any_positive(attrs["intensity"]):

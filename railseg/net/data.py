@@ -10,7 +10,10 @@ SemanticKITTI layout:
   tiles, :func:`railseg.classical.poles.detect_poles` for scans), weighted by the teacher's
   confidence in the class it assigned; points below ``min_confidence`` are ignored;
 - ``val_truth``: validation with truth, every point once, un-augmented (ALS tiles in
-  ``val_window_m`` squares, scans whole).
+  ``val_window_m`` squares, scans whole);
+- ``anchor``: an anchor set of synthetic truth crops (:mod:`railseg.net.anchor`, e.g. the
+  shipped ``railseg/models/als_anchor.npz``) added to the training clouds
+  (``configs/net_als_adapt.yaml``: a survey's own tiles with the teacher's labels, plus these).
 
 This is the one module of :mod:`railseg.net` that imports :mod:`railseg.classical` (for the
 pseudo-labels). Batching is described in :mod:`railseg.net.batches`.
@@ -109,6 +112,7 @@ class RailDataModule(L.LightningDataModule):
         scan_other_weight: float = 1.0,
         seed: int = 0,
         num_workers: int = 0,
+        anchor: str | None = None,
     ) -> None:
         super().__init__()
         self.preset = preset
@@ -119,6 +123,7 @@ class RailDataModule(L.LightningDataModule):
         self.val_window_m = val_window_m if preset == "als" else 0.0
         self.scan_stride, self.min_confidence = max(1, scan_stride), min_confidence
         self.scan_other_weight, self.seed, self.num_workers = scan_other_weight, seed, num_workers
+        self.anchor = anchor
         self.train_clouds: list[Cloud] = []
         self.val_clouds: list[Cloud] = []
 
@@ -176,6 +181,10 @@ class RailDataModule(L.LightningDataModule):
         if read_train:
             self.train_clouds = self._read(self.train_truth, True, "train_truth")
             self.train_clouds += self._read(self.train_pseudo, False, "train_pseudo")
+            if self.anchor:
+                from railseg.net.anchor import load_anchor
+
+                self.train_clouds += load_anchor(self.anchor)
             if not self.train_clouds:
                 raise RailsegError("no training data: set data.train_truth or data.train_pseudo")
         if not self.val_clouds:

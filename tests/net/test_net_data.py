@@ -185,3 +185,29 @@ def test_every_cloud_is_drawn_whatever_the_samples_per_epoch(n_clouds, samples):
     assert counts.max() - counts.min() <= 1  # taken round, not at random
     again = CropDataset([_cloud(10, i) for i in range(n_clouds)], Augment(), "als", 0, samples)
     assert [again.cloud_index(e, k) for e in range(epochs) for k in range(samples)] == drawn
+
+
+def test_survey_conventions_change_per_crop_and_class():
+    """class_intensity scales each class by one factor; returns_single and returns_drop give
+    another survey's numbering (1 of 1, or none); neither touches the geometry or labels."""
+    cloud = _cloud()
+    cloud.intensity = np.full(len(cloud), 0.2, np.float32)
+    aug = Augment(crop="none", jitter=0.0, intensity_gain=0.0, dropout=0.0, density_min=1.0,
+                  rotate_deg=0.0, flip=False, scale_min=1.0, scale_max=1.0, max_points=0,
+                  class_intensity=0.7, returns_single=0.5, returns_drop=0.5)  # fmt: skip
+    seen = set()
+    for seed in range(12):
+        out, idx = augment(cloud, np.random.default_rng(seed), aug)
+        assert np.array_equal(out.labels, cloud.labels[idx])
+        per_class = [np.unique(out.intensity[out.labels == k]) for k in np.unique(out.labels)]
+        assert all(len(u) == 1 and 0.2 * np.exp(-0.7) <= u[0] <= 0.2 * np.exp(0.7) + 1e-6
+                   for u in per_class)  # fmt: skip
+        if out.return_number is None:
+            seen.add("none")
+            assert out.number_of_returns is None
+        else:
+            assert (out.return_number == 1).all() and (out.number_of_returns == 1).all()
+            seen.add("single")
+    assert seen == {"none", "single"}
+    plain, idx = augment(cloud, np.random.default_rng(0), Augment(crop="none"))
+    assert np.array_equal(plain.return_number, cloud.return_number[idx])  # off by default

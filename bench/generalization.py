@@ -1,0 +1,151 @@
+"""Out-of-distribution ALS quality: survey family x method, and adapted-on x tested-on.
+
+    python -m bench.generalization                        # every family, 3 min adaptations
+    python -m bench.generalization --families uav external --adapt-minutes 2
+
+Test families are folders of 3 synthetic tiles of 100 m, each drawn outside what the shipped
+model trained on in one respect (generated here on first use, from seeds no training or
+selection run reads), and ``external``: ``shared/external/als``, written by another generator
+(measured, never fitted: only its ``_input`` files are read, by the rules and by ``adapt``).
+For each family the table gives the pooled IoU per railway class of the classical rules, the
+shipped network zero-shot, ``--method auto`` and a model adapted on that family's own input
+tiles (``railseg adapt``, the truth never seen). The matrix gives the railway mIoU of the model
+adapted on each family (rows) on every family (columns). Written to
+``bench/results/generalization.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench.paths import DATA, RESULTS, ROOT
+from bench.quality.net import pooled
+from railseg.classes import NAMES, RAILWAY_INDICES
+from railseg.config import Settings
+from railseg.segment import classify_tile
+
+#: name -> generator options (3 tiles of 100 m each).
+FAMILIES: dict[str, list[str]] = {
+    "helicopter": ["--seed", "7700", "--survey", "helicopter"],
+    "uav-dense": ["--seed", "7701", "--survey", "uav", "--density", "140"],
+    "fixed-wing": ["--seed", "7702", "--survey", "fixed-wing"],
+    "sparse-8": ["--seed", "7704", "--density", "8"],
+    "randomised": ["--seed", "7703", "--randomise"],
+}
+EXTERNAL = ROOT.parent / "shared" / "external" / "als"
+
+
+def family_folder(name: str) -> Path:
+    """The folder of a family's tiles (generated on first use)."""
+    if name == "external":
+        return EXTERNAL
+    folder = DATA / "ood" / name
+    if not folder.is_dir():
+        cmd = [
+            sys.executable,
+            "-m",
+            "synthetic",
+            "als",
+            str(folder),
+            "--tiles",
+            "3",
+            "--size",
+            "100",
+            "--no-progress",
+            *FAMILIES[name],
+        ]
+        subprocess.run(cmd, check=True, cwd=ROOT)
+    return folder
+
+
+def inputs(folder: Path) -> list[Path]:
+    return sorted(folder.glob("*_input.laz"))
+
+
+def settings_for(model: Path) -> Settings:
+    s = Settings()
+    s.net = s.net.model_copy(update={"model": model})
+    return s
+
+
+def scores(folder: Path, method: str, model: Path) -> np.ndarray:
+    """Pooled IoU (K,) of one method on a folder's input tiles."""
+    s = settings_for(model)
+    return pooled(folder, lambda t: classify_tile(t, s, method)[0])
+
+
+def cell(iou: np.ndarray) -> str:
+    return " / ".join(f"{iou[k]:.2f}" for k in RAILWAY_INDICES)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--families", nargs="+", default=[*FAMILIES, "external"])
+    ap.add_argument("--model", type=Path, default=ROOT / "railseg" / "models" / "als.onnx")
+    ap.add_argument("--adapt-minutes", type=float, default=3.0)
+    ap.add_argument("--no-matrix", action="store_true", help="adapted models on their own only")
+    ap.add_argument("--name", default="generalization")
+    a = ap.parse_args()
+    from railseg.net.adapt import AdaptOptions, adapt
+
+    folders = {f: family_folder(f) for f in a.families}
+    rw = list(RAILWAY_INDICES)
+    rows: dict[str, dict[str, np.ndarray]] = {}
+    matrix: dict[str, dict[str, float]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for fam, folder in folders.items():
+            t0 = time.perf_counter()
+            got = {m: scores(folder, m, a.model) for m in ("classical", "net", "auto")}
+            out = Path(tmp) / f"{fam}.onnx"
+            card = adapt(inputs(folder), out, Settings().classical, AdaptOptions(a.adapt_minutes))
+            got["adapted"] = scores(folder, "net", out)
+            rows[fam] = got
+            others = [f for f in folders if f != fam] if not a.no_matrix else []
+            matrix[fam] = {fam: float(got["adapted"][rw].mean())}
+            for other in others:
+                matrix[fam][other] = float(scores(folders[other], "net", out)[rw].mean())
+            print(
+                f"{fam}: {time.perf_counter() - t0:.0f} s, adapted in {card.minutes} min, "
+                + ", ".join(f"{m} {cell(v)}" for m, v in got.items()),
+                flush=True,
+            )
+    names = " / ".join(NAMES[k].removesuffix("_wire") for k in rw)
+    lines = [
+        f"# {a.name}",
+        "",
+        f"`python -m bench.generalization {' '.join(sys.argv[1:])}`",
+        "",
+        f"Pooled IoU, {names}; model `{a.model.name}`; adaptations of "
+        f"{a.adapt_minutes:g} min on each family's own input tiles.",
+        "",
+        "| family | classical | shipped (net) | auto | adapted | adapted mIoU - classical |",
+        "|---|---|---|---|---|---|",
+    ]
+    for fam, got in rows.items():
+        gain = got["adapted"][rw].mean() - got["classical"][rw].mean()
+        lines.append(f"| {fam} | " + " | ".join(cell(got[m]) for m in got) + f" | {gain:+.3f} |")
+    if not a.no_matrix:
+        fams = list(matrix)
+        lines += [
+            "",
+            "Railway mIoU of the model adapted on (row) tested on (column):",
+            "",
+            "| adapted on | " + " | ".join(fams) + " |",
+            "|---|" + "---|" * len(fams),
+        ]
+        for fam in fams:
+            lines.append(f"| {fam} | " + " | ".join(f"{matrix[fam][f]:.3f}" for f in fams) + " |")
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,120 @@
+"""The network against the classical teacher: the agreement, the auto blend, and the runs that
+print and store them (railseg/agreement.py, railseg segment --method auto|net)."""
+
+from __future__ import annotations
+
+import json
+
+import laspy
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from railseg import agreement as ag
+from railseg import classes
+from railseg.classical.labels import to_probs
+from railseg.cli import main
+
+K = classes.NUM_CLASSES
+
+
+def _teacher(idx: np.ndarray, conf: float = 0.9) -> np.ndarray:
+    return to_probs(idx.astype(np.uint8), np.full(len(idx), conf, np.float32))
+
+
+def test_agreement_is_the_iou_over_the_teachers_confident_points():
+    teacher = np.array([0] * 100 + [1] * 100 + [2] * 100, np.uint8)
+    net = teacher.copy()
+    net[100:150] = 0  # half the rail missed
+    probs = _teacher(teacher)
+    probs[250:300] = _teacher(teacher[250:300], 0.3)  # unsure contact-wire points: not counted
+    net[250:300] = 4  # ... whatever the network says there
+    got = ag.agreement(net, teacher, probs, 0.5)
+    assert got["rail"] == pytest.approx(0.5)
+    assert got["contact_wire"] == pytest.approx(1.0)
+    assert got["catenary_wire"] is None and got["mast"] is None  # nothing to compare
+
+
+def test_a_class_only_the_network_finds_agrees_zero_and_falls_back():
+    teacher = np.zeros(400, np.uint8)
+    net = teacher.copy()
+    net[:80] = classes.MAST
+    got = ag.agreement(net, teacher, _teacher(teacher), 0.5)
+    assert got["mast"] == 0.0
+    assert ag.disagreeing(got, 0.6) == ["mast"]
+    idx, _ = ag.blend(net, None, teacher, _teacher(teacher), ["mast"])
+    assert not (idx == classes.MAST).any()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.integers(0, K - 1), min_size=1, max_size=300),
+    st.lists(st.integers(0, K - 1), min_size=300, max_size=300),
+    st.sets(st.sampled_from([classes.NAMES[k] for k in classes.RAILWAY_INDICES])),
+)
+def test_blend_takes_the_teacher_exactly_on_the_fallback_classes(net_l, teach_l, fallback):
+    net = np.array(net_l, np.uint8)
+    teacher = np.array(teach_l[: len(net)], np.uint8)
+    tp = _teacher(teacher)
+    rng = np.random.default_rng(len(net))
+    np_ = rng.random((len(net), K)).astype(np.float32)
+    idx, probs = ag.blend(net, np_, teacher, tp, sorted(fallback))
+    ks = [classes.NAMES.index(n) for n in fallback]
+    take = np.isin(net, ks) | np.isin(teacher, ks)
+    assert len(idx) == len(net)  # no point dropped or moved
+    assert np.array_equal(idx[take], teacher[take]) and np.array_equal(idx[~take], net[~take])
+    assert np.array_equal(probs[take], tp[take]) and np.array_equal(probs[~take], np_[~take])
+
+
+def _run(tmp_path, small_tile, method, *extra):
+    src = tmp_path / "in"
+    src.mkdir(exist_ok=True)
+    (src / "a.laz").write_bytes(small_tile["input"].read_bytes())
+    (src / "b.laz").write_bytes(small_tile["input"].read_bytes())
+    out = tmp_path / f"out_{method}"
+    main(["segment", str(src), str(out), "--method", method, "--no-progress", *extra])
+    return out
+
+
+def test_auto_with_a_model_that_disagrees_gives_the_teachers_labels(tmp_path, small_tile, capsys):
+    """A network that knows nothing (the tiny test model) agrees with the rules on no class:
+    auto then writes exactly what the classical method writes, and says so per tile."""
+    from netmodels import tiny_onnx
+
+    model = str(tiny_onnx()[0])
+    auto = _run(tmp_path, small_tile, "auto", "--model", model)
+    err = capsys.readouterr().err
+    assert err.count("the teacher's labels taken for") == 2
+    assert "network vs classical teacher" in err
+    classical = _run(tmp_path, small_tile, "classical")
+    for name in ("a.laz", "b.laz"):
+        a, c = laspy.read(auto / name), laspy.read(classical / name)
+        assert np.array_equal(a.classification, c.classification)
+    manifest = json.loads((auto / ".railseg-manifest.json").read_text())
+    entry = next(iter(manifest["tiles"].values()))
+    assert set(entry["agreement"]) == {classes.NAMES[k] for k in classes.RAILWAY_INDICES}
+    assert entry["fallback"]  # stored with the output
+
+
+def test_net_keeps_its_own_labels_and_warns(tmp_path, small_tile, capsys):
+    from netmodels import tiny_onnx
+
+    out = _run(tmp_path, small_tile, "net", "--model", str(tiny_onnx()[0]))
+    err = capsys.readouterr().err
+    assert "--method auto falls back to the rules" in err
+    manifest = json.loads((out / ".railseg-manifest.json").read_text())
+    assert all(e["fallback"] == [] for e in manifest["tiles"].values())
+
+
+def test_infer_defaults_to_auto():
+    import infer
+
+    assert infer.segment_args(["a", "b"])[:3] == ["segment", "--method", "auto"]
+    assert infer.segment_args(["a", "b", "--method", "net"]) == [
+        "segment",
+        "a",
+        "b",
+        "--method",
+        "net",
+    ]
