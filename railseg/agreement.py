@@ -6,9 +6,23 @@ run, per tile and railway class, :func:`agreement` is the IoU of the network's a
 teacher's labels over the points where the teacher is confident (its "other" points and the
 class points it gives a confidence of at least ``min_confidence``). A class that neither
 labels on at least :data:`MIN_POINTS` of those points has no agreement (None): nothing to
-compare. :func:`blend` (``--method auto``) keeps the network's labels of each class that
-agrees, and gives the teacher's labels to the points of a class that does not (the points
-either of them puts in it).
+compare.
+
+The agreement is what a run reports; it is low both where the network is wrong and where the
+teacher is (it misses a track, or half a rail), and on the development families the network
+was the better one in most tiles of low agreement (``docs/network.md``). ``--method auto``
+therefore falls back on a class only on evidence that the network is the one wrong there
+(:func:`fallback_reasons`, on the teacher's confident points):
+
+- **missed**: the network labels under :data:`MIN_COVERAGE` of the teacher's class points;
+- **confused**: it labels more than :data:`MAX_CONFUSED` of the teacher's points of one
+  railway class as another railway class (both classes fall back: wires called masts);
+- **over-labelled**: more than :data:`MAX_SPILL` of its class points lie where the teacher is
+  sure of "other" (ballast called rail).
+
+A tile in which the teacher finds no railway at all keeps the network's labels (the teacher
+is silent there: a sparse or unusual tile), with a note. :func:`blend` gives the teacher's
+labels to the points either of them puts in a class that falls back.
 """
 
 from __future__ import annotations
@@ -20,6 +34,12 @@ from railseg import classes
 #: Fewer points than this in a class's union (over the teacher's confident points): no
 #: agreement is measured for it (None).
 MIN_POINTS = 50
+#: ``auto`` falls back on a class whose teacher points the network labels less than this share
+MIN_COVERAGE = 0.3
+#: ... or of whose teacher points it labels more than this share as one other railway class
+MAX_CONFUSED = 0.5
+#: ... or whose network points lie where the teacher is sure of "other" beyond this share
+MAX_SPILL = 0.5
 
 
 def agreement(
@@ -44,9 +64,45 @@ def agreement(
     return out
 
 
-def disagreeing(agree: dict[str, float | None], min_agreement: float) -> list[str]:
-    """The class names whose agreement is below ``min_agreement`` (None never is)."""
-    return [name for name, v in agree.items() if v is not None and v < min_agreement]
+def fallback_reasons(
+    net: np.ndarray, teacher: np.ndarray, teacher_probs: np.ndarray, min_confidence: float
+) -> dict[str, str]:
+    """Class name -> why ``auto`` takes the teacher's labels for it (module docstring); empty
+    where the teacher finds no railway on its confident points."""
+    net, teacher = np.asarray(net), np.asarray(teacher)
+    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
+    sure = conf[:, 0] >= min_confidence
+    n, t = net[sure], teacher[sure]
+    counts = {k: int(np.count_nonzero(t == k)) for k in classes.RAILWAY_INDICES}
+    out: dict[str, str] = {}
+    if not any(c >= MIN_POINTS for c in counts.values()):
+        return out
+    names = classes.NAMES
+    for k in classes.RAILWAY_INDICES:
+        tk = t == k
+        if counts[k] >= MIN_POINTS:
+            got = n[tk]
+            cov = float(np.count_nonzero(got == k) / counts[k])
+            if cov < MIN_COVERAGE:
+                out.setdefault(names[k], f"the network labels {cov:.0%} of the teacher's points")
+            for j in classes.RAILWAY_INDICES:
+                share = float(np.count_nonzero(got == j) / counts[k]) if j != k else 0.0
+                if share > MAX_CONFUSED:
+                    why = f"the network labels {share:.0%} of the teacher's {names[k]} {names[j]}"
+                    out.setdefault(names[k], why)
+                    out.setdefault(names[j], why)
+        nk = n == k
+        if counts[k] >= MIN_POINTS and np.count_nonzero(nk) >= MIN_POINTS:
+            spill = float(np.count_nonzero(nk & (t == classes.OTHER)) / np.count_nonzero(nk))
+            if spill > MAX_SPILL:
+                why = f"{spill:.0%} of the network's points lie where the teacher is sure of other"
+                out.setdefault(names[k], why)
+    return out
+
+
+def teacher_silent(teacher: np.ndarray) -> bool:
+    """Whether the teacher labels no railway point at all."""
+    return not bool(np.isin(np.asarray(teacher), classes.RAILWAY_INDICES).any())
 
 
 def blend(

@@ -129,21 +129,20 @@ def _with_network(
             f"{net.cfg.block_m:g} m blocks of under {MIN_BLOCK_POINTS} points, too sparse "
             "to show a railway: labelled other without the network"
         )
-    cfg = settings.net
-    agree = ag.agreement(indices, teacher, teacher_probs, cfg.agree_confidence)
-    low = ag.disagreeing(agree, cfg.agree_min)
-    fallback = low if method is Method.auto else []
+    conf = settings.net.agree_confidence
+    agree = ag.agreement(indices, teacher, teacher_probs, conf)
+    reasons = ag.fallback_reasons(indices, teacher, teacher_probs, conf)
+    fallback = sorted(reasons) if method is Method.auto else []
     if checks is not None:
         checks.update(agreement=agree, fallback=fallback)
-    if low:
-        what = (
-            "the teacher's labels taken for " + ", ".join(low)
-            if fallback
-            else "the network may not suit this survey (--method auto falls back to the rules)"
-        )
+    if reasons:
+        what = "the teacher's labels taken" if fallback else "--method auto takes the rules' here"
+        whys = "; ".join(f"{k}: {v}" for k, v in reasons.items())
+        notes.append(f"{src}: network disagrees with the classical teacher ({whys}): {what}")
+    elif ag.teacher_silent(teacher) and np.isin(indices, classes.RAILWAY_INDICES).any():
         notes.append(
-            f"{src}: network agrees with the classical teacher below {cfg.agree_min:g} "
-            f"({ag.describe(agree)}): {what}"
+            f"{src}: the classical teacher finds no railway here and the network does; "
+            "its labels are kept unchecked"
         )
     return ag.blend(indices, probs, teacher, teacher_probs, fallback)
 

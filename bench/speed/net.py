@@ -106,14 +106,19 @@ def torch_vs_ort(model: Path, tile: Path, threads: int) -> dict:
 
 
 def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
-    """Interleaved runs: classical read -> classify -> write and net read -> predict -> write."""
+    """Interleaved runs: classical read -> classify -> write, net read -> predict -> write, and
+    ``--method auto``'s read -> teacher + network + agreement -> write."""
     from railseg.classical import classify
     from railseg.classical.config import ClassicalConfig
+    from railseg.config import Settings
     from railseg.io.las import read_tile, write_prediction
     from railseg.net.runtime import OnnxSegmenter
+    from railseg.segment import classify_tile
 
     seg = OnnxSegmenter(model, threads=threads, preset="als")
-    keys = ("classical", "net", "net_predict", "classical_cpu", "net_cpu")
+    settings = Settings()
+    settings.net = settings.net.model_copy(update={"model": model, "threads": threads})
+    keys = ("classical", "net", "net_predict", "classical_cpu", "net_cpu", "auto")
     res: dict[str, list[float]] = {k: [] for k in keys}
     n = 0
     for _ in range(2):
@@ -132,6 +137,11 @@ def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
         write_prediction(t, out / "net.las", idx, probs)
         res["net"].append(time.perf_counter() - t0)
         res["net_cpu"].append(time.process_time() - c0)
+        t0 = time.perf_counter()
+        t = read_tile(tile)
+        idx, probs = classify_tile(t, settings, "auto")
+        write_prediction(t, out / "auto.las", idx, probs)
+        res["auto"].append(time.perf_counter() - t0)
         n = len(t)
     stages = dict(seg.timings)
     return {"points": n, **{k: min(v) for k, v in res.items()}, "stages": stages}
@@ -250,6 +260,8 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
         f"| classical pipeline end to end, same tile | {e2e['classical']:.2f} s, "
         f"{cl_rate / 1e3:.0f}k points/s |",
         f"| net / classical throughput (wall) | **{net_rate / cl_rate:.2f}** |",
+        f"| `--method auto` end to end (teacher, network, agreement), same tile | "
+        f"{e2e['auto']:.2f} s, {n / e2e['auto'] / 1e3:.0f}k points/s |",
         f"| CPU seconds, net / classical (load-independent) | {e2e['net_cpu']:.2f} / "
         f"{e2e['classical_cpu']:.2f} s: throughput ratio "
         f"**{e2e['classical_cpu'] / e2e['net_cpu']:.2f}** |",

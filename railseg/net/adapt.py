@@ -44,6 +44,9 @@ from railseg.net.sources import Cloud, confidence_labels, read_als
 
 #: The model ``adapt`` starts from unless given ``--base``.
 BASE = Path(__file__).resolve().parents[1] / "models" / "als.onnx"
+#: Seconds of the budget kept for the final model's export and check, and for the start of
+#: the process before the budget is counted (imports: about 5 s on 2 cores).
+WRITE_SECONDS = 15.0
 #: Cross-entropy weights of other, rail, contact wire, catenary wire, mast (as in training).
 CLASS_WEIGHTS = [1.0, 2.0, 4.0, 4.0, 2.0]
 
@@ -160,7 +163,7 @@ def adapt(
 ) -> Card:
     """Adapt the network to ``paths`` and write it to ``out`` (module docstring)."""
     t0 = time.perf_counter()
-    budget = opts.minutes * 60.0
+    budget = opts.minutes * 60.0 - WRITE_SECONDS
     say = progress or (lambda what, frac: None)
     check_base(opts.base)
     say("teacher labels", 0.0)

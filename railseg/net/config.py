@@ -78,14 +78,6 @@ class NetRunConfig(Section):
         None,
         description="ONNX model of --method net (default: the shipped railseg/models/als.onnx)",
     )
-    agree_min: float = Field(
-        0.6,
-        ge=0.0,
-        le=1.0,
-        description="--method auto: a railway class whose agreement with the classical teacher "
-        "(IoU over the teacher's confident points) is below this takes the teacher's labels; "
-        "--method net warns below it (railseg/agreement.py)",
-    )
     agree_confidence: float = Field(
         0.5,
         ge=0.0,

@@ -36,15 +36,29 @@ def test_agreement_is_the_iou_over_the_teachers_confident_points():
     assert got["catenary_wire"] is None and got["mast"] is None  # nothing to compare
 
 
-def test_a_class_only_the_network_finds_agrees_zero_and_falls_back():
-    teacher = np.zeros(400, np.uint8)
-    net = teacher.copy()
-    net[:80] = classes.MAST
-    got = ag.agreement(net, teacher, _teacher(teacher), 0.5)
-    assert got["mast"] == 0.0
-    assert ag.disagreeing(got, 0.6) == ["mast"]
-    idx, _ = ag.blend(net, None, teacher, _teacher(teacher), ["mast"])
-    assert not (idx == classes.MAST).any()
+def test_auto_falls_back_on_evidence_that_the_network_is_wrong():
+    rng = np.random.default_rng(0)
+    teacher = np.zeros(2000, np.uint8)
+    teacher[:200], teacher[200:300], teacher[300:400] = classes.RAIL, classes.CONTACT_WIRE, 4
+    probs = _teacher(teacher)
+    good = teacher.copy()
+    good[rng.choice(2000, 40, replace=False)] = 0
+    assert ag.fallback_reasons(good, teacher, probs, 0.5) == {}
+    missed = teacher.copy()
+    missed[:180] = classes.OTHER  # 10 % of the teacher's rail
+    assert list(ag.fallback_reasons(missed, teacher, probs, 0.5)) == ["rail"]
+    confused = teacher.copy()
+    confused[200:300] = classes.MAST  # contact wire called mast
+    assert set(ag.fallback_reasons(confused, teacher, probs, 0.5)) == {"contact_wire", "mast"}
+    spilled = teacher.copy()
+    spilled[400:1200] = classes.RAIL  # ballast called rail: 80 % of its rail is "other"
+    why = ag.fallback_reasons(spilled, teacher, probs, 0.5)
+    assert list(why) == ["rail"] and "sure of other" in why["rail"]
+    silent = np.zeros(2000, np.uint8)  # a teacher that finds nothing never overrules
+    assert ag.fallback_reasons(spilled, silent, _teacher(silent), 0.5) == {}
+    assert ag.teacher_silent(silent) and not ag.teacher_silent(teacher)
+    idx, _ = ag.blend(confused, None, teacher, probs, ["contact_wire", "mast"])
+    assert np.array_equal(idx, teacher)
 
 
 @settings(max_examples=60, deadline=None)
@@ -85,7 +99,7 @@ def test_auto_with_a_model_that_disagrees_gives_the_teachers_labels(tmp_path, sm
     model = str(tiny_onnx()[0])
     auto = _run(tmp_path, small_tile, "auto", "--model", model)
     err = capsys.readouterr().err
-    assert err.count("the teacher's labels taken for") == 2
+    assert err.count("the teacher's labels taken") == 2
     assert "network vs classical teacher" in err
     classical = _run(tmp_path, small_tile, "classical")
     for name in ("a.laz", "b.laz"):
@@ -102,19 +116,6 @@ def test_net_keeps_its_own_labels_and_warns(tmp_path, small_tile, capsys):
 
     out = _run(tmp_path, small_tile, "net", "--model", str(tiny_onnx()[0]))
     err = capsys.readouterr().err
-    assert "--method auto falls back to the rules" in err
+    assert "--method auto takes the rules' here" in err
     manifest = json.loads((out / ".railseg-manifest.json").read_text())
     assert all(e["fallback"] == [] for e in manifest["tiles"].values())
-
-
-def test_infer_defaults_to_auto():
-    import infer
-
-    assert infer.segment_args(["a", "b"])[:3] == ["segment", "--method", "auto"]
-    assert infer.segment_args(["a", "b", "--method", "net"]) == [
-        "segment",
-        "a",
-        "b",
-        "--method",
-        "net",
-    ]

@@ -65,9 +65,9 @@ def _infer_module():
     return mod
 
 
-def test_infer_py_runs_the_network_unless_told_otherwise(tmp_path, capsys):
+def test_infer_py_runs_auto_unless_told_otherwise(tmp_path, capsys):
     infer = _infer_module()
-    assert infer.segment_args(["a", "b"]) == ["segment", "--method", "net", "a", "b"]
+    assert infer.segment_args(["a", "b"]) == ["segment", "--method", "auto", "a", "b"]
     assert infer.segment_args(["a", "b", "--method", "classical"])[1:4] == ["a", "b", "--method"]
     assert infer.segment_args(["--method=classical", "a", "b"]) == [
         "segment", "--method=classical", "a", "b"]  # fmt: skip
