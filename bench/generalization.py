@@ -1,7 +1,8 @@
 """Out-of-distribution ALS quality: survey family x method, and adapted-on x tested-on.
 
     python -m bench.generalization                        # every family, 3 min adaptations
-    python -m bench.generalization --families uav external --adapt-minutes 2
+    python -m bench.generalization --families uav-dense external --adapt-minutes 2
+    python -m bench.generalization --families --extra bench/data/heldout_7400 --no-adapt
 
 Test families are folders of 3 synthetic tiles of 100 m, each drawn outside what the shipped
 model trained on in one respect (generated here on first use, from seeds no training or
@@ -87,7 +88,9 @@ def cell(iou: np.ndarray) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--families", nargs="+", default=[*FAMILIES, "external"])
+    ap.add_argument("--families", nargs="*", default=[*FAMILIES, "external"])
+    ap.add_argument("--extra", nargs="*", type=Path, default=[], help="more folders of tiles")
+    ap.add_argument("--no-adapt", action="store_true", help="rules, network and auto only")
     ap.add_argument("--model", type=Path, default=ROOT / "railseg" / "models" / "als.onnx")
     ap.add_argument("--adapt-minutes", type=float, default=3.0)
     ap.add_argument("--no-matrix", action="store_true", help="adapted models on their own only")
@@ -95,7 +98,7 @@ def main() -> None:
     a = ap.parse_args()
     from railseg.net.adapt import AdaptOptions, adapt
 
-    folders = {f: family_folder(f) for f in a.families}
+    folders = {f: family_folder(f) for f in a.families} | {p.name: p for p in a.extra}
     rw = list(RAILWAY_INDICES)
     rows: dict[str, dict[str, np.ndarray]] = {}
     matrix: dict[str, dict[str, float]] = {}
@@ -103,10 +106,13 @@ def main() -> None:
         for fam, folder in folders.items():
             t0 = time.perf_counter()
             got = {m: scores(folder, m, a.model) for m in ("classical", "net", "auto")}
+            rows[fam] = got
+            if a.no_adapt:
+                print(f"{fam}: " + ", ".join(f"{m} {cell(v)}" for m, v in got.items()), flush=True)
+                continue
             out = Path(tmp) / f"{fam}.onnx"
             card = adapt(inputs(folder), out, Settings().classical, AdaptOptions(a.adapt_minutes))
             got["adapted"] = scores(folder, "net", out)
-            rows[fam] = got
             others = [f for f in folders if f != fam] if not a.no_matrix else []
             matrix[fam] = {fam: float(got["adapted"][rw].mean())}
             for other in others:
@@ -129,9 +135,13 @@ def main() -> None:
         "|---|---|---|---|---|---|",
     ]
     for fam, got in rows.items():
+        cells = " | ".join(cell(got[m]) for m in got)
+        if a.no_adapt:
+            lines.append(f"| {fam} | {cells} |")
+            continue
         gain = got["adapted"][rw].mean() - got["classical"][rw].mean()
-        lines.append(f"| {fam} | " + " | ".join(cell(got[m]) for m in got) + f" | {gain:+.3f} |")
-    if not a.no_matrix:
+        lines.append(f"| {fam} | {cells} | {gain:+.3f} |")
+    if not a.no_matrix and not a.no_adapt:
         fams = list(matrix)
         lines += [
             "",

@@ -66,6 +66,13 @@ def adapt(
         int | None,
         typer.Option(min=1, help="Steps per round instead of the time budget (reproducible)."),
     ] = None,
+    teacher: Annotated[
+        str,
+        typer.Option(
+            help="The first round's labels: rules (the classical teacher) or auto (the base "
+            "model where the rules show no sign of it being wrong)."
+        ),
+    ] = "rules",
     config: Annotated[
         Path | None, typer.Option("--config", "-c", help="YAML: the teacher's settings.")
     ] = None,
@@ -80,8 +87,10 @@ def adapt(
     from railseg.net.adapt import adapt as run
     from railseg.threads import onnx_threads
 
+    if teacher not in ("rules", "auto"):
+        raise InputError(teacher, "unknown --teacher; use rules or auto")
     paths = tiles_of(tiles)
-    opts = AdaptOptions(minutes=minutes, seed=seed, rounds=rounds, steps=steps)
+    opts = AdaptOptions(minutes=minutes, seed=seed, rounds=rounds, steps=steps, teacher=teacher)
     if base is not None:
         if not base.is_file():
             raise InputError(base, "model file not found (--base)")

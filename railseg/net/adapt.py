@@ -64,6 +64,9 @@ class AdaptOptions:
     min_confidence: float = 0.5
     student_confidence: float = 0.9
     anchor_share: float = 0.25
+    # the first round's labels: "rules" (the classical teacher's) or "auto" (the base model
+    # where the rules show no sign of it being wrong, the rules elsewhere: railseg.agreement)
+    teacher: str = "rules"
     lr: float = 0.002
     threads: int = 2
 
@@ -74,9 +77,10 @@ class Survey:
 
     path: Path
     cloud: Cloud
-    teacher: np.ndarray  # training indices (N,)
+    teacher: np.ndarray  # training indices (N,): the rules'
     teacher_probs: np.ndarray  # (N, K)
-    sure: np.ndarray  # bool (N,): the teacher's confident points
+    target: np.ndarray  # the first round's labels (the rules', or the auto blend's)
+    sure: np.ndarray  # bool (N,): the confident points of ``target``
 
 
 @dataclass
@@ -99,17 +103,26 @@ class Card:
 Progress = Callable[[str, float], None]
 
 
-def teach(paths: list[Path], cfg: ClassicalConfig, min_confidence: float) -> list[Survey]:
-    """Each tile read once and labelled by the teacher; an error when it finds no railway."""
+def teach(
+    paths: list[Path], cfg: ClassicalConfig, opts: AdaptOptions, base: OnnxSegmenter | None = None
+) -> list[Survey]:
+    """Each tile read once and labelled by the teacher (with ``base``, the auto blend of it and
+    the rules); an error when the rules find no railway."""
     from railseg.classical import classify
 
     out = []
     for path in paths:
         cloud, codes = read_als(path)
         idx, probs = classify(cloud.xyz, codes, cfg)
-        cloud.labels, cloud.weights = confidence_labels(idx, probs, min_confidence)
+        target, target_probs = idx, probs
+        if base is not None:
+            c = cloud
+            n, nprobs = base.predict(c.xyz, c.intensity, c.return_number, c.number_of_returns)
+            why = ag.fallback_reasons(n, idx, probs, opts.min_confidence)
+            target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why))
+        cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
         sure = cloud.labels != IGNORE_INDEX
-        out.append(Survey(path, cloud, idx, probs, sure))
+        out.append(Survey(path, cloud, idx, probs, np.asarray(target), sure))
     if not any(np.isin(s.teacher, RAILWAY_INDICES).any() for s in out):
         raise RailsegError(
             f"the classical teacher finds no railway in any of the {len(out)} tile(s); "
@@ -135,7 +148,7 @@ def relabel(surveys: list[Survey], model_file: Path, opts: AdaptOptions) -> list
         idx, probs = seg.predict(c.xyz, c.intensity, c.return_number, c.number_of_returns)
         agree.append(ag.agreement(idx, s.teacher, s.teacher_probs, opts.min_confidence))
         conf = probs[np.arange(len(idx)), idx]
-        both = s.sure & (idx == s.teacher)
+        both = s.sure & (idx == s.target)
         student = ~s.sure & (conf >= opts.student_confidence)
         keep = both | student
         c.labels = np.where(keep, idx, IGNORE_INDEX).astype(np.uint8)
@@ -167,7 +180,8 @@ def adapt(
     say = progress or (lambda what, frac: None)
     check_base(opts.base)
     say("teacher labels", 0.0)
-    surveys = teach(paths, cfg, opts.min_confidence)
+    base = OnnxSegmenter(opts.base, threads=opts.threads) if opts.teacher == "auto" else None
+    surveys = teach(paths, cfg, opts, base)
     anchors = load_anchor(opts.anchor) if opts.anchor_share > 0 else []
     module = RailSegModule(preset="als", lr=opts.lr, class_weights=CLASS_WEIGHTS, freeze_norm=True)
     init = initial_model(opts.base)

@@ -73,6 +73,7 @@ def test_adapt_refuses_bad_input_with_one_line(tmp_path, capsys, no_railway_tile
     _fails(["adapt", str(no_railway_tile), str(out), "--base", str(scan)], capsys, "not an ALS")
     _fails(["adapt", str(no_railway_tile), str(tmp_path / "no" / "m.onnx")], capsys, "not exist")
     _fails(["adapt", str(no_railway_tile), str(no_railway_tile)], capsys, "refusing to write")
+    _fails(["adapt", str(no_railway_tile), str(out), "--teacher", "x"], capsys, "unknown --teacher")
     assert not out.exists() and not out.with_suffix(".json").exists()
 
 
