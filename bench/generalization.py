@@ -134,6 +134,9 @@ def main() -> None:
         "| family | classical | shipped (net) | auto | adapted | adapted mIoU - classical |",
         "|---|---|---|---|---|---|",
     ]
+    if a.no_adapt:
+        lines[4] = f"Pooled IoU, {names}; model `{a.model.name}`."
+        lines[-2:] = ["| folder | classical | shipped (net) | auto |", "|---|---|---|---|"]
     for fam, got in rows.items():
         cells = " | ".join(cell(got[m]) for m in got)
         if a.no_adapt:
