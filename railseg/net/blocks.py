@@ -38,6 +38,10 @@ class Blocks:
         return self.index[pos]
 
 
+#: Points handled at a time while the blocks are found (bounds the temporary arrays).
+CHUNK = 1 << 20
+
+
 def block_index(xyz: np.ndarray, block: float, overlap: float) -> Blocks:
     """The :class:`Blocks` of ``xyz``: occupied ``block`` squares grown by ``overlap``.
 
@@ -49,42 +53,57 @@ def block_index(xyz: np.ndarray, block: float, overlap: float) -> Blocks:
     lo = np.array([x.min(), y.min()])
     if x.max() - lo[0] <= block + 2 * overlap and y.max() - lo[1] <= block + 2 * overlap:
         return Blocks(np.arange(n), np.array([0, n]))
-    i = np.floor((x - lo[0]) / block).astype(np.int64)
-    j = np.floor((y - lo[1]) / block).astype(np.int64)
+    # memory: int32 cells and int8 sides per point; each neighbour's candidates by mask
+    i = np.floor((x - lo[0]) / block).astype(np.int32)
+    j = np.floor((y - lo[1]) / block).astype(np.int32)
     ny = int(j.max()) + 3
-    cell = (i + 1) * ny + (j + 1)
+    cell = (i.astype(np.int64) + 1) * ny + (j + 1)
     keys = np.unique(cell)
     # a point can reach the grown square of a neighbour only within ``overlap`` of its side
     near = overlap + 1e-9 * block
-    fx, fy = x - (lo[0] + i * block), y - (lo[1] + j * block)
-    side_x = np.where(fx < near, -1, np.where(fx >= block - near, 1, 0))
-    side_y = np.where(fy < near, -1, np.where(fy >= block - near, 1, 0))
-    hits_key, hits_pt = [], []
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            pts = np.arange(n)
-            if di != 0:
-                pts = pts[side_x[pts] == di]
-            if dj != 0:
-                pts = pts[side_y[pts] == dj]
-            if not len(pts):
-                continue
-            want = cell[pts] + di * ny + dj
-            if di or dj:
-                k = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
-                occupied = keys[k] == want
-                pts, want = pts[occupied], want[occupied]
-            ci, cj = want // ny, want % ny
-            x0 = lo[0] + (ci - 1) * block - overlap
-            y0 = lo[1] + (cj - 1) * block - overlap
-            px, py = x[pts], y[pts]
-            inside = (px >= x0) & (px < x0 + block + 2 * overlap)
-            inside &= (py >= y0) & (py < y0 + block + 2 * overlap)
-            hits_key.append(want[inside])
-            hits_pt.append(pts[inside])
-    rank = np.searchsorted(keys, np.concatenate(hits_key))
-    pair = rank * np.int64(n) + np.concatenate(hits_pt)
+    side_x = _side(x - (lo[0] + i * block), block, near)
+    side_y = _side(y - (lo[1] + j * block), block, near)
+    del i, j
+    pairs = []  # (block rank) * n + point, a chunk of points at a time (bounded memory)
+    for c0 in range(0, n, CHUNK):
+        c1 = min(n, c0 + CHUNK)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                mask = np.ones(c1 - c0, bool)
+                if di:
+                    mask &= side_x[c0:c1] == di
+                if dj:
+                    mask &= side_y[c0:c1] == dj
+                pts = np.flatnonzero(mask) + c0
+                if not len(pts):
+                    continue
+                want = cell[pts] + di * ny + dj
+                if di or dj:
+                    k = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+                    occupied = keys[k] == want
+                    pts, want = pts[occupied], want[occupied]
+                ci, cj = want // ny, want % ny
+                x0 = lo[0] + (ci - 1) * block - overlap
+                y0 = lo[1] + (cj - 1) * block - overlap
+                px, py = x[pts], y[pts]
+                inside = (px >= x0) & (px < x0 + block + 2 * overlap)
+                inside &= (py >= y0) & (py < y0 + block + 2 * overlap)
+                rank = np.searchsorted(keys, want[inside])
+                pairs.append(rank * np.int64(n) + pts[inside])
+    del cell, side_x, side_y, x, y
+    pair = np.concatenate(pairs)
+    del pairs
     pair.sort()
     b = pair // n
     first = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
-    return Blocks(pair % n, np.append(first, len(pair)).astype(np.int64))
+    del b
+    pair %= n
+    return Blocks(pair, np.append(first, len(pair)).astype(np.int64))
+
+
+def _side(frac: np.ndarray, block: float, near: float) -> np.ndarray:
+    """(N,) int8: -1 within ``near`` of a square's low side, 1 of its high side, else 0."""
+    out = np.zeros(len(frac), np.int8)
+    out[frac >= block - near] = 1
+    out[frac < near] = -1  # the low side first, as the rule reads
+    return out
