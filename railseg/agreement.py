@@ -42,18 +42,26 @@ MAX_CONFUSED = 0.5
 MAX_SPILL = 0.5
 
 
+def _confident(
+    net: np.ndarray, teacher: np.ndarray, teacher_probs: np.ndarray, min_confidence: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The network's and the teacher's labels of the points where the teacher's probability
+    of its own label is at least ``min_confidence``."""
+    net, teacher = np.asarray(net), np.asarray(teacher)
+    if len(net) != len(teacher) or len(teacher_probs) != len(teacher):
+        raise ValueError("net, teacher and teacher_probs need one row per point")
+    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
+    sure = conf[:, 0] >= min_confidence
+    return net[sure], teacher[sure]
+
+
 def agreement(
     net: np.ndarray, teacher: np.ndarray, teacher_probs: np.ndarray, min_confidence: float
 ) -> dict[str, float | None]:
     """Per railway class name: the IoU of ``net`` and ``teacher`` (training indices, (N,))
     over the points where the teacher's probability of its own label is at least
     ``min_confidence``; None where that union holds fewer than :data:`MIN_POINTS` points."""
-    net, teacher = np.asarray(net), np.asarray(teacher)
-    if len(net) != len(teacher) or len(teacher_probs) != len(teacher):
-        raise ValueError("net, teacher and teacher_probs need one row per point")
-    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
-    sure = conf[:, 0] >= min_confidence
-    n, t = net[sure], teacher[sure]
+    n, t = _confident(net, teacher, teacher_probs, min_confidence)
     out: dict[str, float | None] = {}
     for k in classes.RAILWAY_INDICES:
         a, b = n == k, t == k
@@ -69,10 +77,7 @@ def fallback_reasons(
 ) -> dict[str, str]:
     """Class name -> why ``auto`` takes the teacher's labels for it (module docstring); empty
     where the teacher finds no railway on its confident points."""
-    net, teacher = np.asarray(net), np.asarray(teacher)
-    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
-    sure = conf[:, 0] >= min_confidence
-    n, t = net[sure], teacher[sure]
+    n, t = _confident(net, teacher, teacher_probs, min_confidence)
     counts = {k: int(np.count_nonzero(t == k)) for k in classes.RAILWAY_INDICES}
     out: dict[str, str] = {}
     if not any(c >= MIN_POINTS for c in counts.values()):
@@ -125,8 +130,3 @@ def blend(
         probs = np.array(net_probs, copy=True)
         probs[take] = np.asarray(teacher_probs)[take]
     return idx, probs
-
-
-def describe(agree: dict[str, float | None]) -> str:
-    """``rail 0.93, contact_wire 0.88, catenary_wire -, mast 0.71`` (- : nothing to compare)."""
-    return ", ".join(f"{k} {'-' if v is None else f'{v:.2f}'}" for k, v in agree.items())

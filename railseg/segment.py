@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 class Method(StrEnum):
     """How tiles are segmented: the rules, the point network (ONNX), or ``auto``: the
-    network where it agrees with the rules, the rules where it does not
+    network, with the rules' labels for the classes the rules show it gets wrong
     (:mod:`railseg.agreement`)."""
 
     classical = "classical"
@@ -61,7 +61,7 @@ def classify_tile(
     return numbers too, and is checked against the teacher (:func:`_with_network`).
     """
     xyz, codes = context if context is not None else (tile.local_xyz(), tile.classification)
-    indices, probs = classify_points(xyz, codes, settings, Method.classical, own=len(tile))
+    indices, probs = classify_points(xyz, codes, settings, own=len(tile))
     if Method(method) is Method.classical:
         return indices, probs
     return _with_network(tile, settings, Method(method), indices, probs, notes, checks)
@@ -201,17 +201,11 @@ def _with_context(
 
 
 def classify_points(
-    xyz: np.ndarray,
-    codes: np.ndarray,
-    settings: Settings,
-    method: Method | str,
-    own: int | None = None,
+    xyz: np.ndarray, codes: np.ndarray, settings: Settings, own: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(indices (N,) uint8, probs (N, K) float32) of local float32 points and their codes;
-    with ``own``, of the first ``own`` points only (the rest is context)."""
-    if Method(method) is Method.net:
-        indices, probs = segmenter(settings).predict(xyz)
-        return indices[:own], probs[:own]
+    """The classical teacher's (indices (N,) uint8, probs (N, K) float32) of local float32
+    points and their codes; with ``own``, of the first ``own`` points only (the rest is
+    context)."""
     from railseg.classical import classify
 
     return classify(xyz, codes, settings.classical, own=own)

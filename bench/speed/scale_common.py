@@ -172,14 +172,13 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
         own, own_codes = tile.local_xyz(), tile.classification
         ctx = np.concatenate([own, (xyz - tile.origin).astype(np.float32)])
         both = np.concatenate([own_codes, codes])
-        idx, probs = clock("classify_own", classify_points, own, own_codes, settings, "classical")
+        idx, probs = clock("classify_own", classify_points, own, own_codes, settings)
         clock(
             "classify_with_context",
             partial(classify_points, own=len(own)),
             ctx,
             both,
             settings,
-            "classical",
         )
         clock("write", write_prediction, tile, Path(tmp) / src.name, idx, probs)
     shutil.rmtree(tmp)

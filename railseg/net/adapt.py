@@ -37,6 +37,7 @@ from railseg.errors import InputError, RailsegError
 from railseg.io.atomic import atomic_path
 from railseg.net.adapt_loop import train_round
 from railseg.net.anchor import ANCHOR, load_anchor
+from railseg.net.ckpt_export import write_checked
 from railseg.net.export import example_inputs, export_onnx
 from railseg.net.module import RailSegModule, initial_model
 from railseg.net.runtime import OnnxSegmenter
@@ -116,8 +117,9 @@ def teach(
         idx, probs = classify(cloud.xyz, codes, cfg)
         target, target_probs = idx, probs
         if base is not None:
-            c = cloud
-            n, nprobs = base.predict(c.xyz, c.intensity, c.return_number, c.number_of_returns)
+            n, nprobs = base.predict(
+                cloud.xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns
+            )
             why = ag.fallback_reasons(n, idx, probs, opts.min_confidence)
             target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why))
         cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
@@ -236,11 +238,6 @@ def write_model(module: RailSegModule, out: Path, card: Card) -> None:
     """The model with its card in the ONNX metadata, checked before it replaces ``out``; the
     card also as ``out`` with the suffix ``.json``."""
     text = json.dumps(asdict(card), indent=2)
-    with atomic_path(out) as tmp:
-        export_onnx(module.model, tmp, example_inputs(module.net_cfg), {"card": text})
-        try:
-            OnnxSegmenter(tmp, threads=1)
-        except InputError as exc:
-            raise InputError(out, exc.problem) from None
+    write_checked(module.model, out, {"card": text})
     with atomic_path(out.with_suffix(".json")) as tmp:
         tmp.write_text(text + "\n")

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -41,19 +41,13 @@ SURVEY_AUGMENT = Augment(
     max_points=40_000,
 )
 #: Crops of the synthetic anchor set: another survey's materials and return numbering.
-ANCHOR_AUGMENT = Augment(
-    crop="square",
-    crop_min=25.0,
+ANCHOR_AUGMENT = replace(
+    SURVEY_AUGMENT,
     crop_max=30.0,
-    centre_railway=0.7,
-    dropout=0.1,
-    density_min=0.5,
-    intensity_gain=0.1,
     intensity_gamma=0.5,
     class_intensity=0.7,
     returns_single=0.3,
     returns_drop=0.2,
-    max_points=40_000,
 )
 
 

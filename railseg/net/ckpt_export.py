@@ -8,6 +8,7 @@ from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 from railseg.io.atomic_dir import check_outside
 from railseg.net.export import example_inputs, export_onnx
+from railseg.net.model import PointVoxelNet
 from railseg.net.module import model_from_checkpoint
 from railseg.net.runtime import OnnxSegmenter
 
@@ -20,10 +21,17 @@ def export_checkpoint(checkpoint: Path | str, out: Path | str) -> str:
     checkpoint, out = Path(checkpoint), Path(out)
     check_outside(out, [checkpoint], "ONNX file")
     model = model_from_checkpoint(checkpoint)
-    with atomic_path(out) as tmp:  # a file that fails the check never replaces ``out``
-        export_onnx(model, tmp, example_inputs(model.cfg), {"checkpoint": checkpoint.name})
+    write_checked(model, out, {"checkpoint": checkpoint.name})
+    return model.cfg.preset
+
+
+def write_checked(model: PointVoxelNet, out: Path, metadata: dict[str, str]) -> None:
+    """``model`` written to ``out`` as ONNX with ``metadata``, loaded back and checked
+    (:class:`~railseg.net.runtime.OnnxSegmenter`) before it replaces ``out``: a file that
+    fails the check never does."""
+    with atomic_path(out) as tmp:
+        export_onnx(model, tmp, example_inputs(model.cfg), metadata)
         try:
             OnnxSegmenter(tmp, threads=1)
         except InputError as exc:
             raise InputError(out, exc.problem) from None
-    return model.cfg.preset

@@ -158,10 +158,6 @@ def print_agreement(report: RunReport, most: int = 20) -> None:
     for col in (*(n.removesuffix("_wire") for n in names), "rules used for"):
         table.add_column(col, justify="right")
 
-    def fell(c: dict) -> str:
-        got = c["fallback"]
-        return "every class" if len(got) == len(names) else ", ".join(got)
-
     def cell(v: float | None) -> str:
         return "-" if v is None else f"{v:.2f}"
 
@@ -176,8 +172,8 @@ def print_agreement(report: RunReport, most: int = 20) -> None:
             for k in names:
                 got = [c["agreement"][k] for _, c in checks if c["agreement"][k] is not None]
                 vals.append(cell(float(fn(got)) if got else None))
-            fell = sum(bool(c["fallback"]) for _, c in checks)
+            n_fell = sum(bool(c["fallback"]) for _, c in checks)
             table.add_row(
-                f"{label} of {len(checks)}", *vals, f"{fell} tiles" if label == "lowest" else ""
+                f"{label} of {len(checks)}", *vals, f"{n_fell} tiles" if label == "lowest" else ""
             )
     Console(stderr=True, highlight=False).print(table)
