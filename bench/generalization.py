@@ -30,7 +30,7 @@ from bench.paths import DATA, RESULTS, ROOT
 from bench.quality.net import pooled
 from railseg.classes import NAMES, RAILWAY_INDICES
 from railseg.config import Settings
-from railseg.segment import classify_tile
+from railseg.segment_tile import classify_tile
 
 #: name -> generator options (3 tiles of 100 m each).
 FAMILIES: dict[str, list[str]] = {

@@ -75,7 +75,7 @@ def _hms(minutes: float) -> str:
 def segment_net(inputs: list[Path], out: Path, model: Path) -> None:
     """``railseg segment --method net`` of each input into ``out``."""
     from railseg.config import Settings
-    from railseg.segment import segment_file
+    from railseg.segment_tile import segment_file
 
     settings = Settings()
     settings.net.model = model

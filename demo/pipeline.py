@@ -24,7 +24,7 @@ from railseg.config import Settings
 def _segment_tiles(inputs: list[Path], out: Path, settings: Settings) -> float:
     from rich.progress import track
 
-    from railseg.segment import segment_file
+    from railseg.segment_tile import segment_file
 
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob("tile_*.la[sz]"):  # predictions of an earlier run

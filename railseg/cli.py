@@ -28,7 +28,7 @@ from railseg.errors import (
     record_signals_only,
     signals_interrupt,
 )
-from railseg.segment import Method, Variant
+from railseg.segment_tile import Method, Variant
 
 app = typer.Typer(
     name="railseg",

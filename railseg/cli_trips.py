@@ -110,7 +110,7 @@ def segment_scans(
     if method == "net":
         from railseg.net.runtime import OnnxSegmenter
         from railseg.scans.pole_verify import load_verifier
-        from railseg.segment import MODELS
+        from railseg.segment_tile import MODELS
         from railseg.threads import onnx_threads
 
         n_threads = onnx_threads(threads or settings.net.threads, 0)

@@ -21,7 +21,7 @@ from railseg.classical import classify
 from railseg.classical.config import ClassicalConfig
 from railseg.config import Settings
 from railseg.io.las import read_tile, write_points
-from railseg.segment import segment_file
+from railseg.segment_tile import segment_file
 
 SIDE = 50.0
 

@@ -14,18 +14,18 @@ MAX_LINES = 300
 #: Modules (prefixes) each layer must never import, as the architecture table says.
 FORBIDDEN = {
     "railseg": ("synthetic", "demo"),
-    "railseg.io": ("railseg.classical", "railseg.segment", "railseg.cli", "railseg.metrics"),
-    "railseg.features": ("railseg.io", "railseg.classical", "railseg.segment", "railseg.cli"),
-    "railseg.classical": ("railseg.io", "railseg.segment", "railseg.cli", "railseg.metrics"),
-    "railseg.metrics": ("railseg.segment", "railseg.cli", "railseg.classical"),
-    "railseg.segment": ("railseg.cli", "railseg.survey.batch", "railseg.survey.run"),
+    "railseg.io": ("railseg.classical", "railseg.segment_tile", "railseg.cli", "railseg.metrics"),
+    "railseg.features": ("railseg.io", "railseg.classical", "railseg.segment_tile", "railseg.cli"),
+    "railseg.classical": ("railseg.io", "railseg.segment_tile", "railseg.cli", "railseg.metrics"),
+    "railseg.metrics": ("railseg.segment_tile", "railseg.cli", "railseg.classical"),
+    "railseg.segment_tile": ("railseg.cli", "railseg.survey.batch", "railseg.survey.run"),
     "railseg.survey.batch": ("railseg.cli", "railseg.survey.run"),
-    "railseg.survey.runplan": ("railseg.segment", "railseg.cli"),
-    "railseg.survey.manifest": ("railseg.segment", "railseg.cli"),
-    "railseg.survey.catalog": ("railseg.segment", "railseg.cli"),
-    "railseg.net": ("railseg.segment", "railseg.survey.batch", "railseg.survey.run", "railseg.cli"),
+    "railseg.survey.runplan": ("railseg.segment_tile", "railseg.cli"),
+    "railseg.survey.manifest": ("railseg.segment_tile", "railseg.cli"),
+    "railseg.survey.catalog": ("railseg.segment_tile", "railseg.cli"),
+    "railseg.net": ("railseg.segment_tile", "railseg.survey.batch", "railseg.survey.run", "railseg.cli"),
     "railseg.localization": (
-        "railseg.segment",
+        "railseg.segment_tile",
         "railseg.survey.batch",
         "railseg.survey.run",
         "railseg.cli",
@@ -64,7 +64,7 @@ MAY_IMPORT = {
         "railseg.classical",
         "railseg.agreement",
     ),
-    "railseg.segment": (
+    "railseg.segment_tile": (
         *BASE,
         "railseg.io",
         "railseg.classical",
@@ -78,16 +78,16 @@ MAY_IMPORT = {
     "railseg.survey.catalog": SURVEY_LOW,
     "railseg.survey.neighbours": SURVEY_LOW,
     "railseg.survey.config": ("railseg.section",),
-    "railseg.survey.batch": (*SURVEY_LOW, "railseg.segment", "railseg.config", "railseg.survey"),
+    "railseg.survey.batch": (*SURVEY_LOW, "railseg.segment_tile", "railseg.config", "railseg.survey"),
     "railseg.survey.dask_run": (
         *SURVEY_LOW,
-        "railseg.segment",
+        "railseg.segment_tile",
         "railseg.survey",
         "railseg.classical",
     ),
     "railseg.survey.run": (
         *SURVEY_LOW,
-        "railseg.segment",
+        "railseg.segment_tile",
         "railseg.config",
         "railseg.survey",
         "railseg.threads",
@@ -155,7 +155,7 @@ GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
 
 
 def test_the_graph_is_not_empty():
-    assert "railseg.cli" in GRAPH and "railseg.segment" in GRAPH["railseg.cli"]
+    assert "railseg.cli" in GRAPH and "railseg.segment_tile" in GRAPH["railseg.cli"]
 
 
 @pytest.mark.parametrize("layer", sorted(FORBIDDEN))

@@ -73,7 +73,7 @@ def test_output_equal_to_the_input_is_refused_before_reading(small_tile, tmp_pat
     def boom(*a, **k):
         raise AssertionError("a tile was read before the paths were checked")
 
-    monkeypatch.setattr("railseg.segment.read_tile", boom)
+    monkeypatch.setattr("railseg.segment_tile.read_tile", boom)
     assert _run(["segment", src, src, "--no-progress"]) == 2
     assert _run(["segment", src, tmp_path, "--no-progress"]) == 2
     assert _run(["segment", tmp_path, tmp_path, "--no-progress"]) == 2
@@ -120,7 +120,7 @@ def test_unexpected_os_errors_are_one_line(small_tile, tmp_path, capsys, monkeyp
     def full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "x.laz"))
 
-    monkeypatch.setattr("railseg.segment.write_prediction", full)
+    monkeypatch.setattr("railseg.segment_tile.write_prediction", full)
     assert _run(["segment", small_tile["input"], tmp_path / "x.laz", "--no-progress"]) == 2
     lines = _err_lines(capsys)
     assert len(lines) == 1 and "no space left on device" in lines[0]

@@ -18,7 +18,7 @@ import pytest
 from cliruns import run_cli as _run
 from tiledata import small_tile_data
 
-import railseg.segment
+import railseg.segment_tile
 import railseg.survey.batch
 import railseg.survey.manifest
 from railseg.errors import OutputError
@@ -101,7 +101,7 @@ def test_tile_changed_during_the_run_fails_and_is_redone(grid, tmp_path, monkeyp
     out = tmp_path / "out"
     inp = tmp_path / "in"
     shutil.copytree(grid[0], inp)
-    process, segment = railseg.survey.batch.process_tile, railseg.segment.segment_file
+    process, segment = railseg.survey.batch.process_tile, railseg.segment_tile.segment_file
 
     def touched_before(job):  # changed between planning and processing
         if job.src.name == "sub_01.laz":
@@ -116,7 +116,7 @@ def test_tile_changed_during_the_run_fails_and_is_redone(grid, tmp_path, monkeyp
         return res
 
     monkeypatch.setattr(railseg.survey.batch, "process_tile", touched_before)
-    monkeypatch.setattr(railseg.segment, "segment_file", touched_after)
+    monkeypatch.setattr(railseg.segment_tile, "segment_file", touched_after)
     capsys.readouterr()
     assert _run(["segment", inp, out, "--no-progress"]) == 2
     err = capsys.readouterr().err
@@ -150,7 +150,7 @@ def test_duplicate_tiles_are_named_and_never_context(grid, tmp_path, capsys):
 
 
 def test_full_disk_fails_the_tile_being_written(grid, tmp_path, monkeypatch, capsys):
-    write = railseg.segment.write_prediction
+    write = railseg.segment_tile.write_prediction
 
     def full(self, points):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -162,7 +162,7 @@ def test_full_disk_fails_the_tile_being_written(grid, tmp_path, monkeypatch, cap
                 return write(tile, dst, *args, **kw)
         return write(tile, dst, *args, **kw)
 
-    monkeypatch.setattr(railseg.segment, "write_prediction", write_or_full)
+    monkeypatch.setattr(railseg.segment_tile, "write_prediction", write_or_full)
     out = tmp_path / "out"
     capsys.readouterr()
     assert _run(["segment", grid[0], out, "--no-progress"]) == 2

@@ -52,7 +52,7 @@ from railseg.config import Settings
 from railseg.evaluate import REPORTED, evaluate_pairs, pair_files
 from railseg.evaluate import to_markdown as markdown
 from railseg.io.las import read_tile, write_prediction
-from railseg.segment import segment_file
+from railseg.segment_tile import segment_file
 
 DATA = paths.DATA
 

@@ -26,7 +26,7 @@ from railseg.io.las import read_tile
 from railseg.metrics import new_metric
 from railseg.net.runtime import OnnxSegmenter
 from railseg.net.sources import list_tiles, read_als_truth
-from railseg.segment import classify_tile
+from railseg.segment_tile import classify_tile
 
 
 def export_ckpt(ckpt: Path, out: Path) -> Path:

@@ -53,7 +53,7 @@ def railseg_run(src: Path, dst: Path, variant: str) -> tuple[float, float]:
     """Seconds end to end (what ``railseg segment`` runs per tile), and of classification."""
     from railseg.config import Settings
     from railseg.io.las import read_tile
-    from railseg.segment import classify_tile, segment_file
+    from railseg.segment_tile import classify_tile, segment_file
 
     settings = Settings()
     settings.classical.variant = variant

@@ -57,7 +57,7 @@ def stages(src: Path, dst: Path) -> dict[str, float]:
     """tracemalloc peak (MB) of each stage, with what the earlier stages still hold."""
     from railseg.config import Settings
     from railseg.io.las import read_tile, write_prediction
-    from railseg.segment import classify_tile
+    from railseg.segment_tile import classify_tile
 
     out, settings = {}, Settings()
     tracemalloc.start()

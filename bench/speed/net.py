@@ -113,7 +113,7 @@ def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
     from railseg.config import Settings
     from railseg.io.las import read_tile, write_prediction
     from railseg.net.runtime import OnnxSegmenter
-    from railseg.segment import classify_tile
+    from railseg.segment_tile import classify_tile
 
     seg = OnnxSegmenter(model, threads=threads, preset="als")
     settings = Settings()

@@ -134,7 +134,7 @@ def breakdown(src: Path, buffer: float, reps: int = 3) -> dict:
     import railseg.io.buffer as buf
     from railseg.config import load_settings
     from railseg.io.las import read_tile, write_prediction
-    from railseg.segment import classify_points
+    from railseg.segment_tile import classify_points
     from railseg.survey.batch import tile_infos
     from railseg.survey.neighbours import neighbour_table
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from railseg.config import Settings, dump_settings
 from railseg.errors import Interrupted, RailsegError, Stopped, os_problem
 from railseg.io.buffer import STRIPS, begin_run
-from railseg.segment import Method, model_path
+from railseg.segment_tile import Method, model_path
 from railseg.survey.manifest import Entry, Manifest, digest, file_digest
 from railseg.survey.neighbours import TileInfo, duplicate_groups, neighbour_table
 from railseg.survey.runplan import Plan
@@ -70,7 +70,7 @@ def process_tile(job: TileJob) -> TileResult:
     and after its output is written) fails, and an output made from it is removed: the
     manifest records the failure, so the next run redoes it.
     """
-    from railseg.segment import segment_file
+    from railseg.segment_tile import segment_file
 
     begin_run(job.run)
     t0, notes, checks = time.perf_counter(), [], {}

@@ -16,7 +16,7 @@ from railseg.errors import RailsegError
 from railseg.survey.batch import Executor, TileJob, TileResult, process_tile
 
 #: What the process pool's fork server imports once; each worker is a fork of it.
-PRELOAD = ["railseg.survey.batch", "railseg.segment", "railseg.classical.pipeline"]
+PRELOAD = ["railseg.survey.batch", "railseg.segment_tile", "railseg.classical.pipeline"]
 
 
 def largest_first(jobs: list[TileJob]) -> list[TileJob]:
@@ -161,4 +161,4 @@ def dask_executor(workers: int = 0, scheduler: str | None = None) -> Iterator[Ex
 async def _warm() -> None:
     """Import the per-tile code (a coroutine, so that ``client.run`` need not wait for it)."""
     import railseg.classical.pipeline  # noqa: F401
-    import railseg.segment  # noqa: F401
+    import railseg.segment_tile  # noqa: F401

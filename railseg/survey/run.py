@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from railseg.errors import RailsegError
-from railseg.segment import Method, Variant, segmenter
+from railseg.segment_tile import Method, Variant, segmenter
 from railseg.survey.batch import Executor, RunReport, run_tiles
 from railseg.survey.runplan import plan
 

@@ -47,7 +47,7 @@ def test_a_bad_model_is_refused_before_reading(tmp_path, capsys, monkeypatch):
     def boom(*a, **k):
         raise AssertionError("a tile was read before the model was checked")
 
-    monkeypatch.setattr("railseg.segment.read_tile", boom)
+    monkeypatch.setattr("railseg.segment_tile.read_tile", boom)
     for model in (bad, tmp_path / "missing.onnx"):
         assert _run(["segment", src, tmp_path / "o.las", "--method", "net", "--model", model]) == 2
         lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]

@@ -11,7 +11,7 @@ import pytest
 
 from railseg.net.runtime import OnnxSegmenter
 from railseg.scans.labels import label_scan, read_bin
-from railseg.segment import MODELS
+from railseg.segment_tile import MODELS
 
 
 @pytest.fixture(scope="module")
