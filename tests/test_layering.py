@@ -23,7 +23,12 @@ FORBIDDEN = {
     "railseg.survey.runplan": ("railseg.segment_tile", "railseg.cli"),
     "railseg.survey.manifest": ("railseg.segment_tile", "railseg.cli"),
     "railseg.survey.catalog": ("railseg.segment_tile", "railseg.cli"),
-    "railseg.net": ("railseg.segment_tile", "railseg.survey.batch", "railseg.survey.run", "railseg.cli"),
+    "railseg.net": (
+        "railseg.segment_tile",
+        "railseg.survey.batch",
+        "railseg.survey.run",
+        "railseg.cli",
+    ),
     "railseg.localization": (
         "railseg.segment_tile",
         "railseg.survey.batch",
@@ -78,7 +83,12 @@ MAY_IMPORT = {
     "railseg.survey.catalog": SURVEY_LOW,
     "railseg.survey.neighbours": SURVEY_LOW,
     "railseg.survey.config": ("railseg.section",),
-    "railseg.survey.batch": (*SURVEY_LOW, "railseg.segment_tile", "railseg.config", "railseg.survey"),
+    "railseg.survey.batch": (
+        *SURVEY_LOW,
+        "railseg.segment_tile",
+        "railseg.config",
+        "railseg.survey",
+    ),
     "railseg.survey.dask_run": (
         *SURVEY_LOW,
         "railseg.segment_tile",
