@@ -8,13 +8,14 @@
 does) and keeps what every scan's sensing gave the filter (odometry step, detections, the
 neighbour tracks and the bend seen: :class:`railseg.localization.filterloop.Sensed`) in
 ``W/<trip>.pkl``. ``rerun`` runs only the filter side again
-(:class:`~railseg.localization.filterloop.FilterLoop`) on those records, with settings changed
-by ``--set`` (dotted names under ``localization``) and several filter seeds; the sensing stays
-as recorded (the ICP guess and deskew of the record's own filter; close, not bit for bit, to a
-full replay with the new settings). ``--flip`` adds copies of each trip whose GNSS errors (fix
-minus truth, in the truth's track frame) are mirrored across the track, along it, or both: the
-same error statistics, other errors. Prints the along-track ATE RMSE (m) and the share of scans
-on the correct track per trip and flip (mean over seeds) and their mean.
+(:class:`~railseg.localization.filterloop.FilterLoop`, set up by ``trip_loop``) on those
+records, with settings changed by ``--set`` (dotted names under ``localization``) and several
+filter seeds; the sensing stays as recorded (the ICP guess and deskew of the record's own
+filter; close, not bit for bit, to a full replay with the new settings). ``--flip`` adds copies
+of each trip whose GNSS errors (fix minus truth, in the truth's track frame) are mirrored across
+the track, along it, or both: the same error statistics, other errors. Prints the along-track
+ATE RMSE (m) and the share of scans on the correct track per trip and flip (mean over seeds) and
+their mean.
 
 Never run it on the held-out trips of ``bench.quality.localization`` (seeds 104, 107, 203, 208).
 """
@@ -31,7 +32,7 @@ import numpy as np
 import yaml
 
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.filterloop import FilterLoop
+from railseg.localization.filterloop import trip_loop
 from railseg.localization.mcl import RailMcl
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay import replay, truth_of
@@ -126,9 +127,9 @@ def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tupl
     ft, fxy, fstd = p.fixes
     fxy = flipped(fxy, ft, p.all_times, p.gt_xyz, p.gt_yaw, how)
     mcl = RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-    loop = FilterLoop(mcl, cfg, p.times, (ft, fxy, fstd))
+    loop = trip_loop(mcl, cfg, p.times, (ft, fxy, fstd))
     for k in range(s):
-        loop.step(k, p.inputs[k])
+        loop.step(p.times[k], p.inputs[k])
     xyz = np.column_stack([loop.xy, p.gt_xyz[:s, 2]])
     ate = trajectory_metrics(xyz, p.gt_xyz[:s], p.gt_yaw[:s])["ate_along"]["rmse"]
     ok = on_track(p.rmap, loop.edges, p.gt_xyz[:s, :2], cfg.evaluation.track_tolerance_m)

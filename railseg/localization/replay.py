@@ -7,7 +7,8 @@
    the layout of docs/architecture.md (:mod:`railseg.localization.trip_io`), the map, the
    first GNSS fixes against it, and the pole detector (a network model is loaded and checked
    here, before the first scan);
-2. the per-scan loop (:mod:`railseg.localization.replay_scans`);
+2. the per-scan loop (:func:`run_scans`): each scan read from the trip and given, with the
+   fixes due by its time, to :meth:`railseg.localization.localizer.Localizer.step`;
 3. scoring (:mod:`railseg.localization.scoring`) against ``poses.txt``, else GNSS matched to
    the map;
 4. writing, all files or none (:func:`railseg.io.atomic_dir.atomic_folder`):
@@ -23,6 +24,7 @@ what was written: nothing before the writing stage, every output once it has beg
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,20 +34,18 @@ from railseg.classical.config import RailsConfig
 from railseg.errors import InputError, Interrupted, OutputError, Stopped
 from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.filterloop import FilterLoop, Sensed
+from railseg.localization.filterloop import FilterLoop, Sensed, due_fixes, trip_priors
 from railseg.localization.fix_checks import check_fixes
 from railseg.localization.groundtruth import ground_truth_from_gnss
 from railseg.localization.landmarks import PoleDetector, make_detector
-from railseg.localization.mcl import RailMcl
+from railseg.localization.localizer import Localizer, detection_threads
 from railseg.localization.odometry import OdometryConfig
 from railseg.localization.railmap import RailMap
-from railseg.localization.replay_scans import ScanRun, Sensing, run_scans
 from railseg.localization.scoring import score
 from railseg.localization.sweep import resolve_sweep
 from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
 from railseg.localization.trip_io import Trip, read_trip
 from railseg.scans.labels import trip_inputs
-from railseg.threads import available_cores, onnx_threads
 
 OUTPUTS = ("estimate.tum", "groundtruth.tum", "confidence.csv", "metrics.json", "replay.png")
 
@@ -78,6 +78,58 @@ class Prepared:
     odometry: OdometryConfig  # with the trip's sweep
 
 
+@dataclass
+class ScanRun:
+    """What the per-scan stage gave: the filter's arrays (in ``loop``) and the counts."""
+
+    loop: FilterLoop
+    info: np.ndarray  # (S,) the odometry's forward information, NaN for an empty scan
+    timing: dict[str, float]
+    clock: tuple[float, float]  # wall and CPU seconds of the loop
+    empty: int = 0
+    detections: int = 0
+    kept: list[Sensed] = field(default_factory=list)
+
+
+def _progress(n: int, enabled: bool) -> range:
+    """Rich progress over the scans, or a plain range."""
+    if not enabled:
+        return range(n)
+    from rich.progress import track
+
+    return track(range(n), description="replaying scans", transient=True)
+
+
+def run_scans(
+    trip: Trip, loc: Localizer, progress: bool, keep_inputs: bool, at: list[int]
+) -> ScanRun:
+    """Every scan of ``trip`` in order through ``loc`` (closed at the end), each with the fixes
+    due by its time; ``at[0]`` is the scan being worked on (for the line of an interrupt).
+    With ``keep_inputs``, what each scan's sensing gave is kept."""
+    g, s = trip.gnss, len(trip)
+    rows = np.column_stack([g.t, g.xy, g.std, g.z])
+    due = due_fixes(trip.times, g.t, g.std <= loc.config.measure.gnss_max_std_m)
+    run = ScanRun(loc.loop, np.zeros(s), loc.sensing.timing, (0.0, 0.0))
+    wall0, cpu0, done = time.perf_counter(), time.process_time(), 0
+    try:
+        for k in _progress(s, progress):
+            at[0] = k
+            t0 = time.perf_counter()
+            scan = trip.scan(k)
+            run.timing["read"] += time.perf_counter() - t0
+            fixes, done = (rows[done : due[k]] if due[k] > done else None), due[k]
+            est = loc.step(scan, trip.times[k], fixes)
+            run.info[k] = est.forward_info
+            run.empty += len(scan) == 0
+            run.detections += est.poles
+            if keep_inputs:
+                run.kept.append(loc.sensed)
+    finally:
+        loc.close()
+    run.clock = (time.perf_counter() - wall0, time.process_time() - cpu0)
+    return run
+
+
 def truth_of(
     trip: Trip, rmap: RailMap, cfg: LocalizationConfig
 ) -> tuple[np.ndarray, np.ndarray, str]:
@@ -96,13 +148,6 @@ def check_out_folder(out: Path, names: tuple[str, ...]) -> None:
     for n in names:
         if (out / n).is_dir():
             raise OutputError(f"{out / n}: an output is an existing folder")
-
-
-def detection_threads(cfg: LocalizationConfig, requested: int | None) -> int:
-    """onnxruntime threads of the scan network: ``net.threads`` (``requested``) when set, else
-    the cores less the ICP threads when the detection runs beside odometry (two cores: one)."""
-    icp = cfg.odometry.threads or available_cores()  # 0: ICP takes every core
-    return onnx_threads(requested, 0, icp if cfg.landmarks.beside_odometry else 0)
 
 
 def prepare(
@@ -146,18 +191,8 @@ def _metrics(
         "recoveries": loop.recoveries,
         "degenerate_scans": int(loop.degen.sum()),
     }
-    m = score(
-        p.trip,
-        p.rmap,
-        xyz,
-        loop.edges,
-        truth,
-        run.timing,
-        run.clock,
-        loop.period,
-        counts,
-        cfg.evaluation,
-    )
+    args = (p.trip, p.rmap, xyz, loop.edges, truth, run.timing, run.clock, loop.period, counts)
+    m = score(*args, cfg.evaluation)
     m["sweep_deg"] = [p.odometry.sweep_start_deg, p.odometry.sweep_deg]  # as deskewed
     return m
 
@@ -218,10 +253,12 @@ def replay(
     at = [-1]
     try:
         p = prepare(trip_dir, out, mp, landmarks, mod, cfg, net_threads)
-        mcl = RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-        loop = FilterLoop(mcl, cfg, p.trip.times, p.fixes)
-        sensing = Sensing(cfg, p.odometry, p.detector, rails)
-        run = run_scans(p.trip, p.rmap, loop, sensing, progress, keep_inputs, at)
+        period, speed = trip_priors(p.trip.times, p.fixes[0], p.fixes[1])
+        c = cfg.model_copy(update={"odometry": p.odometry})  # the trip's sweep
+        loc = Localizer(p.rmap, c, seed=seed, landmarks=p.detector, rails=rails, period=period,
+                        start_speed=speed)  # fmt: skip
+        run = run_scans(p.trip, loc, progress, keep_inputs, at)
+        loop = run.loop
         at[0] = len(p.trip)
         truth = p.truth
         xyz = _estimate_xyz(p.trip, loop)

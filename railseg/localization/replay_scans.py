@@ -1,4 +1,7 @@
-"""The per-scan stage of a replay: each scan's sensing, then one filter step.
+"""One scan as it comes in: its points and GNSS fixes checked (:func:`check_scan`,
+:func:`check_fix_rows`: one-line :class:`~railseg.errors.InputError`) and its sensing
+(:class:`Sensing`), which :class:`~railseg.localization.localizer.Localizer` hands to the
+filter (:class:`~railseg.localization.filterloop.FilterLoop`) scan by scan.
 
 Per scan: deskew (the last motion), KISS-ICP (:mod:`~railseg.localization.odometry`) and pole
 detection (:mod:`~railseg.localization.landmarks`) side by side, the neighbour tracks and the
@@ -8,22 +11,22 @@ own track's bend in view (:mod:`~railseg.localization.tracks_seen`,
 (:class:`~railseg.localization.filterloop.FilterLoop`). Pole detection runs in a thread beside
 ICP (``landmarks.beside_odometry``): onnxruntime and numpy release the GIL, so on two cores the
 two stages overlap; the result is the same bit for bit either way, and the stage times are each
-stage's own wall time (beside each other, they overlap). A zero-point scan is counted and moved
-through by the last motion, with no detections.
+stage's own wall time (beside each other, they overlap). A zero-point scan gives no odometry
+step and no detections (the filter moves it by the last motion).
 """
 
 from __future__ import annotations
 
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from railseg.classical.config import RailsConfig
+from railseg.errors import InputError
 from railseg.localization.bend import detect_bend
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.filterloop import FilterLoop, Sensed
+from railseg.localization.filterloop import Sensed
 from railseg.localization.landmarks import (
     SEARCH_MARGIN_M,
     PoleDetector,
@@ -31,22 +34,48 @@ from railseg.localization.landmarks import (
     no_detections,
 )
 from railseg.localization.odometry import Odometry, OdometryConfig, OdomStep, deskew, se2
-from railseg.localization.railmap import RailMap
 from railseg.localization.tracks_seen import tracks_in_view
-from railseg.localization.trip_io import Trip
 
 
-@dataclass
-class ScanRun:
-    """What the per-scan stage gave: the filter's arrays (in ``loop``) and the counts."""
+def check_scan(scan: object, t: float) -> np.ndarray:
+    """``scan`` as float32 (N, 4): (N, 4) x, y, z, intensity or (N, 3) (intensity 0), finite
+    coordinates; an InputError otherwise."""
+    where = f"scan at t={t:g}"
+    try:
+        a = np.asarray(scan)
+    except (TypeError, ValueError):
+        raise InputError(where, "the scan is not an array of points") from None
+    if a.ndim != 2 or a.shape[1] not in (3, 4):
+        raise InputError(where, f"shape {a.shape}: a scan is (N, 4) x, y, z, intensity or (N, 3)")
+    if a.dtype.kind not in "fiu":
+        raise InputError(where, f"the scan holds {a.dtype} values, not numbers")
+    a = a.astype(np.float32, copy=False)
+    if not np.isfinite(a[:, :3]).all():
+        raise InputError(where, "scan has NaN or infinite coordinates")
+    if a.shape[1] == 3:
+        a = np.hstack([a, np.zeros((len(a), 1), np.float32)])
+    return a
 
-    loop: FilterLoop
-    info: np.ndarray  # (S,) the odometry's forward information, NaN for an empty scan
-    timing: dict[str, float]
-    clock: tuple[float, float]  # wall and CPU seconds of the loop
-    empty: int = 0
-    detections: int = 0
-    kept: list[Sensed] = field(default_factory=list)
+
+def check_fix_rows(gnss: object) -> np.ndarray:
+    """GNSS fixes as (F, 5) float64 ``t, x, y, std_m, z`` (z NaN where not given) from one
+    ``(t, x, y, std_m[, z])`` or rows of them; an InputError otherwise."""
+    need = "a fix is (t, x, y, std_m) or (t, x, y, std_m, z), local frame; several are rows"
+    try:
+        a = np.asarray(gnss, np.float64)
+    except (TypeError, ValueError):
+        raise InputError("gnss", f"the fixes are not numbers: {need}") from None
+    if a.ndim == 1:
+        a = a[None]
+    if a.ndim != 2 or a.shape[1] not in (4, 5):
+        raise InputError("gnss", f"shape {np.shape(gnss)}: {need}")
+    if a.shape[1] == 4:
+        a = np.hstack([a, np.full((len(a), 1), np.nan)])
+    if not np.isfinite(a[:, :4]).all():
+        raise InputError("gnss", "a fix holds NaN or infinite t, x, y or std_m (no fix: None)")
+    if (a[:, 3] < 0).any():
+        raise InputError("gnss", "std_m out of range (negative)")
+    return a
 
 
 class Sensing:
@@ -103,51 +132,3 @@ class Sensing:
         det, spent = job.result() if job is not None else detect()
         self.timing["landmarks"] += spent
         return step, det
-
-
-def _progress(n: int, enabled: bool):
-    """Rich progress over the scans, or a plain range."""
-    if not enabled:
-        return range(n)
-    from rich.progress import track
-
-    return track(range(n), description="replaying scans", transient=True)
-
-
-def run_scans(
-    trip: Trip,
-    rmap: RailMap,
-    loop: FilterLoop,
-    sensing: Sensing,
-    progress: bool,
-    keep_inputs: bool,
-    at: list[int],
-) -> ScanRun:
-    """Every scan of ``trip`` in order; ``at[0]`` is the scan being worked on (for the line of
-    an interrupt). With ``keep_inputs``, what each scan's sensing gave is kept."""
-    s = len(trip)
-    run = ScanRun(loop, np.zeros(s), sensing.timing, (0.0, 0.0))
-    timing, default = sensing.timing, sensing.rails.gauge
-    edge = int(rmap.nearest(loop.fxy[0])[0][0])  # until the filter has an edge: the first fix's
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    try:
-        for k in _progress(s, progress):
-            at[0] = k
-            t0 = time.perf_counter()
-            scan = trip.scan(k)
-            t1 = time.perf_counter()
-            sensed = sensing.sense(scan, loop.motion, rmap.gauge_of(edge, default))
-            t3 = time.perf_counter()
-            loop.step(k, sensed)
-            edge = int(loop.edges[k])
-            timing["filter"] += time.perf_counter() - t3
-            timing["read"] += t1 - t0
-            run.info[k] = np.nan if sensed.step is None else sensed.step.forward_info
-            run.empty += len(scan) == 0
-            run.detections += len(sensed.det)
-            if keep_inputs:
-                run.kept.append(sensed)
-    finally:
-        sensing.close()
-    run.clock = (time.perf_counter() - wall0, time.process_time() - cpu0)
-    return run

@@ -1,0 +1,297 @@
+"""A streaming localizer: scans and GNSS fixes in as they come, one estimate per scan out.
+
+:class:`Localizer` holds the rail map, the filter and the sensing (odometry, pole detection,
+the neighbour tracks and the bend in view; :class:`~railseg.localization.replay_scans.Sensing`,
+:class:`~railseg.localization.filterloop.FilterLoop`) and no file or trip folder, so a ROS2
+node or any other loop can feed it. ``railseg replay`` is a loop over :meth:`Localizer.step`
+that reads the trip's scans and passes each scan the fixes that are due by its time.
+
+Bad input raises :class:`railseg.errors.RailsegError` (mostly its subclass
+:class:`~railseg.errors.InputError`) with a one-line message, as the command line reports it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from time import perf_counter
+
+import numpy as np
+
+from railseg.classical.config import RailsConfig
+from railseg.errors import InputError, RailsegError
+from railseg.localization.config import LocalizationConfig
+from railseg.localization.filterloop import FilterLoop, Sensed
+from railseg.localization.fix_checks import check_near
+from railseg.localization.frame import Frame
+from railseg.localization.landmarks import PoleDetector, make_detector
+from railseg.localization.mcl import Estimate, RailMcl
+from railseg.localization.railmap import RailMap
+from railseg.localization.replay_scans import Sensing, check_fix_rows, check_scan
+from railseg.localization.sweep import resolve_sweep
+from railseg.threads import available_cores, onnx_threads
+
+#: GNSS fixes as :meth:`Localizer.step` takes them: one ``(t, x, y, std_m[, z])`` (local frame,
+#: s and m) or rows of them, as a sequence or an (F, 4) / (F, 5) array
+Fixes = np.ndarray | Sequence[float] | Sequence[Sequence[float]]
+
+
+@dataclass(frozen=True)
+class LocalizerEstimate:
+    """The estimate for one scan, local frame of the map.
+
+    ``xy`` (2,) m and ``heading`` (rad, counter-clockwise from +x, the direction of travel);
+    ``z`` the altitude of the latest fix that carried one, else NaN. On the map: ``edge`` (an
+    index into ``RailMap.edges``), ``frac`` (0..1 along it), ``along_m`` (``frac`` times its
+    length) and ``direction`` (+1 towards ``frac`` 1, -1 back). Confidence: ``spread_m`` (the
+    particles' weighted std), ``mass`` (the weight share on the estimate's track),
+    ``degenerate`` (the filter moved by the assumed motion: ICP could not see along the
+    track, or an empty scan), ``recovered`` (particles were drawn anew at a disagreeing fix),
+    ``poles`` (pole detections of the scan) and ``forward_info`` (the odometry's information
+    along the track, NaN for an empty scan). Before the first good fix ``started`` is False,
+    the numbers are NaN, ``edge`` is -1 and ``direction`` 0.
+
+    Example::
+
+        est = loc.step(scan, t)
+        x, y, yaw = est.pose
+        print(f"{t:.1f} s: edge {est.edge} at {est.along_m:.1f} m, spread {est.spread_m:.1f} m")
+    """
+
+    t: float
+    started: bool
+    xy: np.ndarray
+    z: float
+    heading: float
+    edge: int
+    frac: float
+    along_m: float
+    direction: int
+    spread_m: float
+    mass: float
+    degenerate: bool
+    recovered: bool
+    poles: int
+    forward_info: float
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """``(x, y, heading)``: the 2D pose in the local frame.
+
+        Example::
+
+            x, y, yaw = est.pose
+        """
+        return float(self.xy[0]), float(self.xy[1]), float(self.heading)
+
+    def matrix(self) -> np.ndarray:
+        """The pose as a 4x4 sensor-to-local transform (z 0 where unknown).
+
+        Example::
+
+            T = est.matrix()  # T @ [x, y, z, 1] of a point in the scan
+        """
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        z = self.z if math.isfinite(self.z) else 0.0
+        out = np.eye(4)
+        out[:2, :2] = [[c, -s], [s, c]]
+        out[:3, 3] = (self.xy[0], self.xy[1], z)
+        return out
+
+
+def detection_threads(cfg: LocalizationConfig, requested: int | None) -> int:
+    """onnxruntime threads of the scan network: ``net.threads`` (``requested``) when set, else
+    the cores less the ICP threads when the detection runs beside odometry (two cores: one)."""
+    icp = cfg.odometry.threads or available_cores()  # 0: ICP takes every core
+    return onnx_threads(requested, 0, icp if cfg.landmarks.beside_odometry else 0)
+
+
+def _railmap(
+    rmap: RailMap | Path | str, frame: Frame | Path | str | int | None, cfg: LocalizationConfig
+) -> RailMap:
+    if isinstance(rmap, RailMap):
+        return rmap
+    if not isinstance(rmap, str | Path):
+        raise RailsegError(
+            f"map must be a RailMap or an OSM map's path (got {type(rmap).__name__})"
+        )
+    if frame is None:
+        raise InputError(rmap, "an OSM map needs frame= (a Frame, frame.json or an EPSG code)")
+    return RailMap.from_osm(rmap, frame, cfg.railmap)
+
+
+def _positive(name: str, v: float | None, zero_ok: bool) -> float | None:
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise RailsegError(f"{name} must be a number (got {v!r})") from None
+    if not math.isfinite(f) or f < 0 or (f == 0 and not zero_ok):
+        raise RailsegError(f"{name} must be {'>= 0' if zero_ok else '> 0'} (got {v!r})")
+    return f
+
+
+class Localizer:
+    """Localize a train scan by scan on a rail map (module docstring).
+
+    ``rmap``: a :class:`~railseg.localization.railmap.RailMap` (in the local frame), or the
+    path of an OSM map with ``frame`` (a Frame, a ``frame.json`` path or an EPSG code).
+    ``config``: the ``localization`` settings (defaults where None); an odometry sweep left
+    null is the default one (no trip folder is read). ``landmarks``: ``"net"`` (the scan
+    network, ``model`` or the shipped one, ``net_threads`` onnxruntime threads), ``"classical"``
+    or any object with ``detect(scan) -> Detections``. ``rails``: ``classical.rails`` (the
+    gauge where the map has none). ``seed``: the filter's; the same seed and input give the
+    same estimates. ``period`` (s) and ``start_speed`` (m/s): known beforehand (the replay
+    passes its trip's, :func:`~railseg.localization.filterloop.trip_priors`), or None: the
+    period is the median of the latest scan time differences (0.1 s before the second scan),
+    the start speed the median speed between the good fixes received within 3 s of the first
+    by the first scan the filter runs on (0 with one fix). Detection runs in a thread beside
+    ICP (``landmarks.beside_odometry``): :meth:`close` it, or use ``with``.
+
+    Example::
+
+        with Localizer("map.osm", frame="frame.json", landmarks="classical") as loc:
+            for scan, t, fixes in sensor_stream():  # scan (N, 4) float32, fixes or None
+                est = loc.step(scan, t, gnss=fixes)
+                if est.started:
+                    publish(est.pose, est.edge, est.along_m, est.spread_m)
+    """
+
+    def __init__(
+        self,
+        rmap: RailMap | Path | str,
+        config: LocalizationConfig | None = None,
+        *,
+        frame: Frame | Path | str | int | None = None,
+        seed: int = 0,
+        landmarks: str | PoleDetector = "net",
+        model: Path | str | None = None,
+        rails: RailsConfig | None = None,
+        net_threads: int | None = None,
+        period: float | None = None,
+        start_speed: float | None = None,
+    ) -> None:
+        cfg = LocalizationConfig() if config is None else config
+        if not isinstance(cfg, LocalizationConfig):
+            raise RailsegError(f"config must be a LocalizationConfig (got {type(cfg).__name__})")
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise RailsegError(f"seed must be a whole number >= 0 (got {seed!r})")
+        period = _positive("period", period, zero_ok=False)
+        speed = _positive("start_speed", start_speed, zero_ok=True)
+        self.map = _railmap(rmap, frame, cfg)
+        ocfg = cfg.odometry
+        start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, None)
+        ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
+        self.config = cfg.model_copy(update={"odometry": ocfg})
+        self.rails = rails or RailsConfig()
+        if isinstance(landmarks, str):
+            threads = detection_threads(cfg, net_threads)
+            landmarks = make_detector(landmarks, model, cfg.landmarks, threads)
+        elif not callable(getattr(landmarks, "detect", None)):
+            raise RailsegError("landmarks must be net, classical or an object with detect(scan)")
+        mcl = RailMcl(self.map, cfg.filter, cfg.measure, int(seed), cfg.tracks_seen, cfg.bend)
+        #: the filter's side; its arrays hold every estimate so far
+        self.loop = FilterLoop(mcl, cfg, period, speed)
+        #: the sensing; its ``timing`` adds up each stage's seconds
+        self.sensing = Sensing(cfg, ocfg, landmarks, self.rails)
+        #: what the last scan's sensing gave the filter (None before the first)
+        self.sensed: Sensed | None = None
+        self._t, self._t_fix, self._z = -math.inf, -math.inf, math.nan
+        self._edge, self._closed = -1, False
+
+    def close(self) -> None:
+        """Stop the detection thread; a closed Localizer takes no more scans.
+
+        Example::
+
+            loc.close()
+        """
+        self._closed = True
+        self.sensing.close()
+
+    def __enter__(self) -> Localizer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _take_fixes(self, gnss: Fixes) -> None:
+        rows = check_fix_rows(gnss)
+        t = rows[:, 0]
+        bad = np.flatnonzero(np.diff(np.r_[self._t_fix, t]) <= 0)
+        if len(bad):
+            raise InputError("gnss", f"GNSS times are not strictly increasing (t={t[bad[0]]:g})")
+        self._t_fix = float(t[-1])
+        if np.isfinite(rows[:, 4]).any():
+            self._z = float(rows[np.isfinite(rows[:, 4]), 4][-1])
+        good = rows[:, 3] <= self.config.measure.gnss_max_std_m
+        self.loop.add_fixes(t[good], rows[good, 1:3], rows[good, 3])
+
+    def _check_time(self, t: float) -> float:
+        try:
+            tf = float(t)
+        except (TypeError, ValueError):
+            raise InputError("t", f"the scan time {t!r} is not a number") from None
+        if not math.isfinite(tf):
+            raise InputError("t", "the scan time is NaN or infinite")
+        if tf <= self._t:
+            raise InputError("t", f"scan times not strictly increasing ({tf:g} after {self._t:g})")
+        return tf
+
+    def step(self, scan: np.ndarray, t: float, gnss: Fixes | None = None) -> LocalizerEstimate:
+        """Localize one scan: ``scan`` (N, 4) float32 x, y, z, intensity in the sensor frame,
+        or (N, 3) (intensity 0; N may be 0); ``t`` its time (s), later than the previous
+        scan's; ``gnss`` None, or the fixes that arrived since the previous step: one
+        ``(t, x, y, std_m)`` or ``(t, x, y, std_m, z)`` in the local frame, or an (F, 4) / (F, 5)
+        array of them, later than those before. Fixes reporting a larger std_m than
+        ``measure.gnss_max_std_m`` are not used; a fix is used at the first scan at or after
+        its time. The filter starts at the first good fix received (whatever its time); the
+        scans before it are not used and their estimates have ``started`` False.
+
+        Example::
+
+            est = loc.step(scan, 12.3, gnss=(12.25, 105.2, -3.1, 0.8))
+            if est.started and est.spread_m < 5.0:
+                print(est.edge, est.along_m, est.direction)
+        """
+        if self._closed:
+            raise RailsegError("the Localizer is closed")
+        tf = self._check_time(t)
+        pts = check_scan(scan, tf)
+        if gnss is not None:
+            self._take_fixes(gnss)
+        self._t, loop = tf, self.loop
+        if not loop.started:
+            if not len(loop.ft):
+                return self._unstarted(tf)
+            check_near(self.map, loop.fxy[0])
+            loop.start()
+            self._edge = int(self.map.nearest(loop.fxy[0])[0][0])  # until the filter has one
+        gauge = self.map.gauge_of(self._edge, self.rails.gauge)
+        sensed = self.sensing.sense(pts, loop.motion, gauge)
+        t0 = perf_counter()
+        est = loop.step(tf, sensed)
+        self.sensing.timing["filter"] += perf_counter() - t0
+        self._edge, self.sensed = int(est.edge), sensed
+        return self._estimate(tf, est, sensed)
+
+    def _estimate(self, t: float, est: Estimate, sensed: Sensed) -> LocalizerEstimate:
+        m, e = self.map, int(est.edge)
+        xy, heading = np.array(est.xy, np.float64), float(est.heading)
+        frac, _ = m.project_onto(xy, e)
+        forward = float(m.pose(np.array([e]), np.array([frac]))[1][0])
+        d = 1 if math.cos(heading - forward) >= 0 else -1
+        fi = math.nan if sensed.step is None else float(sensed.step.forward_info)
+        along, spread, mass = frac * float(m.length[e]), float(est.spread_m), float(est.mass)
+        return LocalizerEstimate(t, True, xy, self._z, heading, e, frac, along, d, spread, mass,
+                                 self.loop.degenerate, bool(est.recovered), len(sensed.det),
+                                 fi)  # fmt: skip
+
+    def _unstarted(self, t: float) -> LocalizerEstimate:
+        nan = math.nan
+        xy = np.full(2, nan)
+        return LocalizerEstimate(t, False, xy, self._z, nan, -1, nan, nan, 0, nan, 0.0, True,
+                                 False, 0, nan)  # fmt: skip
