@@ -1,14 +1,12 @@
 """``railseg adapt``: fine-tune the ALS network on a survey's own tiles (:mod:`railseg.net.adapt`).
 
-Registered on the app by :mod:`railseg.cli`. Every path is checked before the first tile is
-read: the input (a LAS/LAZ file or a folder of them), ``--base`` (an ALS model), and the
-output (its folder exists and is writable; it is not an input). Ctrl-C stops it with exit 130
-and no model written.
+Registered on the app by :mod:`railseg.cli`; the work is :func:`railseg.api.adapt.adapt`'s (the
+Python API's ``railseg.adapt``), which checks every path before the first tile is read.
+Ctrl-C stops it with exit 130 and no model written.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -16,39 +14,6 @@ import typer
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
-
-from railseg.errors import InputError, OutputError
-
-
-def tiles_of(path: Path) -> list[Path]:
-    """The LAS/LAZ tiles of a file or folder (a folder's truth copies left out as
-    :func:`railseg.net.sources.list_tiles` does); an error when there are none."""
-    from railseg.net.sources import list_tiles
-
-    if path.is_file():
-        if path.suffix.lower() not in (".las", ".laz"):
-            raise InputError(path, "not a LAS/LAZ file")
-        return [path]
-    if not path.exists():
-        raise InputError(path, "no such file or folder")
-    tiles = list_tiles(path, truth=False)
-    if not tiles:
-        raise InputError(path, "the folder holds no LAS/LAZ tiles")
-    return tiles
-
-
-def check_output(out: Path, inputs: list[Path]) -> None:
-    """``out`` can be written (its folder exists and is writable) and is not an input."""
-    from railseg.io.atomic_dir import check_outside
-
-    check_outside(out, inputs, "model")
-    folder = out.parent if str(out.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputError(f"{out}: the folder {folder} does not exist")
-    if out.is_dir():
-        raise OutputError(f"{out}: is a folder; name the .onnx file to write")
-    if not os.access(folder, os.W_OK):
-        raise OutputError(f"{out}: the folder {folder} is not writable")
 
 
 def adapt(
@@ -79,26 +44,10 @@ def adapt(
     progress: Annotated[bool, typer.Option(help="Show a progress bar over the rounds.")] = True,
 ) -> None:
     """Fine-tune the ALS network on your own tiles. Example: railseg adapt tiles/ my.onnx"""
-    import torch
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from railseg.config import load_settings
-    from railseg.net.adapt import AdaptOptions
-    from railseg.net.adapt import adapt as run
-    from railseg.threads import onnx_threads
+    from railseg.api.adapt import adapt as run
 
-    if teacher not in ("rules", "auto"):
-        raise InputError(teacher, "unknown --teacher; use rules or auto")
-    paths = tiles_of(tiles)
-    opts = AdaptOptions(minutes=minutes, seed=seed, rounds=rounds, steps=steps, teacher=teacher)
-    if base is not None:
-        if not base.is_file():
-            raise InputError(base, "model file not found (--base)")
-        opts.base = base
-    check_output(out, [*paths, opts.base])
-    settings = load_settings(config)
-    opts.threads = onnx_threads(settings.net.threads)
-    torch.set_num_threads(opts.threads)
     console = Console(stderr=True, highlight=False)
     columns = (TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn())
     with Progress(*columns, console=console, disable=not progress, transient=True) as bar:
@@ -107,7 +56,7 @@ def adapt(
         def say(what: str, frac: float) -> None:
             bar.update(task, description=what, completed=frac)
 
-        card = run(paths, out, settings.classical, opts, say)
+        card = run(tiles, out, minutes, seed, base, rounds, steps, teacher, config, say)
     table = Table(title=Text(f"railseg adapt → {out}"), show_header=False)
     table.add_row("tiles / points", f"{len(card.tiles)} / {card.points:,}")
     table.add_row("minutes", f"{card.minutes:.1f} of {minutes:g}")

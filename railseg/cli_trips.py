@@ -98,27 +98,15 @@ def segment_scans(
     config: Annotated[Path | None, _CONFIG] = None,
 ) -> None:
     """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
-    from railseg.errors import InputError
+    from railseg.api.poles import labeller
     from railseg.scans.labels import segment_scans as run
 
-    if method not in ("classical", "net"):
-        raise InputError(method, "unknown --method; use classical or net")
     settings = _settings(config)
-    cfg = settings.scans
-    segmenter = verifier = None
-    portals = cfg.merge_portals if merge_portals is None else merge_portals
-    if method == "net":
-        from railseg.net.runtime import OnnxSegmenter
-        from railseg.scans.pole_verify import load_verifier
-        from railseg.segment_tile import MODELS
-        from railseg.threads import onnx_threads
-
-        n_threads = onnx_threads(threads or settings.net.threads, 0)
-        segmenter = OnnxSegmenter(model or MODELS / "scan.onnx", threads=n_threads, preset="scan")
-        if cfg.verify_poles if verify_poles is None else verify_poles:
-            verifier = load_verifier(cfg.verifier)
+    lab = labeller(
+        method, model, settings, threads, min_pole_confidence, verify_poles, merge_portals
+    )
     notes: list[str] = []
-    n, poles = run(trip, out, method, segmenter, min_pole_confidence, verifier, portals, notes)
+    n, poles = run(trip, out, lab.label, lab.method == "net", notes)
     console = Console(stderr=True, highlight=False)
     for note in notes:
         console.print(Text.assemble(("warning: ", "yellow"), note), soft_wrap=True)

@@ -16,10 +16,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railseg import classes
+from railseg.classical.tracks import Track
 from railseg.config import Settings
 from railseg.errors import RailsegError
 from railseg.io.buffer import file_key, read_buffer, remember
-from railseg.io.las import Tile, read_tile, write_prediction
+from railseg.io.las import Tile, read_tile
+from railseg.segmentation import Segmentation, TrackLine
 
 if TYPE_CHECKING:
     from railseg.net.runtime import OnnxSegmenter
@@ -53,15 +55,17 @@ def classify_tile(
     context: tuple[np.ndarray, np.ndarray] | None = None,
     notes: list[str] | None = None,
     checks: dict | None = None,
+    tracks: list[Track] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(indices (N,) uint8, probs (N, K) float32) of a tile that has been read.
 
     The classical teacher runs in every method, on ``context`` (the tile's local xyz and codes
     followed by its neighbours' points) when given; the network sees the tile's intensity and
     return numbers too, and is checked against the teacher (:func:`_with_network`).
+    ``tracks`` receives the teacher's tracks (local coordinates).
     """
     xyz, codes = context if context is not None else (tile.local_xyz(), tile.classification)
-    indices, probs = classify_points(xyz, codes, settings, own=len(tile))
+    indices, probs = classify_points(xyz, codes, settings, own=len(tile), tracks=tracks)
     if Method(method) is Method.classical:
         return indices, probs
     return _with_network(tile, settings, Method(method), indices, probs, notes, checks)
@@ -92,12 +96,45 @@ def segment_file(
     tile = read_tile(src, settings.io.chunk_size)
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
-    context = _with_context(tile, neighbours, settings, notes) if buffered else None
-    indices, probs = classify_tile(tile, settings, method, context, notes, checks)
-    n = len(tile)
-    found = bool(np.isin(indices, classes.RAILWAY_INDICES).any())
-    write_prediction(tile, dst, indices, probs if settings.io.write_probabilities else None)
-    return found, n
+    context = with_context(tile, neighbours, settings, notes) if buffered else None
+    seg = segment_tile(tile, settings, method, context, notes)
+    if checks is not None and method is not Method.classical:
+        checks.update(agreement=seg.agreement, fallback=seg.fallback)
+    seg.write(dst)
+    return seg.found_railway, len(tile)
+
+
+def segment_tile(
+    tile: Tile,
+    settings: Settings,
+    method: Method | str = Method.classical,
+    context: tuple[np.ndarray, np.ndarray] | None = None,
+    notes: list[str] | None = None,
+) -> Segmentation:
+    """The :class:`~railseg.segmentation.Segmentation` of a tile that has been read (what
+    ``railseg segment`` writes and :func:`railseg.segment` returns): :func:`classify_tile`
+    with the teacher's tracks moved to projected coordinates. ``notes`` receives the
+    warnings as well as the result's ``notes``.
+
+    Example::
+
+        seg = segment_tile(read_tile("tile.laz"), Settings(), "auto")
+    """
+    method, said, checks, found = Method(method), [], {}, []
+    indices, probs = classify_tile(tile, settings, method, context, said, checks, found)
+    if notes is not None:
+        notes.extend(said)
+    return Segmentation(
+        tile,
+        indices,
+        probs,
+        method.value,
+        [TrackLine.from_track(t, tile.origin) for t in found],
+        said,
+        checks.get("agreement", {}),
+        checks.get("fallback", []),
+        settings.io.write_probabilities,
+    )
 
 
 def _with_network(
@@ -180,10 +217,17 @@ def segmenter(settings: Settings, preset: str = "als") -> OnnxSegmenter:
     return _segmenter(path, identity, onnx_threads(settings.net.threads), preset)
 
 
-def _with_context(
-    tile: Tile, neighbours: tuple[Path, ...], settings: Settings, notes: list[str] | None
+def with_context(
+    tile: Tile, neighbours: tuple[Path, ...], settings: Settings, notes: list[str] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The tile's local xyz and codes followed by its neighbours' points within the buffer."""
+    """The tile's local xyz and codes followed by its neighbours' points within
+    ``settings.run.buffer`` m (a neighbour that cannot be read is left out, with a line in
+    ``notes``).
+
+    Example::
+
+        xyz, codes = with_context(tile, (Path("east.laz"),), Settings())
+    """
     h, ctx, ctx_codes = tile.header, [], []
     for path in neighbours:
         try:
@@ -201,11 +245,15 @@ def _with_context(
 
 
 def classify_points(
-    xyz: np.ndarray, codes: np.ndarray, settings: Settings, own: int | None = None
+    xyz: np.ndarray,
+    codes: np.ndarray,
+    settings: Settings,
+    own: int | None = None,
+    tracks: list[Track] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The classical teacher's (indices (N,) uint8, probs (N, K) float32) of local float32
     points and their codes; with ``own``, of the first ``own`` points only (the rest is
-    context)."""
+    context); ``tracks`` receives the tracks it found."""
     from railseg.classical import classify
 
-    return classify(xyz, codes, settings.classical, own=own)
+    return classify(xyz, codes, settings.classical, own=own, tracks=tracks)

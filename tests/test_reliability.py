@@ -120,7 +120,7 @@ def test_unexpected_os_errors_are_one_line(small_tile, tmp_path, capsys, monkeyp
     def full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "x.laz"))
 
-    monkeypatch.setattr("railseg.segment_tile.write_prediction", full)
+    monkeypatch.setattr("railseg.segmentation.write_prediction", full)
     assert _run(["segment", small_tile["input"], tmp_path / "x.laz", "--no-progress"]) == 2
     lines = _err_lines(capsys)
     assert len(lines) == 1 and "no space left on device" in lines[0]

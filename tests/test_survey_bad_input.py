@@ -150,7 +150,7 @@ def test_duplicate_tiles_are_named_and_never_context(grid, tmp_path, capsys):
 
 
 def test_full_disk_fails_the_tile_being_written(grid, tmp_path, monkeypatch, capsys):
-    write = railseg.segment_tile.write_prediction
+    write = railseg.segmentation.write_prediction
 
     def full(self, points):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -162,7 +162,7 @@ def test_full_disk_fails_the_tile_being_written(grid, tmp_path, monkeypatch, cap
                 return write(tile, dst, *args, **kw)
         return write(tile, dst, *args, **kw)
 
-    monkeypatch.setattr(railseg.segment_tile, "write_prediction", write_or_full)
+    monkeypatch.setattr(railseg.segmentation, "write_prediction", write_or_full)
     out = tmp_path / "out"
     capsys.readouterr()
     assert _run(["segment", grid[0], out, "--no-progress"]) == 2

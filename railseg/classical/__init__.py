@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from railseg.classical.config import ClassicalConfig
+from railseg.classical.tracks import Track
 
 
 def classify(
@@ -22,9 +23,11 @@ def classify(
     cfg: ClassicalConfig,
     corridor: Sequence[np.ndarray] | None = None,
     own: int | None = None,
+    tracks: list[Track] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-point training indices (N,) uint8 and probabilities (N, K) float32; of the first
-    ``own`` points only when given (the rest, a tile's neighbours, is context)."""
+    ``own`` points only when given (the rest, a tile's neighbours, is context). ``tracks``
+    receives the tracks the robust pipeline found (the seed variant finds none)."""
     if cfg.variant == "seed":
         from railseg.classical.seed import classify_seed
 
@@ -34,4 +37,4 @@ def classify(
         return indices[:own], probs[:own]
     from railseg.classical.pipeline import classify_robust
 
-    return classify_robust(xyz, cfg, own)
+    return classify_robust(xyz, cfg, own, tracks)

@@ -48,9 +48,14 @@ def run_stages(
 
 
 def classify_robust(
-    xyz: np.ndarray, cfg: ClassicalConfig, own: int | None = None
+    xyz: np.ndarray,
+    cfg: ClassicalConfig,
+    own: int | None = None,
+    tracks: list[Track] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-point training indices and (N, K) probabilities (the pseudo-labels); of the first
-    ``own`` points only, when given (the rest is context)."""
-    indices, conf, _ = run_stages(np.asarray(xyz), cfg, own)
+    ``own`` points only, when given (the rest is context). ``tracks`` receives the tracks."""
+    indices, conf, found = run_stages(np.asarray(xyz), cfg, own)
+    if tracks is not None:
+        tracks.extend(found)
     return indices[:own], to_probs(indices[:own], conf[:own])

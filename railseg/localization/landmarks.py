@@ -70,6 +70,7 @@ class Detections:
     sigma: np.ndarray  # (P,) std of the foot point (m)
     n_points: np.ndarray  # (P,) int
     height: np.ndarray  # (P,) height extent (m)
+    ids: np.ndarray | None = None  # (P,) the instance id of each (by :func:`check_instances`)
 
     def __len__(self) -> int:
         return len(self.foot_xy)
@@ -77,7 +78,8 @@ class Detections:
 
 def no_detections() -> Detections:
     """An empty set of detections."""
-    return Detections(np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
+    z = np.zeros(0, np.int64)
+    return Detections(np.zeros((0, 2)), np.zeros(0), z, np.zeros(0), z)
 
 
 class PoleDetector(Protocol):
@@ -104,7 +106,7 @@ def check_instances(xyz: np.ndarray, inst: np.ndarray, cfg: LandmarkConfig) -> D
     if not len(on):
         return no_detections()
     order = on[np.argsort(inst[on], kind="stable")]
-    _, g, cnt = np.unique(inst[order], return_inverse=True, return_counts=True)
+    ids, g, cnt = np.unique(inst[order], return_inverse=True, return_counts=True)
     p = np.asarray(xyz[order, :3], np.float64)
     start = np.r_[0, np.cumsum(cnt)[:-1]]
     h = np.maximum.reduceat(p[:, 2], start) - np.minimum.reduceat(p[:, 2], start)
@@ -124,7 +126,7 @@ def check_instances(xyz: np.ndarray, inst: np.ndarray, cfg: LandmarkConfig) -> D
     if not good.any():
         return no_detections()
     sigma = cfg.sigma0_m + cfg.sigma_per_m * rng[good]
-    return Detections(c[good], sigma, cnt[good].astype(np.int64), h[good])
+    return Detections(c[good], sigma, cnt[good].astype(np.int64), h[good], ids[good])
 
 
 class ClassicalPoles:

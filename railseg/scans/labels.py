@@ -14,6 +14,7 @@ by its geometry and wires instead, and portal legs are joined
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -164,21 +165,20 @@ def trip_inputs(trip: Path, *extra: Path | None) -> list[Path]:
 def segment_scans(
     trip: Path,
     out: Path,
-    method: str = "classical",
-    segmenter: object | None = None,
-    min_confidence: float = 0.0,
-    verifier: Verifier | None = None,
-    portals: bool = False,
+    label: Callable[[np.ndarray], np.ndarray],
+    reads_intensity: bool = False,
     notes: list[str] | None = None,
 ) -> tuple[int, int]:
-    """Label every scan of ``trip`` into ``out``; returns (scans, pole instances found).
+    """Label every scan of ``trip`` into ``out`` with ``label`` (a scan (N, 4) to its uint32
+    labels: :meth:`railseg.api.poles.PoleLabeller.label`); returns (scans, pole instances).
 
     All or nothing: the labels are written into a temporary folder and moved into ``out``
     when every scan is done (:func:`railseg.io.atomic_dir.atomic_folder`), so a bad scan or a
     signal leaves ``out`` as it was, and the error or the interrupt says so. ``out`` may not
     be, or lie inside, the trip's scans, labels or files (checked before a scan is read).
-    With the network, scans without a positive intensity are counted into one line of
-    ``notes`` (the scan network reads intensity; README, "Scan intensity scale")."""
+    With ``reads_intensity`` (the network), scans without a positive intensity are counted
+    into one line of ``notes`` (the scan network reads intensity; README, "Scan intensity
+    scale")."""
     check_outside(out, trip_inputs(trip), "label folder", root=trip)
     scans = sorted((trip / "velodyne").glob("*.bin"))
     if not scans:
@@ -189,10 +189,10 @@ def segment_scans(
     nothing = f"no label file written to {out}"
     try:
         with atomic_folder(out) as tmp:
-            for scan in track(scans, description=f"{method} scan segmentation", transient=True):
+            for scan in track(scans, description="scan segmentation", transient=True):
                 pts = read_bin(scan)
-                dark += int(method == "net" and len(pts) > 0 and not (pts[:, 3] > 0).any())
-                labels = label_scan(pts, method, segmenter, min_confidence, verifier, portals)
+                dark += int(reads_intensity and len(pts) > 0 and not (pts[:, 3] > 0).any())
+                labels = label(pts)
                 poles += len(np.unique(labels >> 16)) - (1 if (labels >> 16 == 0).any() else 0)
                 labels.tofile(tmp / f"{scan.stem}.label")
                 done += 1
