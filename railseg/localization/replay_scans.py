@@ -50,7 +50,7 @@ def check_scan(scan: object, t: float) -> np.ndarray:
     if a.dtype.kind not in "fiu":
         raise InputError(where, f"the scan holds {a.dtype} values, not numbers")
     a = a.astype(np.float32, copy=False)
-    if not np.isfinite(a[:, :3]).all():
+    if not np.isfinite(a).all() and not np.isfinite(a[:, :3]).all():  # the fast test first
         raise InputError(where, "scan has NaN or infinite coordinates")
     if a.shape[1] == 3:
         a = np.hstack([a, np.zeros((len(a), 1), np.float32)])
