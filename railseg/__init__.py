@@ -5,7 +5,8 @@ The Python API (docs/api.md) is what the ``railseg`` command runs:
 - :func:`segment`: one ALS tile (a path, ``laspy.LasData`` or numpy points) into a
   :class:`Segmentation` (classes, LAS codes, probabilities, entropy, tracks, ``write``);
 - :func:`detect_poles`: the poles of one train-LiDAR scan (labels, instances, 2D feet);
-- :class:`Localizer`: a train's position on its rail map, one scan at a time (``step``);
+- :class:`Localizer`: a train's position on its rail map, one scan at a time (``step`` gives
+  a :class:`LocalizerEstimate`);
 - :func:`adapt`: the ALS network fine-tuned on a survey's own tiles;
 - :class:`RailsegError`: the one exception type of bad input (subclasses
   :class:`InputError`, :class:`OutputError`, :class:`Stopped`).
@@ -32,6 +33,7 @@ _EXPORTS = {
     "detect_poles": "railseg.api.poles",
     "ScanPoles": "railseg.api.poles",
     "Localizer": "railseg.localization.localizer",
+    "LocalizerEstimate": "railseg.localization.estimate",
     "adapt": "railseg.api.adapt",
     "Settings": "railseg.config",
     "RailsegError": "railseg.errors",
@@ -43,6 +45,7 @@ _EXPORTS = {
 __all__ = [
     "InputError",
     "Localizer",
+    "LocalizerEstimate",
     "OutputError",
     "RailsegError",
     "ScanPoles",
@@ -62,6 +65,7 @@ if TYPE_CHECKING:
     from railseg.api.segment import segment
     from railseg.config import Settings
     from railseg.errors import InputError, OutputError, RailsegError, Stopped
+    from railseg.localization.estimate import LocalizerEstimate
     from railseg.localization.localizer import Localizer
     from railseg.segmentation import Segmentation, TrackLine
 

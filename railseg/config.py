@@ -6,7 +6,9 @@ the effective settings back as YAML.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import yaml
 from pydantic import ValidationError
@@ -64,3 +66,28 @@ def load_settings(path: Path | str | None = None, model: type[Section] = Setting
 def dump_settings(settings: Section) -> str:
     """The settings as YAML text."""
     return yaml.safe_dump(settings.model_dump(mode="json"), sort_keys=False)
+
+
+def as_settings(config: Settings | str | Path | Mapping[str, Any] | None) -> Settings:
+    """Settings from what the Python API's ``config`` arguments take: :class:`Settings`, a YAML
+    path (as ``-c`` takes), a mapping of the same keys, or None (the defaults).
+
+    Example::
+
+        as_settings({"classical": {"rails": {"gauge": 1.0}}}).classical.rails.gauge  # 1.0
+    """
+    if config is None:
+        return Settings()
+    if isinstance(config, Settings):
+        return config
+    if isinstance(config, str | Path):
+        return load_settings(config)
+    if isinstance(config, Mapping):
+        try:
+            return Settings.model_validate(dict(config))
+        except ValidationError as exc:
+            first = exc.errors()[0]
+            where = ".".join(str(p) for p in first["loc"])
+            raise InputError("<config>", f"config error at {where}: {first['msg']}") from None
+    kind = type(config).__name__
+    raise InputError("<config>", f"config must be Settings, a YAML path or a dict, not {kind}")

@@ -129,6 +129,13 @@ MAY_IMPORT = {
         "railseg.scans",
         "railseg.threads",
     ),
+    "railseg.localization.localizer": (  # the API's Localizer takes the whole settings too
+        *BASE,
+        "railseg.io",
+        "railseg.classical.config",
+        "railseg.config",
+        "railseg.threads",
+    ),
     "railseg.evaluate": ("railseg.io", "railseg.classes", "railseg.errors", "railseg.metrics"),
 }
 #: The only parts of railseg that the synthetic generators may use.

@@ -12,8 +12,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from railseg.api.inputs import settings_of
-from railseg.config import Settings
+from railseg.config import Settings, as_settings
 from railseg.errors import InputError, OutputError
 from railseg.net.adapt import Card
 
@@ -103,7 +102,7 @@ def adapt(
             raise InputError(base, "model file not found (--base)")
         opts.base = Path(base)
     check_output(out, [*paths, opts.base])
-    settings = settings_of(config)
+    settings = as_settings(config)
     opts.threads = onnx_threads(settings.net.threads)
     torch.set_num_threads(opts.threads)
     return run(paths, out, settings.classical, opts, progress)

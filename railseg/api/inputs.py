@@ -3,9 +3,8 @@
 A tile comes as a path (read exactly as ``railseg segment`` reads it), a ``laspy.LasData``, a
 numpy array of columns ``x, y, z[, intensity[, return_number[, number_of_returns]]]``, or a
 mapping with ``xyz`` and optional ``intensity``, ``return_number``, ``number_of_returns`` and
-``classification`` arrays. Settings come as a :class:`~railseg.config.Settings`, a YAML path,
-a mapping, or None (the defaults). Bad input is an :class:`~railseg.errors.InputError` with a
-one-line message.
+``classification`` arrays (settings: :func:`railseg.config.as_settings`). Bad input is an
+:class:`~railseg.errors.InputError` with a one-line message.
 """
 
 from __future__ import annotations
@@ -18,9 +17,7 @@ from typing import Any
 import laspy
 import numpy as np
 from laspy.point.record import PackedPointRecord
-from pydantic import ValidationError
 
-from railseg.config import Settings, load_settings
 from railseg.errors import InputError
 from railseg.io.las import Tile, read_tile
 
@@ -32,31 +29,6 @@ COLUMNS = (("intensity", 65535), ("return_number", 15), ("number_of_returns", 15
 SCALE = 0.001
 
 TileData = str | Path | laspy.LasData | np.ndarray | Mapping[str, Any]
-
-
-def settings_of(config: Settings | str | Path | Mapping[str, Any] | None) -> Settings:
-    """Settings from what the API's ``config`` argument accepts (module docstring).
-
-    Example::
-
-        settings_of({"classical": {"rails": {"gauge": 1.0}}}).classical.rails.gauge  # 1.0
-    """
-    if config is None:
-        return Settings()
-    if isinstance(config, Settings):
-        return config
-    if isinstance(config, str | Path):
-        return load_settings(config)
-    if isinstance(config, Mapping):
-        try:
-            return Settings.model_validate(dict(config))
-        except ValidationError as exc:
-            first = exc.errors()[0]
-            where = ".".join(str(p) for p in first["loc"])
-            raise InputError("<config>", f"config error at {where}: {first['msg']}") from None
-    raise InputError(
-        "<config>", f"config must be Settings, a YAML path or a dict, not {_kind(config)}"
-    )
 
 
 def tile_of(data: TileData, chunk_size: int) -> Tile:

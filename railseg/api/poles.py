@@ -19,8 +19,7 @@ from typing import Any
 import numpy as np
 
 from railseg import classes
-from railseg.api.inputs import settings_of
-from railseg.config import Settings
+from railseg.config import Settings, as_settings
 from railseg.errors import InputError
 from railseg.localization.landmarks import check_instances
 from railseg.scans.labels import label_scan
@@ -165,7 +164,7 @@ def detect_poles(
         >>> len(found), found.feet.round(1).tolist()
         (1, [[8.0, 8.0]])
     """
-    settings = settings_of(config)
+    settings = as_settings(config)
     pts = scan_points(points)
     lab = labeller(method, model, settings)
     labels = lab.label(pts)

@@ -6,8 +6,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from railseg.api.inputs import TileData, settings_of, tile_of
-from railseg.config import Settings
+from railseg.api.inputs import TileData, tile_of
+from railseg.config import Settings, as_settings
 from railseg.errors import InputError
 from railseg.segment_tile import Method, segment_tile, with_context
 from railseg.segmentation import Segmentation
@@ -51,7 +51,7 @@ def segment(
         method = Method(method)
     except ValueError:
         raise InputError(method, "unknown method; use auto, net or classical") from None
-    settings = settings_of(config)
+    settings = as_settings(config)
     if model is not None:
         settings = settings.model_copy(
             update={"net": settings.net.model_copy(update={"model": Path(model)})}

@@ -13,16 +13,17 @@ Bad input raises :class:`railseg.errors.RailsegError` (mostly its subclass
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from time import perf_counter
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from railseg.classical.config import RailsConfig
 from railseg.errors import InputError, RailsegError
 from railseg.localization.config import LocalizationConfig
+from railseg.localization.estimate import LocalizerEstimate
 from railseg.localization.filterloop import FilterLoop, Sensed
 from railseg.localization.fix_checks import check_near
 from railseg.localization.frame import Frame
@@ -33,72 +34,12 @@ from railseg.localization.replay_scans import Sensing, check_fix_rows, check_sca
 from railseg.localization.sweep import resolve_sweep
 from railseg.threads import available_cores, onnx_threads
 
+if TYPE_CHECKING:
+    from railseg.config import Settings
+
 #: GNSS fixes as :meth:`Localizer.step` takes them: one ``(t, x, y, std_m[, z])`` (local frame,
 #: s and m) or rows of them, as a sequence or an (F, 4) / (F, 5) array
 Fixes = np.ndarray | Sequence[float] | Sequence[Sequence[float]]
-
-
-@dataclass(frozen=True)
-class LocalizerEstimate:
-    """The estimate for one scan, local frame of the map.
-
-    ``xy`` (2,) m and ``heading`` (rad, counter-clockwise from +x, the direction of travel);
-    ``z`` the altitude of the latest fix that carried one, else NaN. On the map: ``edge`` (an
-    index into ``RailMap.edges``), ``frac`` (0..1 along it), ``along_m`` (``frac`` times its
-    length) and ``direction`` (+1 towards ``frac`` 1, -1 back). Confidence: ``spread_m`` (the
-    particles' weighted std), ``mass`` (the weight share on the estimate's track),
-    ``degenerate`` (the filter moved by the assumed motion: ICP could not see along the
-    track, or an empty scan), ``recovered`` (particles were drawn anew at a disagreeing fix),
-    ``poles`` (pole detections of the scan) and ``forward_info`` (the odometry's information
-    along the track, NaN for an empty scan). Before the first good fix ``started`` is False,
-    the numbers are NaN, ``edge`` is -1 and ``direction`` 0.
-
-    Example::
-
-        est = loc.step(scan, t)
-        x, y, yaw = est.pose
-        print(f"{t:.1f} s: edge {est.edge} at {est.along_m:.1f} m, spread {est.spread_m:.1f} m")
-    """
-
-    t: float
-    started: bool
-    xy: np.ndarray
-    z: float
-    heading: float
-    edge: int
-    frac: float
-    along_m: float
-    direction: int
-    spread_m: float
-    mass: float
-    degenerate: bool
-    recovered: bool
-    poles: int
-    forward_info: float
-
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """``(x, y, heading)``: the 2D pose in the local frame.
-
-        Example::
-
-            x, y, yaw = est.pose
-        """
-        return float(self.xy[0]), float(self.xy[1]), float(self.heading)
-
-    def matrix(self) -> np.ndarray:
-        """The pose as a 4x4 sensor-to-local transform (z 0 where unknown).
-
-        Example::
-
-            T = est.matrix()  # T @ [x, y, z, 1] of a point in the scan
-        """
-        c, s = math.cos(self.heading), math.sin(self.heading)
-        z = self.z if math.isfinite(self.z) else 0.0
-        out = np.eye(4)
-        out[:2, :2] = [[c, -s], [s, c]]
-        out[:3, 3] = (self.xy[0], self.xy[1], z)
-        return out
 
 
 def detection_threads(cfg: LocalizationConfig, requested: int | None) -> int:
@@ -137,10 +78,13 @@ def _positive(name: str, v: float | None, zero_ok: bool) -> float | None:
 class Localizer:
     """Localize a train scan by scan on a rail map (module docstring).
 
-    ``rmap``: a :class:`~railseg.localization.railmap.RailMap` (in the local frame), or the
+    ``map``: a :class:`~railseg.localization.railmap.RailMap` (in the local frame), or the
     path of an OSM map with ``frame`` (a Frame, a ``frame.json`` path or an EPSG code).
-    ``config``: the ``localization`` settings (defaults where None); an odometry sweep left
-    null is the default one (no trip folder is read). ``landmarks``: ``"net"`` (the scan
+    ``config``: the ``localization`` settings (a ``LocalizationConfig``), or the whole
+    settings (``railseg.Settings``, a YAML path as ``-c`` takes, or a dict: their
+    ``localization``, and ``classical.rails`` and ``net.threads`` where ``rails`` and
+    ``net_threads`` are not given); defaults where None. An odometry sweep left null is the
+    default one (no trip folder is read). ``landmarks``: ``"net"`` (the scan
     network, ``model`` or the shipped one, ``net_threads`` onnxruntime threads), ``"classical"``
     or any object with ``detect(scan) -> Detections``. ``rails``: ``classical.rails`` (the
     gauge where the map has none). ``seed``: the filter's; the same seed and input give the
@@ -162,8 +106,8 @@ class Localizer:
 
     def __init__(
         self,
-        rmap: RailMap | Path | str,
-        config: LocalizationConfig | None = None,
+        map: RailMap | Path | str,  # noqa: A002 - the name of the documented interface
+        config: LocalizationConfig | Settings | Path | str | Mapping[str, Any] | None = None,
         *,
         frame: Frame | Path | str | int | None = None,
         seed: int = 0,
@@ -174,14 +118,20 @@ class Localizer:
         period: float | None = None,
         start_speed: float | None = None,
     ) -> None:
-        cfg = LocalizationConfig() if config is None else config
-        if not isinstance(cfg, LocalizationConfig):
-            raise RailsegError(f"config must be a LocalizationConfig (got {type(cfg).__name__})")
+        if isinstance(config, LocalizationConfig):
+            cfg = config
+        else:
+            from railseg.config import as_settings
+
+            settings = as_settings(config)
+            cfg = settings.localization
+            rails = rails or settings.classical.rails
+            net_threads = net_threads if net_threads is not None else settings.net.threads
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise RailsegError(f"seed must be a whole number >= 0 (got {seed!r})")
         period = _positive("period", period, zero_ok=False)
         speed = _positive("start_speed", start_speed, zero_ok=True)
-        self.map = _railmap(rmap, frame, cfg)
+        self.map = _railmap(map, frame, cfg)
         ocfg = cfg.odometry
         start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, None)
         ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})

@@ -149,7 +149,7 @@ def test_missing_map_or_frame_and_bad_arguments(trip: Path, rmap: RailMap, tmp_p
         ((rmap,), {"period": 0.0}, "period must be > 0"),
         ((rmap,), {"start_speed": "fast"}, "start_speed must be a number"),
         ((rmap,), {"landmarks": "lidar"}, "--landmarks must be classical or net"),
-        ((rmap, {"filter": 1}), {}, "config must be a LocalizationConfig"),
+        ((rmap, {"filter": 1}), {}, "config error at filter"),
         ((rmap,), {"landmarks": "net", "model": tmp_path / "no.onnx"}, "model file not found"),
     ]
     for args, kw, words in cases:
@@ -162,3 +162,25 @@ def test_a_map_path_with_its_frame_gives_the_same_map(trip: Path, rmap: RailMap)
     with Localizer(trip / "map.osm", _cfg(), frame=trip / "frame.json", landmarks="classical") as a:
         assert len(a.map.edges) == len(rmap.edges)
         np.testing.assert_array_equal(a.map.poles, rmap.poles)
+
+
+def test_the_whole_settings_as_config(trip: Path, rmap: RailMap, tmp_path: Path) -> None:
+    """railseg.Settings, a dict or a YAML path give the Localizer their localization section
+    (and classical.rails): the same estimates as that section given alone."""
+    import railseg
+
+    cfg = _cfg()
+    settings = railseg.Settings(localization=cfg)
+    yaml_path = tmp_path / "s.yaml"
+    yaml_path.write_text("localization:\n  odometry: {deskew: false}\n  filter: {particles: 200}\n")
+    tr = read_trip(trip)
+    rows = np.column_stack([tr.gnss.t, tr.gnss.xy, tr.gnss.std])
+    got = []
+    for config in (cfg, settings, settings.model_dump(), yaml_path):
+        with railseg.Localizer(rmap, config, seed=1, landmarks="classical") as loc:
+            got.append([loc.step(tr.scan(k), t, gnss=rows if k == 0 else None).xy
+                        for k, t in enumerate(tr.times[:4])])  # fmt: skip
+    for other in got[1:]:
+        assert np.array_equal(np.asarray(other), np.asarray(got[0]))
+    with pytest.raises(InputError, match="config file not found"):
+        railseg.Localizer(rmap, tmp_path / "missing.yaml", landmarks="classical")
