@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import inspect
 import pydoc
 
 import laspy
@@ -159,14 +158,9 @@ def test_any_array_gives_a_result_or_one_error(n, bad, seed):
     assert np.allclose(seg.xyz, xyz, atol=6e-4)  # held at 1 mm, in input order
 
 
-def test_every_public_name_is_documented_with_an_example():
+def test_the_public_names_resolve_and_help_shows_an_example():
+    """(Hints and examples of every name: tests/test_type_hints.py.)"""
     assert sorted(railseg.__all__) == sorted([*railseg._EXPORTS, "__version__"])
-    for name in railseg._EXPORTS:
-        obj = getattr(railseg, name)
-        doc = inspect.getdoc(obj) or ""
-        assert doc, name
-        if name not in ("RailsegError", "InputError", "OutputError", "Stopped", "Settings"):
-            assert "Example" in doc, name
     assert "Example" in pydoc.render_doc(railseg.segment)
     assert set(railseg._EXPORTS) <= set(dir(railseg))
     with pytest.raises(AttributeError):
