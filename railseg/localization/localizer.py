@@ -31,7 +31,7 @@ from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.mcl import Estimate, RailMcl
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay_scans import Sensing, check_fix_rows, check_scan
-from railseg.localization.sweep import resolve_sweep
+from railseg.localization.sweep import choose_sweep
 from railseg.threads import available_cores, onnx_threads
 
 if TYPE_CHECKING:
@@ -133,8 +133,13 @@ class Localizer:
         speed = _positive("start_speed", start_speed, zero_ok=True)
         self.map = _railmap(map, frame, cfg)
         ocfg = cfg.odometry
-        start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, None)
-        ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
+        #: the sweep is measured on the first scan with points where the settings leave it open
+        self._sweep_given = (ocfg.sweep_start_deg, ocfg.sweep_deg)
+        self._sweep_open = ocfg.deskew and None in self._sweep_given
+        sw = choose_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, None, [], ocfg.deskew)
+        #: where the sweep the scans are deskewed with came from (:class:`.sweep.SweepChoice`)
+        self.sweep_source = "to be measured on the first scan" if self._sweep_open else sw.source
+        ocfg = ocfg.model_copy(update={"sweep_start_deg": sw.start_deg, "sweep_deg": sw.sweep_deg})
         self.config = cfg.model_copy(update={"odometry": ocfg})
         self.rails = rails or RailsConfig()
         if isinstance(landmarks, str):
@@ -220,6 +225,8 @@ class Localizer:
             check_near(self.map, loop.fxy[0])
             loop.start()
             self._edge = int(self.map.nearest(loop.fxy[0])[0][0])  # until the filter has one
+        if self._sweep_open and len(pts):
+            self._measure_sweep(pts)
         gauge = self.map.gauge_of(self._edge, self.rails.gauge)
         sensed = self.sensing.sense(pts, loop.motion, gauge)
         t0 = perf_counter()
@@ -227,6 +234,14 @@ class Localizer:
         self.sensing.timing["filter"] += perf_counter() - t0
         self._edge, self.sensed = int(est.edge), sensed
         return self._estimate(tf, est, sensed)
+
+    def _measure_sweep(self, pts: np.ndarray) -> None:
+        """The sweep of the first scan with points (:func:`.sweep.choose_sweep`), kept."""
+        sw = choose_sweep(*self._sweep_given, None, [pts], True)
+        update = {"sweep_start_deg": sw.start_deg, "sweep_deg": sw.sweep_deg, "deskew": sw.deskew}
+        self.sensing.ocfg = self.sensing.ocfg.model_copy(update=update)
+        self.config = self.config.model_copy(update={"odometry": self.sensing.ocfg})
+        self._sweep_open, self.sweep_source = False, sw.source
 
     def _estimate(self, t: float, est: Estimate, sensed: Sensed) -> LocalizerEstimate:
         m, e = self.map, int(est.edge)

@@ -80,6 +80,10 @@ def summary_table(metrics: dict) -> object:
             f"{m['rmse']:.2f} / {m['mean']:.2f} / {m['median']:.2f} / {m['std']:.2f}",
         )
     t.add_row("on the correct track", f"{100 * metrics['on_correct_track']:.1f} %")
+    if sw := metrics.get("sweep"):
+        start, sweep = metrics["sweep_deg"]
+        said = f"{sweep:g}° from {start:g}°, {sw['source']}" if sw["deskew"] else sw["source"]
+        t.add_row("deskew", said)
     t.add_row("length (m)", f"{metrics['length_m']:.0f}")
     for k, v in metrics["time_per_scan_s"].items():
         t.add_row(f"{k} per scan (ms)", f"{1000 * v:.1f}")
