@@ -142,16 +142,33 @@ def replay(
         Path | None, typer.Option(help="Scan ONNX model for --landmarks net (default: shipped).")
     ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the particle filter.")] = 0,
+    gnss: Annotated[
+        str,
+        typer.Option(
+            help="GNSS fixes given to the filter: all (every good fix) or first (the first "
+            "good fix only, as seed 001; LiDAR and the map's poles after it)."
+        ),
+    ] = "all",
+    start: Annotated[
+        str | None,
+        typer.Option(
+            help="Start position LAT,LON (WGS84 degrees, std measure.start_std_m) in place of "
+            "the first fix; a trip without gnss.csv needs it with --gnss first. "
+            "Example: --start 60.1712,24.9413"
+        ),
+    ] = None,
     config: Annotated[Path | None, _CONFIG] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar over scans.")] = True,
 ) -> None:
     """Localize a trip on its rail map. Example: railseg replay trip/ --out trip_result"""
     from railseg.errors import InputError, Interrupted, Stopped
     from railseg.localization.replay import replay as run
+    from railseg.localization.replay_inputs import gnss_use
     from railseg.localization.scoring import summary_table
 
     if landmarks not in ("classical", "net"):
         raise InputError(landmarks, "unknown --landmarks; use classical or net")
+    use = gnss_use(gnss, start)  # a bad --gnss or --start fails before anything is read
     s = _settings(config)
     res = run(
         trip,
@@ -164,9 +181,14 @@ def replay(
         progress,
         rails=s.classical.rails,
         net_threads=s.net.threads,
+        gnss=use.mode,
+        start=use.start,
     )
+    table = summary_table(res.metrics)  # and the GNSS setting that ran (--gnss, --start)
+    table.add_row("GNSS given", res.metrics["gnss"])
+    table.add_row("started from", res.metrics["start"]["from"])
     try:
-        Console(highlight=False).print(summary_table(res.metrics))
+        Console(highlight=False).print(table)
     except KeyboardInterrupt as exc:  # the outputs are in place already
         sig = exc if isinstance(exc, Interrupted) else Interrupted(2)
         msg = f"the replay had finished: its outputs were all written to {out}"

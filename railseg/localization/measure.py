@@ -48,6 +48,9 @@ class MeasureConfig(Section):
     gnss_tau_s: float = Field(
         0.0, ge=0, description="correlation time of the fixes' bias (s; 0: fixes independent)"
     )
+    start_std_m: float = Field(
+        10.0, gt=0, description="std of a start given by hand (replay --start LAT,LON, m)"
+    )
 
 
 def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:

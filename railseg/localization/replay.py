@@ -8,7 +8,9 @@
    first GNSS fixes against it, and the pole detector (a network model is loaded and checked
    here, before the first scan);
 2. the per-scan loop (:func:`run_scans`): each scan read from the trip and given, with the
-   fixes due by its time, to :meth:`railseg.localization.localizer.Localizer.step`;
+   fixes due by its time, to :meth:`railseg.localization.localizer.Localizer.step`: every good
+   fix (``gnss="all"``) or the first only (``"first"``), the filter started at ``start``
+   (``--start LAT,LON``) where given (:mod:`railseg.localization.replay_inputs`);
 3. scoring (:mod:`railseg.localization.scoring`) against ``poses.txt``, else GNSS matched to
    the map;
 4. writing, all files or none (:func:`railseg.io.atomic_dir.atomic_folder`):
@@ -31,20 +33,20 @@ from pathlib import Path
 import numpy as np
 
 from railseg.classical.config import RailsConfig
-from railseg.errors import InputError, Interrupted, OutputError, Stopped
+from railseg.errors import Interrupted, OutputError, Stopped
 from railseg.io.atomic_dir import atomic_folder, check_outside
+from railseg.localization import replay_inputs as ri
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.filterloop import FilterLoop, Sensed, due_fixes, trip_priors
-from railseg.localization.fix_checks import check_fixes
-from railseg.localization.groundtruth import ground_truth_from_gnss
+from railseg.localization.filterloop import FilterLoop, Sensed, trip_priors
 from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.localizer import Localizer, detection_threads
 from railseg.localization.odometry import OdometryConfig
 from railseg.localization.railmap import RailMap
+from railseg.localization.replay_inputs import Fixes, GnssUse, truth_of
 from railseg.localization.scoring import score
 from railseg.localization.sweep import resolve_sweep
-from railseg.localization.trajectory import poses_to_xyz_yaw, write_tum
-from railseg.localization.trip_io import Trip, read_trip
+from railseg.localization.trajectory import write_tum
+from railseg.localization.trip_io import Trip
 from railseg.scans.labels import trip_inputs
 
 OUTPUTS = ("estimate.tum", "groundtruth.tum", "confidence.csv", "metrics.json", "replay.png")
@@ -89,6 +91,8 @@ class ScanRun:
     empty: int = 0
     detections: int = 0
     kept: list[Sensed] = field(default_factory=list)
+    rows: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))  # the fixes given
+    fixes_given: int = 0  # good ones
 
 
 def _progress(n: int, enabled: bool) -> range:
@@ -100,16 +104,17 @@ def _progress(n: int, enabled: bool) -> range:
     return track(range(n), description="replaying scans", transient=True)
 
 
-def run_scans(
-    trip: Trip, loc: Localizer, progress: bool, keep_inputs: bool, at: list[int]
-) -> ScanRun:
+def run_scans(trip: Trip, loc: Localizer, progress: bool, keep_inputs: bool, at: list[int],
+              use: GnssUse | None = None, start: Fixes | None = None) -> ScanRun:  # fmt: skip
     """Every scan of ``trip`` in order through ``loc`` (closed at the end), each with the fixes
-    due by its time; ``at[0]`` is the scan being worked on (for the line of an interrupt).
-    With ``keep_inputs``, what each scan's sensing gave is kept."""
-    g, s = trip.gnss, len(trip)
-    rows = np.column_stack([g.t, g.xy, g.std, g.z])
-    due = due_fixes(trip.times, g.t, g.std <= loc.config.measure.gnss_max_std_m)
-    run = ScanRun(loc.loop, np.zeros(s), loc.sensing.timing, (0.0, 0.0))
+    of ``use`` (all) due by its time, the filter started at ``start`` (a start by hand) where
+    given; ``at[0]`` is the scan being worked on (for the line of an interrupt). With
+    ``keep_inputs``, what each scan's sensing gave is kept."""
+    s, max_std = len(trip), loc.config.measure.gnss_max_std_m
+    rows, due = ri.fed_rows(trip, max_std, use or GnssUse())
+    run = ScanRun(loc.loop, np.zeros(s), loc.sensing.timing, (0.0, 0.0), rows=rows)
+    if start is not None:  # queued first: the filter starts there (its std is not gated)
+        loc.loop.add_fixes(*start)
     wall0, cpu0, done = time.perf_counter(), time.process_time(), 0
     try:
         for k in _progress(s, progress):
@@ -118,6 +123,7 @@ def run_scans(
             scan = trip.scan(k)
             run.timing["read"] += time.perf_counter() - t0
             fixes, done = (rows[done : due[k]] if due[k] > done else None), due[k]
+            run.fixes_given += 0 if fixes is None else int((fixes[:, 3] <= max_std).sum())
             est = loc.step(scan, trip.times[k], fixes)
             run.info[k] = est.forward_info
             run.empty += len(scan) == 0
@@ -128,17 +134,6 @@ def run_scans(
         loc.close()
     run.clock = (time.perf_counter() - wall0, time.process_time() - cpu0)
     return run
-
-
-def truth_of(
-    trip: Trip, rmap: RailMap, cfg: LocalizationConfig
-) -> tuple[np.ndarray, np.ndarray, str]:
-    """(xyz (S, 3), yaw (S,), source): poses.txt, else GNSS matched to the map (seed IV-A)."""
-    if trip.poses is not None:
-        xyz, yaw = poses_to_xyz_yaw(trip.poses)
-        return xyz, yaw, "poses.txt"
-    gt = ground_truth_from_gnss(rmap, trip.gnss, trip.times, cfg.groundtruth)
-    return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"
 
 
 def check_out_folder(out: Path, names: tuple[str, ...]) -> None:
@@ -158,19 +153,17 @@ def prepare(
     model: Path | None,
     cfg: LocalizationConfig,
     net_threads: int | None,
+    use: GnssUse | None = None,
 ) -> Prepared:
-    """The reading and checking stage (module docstring, 1)."""
+    """The reading and checking stage (module docstring, 1), for the fixes ``use`` gives."""
     inputs = trip_inputs(trip_dir, map_path, model)
     for dst in (out, *(out / n for n in OUTPUTS)):
         check_outside(dst, inputs, root=trip_dir)
     check_out_folder(out, OUTPUTS)
-    trip = read_trip(trip_dir, map_path)
+    use = use or GnssUse()
+    trip = ri.read_replay_trip(trip_dir, map_path, use)
     rmap = RailMap.from_osm(trip.map_path, trip.frame, cfg.railmap)
-    good = trip.gnss.std <= cfg.measure.gnss_max_std_m
-    fixes = trip.gnss.t[good], trip.gnss.xy[good], trip.gnss.std[good]
-    if len(fixes[0]) == 0:
-        raise InputError(trip.root / "gnss.csv", "no good GNSS fix to start from")
-    check_fixes(rmap, fixes[1], trip.gnss.source)
+    fixes = ri.given_fixes(trip, rmap, cfg, use)
     truth = truth_of(trip, rmap, cfg)  # before the scans: a trip without truth fails now
     detector = make_detector(landmarks, model, cfg.landmarks, detection_threads(cfg, net_threads))
     ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
@@ -190,6 +183,7 @@ def _metrics(
         "detections": run.detections,
         "recoveries": loop.recoveries,
         "degenerate_scans": int(loop.degen.sum()),
+        "gnss_fixes_given": run.fixes_given,
     }
     args = (p.trip, p.rmap, xyz, loop.edges, truth, run.timing, run.clock, loop.period, counts)
     m = score(*args, cfg.evaluation)
@@ -197,9 +191,9 @@ def _metrics(
     return m
 
 
-def _estimate_xyz(trip: Trip, loop: FilterLoop) -> np.ndarray:
-    """The estimate (S, 3): the filter's xy at the GNSS altitude."""
-    return np.column_stack([loop.xy, np.interp(trip.times, trip.gnss.t, trip.gnss.z)])
+def _estimate_xyz(trip: Trip, run: ScanRun) -> np.ndarray:
+    """The estimate (S, 3): the filter's xy at the altitude of the fixes given."""
+    return np.column_stack([run.loop.xy, ri.altitude(trip.times, run.rows)])
 
 
 def write_confidence(path: Path, t: np.ndarray, loop: FilterLoop, info: np.ndarray) -> None:
@@ -242,27 +236,33 @@ def replay(
     keep_inputs: bool = False,
     rails: RailsConfig | None = None,
     net_threads: int | None = None,
+    gnss: str = "all",
+    start: tuple[float, float] | str | None = None,
 ) -> ReplayResult:
     """Localize every scan of a trip and write the outputs into ``out_dir`` (module
     docstring). ``rails``: the rail settings (``classical.rails``: the gauge where the map has
     none, the rail-head test); ``net_threads``: ``net.threads``. With ``keep_inputs``, the
-    result keeps what each scan's sensing gave the filter."""
+    result keeps what each scan's sensing gave the filter. ``gnss`` (all, first) and ``start``
+    ((lat, lon) or "LAT,LON"): :mod:`railseg.localization.replay_inputs`."""
+    use = ri.gnss_use(gnss, start)
     cfg, rails = cfg or LocalizationConfig(), rails or RailsConfig()
     trip_dir, out = Path(trip_dir), Path(out_dir)
     mp, mod = (Path(v) if v is not None else None for v in (map_path, model))
     at = [-1]
     try:
-        p = prepare(trip_dir, out, mp, landmarks, mod, cfg, net_threads)
+        p = prepare(trip_dir, out, mp, landmarks, mod, cfg, net_threads, use)
+        hand = ri.hand_start(p.trip, cfg, use)
         period, speed = trip_priors(p.trip.times, p.fixes[0], p.fixes[1])
         c = cfg.model_copy(update={"odometry": p.odometry})  # the trip's sweep
         loc = Localizer(p.rmap, c, seed=seed, landmarks=p.detector, rails=rails, period=period,
                         start_speed=speed)  # fmt: skip
-        run = run_scans(p.trip, loc, progress, keep_inputs, at)
+        run = run_scans(p.trip, loc, progress, keep_inputs, at, use, hand)
         loop = run.loop
         at[0] = len(p.trip)
         truth = p.truth
-        xyz = _estimate_xyz(p.trip, loop)
+        xyz = _estimate_xyz(p.trip, run)
         metrics = _metrics(p, run, xyz, cfg, truth)
+        metrics |= ri.start_metrics(use, hand, p.fixes)  # the fixes given, where it started
     except KeyboardInterrupt as exc:
         raise Stopped(
             _interrupt(exc),
