@@ -44,11 +44,13 @@ from railseg.localization.odometry import OdometryConfig
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay_inputs import Fixes, GnssUse, truth_of
 from railseg.localization.scoring import score
-from railseg.localization.sweep import resolve_sweep
+from railseg.localization.sweep import choose_sweep
 from railseg.localization.trajectory import write_tum
 from railseg.localization.trip_io import Trip
 from railseg.scans.labels import trip_inputs
 
+#: scans read for a measured sweep when neither the settings nor the trip declare one
+SWEEP_SCANS = 3
 OUTPUTS = ("estimate.tum", "groundtruth.tum", "confidence.csv", "metrics.json", "replay.png")
 
 
@@ -78,6 +80,7 @@ class Prepared:
     truth: tuple[np.ndarray, np.ndarray, str]  # :func:`truth_of`
     detector: PoleDetector
     odometry: OdometryConfig  # with the trip's sweep
+    sweep_source: str = ""  # where the sweep came from (:class:`~.sweep.SweepChoice`)
 
 
 @dataclass
@@ -167,9 +170,10 @@ def prepare(
     truth = truth_of(trip, rmap, cfg)  # before the scans: a trip without truth fails now
     detector = make_detector(landmarks, model, cfg.landmarks, detection_threads(cfg, net_threads))
     ocfg = cfg.odometry  # the sweep of the trip's sensor where the settings leave it open
-    start, sweep = resolve_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root)
-    ocfg = ocfg.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
-    return Prepared(trip, rmap, fixes, truth, detector, ocfg)
+    first = (trip.scan(k) for k in range(min(SWEEP_SCANS, len(trip))))
+    sw = choose_sweep(ocfg.sweep_start_deg, ocfg.sweep_deg, trip.root, first, ocfg.deskew)
+    update = {"sweep_start_deg": sw.start_deg, "sweep_deg": sw.sweep_deg, "deskew": sw.deskew}
+    return Prepared(trip, rmap, fixes, truth, detector, ocfg.model_copy(update=update), sw.source)
 
 
 def _metrics(
@@ -188,6 +192,7 @@ def _metrics(
     args = (p.trip, p.rmap, xyz, loop.edges, truth, run.timing, run.clock, loop.period, counts)
     m = score(*args, cfg.evaluation)
     m["sweep_deg"] = [p.odometry.sweep_start_deg, p.odometry.sweep_deg]  # as deskewed
+    m["sweep"] = {"deskew": p.odometry.deskew, "source": p.sweep_source}
     return m
 
 

@@ -124,9 +124,12 @@ def test_the_replay_deskews_with_the_trips_sensor(tmp_path: Path) -> None:
     cfg = LocalizationConfig()
     cfg.filter.particles = 50
     res = replay(trip, tmp_path / "a", cfg=cfg, progress=False)
-    assert res.metrics["sweep_deg"] == list(DEFAULT_SWEEP)  # a trip that declares nothing
+    assert res.metrics["sweep_deg"] == list(DEFAULT_SWEEP)  # a trip that declares nothing,
+    assert res.metrics["sweep"]["deskew"] is False  # and whose scans show no sweep: no deskew
+    assert "not deskewed" in res.metrics["sweep"]["source"]
     _declare(trip, {"sensor": "generic", "hfov_deg": 120.0, "columns_per_rev": False})
     res = replay(trip, tmp_path / "b", cfg=cfg, progress=False)
     assert res.metrics["sweep_deg"] == [60.0, 120.0]
+    assert res.metrics["sweep"] == {"deskew": True, "source": "trip.json"}
     cfg.odometry.sweep_start_deg = 90.0
     assert replay(trip, tmp_path / "c", cfg=cfg, progress=False).metrics["sweep_deg"] == [90, 120]
