@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railseg.localization.config import LocalizationConfig
 from railseg.localization.frame import read_frame
 from railseg.localization.railgraph import Edge
 
@@ -113,3 +114,12 @@ def two_track_edges(x0: float, x1: float) -> list[Edge]:
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]
         edges.append(Edge(xy, s, 10 * i, 10 * i + 1, i + 1))
     return edges
+
+
+def hand_trip_config() -> LocalizationConfig:
+    """The settings these trips replay with: no deskew (their scans have no motion
+    distortion), 200 particles."""
+    cfg = LocalizationConfig()
+    cfg.odometry.deskew = False
+    cfg.filter.particles = 200
+    return cfg

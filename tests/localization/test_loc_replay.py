@@ -7,20 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from loc_trips import make_trip
+from loc_trips import hand_trip_config, make_trip
 
 from railseg.errors import InputError
-from railseg.localization.config import LocalizationConfig
 from railseg.localization.replay import replay
 from railseg.localization.trajectory import read_tum, trajectory_metrics
 from railseg.localization.trip_io import read_trip
-
-
-def _cfg() -> LocalizationConfig:
-    cfg = LocalizationConfig()
-    cfg.odometry.deskew = False  # the hand-made scans have no motion distortion
-    cfg.filter.particles = 200
-    return cfg
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +23,7 @@ def trip(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def result(trip: Path, tmp_path_factory: pytest.TempPathFactory):
     out = tmp_path_factory.mktemp("out")
-    return replay(trip, out, cfg=_cfg(), seed=1, progress=False), out
+    return replay(trip, out, cfg=hand_trip_config(), seed=1, progress=False), out
 
 
 def test_replay_writes_and_scores(result) -> None:
@@ -49,7 +41,7 @@ def test_replay_writes_and_scores(result) -> None:
 
 def test_same_seed_same_trajectory_bit_for_bit(trip: Path, result, tmp_path: Path) -> None:
     _, out = result
-    replay(trip, tmp_path, cfg=_cfg(), seed=1, progress=False)
+    replay(trip, tmp_path, cfg=hand_trip_config(), seed=1, progress=False)
     assert (tmp_path / "estimate.tum").read_bytes() == (out / "estimate.tum").read_bytes()
 
 
@@ -59,7 +51,7 @@ def test_poles_beside_odometry_give_the_same_trajectory(trip: Path, tmp_path: Pa
     """Detection in a thread beside ICP (the default) changes wall time only."""
     files = []
     for beside in (True, False):
-        cfg = _cfg()
+        cfg = hand_trip_config()
         cfg.landmarks.beside_odometry = beside
         out = tmp_path / str(beside)
         res = replay(trip, out, landmarks=landmarks, cfg=cfg, seed=1, progress=False)
@@ -73,7 +65,7 @@ def test_no_poses_no_labels_truth_from_gnss_and_empty_scans(trip: Path, tmp_path
     shutil.copytree(trip, t2)
     (t2 / "poses.txt").unlink()
     (t2 / "velodyne" / "000005.bin").write_bytes(b"")  # a zero-point scan is allowed
-    res = replay(t2, tmp_path / "out", cfg=_cfg(), seed=1, progress=False)
+    res = replay(t2, tmp_path / "out", cfg=hand_trip_config(), seed=1, progress=False)
     assert res.metrics["truth"] == "gnss matched to the map"
     assert res.metrics["counts"]["empty_scans"] == 1
     assert res.metrics["ate_along"]["rmse"] < 3.0
@@ -110,14 +102,14 @@ def _broken(trip: Path, tmp: Path, how: str) -> Path:
 def test_bad_input_is_one_line(trip: Path, tmp_path: Path, how: str, match: str) -> None:
     t2 = _broken(trip, tmp_path, how)
     with pytest.raises(InputError, match=match) as exc:
-        replay(t2, tmp_path / "out", cfg=_cfg(), progress=False)
+        replay(t2, tmp_path / "out", cfg=hand_trip_config(), progress=False)
     assert "\n" not in str(exc.value)
 
 
 def test_fixes_far_from_the_map_blame_gnss_csv(trip: Path, tmp_path: Path) -> None:
     t2 = make_trip(tmp_path / "far", scans=3, gnss_offset=(0.0, 400.0))
     with pytest.raises(InputError, match="gnss.csv: the GNSS fixes lie outside the map"):
-        replay(t2, tmp_path / "out", cfg=_cfg(), progress=False)
+        replay(t2, tmp_path / "out", cfg=hand_trip_config(), progress=False)
     assert not (tmp_path / "out").exists()
 
 

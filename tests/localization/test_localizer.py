@@ -8,22 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from loc_trips import make_trip
+from loc_trips import hand_trip_config, make_trip
 
 from railseg.errors import InputError, RailsegError
-from railseg.localization.config import LocalizationConfig
 from railseg.localization.filterloop import trip_priors
 from railseg.localization.localizer import Localizer, LocalizerEstimate
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay import replay
 from railseg.localization.trip_io import read_trip
-
-
-def _cfg() -> LocalizationConfig:
-    cfg = LocalizationConfig()
-    cfg.odometry.deskew = False  # the hand-made scans have no motion distortion
-    cfg.filter.particles = 200
-    return cfg
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +37,7 @@ def _hand_loop(trip: Path, rmap: RailMap, seed: int, priors: bool) -> list[Local
         period, speed = trip_priors(tr.times, g.t, g.xy)
         kw = {"period": period, "start_speed": speed}
     out, fi = [], 0
-    with Localizer(rmap, _cfg(), seed=seed, landmarks="classical", **kw) as loc:
+    with Localizer(rmap, hand_trip_config(), seed=seed, landmarks="classical", **kw) as loc:
         for k, t in enumerate(tr.times):
             n = max(int(np.searchsorted(g.t, t, side="right")), 1 if k == 0 else 0)
             rows = np.column_stack([g.t, g.xy, g.std])[fi:n] if n > fi else None
@@ -55,7 +47,9 @@ def _hand_loop(trip: Path, rmap: RailMap, seed: int, priors: bool) -> list[Local
 
 
 def test_a_replay_is_a_loop_over_step(trip: Path, rmap: RailMap, tmp_path: Path) -> None:
-    res = replay(trip, tmp_path, landmarks="classical", cfg=_cfg(), seed=3, progress=False)
+    res = replay(
+        trip, tmp_path, landmarks="classical", cfg=hand_trip_config(), seed=3, progress=False
+    )
     ests = _hand_loop(trip, rmap, 3, priors=True)
     assert all(e.started for e in ests)
     np.testing.assert_array_equal(np.array([e.xy for e in ests]), res.xyz[:, :2])
@@ -85,7 +79,7 @@ def test_same_seed_same_estimates_and_along_track(trip: Path, rmap: RailMap) -> 
 
 def test_before_the_first_fix_the_estimate_is_not_started(rmap: RailMap, trip: Path) -> None:
     scan = read_trip(trip).scan(0)
-    with Localizer(rmap, _cfg(), landmarks="classical") as loc:
+    with Localizer(rmap, hand_trip_config(), landmarks="classical") as loc:
         est = loc.step(scan, 0.1)
         assert not est.started and est.edge == -1 and np.isnan(est.xy).all()
         est = loc.step(scan[:, :3], 0.2, gnss=(0.15, 5.0, 0.1, 0.3, 41.0))  # (N, 3): intensity 0
@@ -117,14 +111,14 @@ def _one_line(exc: pytest.ExceptionInfo) -> str:
     ],
 )
 def test_bad_input_is_one_line(rmap: RailMap, scan, t, gnss, words: str) -> None:
-    with Localizer(rmap, _cfg(), landmarks="classical") as loc:
+    with Localizer(rmap, hand_trip_config(), landmarks="classical") as loc:
         with pytest.raises(InputError) as exc:
             loc.step(scan, t, gnss=gnss)
     assert words in _one_line(exc)
 
 
 def test_times_must_increase_and_a_closed_localizer_refuses(rmap: RailMap) -> None:
-    loc = Localizer(rmap, _cfg(), landmarks="classical")
+    loc = Localizer(rmap, hand_trip_config(), landmarks="classical")
     loc.step(np.zeros((0, 4), np.float32), 1.0)
     with pytest.raises(InputError) as exc:
         loc.step(np.zeros((0, 4), np.float32), 1.0)
@@ -159,7 +153,9 @@ def test_missing_map_or_frame_and_bad_arguments(trip: Path, rmap: RailMap, tmp_p
 
 
 def test_a_map_path_with_its_frame_gives_the_same_map(trip: Path, rmap: RailMap) -> None:
-    with Localizer(trip / "map.osm", _cfg(), frame=trip / "frame.json", landmarks="classical") as a:
+    with Localizer(
+        trip / "map.osm", hand_trip_config(), frame=trip / "frame.json", landmarks="classical"
+    ) as a:
         assert len(a.map.edges) == len(rmap.edges)
         np.testing.assert_array_equal(a.map.poles, rmap.poles)
 
@@ -169,7 +165,7 @@ def test_the_whole_settings_as_config(trip: Path, rmap: RailMap, tmp_path: Path)
     (and classical.rails): the same estimates as that section given alone."""
     import railseg
 
-    cfg = _cfg()
+    cfg = hand_trip_config()
     settings = railseg.Settings(localization=cfg)
     yaml_path = tmp_path / "s.yaml"
     yaml_path.write_text("localization:\n  odometry: {deskew: false}\n  filter: {particles: 200}\n")
