@@ -102,7 +102,8 @@ def replay_rows(trip: Path, work: Path) -> list[str]:
     beforehand: the trip's period and start speed, and its sensor's sweep."""
     from railseg.localization.config import LocalizationConfig
     from railseg.localization.filterloop import due_fixes, trip_priors
-    from railseg.localization.sweep import resolve_sweep
+    from railseg.localization.sweep import choose_sweep
+    from railseg.localization.trajectory import write_tum
     from railseg.localization.trip_io import read_trip
 
     _cli("replay", trip, "--out", work / "replay", "--no-progress")
@@ -111,8 +112,9 @@ def replay_rows(trip: Path, work: Path) -> list[str]:
     g = tr.gnss
     good = g.std <= cfg.measure.gnss_max_std_m
     period, speed = trip_priors(tr.times, g.t[good], g.xy[good])
-    start, sweep = resolve_sweep(None, None, trip)
-    odo = cfg.odometry.model_copy(update={"sweep_start_deg": start, "sweep_deg": sweep})
+    sw = choose_sweep(None, None, trip, (tr.scan(k) for k in range(3)))
+    update = {"sweep_start_deg": sw.start_deg, "sweep_deg": sw.sweep_deg, "deskew": sw.deskew}
+    odo = cfg.odometry.model_copy(update=update)
     cfg = cfg.model_copy(update={"odometry": odo})
     fixes = np.column_stack([g.t, g.xy, g.std, g.z])
     due, sent, got = due_fixes(tr.times, g.t, good), 0, []
@@ -121,10 +123,15 @@ def replay_rows(trip: Path, work: Path) -> list[str]:
         for k, t in enumerate(tr.times):
             est = loc.step(tr.scan(k), t, gnss=fixes[sent : due[k]] if due[k] > sent else None)
             sent = due[k]
-            got.append([est.xy[0], est.xy[1]])
-    err = np.abs(np.asarray(got) - cli[:, 1:3]).max()
-    return [f"| `replay` (estimate.tum, written at 1e-6 m) | {len(tr.times)} scans | "
-            f"largest difference {err:.1e} m | |"]  # fmt: skip
+            got.append([est.xy[0], est.xy[1], est.heading])
+    got = np.asarray(got)
+    mine = work / "api_estimate.tum"  # the API's xy and heading, the replay's altitude
+    write_tum(mine, tr.times, np.column_stack([got[:, :2], cli[:, 3]]), got[:, 2])
+    same = mine.read_bytes() == (work / "replay" / "estimate.tum").read_bytes()
+    err = np.abs(got[:, :2] - cli[:, 1:3]).max()
+    said = "identical" if same else "DIFFERENT"
+    return [f"| `replay` | {len(tr.times)} scans | estimate.tum (x, y, heading) {said}; "
+            f"largest xy difference {err:.1e} m | |"]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> None:
