@@ -99,6 +99,8 @@ FULL_CIRCLE_DEG = 330.0
 COLUMN_ORDER = 0.8
 #: steps (deg) counted: from one point to the next of the same column or ring
 NEAR_STEP_DEG = 30.0
+#: degrees by which the scans may cover less than a declared sweep before the summary says so
+SHORT_COVER_DEG = 30.0
 #: points of a run of the file (a column of up to 128 beams, or a stretch of a ring)
 RUN_POINTS = 128
 
@@ -115,8 +117,7 @@ def measure_sweep(scan: np.ndarray, min_points: int = 200) -> tuple[float, float
     if len(xy) < min_points:
         return None
     az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
-    covered = np.histogram(az, bins=360, range=(-180.0, 180.0))[0] > 0
-    if covered.sum() < FULL_CIRCLE_DEG:
+    if coverage(xy) < FULL_CIRCLE_DEG:
         return None
     # point to point (a ring's order), and run to run (a column's points share an azimuth, a
     # unit's beams may sit a little left and right of it): the runs' commonest 1-degree bin
@@ -126,6 +127,19 @@ def measure_sweep(scan: np.ndarray, min_points: int = 200) -> tuple[float, float
     if not (_clockwise(az) or _clockwise(modes)):
         return None
     return DEFAULT_SWEEP
+
+
+def coverage(scan: np.ndarray) -> int:
+    """Degrees of azimuth (1-degree bins) that hold a point of ``scan`` (N, >=2) beyond 1 m.
+
+    Example::
+
+        coverage(trip.scan(0))  # 360 for a spinning unit, about 120 for a 120-degree window
+    """
+    xy = np.asarray(scan[:, :2], np.float64)
+    xy = xy[np.hypot(xy[:, 0], xy[:, 1]) > 1.0]
+    az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
+    return int((np.histogram(az, bins=360, range=(-180.0, 180.0))[0] > 0).sum())
 
 
 def _clockwise(az: np.ndarray) -> bool:
@@ -169,7 +183,9 @@ def choose_sweep(
     declared = declared_sweep(trip_dir) if trip_dir is not None else None
     if declared is not None:
         start, sweep = resolve_sweep(start_deg, sweep_deg, trip_dir)
-        return SweepChoice(start, sweep, True, "trip.json")
+        seen = next((coverage(s) for s in scans if len(s)), sweep)
+        short = f" (the scans cover {seen:g}° of it)" if seen < sweep - SHORT_COVER_DEG else ""
+        return SweepChoice(start, sweep, True, "trip.json" + short)
     for scan in scans:
         if (got := measure_sweep(scan)) is not None:
             start = got[0] if start_deg is None else float(start_deg)

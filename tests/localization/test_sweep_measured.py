@@ -65,3 +65,11 @@ def test_the_localizer_measures_its_first_scan() -> None:
             loc.step(frame, 0.0, gnss=(0.0, 10.0, 0.0, 0.5))
             assert loc.config.odometry.deskew is deskew
             assert loc.sensing.ocfg.deskew is deskew
+
+
+def test_scans_that_cover_less_than_the_declared_sweep_are_said(tmp_path: Path) -> None:
+    (tmp_path / "trip.json").write_text('{"lidar": {"columns_per_rev": true}}')  # a 360° unit
+    got = choose_sweep(None, None, tmp_path, [_frame("columns", fov=120.0)])
+    assert got.deskew and got.sweep_deg == 360.0
+    assert got.source == "trip.json (the scans cover 120° of it)"
+    assert choose_sweep(None, None, tmp_path, [_frame("rings")]).source == "trip.json"
