@@ -87,6 +87,7 @@ class FilterLoop:
         self._spread: list[float] = []
         self._mass: list[float] = []
         self._degen: list[bool] = []
+        self._odom: list[float] = []
         self._edges: list[int] = []
         self.recoveries = 0
         #: whether the last scan moved by the assumed motion (degenerate or no odometry)
@@ -116,6 +117,10 @@ class FilterLoop:
     spread = property(lambda self: np.array(self._spread, np.float64), doc="(S,) spread (m)")
     mass = property(lambda self: np.array(self._mass, np.float64), doc="(S,) estimate's share")
     degen = property(lambda self: np.array(self._degen, bool), doc="(S,) moved as assumed")
+    odom_dx = property(
+        lambda self: np.array(self._odom, np.float64),
+        doc="(S,) the odometry's forward motion (m), NaN where the scan moved as assumed",
+    )
     edges = property(lambda self: np.array(self._edges, np.int64), doc="(S,) estimate's edge")
 
     # -- one scan ---------------------------------------------------------------------------
@@ -166,6 +171,7 @@ class FilterLoop:
         self._spread.append(float(est.spread_m))
         self._mass.append(float(est.mass))
         self._degen.append(bool(bad))
+        self._odom.append(float("nan") if bad else float(dx))
         self.degenerate = bool(bad)
         self._edges.append(int(est.edge))
         self.recoveries += est.recovered

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from railseg.localization.consistency import consistency, odometry_drift
 from railseg.localization.railmap import RailMap
 from railseg.localization.trajectory import EvaluationConfig, trajectory_metrics
 from railseg.localization.trip_io import Trip
@@ -36,9 +37,13 @@ def score(
     period: float,
     counts: dict[str, int],
     cfg: EvaluationConfig | None = None,
+    spread: np.ndarray | None = None,
+    odom_dx: np.ndarray | None = None,
 ) -> dict:
     """metrics.json: errors along the track, correct track, timing per scan (wall), real-time
-    factor by wall clock and by CPU time (``clock`` = (wall, cpu) seconds of the loop)."""
+    factor by wall clock and by CPU time (``clock`` = (wall, cpu) seconds of the loop); with
+    the filter's ``spread`` and the odometry's ``odom_dx`` per scan, the filter's consistency
+    and the odometry's drift (:mod:`railseg.localization.consistency`)."""
     cfg = cfg or EvaluationConfig()
     s = len(xyz)
     span = float(trip.times[-1] - trip.times[0]) + period
@@ -59,6 +64,10 @@ def score(
     out["length_m"] = float(np.linalg.norm(np.diff(gt_xyz[:, :2], axis=0), axis=1).sum())
     err = np.linalg.norm(xyz[:, :2] - gt_xyz[:, :2], axis=1)
     out["max_error_m"] = float(err.max())
+    if spread is not None:
+        out["consistency"] = consistency(xyz[:, :2], gt_xyz[:, :2], gt_yaw, spread)
+    if odom_dx is not None:
+        out["odometry"] = odometry_drift(odom_dx, gt_xyz[:, :2])
     return out
 
 
@@ -85,6 +94,11 @@ def summary_table(metrics: dict) -> object:
         said = f"{sweep:g}° from {start:g}°, {sw['source']}" if sw["deskew"] else sw["source"]
         t.add_row("deskew", said)
     t.add_row("length (m)", f"{metrics['length_m']:.0f}")
+    if c := metrics.get("consistency"):
+        t.add_row("NEES along (consistent: about 1)", f"{c['nees_mean']:.2f}")
+        t.add_row("within 2 spreads (expected 95 %)", f"{100 * c['within_2_sigma']:.1f} %")
+    if o := metrics.get("odometry"):
+        t.add_row("odometry drift (% of distance)", f"{o['drift_pct']:+.2f} %")
     for k, v in metrics["time_per_scan_s"].items():
         t.add_row(f"{k} per scan (ms)", f"{1000 * v:.1f}")
     rtf = metrics["real_time_factor"]
