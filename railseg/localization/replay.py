@@ -190,7 +190,7 @@ def _metrics(
         "gnss_fixes_given": run.fixes_given,
     }
     args = (p.trip, p.rmap, xyz, loop.edges, truth, run.timing, run.clock, loop.period, counts)
-    m = score(*args, cfg.evaluation)
+    m = score(*args, cfg.evaluation, spread=loop.spread, odom_dx=loop.odom_dx)
     m["sweep_deg"] = [p.odometry.sweep_start_deg, p.odometry.sweep_deg]  # as deskewed
     m["sweep"] = {"deskew": p.odometry.deskew, "source": p.sweep_source}
     return m
