@@ -8,7 +8,6 @@ the command line's run in :mod:`railseg.survey.run`.
 
 from __future__ import annotations
 
-import functools
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -199,22 +198,13 @@ def model_path(settings: Settings, preset: str = "als") -> Path:
     return Path(path)
 
 
-@functools.lru_cache(maxsize=4)
-def _segmenter(path: Path, identity: tuple[int, ...], threads: int, preset: str) -> OnnxSegmenter:
-    from railseg.net.runtime import OnnxSegmenter
-
-    return OnnxSegmenter(path, threads=threads, preset=preset)
-
-
 def segmenter(settings: Settings, preset: str = "als") -> OnnxSegmenter:
     """The loaded (and checked) network of ``settings``, one per process and model file (a
     file replaced at the same path is loaded afresh)."""
+    from railseg.net.runtime import loaded
     from railseg.threads import onnx_threads
 
-    path = model_path(settings, preset)
-    st = path.stat()
-    identity = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
-    return _segmenter(path, identity, onnx_threads(settings.net.threads), preset)
+    return loaded(model_path(settings, preset), onnx_threads(settings.net.threads), preset)
 
 
 def with_context(

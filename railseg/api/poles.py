@@ -10,7 +10,6 @@ finds it (:func:`railseg.localization.landmarks.check_instances`).
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,13 +57,6 @@ class PoleLabeller:
         )
 
 
-@functools.lru_cache(maxsize=4)
-def _scan_net(path: Path, identity: tuple[int, ...], threads: int) -> object:
-    from railseg.net.runtime import OnnxSegmenter
-
-    return OnnxSegmenter(path, threads=threads, preset="scan")
-
-
 def labeller(
     method: str = "net",
     model: str | Path | None = None,
@@ -84,6 +76,7 @@ def labeller(
 
         lab = labeller("classical")
     """
+    from railseg.net.runtime import loaded
     from railseg.threads import onnx_threads
 
     if method not in ("classical", "net"):
@@ -94,13 +87,7 @@ def labeller(
     if method == "classical":
         return PoleLabeller("classical", portals=portals)
     path = Path(model) if model is not None else SCAN_MODEL
-    n_threads = onnx_threads(threads or settings.net.threads, 0)
-    try:
-        st = path.stat()
-    except OSError:  # the runtime's own one-line error names what is wrong
-        st = None
-    identity = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns) if st else (-1,)
-    net = _scan_net(path, identity, n_threads) if st else _scan_net.__wrapped__(path, (), n_threads)
+    net = loaded(path, onnx_threads(threads or settings.net.threads, 0), "scan")
     verifier = (
         load_verifier(cfg.verifier) if (cfg.verify_poles if verify is None else verify) else None
     )

@@ -23,6 +23,7 @@ coordinates, or non-finite scores of the model on the input are an
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from collections.abc import Iterator
@@ -235,6 +236,27 @@ def _packs(blocks: Blocks, chosen: np.ndarray) -> Iterator[tuple[np.ndarray, np.
     cuts = np.flatnonzero(np.diff(pack)) + 1
     for part in np.split(np.arange(len(chosen)), cuts):
         yield blocks.gather(chosen[part]), sizes[part]
+
+
+@functools.lru_cache(maxsize=4)
+def _loaded(path: Path, identity: tuple[int, ...], threads: int, preset: str) -> OnnxSegmenter:
+    return OnnxSegmenter(path, threads=threads, preset=preset)
+
+
+def loaded(path: Path | str, threads: int, preset: str) -> OnnxSegmenter:
+    """The checked model at ``path``, loaded once per process, file, thread count and preset
+    (a file replaced at the same path is loaded afresh; a missing one is the runtime's error).
+
+    Example::
+
+        net = loaded("railseg/models/scan.onnx", 2, "scan")
+    """
+    path = Path(path)
+    try:
+        st = path.stat()
+    except OSError:
+        return OnnxSegmenter(path, threads=threads, preset=preset)
+    return _loaded(path, (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns), threads, preset)
 
 
 def tile_attributes(tile: Tile) -> dict[str, np.ndarray | None]:
