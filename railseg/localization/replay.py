@@ -258,6 +258,8 @@ def replay(
         p = prepare(trip_dir, out, mp, landmarks, mod, cfg, net_threads, use)
         hand = ri.hand_start(p.trip, cfg, use)
         period, speed = trip_priors(p.trip.times, p.fixes[0], p.fixes[1])
+        if use.mode == "first" or (hand is not None and len(p.fixes[0]) < 2):  # no second fix
+            speed = ri.lidar_speed(p.trip, p.odometry, period)
         c = cfg.model_copy(update={"odometry": p.odometry})  # the trip's sweep
         loc = Localizer(p.rmap, c, seed=seed, landmarks=p.detector, rails=rails, period=period,
                         start_speed=speed)  # fmt: skip

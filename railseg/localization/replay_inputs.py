@@ -8,6 +8,9 @@ is a start given by hand, projected into the trip's ``frame.json``, with the std
 ``measure.start_std_m``: for a trip without GNSS, or in place of the first fix. The truth is
 ``poses.txt``, else GNSS matched to the map (seed IV-A); with neither there is nothing to score
 against. A problem is a one-line :class:`~railseg.errors.InputError`.
+
+Without a second fix the start speed is the LiDAR's (:func:`lidar_speed`): a train that starts
+at speed would otherwise give ICP a guess of zero, and ICP would stay there.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from railseg.errors import InputError
 from railseg.localization.config import LocalizationConfig
@@ -24,6 +28,7 @@ from railseg.localization.filterloop import due_fixes
 from railseg.localization.fix_checks import check_fixes, check_fixes_inside, check_near
 from railseg.localization.frame import read_frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
+from railseg.localization.odometry import OdometryConfig, above_ground
 from railseg.localization.railmap import RailMap
 from railseg.localization.trajectory import poses_to_xyz_yaw
 from railseg.localization.trip_io import (
@@ -177,6 +182,34 @@ def start_metrics(use: GnssUse, hand: Fixes | None, fixes: Fixes) -> dict:
     src, (_, xy, std) = ("--start", hand) if hand is not None else ("first good fix", fixes)
     start = {"from": src, "xy": [float(v) for v in xy[0]], "std_m": float(std[0])}
     return {"gnss": use.mode, "start": start}
+
+
+def _cloud(scan: np.ndarray, cfg: OdometryConfig, voxel: float = 0.3) -> np.ndarray:
+    """The points ICP uses (within range, above the ground), one per ``voxel`` (m)."""
+    xyz = scan[:, :3].astype(np.float64)
+    r = np.hypot(xyz[:, 0], xyz[:, 1])
+    xyz = above_ground(xyz[(r >= cfg.min_range_m) & (r <= cfg.max_range_m)], cfg)
+    return xyz[np.unique(np.floor(xyz / voxel).astype(np.int64), axis=0, return_index=True)[1]]
+
+
+def lidar_speed(trip: Trip, cfg: OdometryConfig, period: float, most: float = 60.0) -> float:
+    """The start speed (m/s, 0 to ``most``) from the first two scans: the shift forward that
+    lays the second's points onto the first's best (mean distance to the nearest, capped at
+    1 m; 0.1 m steps, then 0.01 m), over the period. 0 for a trip of one scan or empty scans."""
+    if len(trip) < 2:
+        return 0.0
+    a, b = _cloud(trip.scan(0), cfg), _cloud(trip.scan(1), cfg)
+    if not len(a) or not len(b):
+        return 0.0
+    tree = cKDTree(a)
+
+    def best(shifts: np.ndarray) -> float:
+        cost = [np.minimum(tree.query(b + (d, 0.0, 0.0), distance_upper_bound=1.0)[0], 1.0).mean()
+                for d in shifts]  # fmt: skip
+        return float(shifts[int(np.argmin(cost))])
+
+    d = best(np.arange(0.0, most * period + 1e-9, 0.1))
+    return best(np.arange(max(d - 0.1, 0.0), d + 0.1 + 1e-9, 0.01)) / period
 
 
 def truth_of(

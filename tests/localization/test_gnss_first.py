@@ -145,3 +145,15 @@ def test_a_trip_without_gnss(trip: Path, config: Path, tmp_path: Path, capsys) -
     assert _replay(bare, tmp_path / "out", config, "--gnss", "first", "--start", start) == 2
     _one_error(capsys, "neither poses.txt nor gnss.csv")
     assert not (tmp_path / "out").exists()
+
+
+def test_without_a_second_fix_the_start_speed_is_the_lidars(trip: Path) -> None:
+    """A train at speed from the first scan: ICP needs a guess, and one fix gives no speed."""
+    from railseg.localization.odometry import OdometryConfig
+    from railseg.localization.replay_inputs import lidar_speed
+    from railseg.localization.trip_io import read_trip
+
+    t = read_trip(trip)
+    assert abs(lidar_speed(t, OdometryConfig(), 0.1) - 25.0) < 1.0  # make_trip's 25 m/s
+    still = make_trip(trip.parent / "still", scans=2, speed=0.0)
+    assert lidar_speed(read_trip(still), OdometryConfig(), 0.1) == 0.0
