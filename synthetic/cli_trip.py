@@ -10,6 +10,11 @@ import typer
 
 from synthetic.cli_options import (
     GAUGE,
+    GNSS_OUTAGE,
+    MAP_MAST_OFFSET,
+    MAP_MASTS,
+    MAP_MASTS_MOVED,
+    MAP_RAIL_OFFSET,
     OVERWRITE,
     PANEL_SCENE,
     PANEL_SENSOR,
@@ -17,7 +22,8 @@ from synthetic.cli_options import (
     SEED,
     ranged,
 )
-from synthetic.limits import check, check_duration
+from synthetic.limits import SettingError, check, check_duration
+from synthetic.osm import MapErrors
 
 
 class Poles(StrEnum):
@@ -186,6 +192,11 @@ def trip(
             show_default=False,
         ),
     ] = None,
+    map_masts: Annotated[float | None, MAP_MASTS] = None,
+    map_masts_moved: Annotated[float | None, MAP_MASTS_MOVED] = None,
+    map_mast_offset_m: Annotated[float | None, MAP_MAST_OFFSET] = None,
+    map_rail_offset_m: Annotated[float | None, MAP_RAIL_OFFSET] = None,
+    gnss_outage_s: Annotated[float, GNSS_OUTAGE] = 0.0,
     overwrite: Annotated[bool, OVERWRITE] = False,
     progress: Annotated[bool, PROGRESS] = True,
 ) -> None:
@@ -219,11 +230,16 @@ def trip(
         "ego": ego.value if ego else None,
         "dual_returns": dual_returns or None,
     }
+    errors = MapErrors.of_options(map_masts, map_masts_moved, map_mast_offset_m, map_rail_offset_m)
+    if gnss_outage_s >= duration:
+        raise SettingError(f"--gnss-outage-s {gnss_outage_s:g} must be shorter than --duration")
     out = generate_trip(
         outdir,
         seed,
         duration,
         poles.value,
+        map_errors=errors,
+        gnss_outage_s=gnss_outage_s,
         gnss_rate_hz=gnss_rate_hz,
         gauge=gauge,
         progress=progress,

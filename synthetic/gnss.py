@@ -107,6 +107,13 @@ def simulate_gnss(
     return np.column_stack([t, pos, std])[keep]
 
 
+def without_outage(fixes: np.ndarray, start_s: float, seconds: float) -> np.ndarray:
+    """``fixes`` (K, 5) less those in ``[start_s, start_s + seconds)``: a long outage (a
+    tunnel, a cutting), drawn from no generator so the other fixes stay the same."""
+    t = fixes[:, 0]
+    return fixes[(t < start_s) | (t >= start_s + seconds)]
+
+
 def write_gnss_csv(path: Path, fixes: np.ndarray, frame: LocalFrame) -> None:
     """``gnss.csv`` with columns t,lat,lon,alt,std_m (WGS84)."""
     lat, lon, alt = frame.to_wgs84(fixes[:, 1:4]) if len(fixes) else ([], [], [])

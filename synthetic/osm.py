@@ -14,8 +14,10 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+from pydantic import BaseModel, Field
 from pyproj import CRS, Transformer
 
+from synthetic.limits import SettingError
 from synthetic.network import Network
 
 
@@ -71,6 +73,39 @@ def _track_node_indices(track: np.ndarray, fixed: list[int], spacing: float) -> 
     step = max(1, int(round(spacing / np.median(np.linalg.norm(np.diff(track, axis=0), axis=1)))))
     idx = set(range(0, len(track), step)) | {len(track) - 1, *fixed}
     return np.array(sorted(idx))
+
+
+class MapErrors(BaseModel):
+    """How far ``map.osm`` departs from the world (OpenStreetMap's own errors): the share of
+    masts left out, the share of the others moved and by how far, and the amplitude of the
+    smooth displacement of the rails. The defaults are the trips' usual map."""
+
+    p_missing: float = Field(0.08, ge=0.0, le=1.0)
+    p_misplaced: float = Field(0.06, ge=0.0, le=1.0)
+    misplace_m: tuple[float, float] = (1.0, 3.0)
+    meander_m: float = Field(0.3, ge=0.0, le=10.0)
+
+    @classmethod
+    def of_options(
+        cls,
+        share: float | None,
+        moved: float | None,
+        offset: float | None,
+        rails: float | None,
+    ) -> MapErrors | None:
+        """The errors of ``python -m synthetic trip``'s map options (None: the usual map):
+        the share of masts mapped, the share moved, how far (0.3 m to ``offset``), the rails'
+        wander."""
+        if share is None and moved is None and offset is None and rails is None:
+            return None
+        d = cls()
+        p_missing = d.p_missing if share is None else 1.0 - share
+        p_moved = d.p_misplaced if moved is None else moved
+        if p_missing + p_moved > 1.0 + 1e-9:
+            raise SettingError("--map-masts-moved is more than the masts kept (--map-masts)")
+        span = d.misplace_m if offset is None else (0.3, offset)
+        rail = d.meander_m if rails is None else rails
+        return cls(p_missing=p_missing, p_misplaced=p_moved, misplace_m=span, meander_m=rail)
 
 
 def write_osm(

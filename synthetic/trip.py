@@ -17,6 +17,7 @@ from synthetic import trip_trains
 from synthetic.gnss import GnssConfig, draw_gnss_config
 from synthetic.lidar import LidarConfig
 from synthetic.limits import SettingError, check, check_duration
+from synthetic.osm import MapErrors
 from synthetic.outdir import TRIP_OUTPUTS, prepare_outdir
 from synthetic.sensor_config import lidar_config
 from synthetic.trip_output import write_trip_files
@@ -38,6 +39,8 @@ def generate_trip(
     gnss_rate_hz: float | None = None,
     gauge: float | None = None,
     trains: str = "none",
+    map_errors: MapErrors | None = None,
+    gnss_outage_s: float = 0.0,
     progress: bool = True,
     overwrite: bool | None = None,
     **options,
@@ -52,7 +55,10 @@ def generate_trip(
     sets the rails, sleepers, the OSM ``gauge`` tag and the roll the cant gives the train.
     ``trains``: none, parked (beside the route), passing (on the other main track) or both
     (:mod:`synthetic.trip_trains`). ``gnss`` sets the receiver; else it is drawn from the seed,
-    at ``gnss_rate_hz`` when given.
+    at ``gnss_rate_hz`` when given. ``map_errors`` sets how far ``map.osm`` departs from the
+    world (:class:`synthetic.osm.MapErrors`; default: 8 % of the masts left out, 6 % moved by
+    1-3 m, the rails 0.3 m); ``gnss_outage_s`` takes out the fixes of that many seconds from
+    the middle of the trip (a long tunnel). Either one is written to trip.json when given.
     Settings are checked against :data:`synthetic.limits.RANGES` first. ``overwrite``: None
     writes into ``outdir`` as it is; False refuses a non-empty folder; True first removes the
     trip files there (:func:`synthetic.outdir.prepare_outdir`).
@@ -81,6 +87,10 @@ def generate_trip(
     counts = cast_scans(outdir, world, seed, times, poses, caster, progress)
     run = {"seed": seed, "duration_s": duration, "poles": poles, "randomise": randomise}
     run |= {"v_range_kmh": v_range, "trains": train_rec}
+    if map_errors is not None:
+        run["map_settings"] = map_errors.model_dump()
+    if gnss_outage_s > 0:
+        run["gnss_outage_s"] = [0.5 * (duration - gnss_outage_s), float(gnss_outage_s)]
     write_trip_files(outdir, world, r, gcfg, times, poses, counts, run)
     return outdir
 

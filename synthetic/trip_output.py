@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from synthetic.gnss import GnssConfig, simulate_gnss, write_gnss_csv
+from synthetic.gnss import GnssConfig, simulate_gnss, without_outage, write_gnss_csv
 from synthetic.osm import dump_frame, write_osm
 from synthetic.trip_world import World, gnss_zones
 
@@ -64,6 +64,8 @@ def write_trip_files(
     dump_frame(outdir / "frame.json", world.frame)
     outages, multipath = gnss_zones(world)
     fixes = simulate_gnss(r["gnss"], world.traj, run["duration_s"], gcfg, outages, multipath)
+    if "gnss_outage_s" in run:
+        fixes = without_outage(fixes, *run["gnss_outage_s"])
     write_gnss_csv(outdir / "gnss.csv", fixes, world.frame)
     truth = world.scene.truth
     masts = np.array([[*m["xy"], 0.0] for m in truth.get("masts", [])]).reshape(-1, 3)
@@ -75,6 +77,7 @@ def write_trip_files(
         r["osm"],
         electrified=bool(truth.get("electrified", True)),
         gauge=float(truth["params"]["gauge"]),
+        **run.get("map_settings", {}),
     )
     meta = {
         **run,
