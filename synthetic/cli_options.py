@@ -58,3 +58,11 @@ GNSS_OUTAGE = typer.Option(
     min=0.0, help="No fixes for this many seconds mid-trip (a long tunnel). "
     "Example: --gnss-outage-s 120", rich_help_panel=PANEL_MAP,
 )  # fmt: skip
+GNSS_SIGMA = typer.Option(
+    min=0.0, max=10.0, help="GNSS white noise, 1 sigma (m); drawn (0.02-0.4) if not set. "
+    "Example: --gnss-sigma-m 1.5", rich_help_panel=PANEL_MAP, show_default=False,
+)  # fmt: skip
+GNSS_BIAS = typer.Option(
+    min=0.0, max=20.0, help="GNSS slow bias, 1 sigma (m); drawn (0.05-0.8) if not set. "
+    "Example: --gnss-bias-m 2", rich_help_panel=PANEL_MAP, show_default=False,
+)  # fmt: skip

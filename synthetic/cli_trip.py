@@ -10,7 +10,9 @@ import typer
 
 from synthetic.cli_options import (
     GAUGE,
+    GNSS_BIAS,
     GNSS_OUTAGE,
+    GNSS_SIGMA,
     MAP_MAST_OFFSET,
     MAP_MASTS,
     MAP_MASTS_MOVED,
@@ -197,6 +199,8 @@ def trip(
     map_mast_offset_m: Annotated[float | None, MAP_MAST_OFFSET] = None,
     map_rail_offset_m: Annotated[float | None, MAP_RAIL_OFFSET] = None,
     gnss_outage_s: Annotated[float, GNSS_OUTAGE] = 0.0,
+    gnss_sigma_m: Annotated[float | None, GNSS_SIGMA] = None,
+    gnss_bias_m: Annotated[float | None, GNSS_BIAS] = None,
     overwrite: Annotated[bool, OVERWRITE] = False,
     progress: Annotated[bool, PROGRESS] = True,
 ) -> None:
@@ -240,6 +244,8 @@ def trip(
         poles.value,
         map_errors=errors,
         gnss_outage_s=gnss_outage_s,
+        gnss_sigma_m=gnss_sigma_m,
+        gnss_bias_m=gnss_bias_m,
         gnss_rate_hz=gnss_rate_hz,
         gauge=gauge,
         progress=progress,

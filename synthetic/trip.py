@@ -41,6 +41,8 @@ def generate_trip(
     trains: str = "none",
     map_errors: MapErrors | None = None,
     gnss_outage_s: float = 0.0,
+    gnss_sigma_m: float | None = None,
+    gnss_bias_m: float | None = None,
     progress: bool = True,
     overwrite: bool | None = None,
     **options,
@@ -59,6 +61,8 @@ def generate_trip(
     world (:class:`synthetic.osm.MapErrors`; default: 8 % of the masts left out, 6 % moved by
     1-3 m, the rails 0.3 m); ``gnss_outage_s`` takes out the fixes of that many seconds from
     the middle of the trip (a long tunnel). Either one is written to trip.json when given.
+    ``gnss_sigma_m`` and ``gnss_bias_m`` set the receiver's white noise and slow bias (1
+    sigma, m) where the receiver is drawn.
     Settings are checked against :data:`synthetic.limits.RANGES` first. ``overwrite``: None
     writes into ``outdir`` as it is; False refuses a non-empty folder; True first removes the
     trip files there (:func:`synthetic.outdir.prepare_outdir`).
@@ -78,7 +82,8 @@ def generate_trip(
         check("gnss-rate-hz", gnss_rate_hz, "gnss rate_hz")
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
     world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
-    rate = {} if gnss_rate_hz is None else {"rate_hz": float(gnss_rate_hz)}
+    given = {"rate_hz": gnss_rate_hz, "sigma_m": gnss_sigma_m, "bias_sigma_m": gnss_bias_m}
+    rate = {k: float(v) for k, v in given.items() if v is not None}
     gcfg = gnss or draw_gnss_config(r["gnss"], **rate)
     period = 1.0 / cfg.rate_hz
     times = (np.arange(int(round(duration * cfg.rate_hz))) + 1) * period  # sweep ends

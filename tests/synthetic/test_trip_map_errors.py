@@ -17,7 +17,8 @@ def trips(tmp_path_factory):
     usual = generate_trip(root / "usual", seed=5, duration=3.0, progress=False)
     errors = MapErrors.of_options(0.3, 0.2, 5.0, 2.0)
     patchy = generate_trip(root / "patchy", seed=5, duration=3.0, progress=False,
-                           map_errors=errors, gnss_outage_s=1.5)  # fmt: skip
+                           map_errors=errors, gnss_outage_s=1.5, gnss_sigma_m=1.5,
+                           gnss_bias_m=2.0)  # fmt: skip
     return usual, patchy
 
 
@@ -52,3 +53,10 @@ def test_bad_map_options_are_one_line():
     with pytest.raises(SettingError, match="more than the masts kept"):
         MapErrors.of_options(0.2, 0.9, None, None)
     assert MapErrors.of_options(None, None, None, None) is None
+
+
+def test_the_receiver_noise_asked(trips):
+    usual, patchy = trips
+    gnss = json.loads((patchy / "trip.json").read_text())["gnss"]
+    assert gnss["sigma_m"] == 1.5 and gnss["bias_sigma_m"] == 2.0
+    assert json.loads((usual / "trip.json").read_text())["gnss"]["sigma_m"] < 0.41
