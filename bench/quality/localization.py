@@ -2,7 +2,7 @@
 
     python -m bench.quality.localization --work /tmp/locbench --many 104:150 107:150 \
         --few 203:150 208:150 [--scans N] [--variants --variant-start 300 --variant-scans 800] \
-        [--config YAML] [--out bench/results/x.md]
+        [--gnss all first] [--config YAML] [--out bench/results/x.md]
 
 Trips (``SEED`` or ``SEED:DURATION`` seconds, default ``--duration``) are written with
 ``python -m synthetic trip`` (seeds never used for tuning) unless they are already in
@@ -15,8 +15,10 @@ track (the true position moved by the track distance), that fix with an initial 
 so that every particle starts on the wrong track (``parallel-locked``), and the same without
 parallel-track hops. ``--scans`` replays only the first N scans of every trip (a folder of
 links), ``--variant-scans`` of each variant, from scan ``--variant-start`` (a start at speed,
-not at a standstill). Times per scan are wall-clock on this machine; every row notes the
-1-minute load average before and after its run.
+not at a standstill). ``--gnss all first`` replays every trip under each setting of
+``railseg replay --gnss`` (every good fix, or the first only as seed 001) and adds a table of
+both side by side (the variants run under the first setting named). Times per scan are
+wall-clock on this machine; every row notes the 1-minute load average before and after its run.
 """
 
 from __future__ import annotations
@@ -159,11 +161,12 @@ def parallel_offset(trip: Path) -> np.ndarray | None:
     return None
 
 
-#: pole detector of every replay (``--landmarks``, ``--model``)
-DETECTOR: dict[str, str | None] = {"landmarks": "net", "model": None}
+#: pole detector of every replay (``--landmarks``, ``--model``) and the GNSS setting of the
+#: variants (the first ``--gnss``)
+DETECTOR: dict[str, str | None] = {"landmarks": "net", "model": None, "gnss": "all"}
 
 
-def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0) -> dict:
+def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0, gnss: str = "") -> dict:
     load0 = os.getloadavg()[0]
     m = replay(
         trip,
@@ -173,10 +176,11 @@ def run(trip: Path, out: Path, cfg: LocalizationConfig, seed: int = 0) -> dict:
         cfg=cfg,
         seed=seed,
         progress=False,
+        gnss=gnss or DETECTOR["gnss"],
     ).metrics
     m["load"] = (load0, os.getloadavg()[0])
     print(
-        f"{trip.name} -> {out.name}: ATE {m['ate_along']['rmse']:.2f} m, "
+        f"{trip.name} -> {out.name} (--gnss {m['gnss']}): ATE {m['ate_along']['rmse']:.2f} m, "
         f"on track {100 * m['on_correct_track']:.1f} %, RTF {m['real_time_factor']:.2f}"
         f" (CPU {m['real_time_factor_cpu']:.2f}), load {m['load'][0]:.1f}-{m['load'][1]:.1f}",
         flush=True,
@@ -209,6 +213,33 @@ HEADER = (
     "| RTF wall / CPU | load | note |\n"
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
+
+
+SIDE_HEADER = (
+    "| #Poles | Trip | Length | ATE along RMSE all / first | max error all / first "
+    "| on track % all / first | RTF wall all / first | GNSS fixes given all / first |\n"
+    "|---|---|---|---|---|---|---|---|"
+)
+
+
+def _side(name: str, poles: str, ms: dict[str, dict]) -> str:
+    """One trip under ``--gnss all`` and ``first`` side by side."""
+    a, f = ms["all"], ms["first"]
+
+    def pair(key: str, fmt: str, scale: float = 1.0) -> str:
+        return " / ".join(fmt.format(scale * m[key]) for m in (a, f))
+
+    cells = [
+        poles,
+        name,
+        f"{a['length_m'] / 1000:.1f} km",
+        " / ".join(f"{m['ate_along']['rmse']:.2f}" for m in (a, f)),
+        pair("max_error_m", "{:.2f}"),
+        pair("on_correct_track", "{:.1f}", 100.0),
+        pair("real_time_factor", "{:.2f}"),
+        " / ".join(str(m["counts"]["gnss_fixes_given"]) for m in (a, f)),
+    ]
+    return "| " + " | ".join(cells) + " |"
 
 
 def _spec(text: str) -> tuple[int, float | None]:
@@ -279,21 +310,34 @@ def main() -> None:
     ap.add_argument("--config", type=Path, default=None, help="settings YAML (railseg's)")
     ap.add_argument("--landmarks", choices=["classical", "net"], default="net")
     ap.add_argument("--model", default=None, help="scan ONNX model (--landmarks net)")
+    ap.add_argument(
+        "--gnss",
+        nargs="+",
+        choices=["all", "first"],
+        default=["all"],
+        help="railseg replay --gnss settings to run every trip under (all first: side by side)",
+    )
     ap.add_argument("--out", type=Path, default=RESULTS / "localization.md")
     args = ap.parse_args()
     cfg = load_settings(args.config).localization
-    DETECTOR.update(landmarks=args.landmarks, model=args.model)
+    DETECTOR.update(landmarks=args.landmarks, model=args.model, gnss=args.gnss[0])
     args.work.mkdir(parents=True, exist_ok=True)
-    rows, extra = [], []
+    rows, extra, side = [], [], []
     trips = [("many", *s) for s in args.many] + [("few", *s) for s in args.few]
     made: dict[str, list[Path]] = {"many": [], "few": []}
     for poles, seed, dur in trips:
         src = make_trip(args.work, seed, poles, dur or args.duration)
         trip = linked_copy(src, args.work / f"run_{poles}{seed}", args.scans)
         made[poles].append(src)
-        m = run(trip, args.work / f"res_{poles}{seed}", cfg)
-        rows.append(_row(f"seed {seed}", poles.capitalize(), m))
-        (args.work / f"res_{poles}{seed}" / "trip").write_text(str(src))
+        ms = {}
+        for g in dict.fromkeys(args.gnss):
+            res = args.work / f"res_{poles}{seed}{'' if g == 'all' else '_' + g}"
+            ms[g] = run(trip, res, cfg, gnss=g)
+            note = "" if args.gnss == ["all"] else f"--gnss {g}"
+            rows.append(_row(f"seed {seed}", poles.capitalize(), ms[g], note))
+            (res / "trip").write_text(str(src))
+        if len(ms) == 2:
+            side.append(_side(f"seed {seed}", poles.capitalize(), ms))
     if args.variants and made["many"]:
         vs = args.variant_scans or args.scans
         variants(made["many"][0], made["few"], args.work, vs, args.variant_start, cfg, rows, extra)
@@ -313,6 +357,15 @@ def main() -> None:
         *extra,
         "",
     ]
+    if side:
+        text += [
+            "`--gnss all` (every good fix) beside `--gnss first` (the first good fix only, "
+            "then LiDAR odometry and the map's poles, as seed 001):",
+            "",
+            SIDE_HEADER,
+            *side,
+            "",
+        ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(text))
     print("\n".join(text))
