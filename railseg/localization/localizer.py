@@ -30,6 +30,7 @@ from railseg.localization.frame import Frame
 from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.mcl import Estimate, RailMcl
 from railseg.localization.railmap import RailMap
+from railseg.localization.replay_inputs import scan_speed
 from railseg.localization.replay_scans import Sensing, check_fix_rows, check_scan
 from railseg.localization.sweep import choose_sweep
 from railseg.threads import available_cores, onnx_threads
@@ -92,8 +93,9 @@ class Localizer:
     passes its trip's, :func:`~railseg.localization.filterloop.trip_priors`), or None: the
     period is the median of the latest scan time differences (0.1 s before the second scan),
     the start speed the median speed between the good fixes received within 3 s of the first
-    by the first scan the filter runs on (0 with one fix). Detection runs in a thread beside
-    ICP (``landmarks.beside_odometry``): :meth:`close` it, or use ``with``.
+    by the first scan the filter runs on; with one fix, the LiDAR's between its first two scans
+    (:func:`.replay_inputs.scan_speed`, as the replay's ``--gnss first``). Detection runs in a
+    thread beside ICP (``landmarks.beside_odometry``): :meth:`close` it, or use ``with``.
 
     Example::
 
@@ -156,6 +158,8 @@ class Localizer:
         self.sensed: Sensed | None = None
         self._t, self._t_fix, self._z = -math.inf, -math.inf, math.nan
         self._edge, self._closed = -1, False
+        #: the first scan, kept for the LiDAR's start speed (None: not needed)
+        self._first: list[np.ndarray] | None = None
 
     def close(self) -> None:
         """Stop the detection thread; a closed Localizer takes no more scans.
@@ -218,15 +222,18 @@ class Localizer:
         pts = check_scan(scan, tf)
         if gnss is not None:
             self._take_fixes(gnss)
-        self._t, loop = tf, self.loop
+        t_before, self._t, loop = self._t, tf, self.loop
         if not loop.started:
             if not len(loop.ft):
                 return self._unstarted(tf)
             check_near(self.map, loop.fxy[0])
+            self._first = [] if loop.speed is None and len(loop.ft) < 2 else None
             loop.start()
             self._edge = int(self.map.nearest(loop.fxy[0])[0][0])  # until the filter has one
         if self._sweep_open and len(pts):
             self._measure_sweep(pts)
+        if self._first is not None:
+            self._lidar_start_speed(pts, tf - t_before)
         gauge = self.map.gauge_of(self._edge, self.rails.gauge)
         sensed = self.sensing.sense(pts, loop.motion, gauge)
         t0 = perf_counter()
@@ -234,6 +241,19 @@ class Localizer:
         self.sensing.timing["filter"] += perf_counter() - t0
         self._edge, self.sensed = int(est.edge), sensed
         return self._estimate(tf, est, sensed)
+
+    def _lidar_start_speed(self, pts: np.ndarray, dt: float) -> None:
+        """A filter started on one fix has no speed to start with: the second scan's is the
+        LiDAR's (:func:`.replay_inputs.scan_speed` against the first), as ``railseg replay``
+        takes it for ``--gnss first``; ICP's guess for that scan and the assumed motion."""
+        if not len(pts):
+            return
+        if not self._first:
+            self._first = [pts]
+            return
+        v = scan_speed(self._first[0], pts, self.config.odometry, dt)
+        self.loop.motion = (v * dt, 0.0, 0.0)
+        self.loop.v_est, self._first = self.loop.motion[0], None
 
     def _measure_sweep(self, pts: np.ndarray) -> None:
         """The sweep of the first scan with points (:func:`.sweep.choose_sweep`), kept."""

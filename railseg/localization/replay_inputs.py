@@ -193,12 +193,25 @@ def _cloud(scan: np.ndarray, cfg: OdometryConfig, voxel: float = 0.3) -> np.ndar
 
 
 def lidar_speed(trip: Trip, cfg: OdometryConfig, period: float, most: float = 60.0) -> float:
-    """The start speed (m/s, 0 to ``most``) from the first two scans: the shift forward that
-    lays the second's points onto the first's best (mean distance to the nearest, capped at
-    1 m; 0.1 m steps, then 0.01 m), over the period. 0 for a trip of one scan or empty scans."""
+    """The start speed (m/s, 0 to ``most``) from the first two scans (:func:`scan_speed`); 0
+    for a trip of one scan."""
     if len(trip) < 2:
         return 0.0
-    a, b = _cloud(trip.scan(0), cfg), _cloud(trip.scan(1), cfg)
+    return scan_speed(trip.scan(0), trip.scan(1), cfg, period, most)
+
+
+def scan_speed(
+    first: np.ndarray, second: np.ndarray, cfg: OdometryConfig, period: float, most: float = 60.0
+) -> float:
+    """The speed (m/s, 0 to ``most``) between two consecutive scans: the shift forward that
+    lays the second's points onto the first's best (mean distance to the nearest, capped at
+    1 m; 0.1 m steps, then 0.01 m), over the period. 0 where either scan is empty.
+
+    Example::
+
+        scan_speed(scan0, scan1, OdometryConfig(), 0.1)  # 36.5 for a train at 131 km/h
+    """
+    a, b = _cloud(first, cfg), _cloud(second, cfg)
     if not len(a) or not len(b):
         return 0.0
     tree = cKDTree(a)

@@ -180,3 +180,31 @@ def test_the_whole_settings_as_config(trip: Path, rmap: RailMap, tmp_path: Path)
         assert np.array_equal(np.asarray(other), np.asarray(got[0]))
     with pytest.raises(InputError, match="config file not found"):
         railseg.Localizer(rmap, tmp_path / "missing.yaml", landmarks="classical")
+
+
+def test_one_fix_and_no_speed_given_takes_the_lidars(trip: Path, rmap: RailMap) -> None:
+    """Started on a single fix with no start speed, the second scan's motion guess is the
+    LiDAR's (as ``railseg replay --gnss first`` takes it); with a speed given, that speed."""
+    from railseg.localization.replay_inputs import scan_speed
+
+    tr = read_trip(trip)
+    g = tr.gnss
+    cfg = hand_trip_config()
+    dt = tr.times[1] - tr.times[0]
+    for given in (None, 3.0):
+        seen: list = []
+        with Localizer(rmap, cfg, landmarks="classical", start_speed=given) as loc:
+            sense = loc.sensing.sense
+
+            def record(pts, motion, gauge, seen=seen, sense=sense):
+                seen.append(motion)
+                return sense(pts, motion, gauge)
+
+            loc.sensing.sense = record
+            loc.step(tr.scan(0), tr.times[0], gnss=(g.t[0], *g.xy[0], g.std[0]))
+            loc.step(tr.scan(1), tr.times[1])
+        if given is None:
+            v = scan_speed(tr.scan(0), tr.scan(1), cfg.odometry, dt)
+            assert v > 20.0 and seen[1][0] == pytest.approx(v * dt)
+        else:
+            assert seen[1][0] == pytest.approx(3.0 * 0.1)  # the default period at the start
