@@ -40,8 +40,12 @@ def _sha(p: Path) -> str:
 
 
 def _cli(*args: object) -> None:
-    subprocess.run([sys.executable, "-m", "railseg", *map(str, args)], check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "railseg", *map(str, args)],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def make_data(work: Path) -> tuple[list[Path], Path]:
@@ -75,9 +79,11 @@ def tiles_rows(tiles: list[Path], work: Path) -> list[str]:
             railseg.segment(laspy.read(t), method=method, neighbours=others).write(las)
             same = _sha(api) == _sha(cli / t.name)
             same_las = _sha(las) == _sha(cli / t.name)
-            rows.append(f"| `segment --method {method}` | {t.name} | "
-                        f"{'identical' if same else 'DIFFERENT'} | "
-                        f"{'identical' if same_las else 'DIFFERENT'} |")  # fmt: skip
+            rows.append(
+                f"| `segment --method {method}` | {t.name} | "
+                f"{'identical' if same else 'DIFFERENT'} | "
+                f"{'identical' if same_las else 'DIFFERENT'} |"
+            )
     return rows
 
 
@@ -92,8 +98,10 @@ def scans_rows(trip: Path, work: Path) -> list[str]:
             found = railseg.detect_poles(np.fromfile(s, np.float32).reshape(-1, 4), method)
             same += np.array_equal(found.labels, np.fromfile(out / f"{s.stem}.label", np.uint32))
             poles += len(found)
-        rows.append(f"| `segment-scans --method {method}` | {len(scans)} scans | "
-                    f"{same} of {len(scans)} identical ({poles} landmark poles) | |")  # fmt: skip
+        rows.append(
+            f"| `segment-scans --method {method}` | {len(scans)} scans | "
+            f"{same} of {len(scans)} identical ({poles} landmark poles) | |"
+        )
     return rows
 
 
@@ -118,8 +126,9 @@ def replay_rows(trip: Path, work: Path) -> list[str]:
     cfg = cfg.model_copy(update={"odometry": odo})
     fixes = np.column_stack([g.t, g.xy, g.std, g.z])
     due, sent, got = due_fixes(tr.times, g.t, good), 0, []
-    with railseg.Localizer(tr.map_path, cfg, frame=tr.frame, period=period,
-                           start_speed=speed) as loc:  # fmt: skip
+    with railseg.Localizer(
+        tr.map_path, cfg, frame=tr.frame, period=period, start_speed=speed
+    ) as loc:
         for k, t in enumerate(tr.times):
             est = loc.step(tr.scan(k), t, gnss=fixes[sent : due[k]] if due[k] > sent else None)
             sent = due[k]
@@ -130,8 +139,10 @@ def replay_rows(trip: Path, work: Path) -> list[str]:
     same = mine.read_bytes() == (work / "replay" / "estimate.tum").read_bytes()
     err = np.abs(got[:, :2] - cli[:, 1:3]).max()
     said = "identical" if same else "DIFFERENT"
-    return [f"| `replay` | {len(tr.times)} scans | estimate.tum (x, y, heading) {said}; "
-            f"largest xy difference {err:.1e} m | |"]  # fmt: skip
+    return [
+        f"| `replay` | {len(tr.times)} scans | estimate.tum (x, y, heading) {said}; "
+        f"largest xy difference {err:.1e} m | |"
+    ]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -143,16 +154,22 @@ def main(argv: list[str] | None = None) -> None:
     work.mkdir(parents=True, exist_ok=True)
     tiles, trip = make_data(work)
     rows = [*tiles_rows(tiles, work), *scans_rows(trip, work), *replay_rows(trip, work)]
-    text = "\n".join([
-        "# The Python API against the command line (the demo's data)", "",
-        "`python -m bench.api_parity` (bench/api_parity.py): the demo's 2 tiles of 200 m "
-        "(seed 7) and 3 s trip (seed 7). Tiles: SHA-256 of the file `railseg segment` writes "
-        "for the folder against `railseg.segment(path or laspy.LasData, neighbours=the other "
-        "tile).write()`. Scans: every label of every scan. Replay: the estimates of a loop over "
-        "`Localizer.step` against `estimate.tum`.", "",
-        "| command | data | API from a path / scan | API from a LasData |",
-        "|---|---|---|---|", *rows, "",
-    ])  # fmt: skip
+    text = "\n".join(
+        [
+            "# The Python API against the command line (the demo's data)",
+            "",
+            "`python -m bench.api_parity` (bench/api_parity.py): the demo's 2 tiles of 200 m "
+            "(seed 7) and 3 s trip (seed 7). Tiles: SHA-256 of the file `railseg segment` "
+            "writes for the folder against `railseg.segment(path or laspy.LasData, "
+            "neighbours=the other tile).write()`. Scans: every label of every scan. Replay: the "
+            "estimates of a loop over `Localizer.step` against `estimate.tum`.",
+            "",
+            "| command | data | API from a path / scan | API from a LasData |",
+            "|---|---|---|---|",
+            *rows,
+            "",
+        ]
+    )
     a.out.write_text(text)
     print(text)
 

@@ -95,8 +95,7 @@ def segment_file(
     tile = read_tile(src, settings.io.chunk_size)
     if buffered:  # its neighbours, run later in this process, need its border strip
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
-    context = with_context(tile, neighbours, settings, notes) if buffered else None
-    seg = segment_tile(tile, settings, method, context, notes)
+    seg = segment_tile(tile, settings, method, neighbours, notes)
     if checks is not None and method is not Method.classical:
         checks.update(agreement=seg.agreement, fallback=seg.fallback)
     seg.write(dst)
@@ -107,19 +106,22 @@ def segment_tile(
     tile: Tile,
     settings: Settings,
     method: Method | str = Method.classical,
-    context: tuple[np.ndarray, np.ndarray] | None = None,
+    neighbours: tuple[Path, ...] = (),
     notes: list[str] | None = None,
 ) -> Segmentation:
     """The :class:`~railseg.segmentation.Segmentation` of a tile that has been read (what
-    ``railseg segment`` writes and :func:`railseg.segment` returns): :func:`classify_tile`
-    with the teacher's tracks moved to projected coordinates. ``notes`` receives the
-    warnings as well as the result's ``notes``.
+    ``railseg segment`` writes and :func:`railseg.segment` returns): :func:`classify_tile`,
+    with the points of ``neighbours`` within ``settings.run.buffer`` m as context
+    (:func:`with_context`), and the teacher's tracks moved to projected coordinates.
+    ``notes`` receives the warnings as well as the result's ``notes``.
 
     Example::
 
         seg = segment_tile(read_tile("tile.laz"), Settings(), "auto")
     """
     method, said, checks, found = Method(method), [], {}, []
+    buffered = bool(neighbours) and settings.run.buffer > 0
+    context = with_context(tile, tuple(neighbours), settings, said) if buffered else None
     indices, probs = classify_tile(tile, settings, method, context, said, checks, found)
     if notes is not None:
         notes.extend(said)

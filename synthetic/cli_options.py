@@ -39,30 +39,49 @@ PROGRESS = typer.Option(
 
 PANEL_MAP = "Map and GNSS errors"
 MAP_MASTS = typer.Option(
-    min=0.0, max=1.0, help="Share of the masts in map.osm (default 0.92). Example: --map-masts 0.3",
-    rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.0,
+    max=1.0,
+    help="Share of the masts in map.osm (default 0.92). Example: --map-masts 0.3",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)
 MAP_MASTS_MOVED = typer.Option(
-    min=0.0, max=1.0, help="Share of all masts mapped off their place (default 0.06). "
-    "Example: --map-masts-moved 0.5", rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.0,
+    max=1.0,
+    help="Share of all masts mapped off their place (default 0.06). Example: --map-masts-moved 0.5",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)
 MAP_MAST_OFFSET = typer.Option(
-    min=0.3, max=20.0, help="A moved mast is 0.3 m to this far off (default 1-3 m). "
-    "Example: --map-mast-offset-m 5", rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.3,
+    max=20.0,
+    help="A moved mast is 0.3 m to this far off (default 1-3 m). Example: --map-mast-offset-m 5",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)
 MAP_RAIL_OFFSET = typer.Option(
-    min=0.0, max=10.0, help="The mapped rails wander up to this far (default 0.3 m). "
-    "Example: --map-rail-offset-m 3", rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.0,
+    max=10.0,
+    help="The mapped rails wander up to this far (default 0.3 m). Example: --map-rail-offset-m 3",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)
 GNSS_OUTAGE = typer.Option(
-    min=0.0, help="No fixes for this many seconds mid-trip (a long tunnel). "
-    "Example: --gnss-outage-s 120", rich_help_panel=PANEL_MAP,
-)  # fmt: skip
+    min=0.0,
+    help="No fixes for this many seconds mid-trip (a long tunnel). Example: --gnss-outage-s 120",
+    rich_help_panel=PANEL_MAP,
+)
 GNSS_SIGMA = typer.Option(
-    min=0.0, max=10.0, help="GNSS white noise, 1 sigma (m); drawn (0.02-0.4) if not set. "
-    "Example: --gnss-sigma-m 1.5", rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.0,
+    max=10.0,
+    help="GNSS white noise, 1 sigma (m); drawn (0.02-0.4) if not set. Example: --gnss-sigma-m 1.5",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)
 GNSS_BIAS = typer.Option(
-    min=0.0, max=20.0, help="GNSS slow bias, 1 sigma (m); drawn (0.05-0.8) if not set. "
-    "Example: --gnss-bias-m 2", rich_help_panel=PANEL_MAP, show_default=False,
-)  # fmt: skip
+    min=0.0,
+    max=20.0,
+    help="GNSS slow bias, 1 sigma (m); drawn (0.05-0.8) if not set. Example: --gnss-bias-m 2",
+    rich_help_panel=PANEL_MAP,
+    show_default=False,
+)

@@ -62,8 +62,12 @@ def run_once(
     threads = detection_threads(cfg, None)
     period, speed = trip_priors(tr.times, p.fixes[0], p.fixes[1])
     loc = Localizer(p.rmap, c, seed=seed, landmarks=p.detector, period=period, start_speed=speed)
-    loop = trip_loop(RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend),
-                     cfg, tr.times, p.fixes)  # fmt: skip
+    loop = trip_loop(
+        RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend),
+        cfg,
+        tr.times,
+        p.fixes,
+    )
     sensing = Sensing(
         cfg, p.odometry, make_detector(landmarks, None, cfg.landmarks, threads), loc.rails
     )

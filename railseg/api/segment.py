@@ -9,7 +9,7 @@ from typing import Any
 from railseg.api.inputs import TileData, tile_of
 from railseg.config import Settings, as_settings
 from railseg.errors import InputError
-from railseg.segment_tile import Method, segment_tile, with_context
+from railseg.segment_tile import Method, segment_tile
 from railseg.segmentation import Segmentation
 
 
@@ -61,9 +61,4 @@ def segment(
 
         segmenter(settings)  # a missing or wrong model is one line before the tile is read
     tile = tile_of(data, settings.io.chunk_size)
-    paths, said = tuple(Path(p) for p in neighbours), []
-    buffered = bool(paths) and settings.run.buffer > 0
-    context = with_context(tile, paths, settings, said) if buffered else None
-    seg = segment_tile(tile, settings, method, context)
-    seg.notes[:0] = said
-    return seg
+    return segment_tile(tile, settings, method, tuple(Path(p) for p in neighbours))

@@ -158,8 +158,9 @@ class Localizer:
         self.sensed: Sensed | None = None
         self._t, self._t_fix, self._z = -math.inf, -math.inf, math.nan
         self._edge, self._closed = -1, False
-        #: the first scan, kept for the LiDAR's start speed (None: not needed)
-        self._first: list[np.ndarray] | None = None
+        #: the LiDAR's start speed is due (a filter started on one fix, no speed given), and
+        #: the first scan with points and its time, kept for it
+        self._speed_due, self._first = False, None
 
     def close(self) -> None:
         """Stop the detection thread; a closed Localizer takes no more scans.
@@ -222,18 +223,18 @@ class Localizer:
         pts = check_scan(scan, tf)
         if gnss is not None:
             self._take_fixes(gnss)
-        t_before, self._t, loop = self._t, tf, self.loop
+        t_prev, self._t, loop = self._t, tf, self.loop
         if not loop.started:
             if not len(loop.ft):
                 return self._unstarted(tf)
             check_near(self.map, loop.fxy[0])
-            self._first = [] if loop.speed is None and len(loop.ft) < 2 else None
+            self._speed_due = loop.speed is None and len(loop.ft) < 2
             loop.start()
             self._edge = int(self.map.nearest(loop.fxy[0])[0][0])  # until the filter has one
         if self._sweep_open and len(pts):
             self._measure_sweep(pts)
-        if self._first is not None:
-            self._lidar_start_speed(pts, tf - t_before)
+        if self._speed_due and len(pts):
+            self._lidar_start_speed(pts, tf, tf - t_prev)
         gauge = self.map.gauge_of(self._edge, self.rails.gauge)
         sensed = self.sensing.sense(pts, loop.motion, gauge)
         t0 = perf_counter()
@@ -242,18 +243,18 @@ class Localizer:
         self._edge, self.sensed = int(est.edge), sensed
         return self._estimate(tf, est, sensed)
 
-    def _lidar_start_speed(self, pts: np.ndarray, dt: float) -> None:
+    def _lidar_start_speed(self, pts: np.ndarray, t: float, dt: float) -> None:
         """A filter started on one fix has no speed to start with: the second scan's is the
         LiDAR's (:func:`.replay_inputs.scan_speed` against the first), as ``railseg replay``
-        takes it for ``--gnss first``; ICP's guess for that scan and the assumed motion."""
-        if not len(pts):
+        takes it for ``--gnss first``; ICP's guess for that scan (``dt`` after the one before)
+        and the assumed motion."""
+        if self._first is None:
+            self._first = (pts, t)
             return
-        if not self._first:
-            self._first = [pts]
-            return
-        v = scan_speed(self._first[0], pts, self.config.odometry, dt)
+        first, t0 = self._first
+        v = scan_speed(first, pts, self.config.odometry, t - t0)
         self.loop.motion = (v * dt, 0.0, 0.0)
-        self.loop.v_est, self._first = self.loop.motion[0], None
+        self.loop.v_est, self._speed_due, self._first = self.loop.motion[0], False, None
 
     def _measure_sweep(self, pts: np.ndarray) -> None:
         """The sweep of the first scan with points (:func:`.sweep.choose_sweep`), kept."""
@@ -271,12 +272,27 @@ class Localizer:
         d = 1 if math.cos(heading - forward) >= 0 else -1
         fi = math.nan if sensed.step is None else float(sensed.step.forward_info)
         along, spread, mass = frac * float(m.length[e]), float(est.spread_m), float(est.mass)
-        return LocalizerEstimate(t, True, xy, self._z, heading, e, frac, along, d, spread, mass,
-                                 self.loop.degenerate, bool(est.recovered), len(sensed.det),
-                                 fi)  # fmt: skip
+        return LocalizerEstimate(
+            t,
+            True,
+            xy,
+            self._z,
+            heading,
+            e,
+            frac,
+            along,
+            d,
+            spread,
+            mass,
+            self.loop.degenerate,
+            bool(est.recovered),
+            len(sensed.det),
+            fi,
+        )
 
     def _unstarted(self, t: float) -> LocalizerEstimate:
         nan = math.nan
         xy = np.full(2, nan)
-        return LocalizerEstimate(t, False, xy, self._z, nan, -1, nan, nan, 0, nan, 0.0, True,
-                                 False, 0, nan)  # fmt: skip
+        return LocalizerEstimate(
+            t, False, xy, self._z, nan, -1, nan, nan, 0, nan, 0.0, True, False, 0, nan
+        )

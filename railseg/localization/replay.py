@@ -7,8 +7,8 @@
    the layout of docs/architecture.md (:mod:`railseg.localization.trip_io`), the map, the
    first GNSS fixes against it, and the pole detector (a network model is loaded and checked
    here, before the first scan);
-2. the per-scan loop (:func:`run_scans`): each scan read from the trip and given, with the
-   fixes due by its time, to :meth:`railseg.localization.localizer.Localizer.step`: every good
+2. the per-scan loop (:func:`.replay_loop.run_scans`): each scan read from the trip and
+   given, with the fixes due by its time, to :meth:`.localizer.Localizer.step`: every good
    fix (``gnss="all"``) or the first only (``"first"``), the filter started at ``start``
    (``--start LAT,LON``) where given (:mod:`railseg.localization.replay_inputs`);
 3. scoring (:mod:`railseg.localization.scoring`) against ``poses.txt``, else GNSS matched to
@@ -26,7 +26,6 @@ what was written: nothing before the writing stage, every output once it has beg
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,7 +41,8 @@ from railseg.localization.landmarks import PoleDetector, make_detector
 from railseg.localization.localizer import Localizer, detection_threads
 from railseg.localization.odometry import OdometryConfig
 from railseg.localization.railmap import RailMap
-from railseg.localization.replay_inputs import Fixes, GnssUse, truth_of
+from railseg.localization.replay_inputs import GnssUse, truth_of
+from railseg.localization.replay_loop import ScanRun, run_scans
 from railseg.localization.scoring import score
 from railseg.localization.sweep import choose_sweep
 from railseg.localization.trajectory import write_tum
@@ -81,62 +81,6 @@ class Prepared:
     detector: PoleDetector
     odometry: OdometryConfig  # with the trip's sweep
     sweep_source: str = ""  # where the sweep came from (:class:`~.sweep.SweepChoice`)
-
-
-@dataclass
-class ScanRun:
-    """What the per-scan stage gave: the filter's arrays (in ``loop``) and the counts."""
-
-    loop: FilterLoop
-    info: np.ndarray  # (S,) the odometry's forward information, NaN for an empty scan
-    timing: dict[str, float]
-    clock: tuple[float, float]  # wall and CPU seconds of the loop
-    empty: int = 0
-    detections: int = 0
-    kept: list[Sensed] = field(default_factory=list)
-    rows: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))  # the fixes given
-    fixes_given: int = 0  # good ones
-
-
-def _progress(n: int, enabled: bool) -> range:
-    """Rich progress over the scans, or a plain range."""
-    if not enabled:
-        return range(n)
-    from rich.progress import track
-
-    return track(range(n), description="replaying scans", transient=True)
-
-
-def run_scans(trip: Trip, loc: Localizer, progress: bool, keep_inputs: bool, at: list[int],
-              use: GnssUse | None = None, start: Fixes | None = None) -> ScanRun:  # fmt: skip
-    """Every scan of ``trip`` in order through ``loc`` (closed at the end), each with the fixes
-    of ``use`` (all) due by its time, the filter started at ``start`` (a start by hand) where
-    given; ``at[0]`` is the scan being worked on (for the line of an interrupt). With
-    ``keep_inputs``, what each scan's sensing gave is kept."""
-    s, max_std = len(trip), loc.config.measure.gnss_max_std_m
-    rows, due = ri.fed_rows(trip, max_std, use or GnssUse())
-    run = ScanRun(loc.loop, np.zeros(s), loc.sensing.timing, (0.0, 0.0), rows=rows)
-    if start is not None:  # queued first: the filter starts there (its std is not gated)
-        loc.loop.add_fixes(*start)
-    wall0, cpu0, done = time.perf_counter(), time.process_time(), 0
-    try:
-        for k in _progress(s, progress):
-            at[0] = k
-            t0 = time.perf_counter()
-            scan = trip.scan(k)
-            run.timing["read"] += time.perf_counter() - t0
-            fixes, done = (rows[done : due[k]] if due[k] > done else None), due[k]
-            run.fixes_given += 0 if fixes is None else int((fixes[:, 3] <= max_std).sum())
-            est = loc.step(scan, trip.times[k], fixes)
-            run.info[k] = est.forward_info
-            run.empty += len(scan) == 0
-            run.detections += est.poles
-            if keep_inputs:
-                run.kept.append(loc.sensed)
-    finally:
-        loc.close()
-    run.clock = (time.perf_counter() - wall0, time.process_time() - cpu0)
-    return run
 
 
 def check_out_folder(out: Path, names: tuple[str, ...]) -> None:
@@ -261,8 +205,15 @@ def replay(
         if use.mode == "first" or (hand is not None and len(p.fixes[0]) < 2):  # no second fix
             speed = ri.lidar_speed(p.trip, p.odometry, period)
         c = cfg.model_copy(update={"odometry": p.odometry})  # the trip's sweep
-        loc = Localizer(p.rmap, c, seed=seed, landmarks=p.detector, rails=rails, period=period,
-                        start_speed=speed)  # fmt: skip
+        loc = Localizer(
+            p.rmap,
+            c,
+            seed=seed,
+            landmarks=p.detector,
+            rails=rails,
+            period=period,
+            start_speed=speed,
+        )
         run = run_scans(p.trip, loc, progress, keep_inputs, at, use, hand)
         loop = run.loop
         at[0] = len(p.trip)

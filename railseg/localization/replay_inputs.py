@@ -86,17 +86,22 @@ def read_replay_trip(root: Path, map_path: Path | None, use: GnssUse) -> Trip:
     if not root.is_dir() or gnss.exists():
         return read_trip(root, map_path)
     if use.mode == "all":
-        raise InputError(gnss, "GNSS file not found (--gnss all feeds every fix; a trip without "
-                         "GNSS needs --gnss first --start LAT,LON)")  # fmt: skip
+        raise InputError(
+            gnss,
+            "GNSS file not found (--gnss all feeds every fix; a trip without "
+            "GNSS needs --gnss first --start LAT,LON)",
+        )
     if use.start is None:
-        raise InputError(gnss, "GNSS file not found: --gnss first on a trip without GNSS needs "
-                         "--start LAT,LON")  # fmt: skip
+        raise InputError(
+            gnss, "GNSS file not found: --gnss first on a trip without GNSS needs --start LAT,LON"
+        )
     scans = scan_files(root)
     times = scan_times(root / "times.txt", len(scans))
     poses = scan_poses(root / "poses.txt", len(scans))
     if not (root / "frame.json").is_file():
-        raise InputError(root / "frame.json", "frame.json is missing (CRS and origin of the "
-                         "local frame)")  # fmt: skip
+        raise InputError(
+            root / "frame.json", "frame.json is missing (CRS and origin of the local frame)"
+        )
     frame = read_frame(root / "frame.json")
     mp = Path(map_path) if map_path is not None else root / "map.osm"
     if not mp.is_file():
@@ -104,8 +109,9 @@ def read_replay_trip(root: Path, map_path: Path | None, use: GnssUse) -> Trip:
     if mp.stat().st_size == 0:
         raise InputError(mp, "map is empty")
     e = np.zeros(0)
-    return Trip(root, scans, times, poses, GnssFixes(e, np.zeros((0, 2)), e, e, str(gnss)),
-                frame, mp)  # fmt: skip
+    return Trip(
+        root, scans, times, poses, GnssFixes(e, np.zeros((0, 2)), e, e, str(gnss)), frame, mp
+    )
 
 
 def hand_start(trip: Trip, cfg: LocalizationConfig, use: GnssUse) -> Fixes | None:
@@ -145,8 +151,10 @@ def check_start(rmap: RailMap, xy: np.ndarray) -> None:
     try:
         check_fixes_inside(rmap, xy, "--start")
     except InputError:
-        raise InputError("--start", f"({x:.1f}, {y:.1f}) local lies outside the map "
-                         "(latitude and longitude swapped?)") from None  # fmt: skip
+        raise InputError(
+            "--start",
+            f"({x:.1f}, {y:.1f}) local lies outside the map (latitude and longitude swapped?)",
+        ) from None
     try:
         check_near(rmap, xy)
     except InputError as exc:
@@ -217,8 +225,10 @@ def scan_speed(
     tree = cKDTree(a)
 
     def best(shifts: np.ndarray) -> float:
-        cost = [np.minimum(tree.query(b + (d, 0.0, 0.0), distance_upper_bound=1.0)[0], 1.0).mean()
-                for d in shifts]  # fmt: skip
+        cost = [
+            np.minimum(tree.query(b + (d, 0.0, 0.0), distance_upper_bound=1.0)[0], 1.0).mean()
+            for d in shifts
+        ]
         return float(shifts[int(np.argmin(cost))])
 
     d = best(np.arange(0.0, most * period + 1e-9, 0.1))
@@ -233,7 +243,8 @@ def truth_of(
         xyz, yaw = poses_to_xyz_yaw(trip.poses)
         return xyz, yaw, "poses.txt"
     if not len(trip.gnss.t):
-        raise InputError(trip.root, "nothing to score against: the trip has neither poses.txt "
-                         "nor gnss.csv")  # fmt: skip
+        raise InputError(
+            trip.root, "nothing to score against: the trip has neither poses.txt nor gnss.csv"
+        )
     gt = ground_truth_from_gnss(rmap, trip.gnss, trip.times, cfg.groundtruth)
     return np.column_stack([gt.xy, gt.z]), gt.heading, "gnss matched to the map"

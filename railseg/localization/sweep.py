@@ -112,16 +112,14 @@ def measure_sweep(scan: np.ndarray, min_points: int = 200) -> tuple[float, float
     beyond 1 m, less than :data:`FULL_CIRCLE_DEG` covered, or another order). Where a full
     circle's frame starts cannot be seen in the points (its end meets its start), so it is
     taken to start behind, as :data:`DEFAULT_SWEEP` does."""
-    xy = np.asarray(scan[:, :2], np.float64)
-    xy = xy[np.hypot(xy[:, 0], xy[:, 1]) > 1.0]
-    if len(xy) < min_points:
+    az = _azimuths(scan)
+    if len(az) < min_points:
         return None
-    az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
-    if coverage(xy) < FULL_CIRCLE_DEG:
+    bins = np.floor(az + 180.0).astype(np.int64) % 360
+    if len(np.unique(bins)) < FULL_CIRCLE_DEG:
         return None
     # point to point (a ring's order), and run to run (a column's points share an azimuth, a
     # unit's beams may sit a little left and right of it): the runs' commonest 1-degree bin
-    bins = np.floor(az + 180.0).astype(np.int64) % 360
     runs = np.array_split(bins, max(len(bins) // RUN_POINTS, 2))
     modes = np.array([np.bincount(r, minlength=360).argmax() for r in runs], np.float64)
     if not (_clockwise(az) or _clockwise(modes)):
@@ -136,10 +134,15 @@ def coverage(scan: np.ndarray) -> int:
 
         coverage(trip.scan(0))  # 360 for a spinning unit, about 120 for a 120-degree window
     """
+    bins = np.floor(_azimuths(scan) + 180.0).astype(np.int64) % 360
+    return len(np.unique(bins))
+
+
+def _azimuths(scan: np.ndarray) -> np.ndarray:
+    """Azimuth (deg, +y left) of each point of ``scan`` (N, >=2) beyond 1 m, in file order."""
     xy = np.asarray(scan[:, :2], np.float64)
     xy = xy[np.hypot(xy[:, 0], xy[:, 1]) > 1.0]
-    az = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
-    return int((np.histogram(az, bins=360, range=(-180.0, 180.0))[0] > 0).sum())
+    return np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
 
 
 def _clockwise(az: np.ndarray) -> bool:
@@ -189,8 +192,12 @@ def choose_sweep(
     for scan in scans:
         if (got := measure_sweep(scan)) is not None:
             start = got[0] if start_deg is None else float(start_deg)
-            return SweepChoice(start, got[1] if sweep_deg is None else float(sweep_deg), True,
-                               "measured from the scans")  # fmt: skip
+            return SweepChoice(
+                start,
+                got[1] if sweep_deg is None else float(sweep_deg),
+                True,
+                "measured from the scans",
+            )
     start, sweep = resolve_sweep(start_deg, sweep_deg, None)
     why = "not declared, and the scans show no full clockwise sweep: not deskewed"
     return SweepChoice(start, sweep, False, why)
