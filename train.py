@@ -172,6 +172,7 @@ def prepare_commands(
     size: float,
     trips: int = 1,
     overwrite: bool = False,
+    randomise: bool = False,
 ) -> list[list[str]]:
     """The generator command lines that ``prepare`` runs (train and val folders).
 
@@ -179,7 +180,9 @@ def prepare_commands(
     of ``count`` s into ``train/``, or with ``trips`` > 1 that many trips (seeds
     ``train_seed + k``, every fourth one with ``--poles few``) into ``train/trip_K/`` (the data
     module reads a folder of trips); a trip of ``val_count`` s into ``val/`` (none for 0).
-    ``overwrite`` passes ``--overwrite`` (the generator then replaces its files there).
+    ``overwrite`` passes ``--overwrite`` (the generator then replaces its files there);
+    ``randomise`` passes ``--randomise`` to the training trips (a sensor, mounting, intensity
+    convention, mast designs and look-alikes drawn per trip; the validation trip is drawn too).
     """
     py = [sys.executable, "-m", "synthetic"]
     tail = ["--no-progress", *(["--overwrite"] if overwrite else [])]
@@ -199,9 +202,10 @@ def prepare_commands(
             for k in range(trips)
         ]
     runs += [(out / "val", val_seed, val_count, "many")] if val_count > 0 else []
+    drawn = ["--randomise"] if randomise else []
     return [
         [*py, "trip", str(target), "--seed", str(seed), "--duration", f"{n:g}"]
-        + ["--poles", poles, *tail]
+        + ["--poles", poles, *drawn, *tail]
         for target, seed, n, poles in runs
     ]
 
@@ -228,6 +232,11 @@ def prepare(argv: list[str]) -> int:
     ap.add_argument("--trips", type=int, default=4, help="training trips (scan)")
     ap.add_argument("--size", type=float, default=100.0, help="tile edge in m (als)")
     ap.add_argument(
+        "--randomise",
+        action="store_true",
+        help="scan: each trip drawn (python -m synthetic trip --randomise)",
+    )
+    ap.add_argument(
         "--overwrite",
         action="store_true",
         help="replace an earlier prepared set in --out (without it, prepare refuses)",
@@ -240,7 +249,16 @@ def prepare(argv: list[str]) -> int:
             "or pass --overwrite to replace it"
         )
     cmds = prepare_commands(
-        a.out, a.kind, a.train_seed, a.val_seed, a.count, a.val_count, a.size, a.trips, a.overwrite
+        a.out,
+        a.kind,
+        a.train_seed,
+        a.val_seed,
+        a.count,
+        a.val_count,
+        a.size,
+        a.trips,
+        a.overwrite,
+        a.randomise,
     )
     for cmd in cmds:
         print(" ".join(cmd[1:]), flush=True)

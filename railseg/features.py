@@ -195,3 +195,44 @@ def binned_trend(s: np.ndarray, v: np.ndarray, width: float) -> np.ndarray:
     med = np.asarray(v)[order][starts + (counts - 1) // 2]
     cs = np.add.reduceat(np.asarray(s)[order], starts) / counts
     return np.interp(s, cs, med)
+
+
+def ground_plane(
+    xyz: np.ndarray, ahead: tuple[float, float] = (2.0, 30.0), half: float = 4.0, cell: float = 1.0
+) -> np.ndarray:
+    """(3,) coefficients (a, b, c) of the track bed's plane z = a + b x + c y ahead of a train
+    LiDAR at the origin of its own frame (x forward, y left): fitted to the low quantile of
+    each ``cell`` m xy cell ``ahead`` m forward and within ``half`` m to the side (the own
+    track's bed), trimmed in rounds to the cells within 2, 1, 0.5 and 0.3 m of the last fit
+    (platforms, walls and trains drop out); slopes held within 15 degrees. The mounting height
+    above the bed is -a; pitch and roll follow from b and c. With fewer than 6 cells there:
+    (the low quantile of all z, 0, 0), or zeros for no points."""
+    xyz = np.asarray(xyz, np.float64)
+    if len(xyz) == 0:
+        return np.zeros(3)
+    x = xyz[:, 0]
+    sel = (x >= ahead[0]) & (x <= ahead[1]) & (np.abs(xyz[:, 1]) <= half)
+    if sel.sum() < 6:
+        return np.array([float(np.quantile(xyz[:, 2], 0.05)), 0.0, 0.0])
+    ids, keys, lo = occupied_cells(xyz[sel, :2], cell)
+    zc = group_quantiles(ids, xyz[sel, 2], [0.1])[:, 0]
+    if len(zc) < 6:
+        return np.array([float(np.quantile(xyz[sel, 2], 0.05)), 0.0, 0.0])
+    cxy = (keys + 0.5) * cell + lo
+    a = np.column_stack([np.ones(len(zc)), cxy])
+    coef = np.array([float(np.quantile(zc, 0.3)), 0.0, 0.0])
+    slope = np.tan(np.radians(15.0))
+    for tol in (2.0, 1.0, 0.5, 0.3):
+        keep = np.abs(zc - a @ coef) < tol
+        if keep.sum() < 6:
+            break
+        coef = np.linalg.lstsq(a[keep], zc[keep], rcond=None)[0]
+        coef[1:] = np.clip(coef[1:], -slope, slope)
+    return coef
+
+
+def above_plane(xyz: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """(N, 3) float64: x and y as given, z minus the plane ``coef`` (:func:`ground_plane`)."""
+    out = np.array(xyz, np.float64)[:, :3]
+    out[:, 2] -= coef[0] + coef[1] * out[:, 0] + coef[2] * out[:, 1]
+    return out

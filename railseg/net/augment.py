@@ -40,6 +40,12 @@ class Augment:
     ``returns_single``: the probability that every point of a crop reads return 1 of 1 (a
     survey that numbers no returns, or a first-return file); ``returns_drop``: the
     probability that a crop has no return numbers at all (zeros, as a format without them).
+
+    Train-LiDAR conventions (scans, ``docs/network.md``): ``intensity_range``: intensities
+    times (r / 20 m)^-k, k uniform in 0..this, in half of the crops (a unit that reports raw
+    echo strength, falling with range, rather than calibrated reflectivity); ``window``: the
+    probability that a range crop keeps only an azimuth window ahead, ``window_min_deg`` to
+    360 degrees wide (forward-facing units, or a spinning one whose rear the train hides).
     """
 
     crop: Literal["square", "range", "none"] = "square"
@@ -60,6 +66,9 @@ class Augment:
     returns_single: float = 0.0
     returns_drop: float = 0.0
     max_points: int = 40_000
+    intensity_range: float = 0.0
+    window: float = 0.0
+    window_min_deg: float = 70.0
     min_points: int = 64
 
 
@@ -152,9 +161,18 @@ def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud
     if aug.class_intensity > 0:
         gains = np.exp(rng.uniform(-aug.class_intensity, aug.class_intensity, 256))
         out.intensity = (out.intensity * gains[out.labels]).astype(np.float32)
+    if aug.intensity_range > 0 and rng.random() < 0.5:
+        k = rng.uniform(0.0, aug.intensity_range)
+        r = np.maximum(np.hypot(xyz[:, 0], xyz[:, 1]), 2.0) / 20.0
+        out.intensity = (out.intensity * r**-k).astype(np.float32)
     if aug.intensity_drop > 0 and rng.random() < aug.intensity_drop:
         out.intensity = np.zeros_like(out.intensity)
     _returns(out, rng, aug)
+    if aug.window > 0 and aug.crop == "range" and rng.random() < aug.window:
+        half = np.radians(rng.uniform(aug.window_min_deg, 360.0)) / 2
+        keep = np.flatnonzero(np.abs(np.arctan2(out.xyz[:, 1], out.xyz[:, 0])) <= half)
+        if len(keep) >= aug.min_points:
+            out, idx = out.take(keep), idx[keep]
     return out, idx
 
 

@@ -38,17 +38,19 @@ from torch.utils.data import Dataset, DistributedSampler
 from railseg.errors import RailsegError
 from railseg.net.augment import NO_AUGMENT, Augment, augment
 from railseg.net.config import NetConfig
-from railseg.net.inputs import crop_offset, point_features
+from railseg.net.inputs import crop_offset, model_frame, point_features
 from railseg.net.model import model_tables
 from railseg.net.sources import Cloud
 
 Sample = dict[str, np.ndarray]
 
 
-def make_sample(cloud: Cloud, preset: str, intensity_norm: str = "raw") -> Sample:
+def make_sample(
+    cloud: Cloud, preset: str, intensity_norm: str = "raw", frame: str = "sensor"
+) -> Sample:
     """Features, model-frame xyz, labels and weights of a (cropped) cloud
-    (``intensity_norm``: the model's ``NetConfig.intensity``)."""
-    xyz = cloud.xyz.astype(np.float64) - crop_offset(cloud.xyz, preset)
+    (``intensity_norm`` and ``frame``: the model's ``NetConfig.intensity`` and ``.frame``)."""
+    xyz = model_frame(cloud.xyz.astype(np.float64), preset, frame) - crop_offset(cloud.xyz, preset)
     xyz = xyz.astype(np.float32)
     feats = point_features(
         xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns, intensity_norm
@@ -103,9 +105,10 @@ class CropDataset(Dataset):
         seed: int,
         samples: int,
         intensity_norm: str = "raw",
+        frame: str = "sensor",
     ) -> None:
         self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
-        self.samples, self.intensity_norm = samples, intensity_norm
+        self.samples, self.intensity_norm, self.frame = samples, intensity_norm, frame
         self.order = np.random.default_rng([seed, 1 << 21]).permutation(len(self.clouds))
 
     def cloud_index(self, epoch: int, k: int) -> int:
@@ -119,7 +122,7 @@ class CropDataset(Dataset):
         epoch, k = key
         rng = np.random.default_rng([self.seed, epoch, k])
         cloud, _ = augment(self.clouds[self.cloud_index(epoch, k)], rng, self.aug)
-        return make_sample(cloud, self.preset, self.intensity_norm)
+        return make_sample(cloud, self.preset, self.intensity_norm, self.frame)
 
 
 def window_index(xyz: np.ndarray, window_m: float) -> list[np.ndarray]:
@@ -137,9 +140,15 @@ class WindowDataset(Dataset):
     (``window_m <= 0``: whole clouds, as for scans)."""
 
     def __init__(
-        self, clouds: Sequence[Cloud], preset: str, window_m: float, intensity_norm: str = "raw"
+        self,
+        clouds: Sequence[Cloud],
+        preset: str,
+        window_m: float,
+        intensity_norm: str = "raw",
+        frame: str = "sensor",
     ) -> None:
         self.clouds, self.preset, self.intensity_norm = list(clouds), preset, intensity_norm
+        self.frame = frame
         self.items = []
         for c, cloud in enumerate(self.clouds):
             parts = window_index(cloud.xyz, window_m) if window_m > 0 else [np.arange(len(cloud))]
@@ -151,7 +160,7 @@ class WindowDataset(Dataset):
     def __getitem__(self, i: int | tuple[int, int]) -> Sample:
         c, idx = self.items[i[1] if isinstance(i, tuple) else i]
         cloud, _ = augment(self.clouds[c].take(idx), np.random.default_rng(0), NO_AUGMENT)
-        return make_sample(cloud, self.preset, self.intensity_norm)
+        return make_sample(cloud, self.preset, self.intensity_norm, self.frame)
 
 
 class Collate:

@@ -13,7 +13,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from railseg.classes import NUM_CLASSES
-from railseg.net.inputs import FEATURES, IntensityNorm
+from railseg.net.inputs import FEATURES, IntensityNorm, ScanFrame
 from railseg.net.voxels import size_ratios
 from railseg.section import Section
 
@@ -40,6 +40,10 @@ class NetConfig(Section):
     # the crop or block: independent of the sensor's scale; railseg.net.inputs). Models
     # exported before this field read "raw", as they were trained.
     intensity: IntensityNorm = "raw"
+    # scan models: "sensor" (the scan as written; models exported before this field) or
+    # "level" (heights above the track bed ahead: any mounting height and pitch alike;
+    # railseg.net.inputs.model_frame)
+    frame: ScanFrame = "sensor"
 
     @model_validator(mode="after")
     def _consistent(self) -> NetConfig:

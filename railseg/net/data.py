@@ -215,6 +215,7 @@ class RailDataModule(L.LightningDataModule):
             self.seed,
             self.samples_per_epoch,
             coll.cfg.intensity,
+            coll.cfg.frame,
         )
         rank, world = self.shard()
         sampler = EpochSampler(len(ds), self.seed, rank=rank, world=world)
@@ -231,7 +232,10 @@ class RailDataModule(L.LightningDataModule):
         if not self.val_clouds:
             return []
         coll = self.collate()
-        ds = WindowDataset(self.val_clouds, self.preset, self.val_window_m, coll.cfg.intensity)
+        cfg = coll.cfg
+        ds = WindowDataset(
+            self.val_clouds, self.preset, self.val_window_m, cfg.intensity, cfg.frame
+        )
         return DataLoader(
             ds, batch_size=1, shuffle=False, collate_fn=coll, num_workers=self.num_workers
         )

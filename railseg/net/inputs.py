@@ -33,7 +33,13 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from railseg.features import group_covariance, group_quantiles, occupied_cells
+from railseg.features import (
+    above_plane,
+    ground_plane,
+    group_covariance,
+    group_quantiles,
+    occupied_cells,
+)
 from railseg.net.segments import Segments
 from railseg.net.voxels import group_keys, pack_coords
 
@@ -196,6 +202,24 @@ def shape_features(cov: np.ndarray) -> np.ndarray:
     vert = np.where(best_n > 0, best_z / np.sqrt(np.where(best_n > 0, best_n, 1.0)), 0.0)
     top = np.maximum(l1, 1e-12)
     return np.column_stack([(l1 - l2) / top, (l2 - l3) / top, l3 / top, vert])
+
+
+#: the frame a scan model reads (``NetConfig.frame``): ``sensor``, the scan as the unit wrote
+#: it, or ``level``, its heights above the track bed's plane ahead (:func:`model_frame`)
+ScanFrame = Literal["sensor", "level"]
+SCAN_FRAMES: tuple[str, ...] = get_args(ScanFrame)
+
+
+def model_frame(xyz: np.ndarray, preset: str, frame: str = "sensor") -> np.ndarray:
+    """The points a model of ``preset`` and ``frame`` reads: as given, or for a ``level``
+    scan model x and y as given and z above the plane of the track bed ahead
+    (:func:`railseg.features.ground_plane`: the mounting height, pitch and roll of the unit
+    taken out, so one model reads a scan from 1.5 m or 4 m, pitched down or up, alike)."""
+    if frame not in SCAN_FRAMES:
+        raise ValueError(f"frame must be one of {SCAN_FRAMES}, got {frame!r}")
+    if preset != "scan" or frame == "sensor" or len(xyz) == 0:
+        return xyz
+    return above_plane(xyz, ground_plane(xyz))
 
 
 #: the intensity feature's reading (``NetConfig.intensity``; module docstring)

@@ -16,7 +16,7 @@ import numpy as np
 from railseg.classes import CLASSES, NUM_CLASSES
 from railseg.errors import InputError
 from railseg.net.config import NetConfig, conv_scales
-from railseg.net.inputs import crop_offset, point_features
+from railseg.net.inputs import crop_offset, model_frame, point_features
 from railseg.net.voxels import build_tables
 
 #: where the scene stands in a scan's sensor frame: ahead of the sensor, below it
@@ -50,7 +50,7 @@ def _feeds(config_json: str) -> tuple[tuple[str, np.ndarray], ...]:
     cfg = NetConfig.model_validate_json(config_json)
     xyz, intensity, returns, number = probe_scene()
     shift = _SCAN_SHIFT if cfg.preset == "scan" else -crop_offset(xyz, cfg.preset)
-    local = (xyz + shift).astype(np.float32)
+    local = model_frame(xyz + shift, cfg.preset, cfg.frame).astype(np.float32)
     feats = point_features(local, intensity, returns, number, intensity_norm=cfg.intensity)
     tables = build_tables(local, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg))
     return (("feats", feats), *tables.as_inputs().items())

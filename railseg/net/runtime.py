@@ -37,7 +37,7 @@ from railseg.errors import InputError
 from railseg.io.las import Tile
 from railseg.net.blocks import Blocks, block_index
 from railseg.net.config import NetConfig, conv_scales
-from railseg.net.inputs import FEATURES, crop_offset, crop_offsets, point_features
+from railseg.net.inputs import FEATURES, crop_offset, crop_offsets, model_frame, point_features
 from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
 from railseg.net.probe import check_scores, probe_feeds
 from railseg.net.segments import Segments
@@ -172,6 +172,7 @@ class OnnxSegmenter:
         for a in extras:
             if a is not None and len(a) != n:
                 raise InputError(source, f"an attribute has {len(a)} values for {n} points")
+        xyz = model_frame(xyz, self.cfg.preset, self.cfg.frame)
         blocks = block_index(xyz, self.cfg.block_m, self.cfg.overlap_m)
         self.skipped = 0
         if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
