@@ -8,6 +8,7 @@ The Python API (docs/api.md) is what the ``railseg`` command runs:
 - :class:`Localizer`: a train's position on its rail map, one scan at a time (``step`` gives
   a :class:`LocalizerEstimate`);
 - :func:`adapt`: the ALS network fine-tuned on a survey's own tiles;
+- :func:`adapt_scans`: the scan network fine-tuned on a trip's own scans, taught by its map;
 - :class:`RailsegError`: the one exception type of bad input (subclasses
   :class:`InputError`, :class:`OutputError`, :class:`Stopped`).
 
@@ -35,6 +36,7 @@ _EXPORTS = {
     "Localizer": "railseg.localization.localizer",
     "LocalizerEstimate": "railseg.localization.estimate",
     "adapt": "railseg.api.adapt",
+    "adapt_scans": "railseg.api.adapt_scans",
     "Settings": "railseg.config",
     "RailsegError": "railseg.errors",
     "InputError": "railseg.errors",
@@ -55,12 +57,14 @@ __all__ = [
     "TrackLine",
     "__version__",
     "adapt",
+    "adapt_scans",
     "detect_poles",
     "segment",
 ]
 
 if TYPE_CHECKING:
     from railseg.api.adapt import adapt
+    from railseg.api.adapt_scans import adapt_scans
     from railseg.api.poles import ScanPoles, detect_poles
     from railseg.api.segment import segment
     from railseg.config import Settings

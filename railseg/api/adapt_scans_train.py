@@ -1,0 +1,131 @@
+"""``railseg adapt-scans``' training: one round over the teacher's scans, and the verifier's refit.
+
+:func:`train_scan_round` is :func:`railseg.net.adapt_loop.train_round` for the ``scan`` preset
+(range crops of 40-80 m about the sensor as in ``configs/net_scan.yaml``, every BatchNorm
+frozen, the same warm-up and cosine rate and step calibration): crop ``k`` of round ``r`` is
+drawn from ``numpy.random.default_rng([seed, r, k])``, so fixed ``steps`` and the same seed
+give the same weights. :func:`refit_verifier` fits the pole verifier on the adapted model's
+own instances, each labelled by the teacher (:func:`railseg.scans.adapt_teacher.instance_truth`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from railseg.classes import IGNORE_INDEX, MAST
+from railseg.net.adapt_loop import CALIBRATION, Round, lr_at
+from railseg.net.augment import Augment, augment
+from railseg.net.batches import Collate, make_sample
+from railseg.net.module import RailSegModule
+from railseg.net.sources import Cloud
+from railseg.scans.adapt_teacher import instance_truth
+from railseg.scans.labels import group_instances
+from railseg.scans.pole_verify import MAST_FLOOR, Verifier, instance_features, widen
+from railseg.scans.verify_fit import best_threshold, fit, precision_recall
+
+#: range crops of the trip's scans (the sensor's own conventions kept, a little varied)
+SCAN_AUGMENT = Augment(
+    crop="range",
+    crop_min=40.0,
+    crop_max=80.0,
+    centre_railway=0.0,
+    rotate_deg=10.0,
+    flip=True,
+    dropout=0.1,
+    density_min=0.5,
+    intensity_gain=0.1,
+    intensity_gamma=0.3,
+    max_points=40_000,
+)
+#: cross-entropy weights of other, rail, contact wire, catenary wire, mast (configs/net_scan.yaml)
+CLASS_WEIGHTS = [1.0, 2.0, 2.0, 2.0, 4.0]
+#: the fewest teacher instances of each kind the verifier is refitted on (else: the base's)
+MIN_INSTANCES = 10
+
+
+def train_scan_round(
+    module: RailSegModule,
+    scans: Sequence[Cloud],
+    *,
+    seed: int,
+    round_index: int,
+    lr: float,
+    steps: int | None,
+    seconds: float,
+    tick: Callable[[float], None] | None = None,
+) -> Round:
+    """Train ``module`` in place on crops of ``scans`` for ``steps`` steps (None: as many as
+    ``seconds`` allow); ``tick`` gets the fraction of the round done."""
+    cfg = module.net_cfg
+    coll = Collate(cfg)
+    opt = torch.optim.AdamW(module.parameters(), lr=lr, weight_decay=1e-4)
+    module.train(True)
+    t0 = time.perf_counter()
+    total = steps if steps is not None else 10**9
+    losses: list[float] = []
+    k = 0
+    while k < total:
+        rng = np.random.default_rng([seed, round_index, k])
+        crop, _ = augment(scans[int(rng.integers(len(scans)))], rng, SCAN_AUGMENT)
+        k += 1
+        if len(crop) >= SCAN_AUGMENT.min_points and (crop.labels != IGNORE_INDEX).any():
+            span = total if total < 10**9 else 20 * CALIBRATION
+            for group in opt.param_groups:
+                group["lr"] = lr_at(k - 1, span, lr)
+            batch = coll([make_sample(crop, "scan", cfg.intensity, cfg.frame)])
+            logits = module(batch["feats"], batch["tables"])
+            loss = module.loss(logits, batch["labels"], batch["weights"])["loss"]
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+        spent = time.perf_counter() - t0
+        if steps is None and k == CALIBRATION:
+            total = max(CALIBRATION + 1, int(seconds / max(spent / k, 1e-6)))
+        if steps is None and spent > seconds and k >= CALIBRATION:
+            break
+        if tick is not None:
+            tick(min(1.0, k / total if total < 10**9 else spent / max(seconds, 1e-9)))
+    module.eval()
+    tail = losses[-max(1, len(losses) // 4) :] if losses else [float("nan")]
+    return Round(k, time.perf_counter() - t0, float(np.mean(tail)))
+
+
+@dataclass
+class VerifierFit:
+    """The refitted verifier (None: too few instances; the base's is kept) and its figures."""
+
+    verifier: Verifier | None
+    positives: int
+    negatives: int
+    precision_recall: tuple[float, float] | None
+
+
+def instance_rows(
+    xyz: np.ndarray, idx: np.ndarray, probs: np.ndarray, labels: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Features and teacher truth (1, 0; unsure left out) of a model's instances of one scan
+    (widened to the verifier's floor and grouped as ``segment-scans`` does)."""
+    wide = widen(idx, probs, MAST_FLOOR)
+    inst = group_instances(xyz, wide == MAST)
+    ids, feats = instance_features(xyz, wide, probs, inst)
+    y = instance_truth(inst, ids, labels, labels == MAST)
+    return feats[y >= 0], y[y >= 0]
+
+
+def refit_verifier(rows: list[tuple[np.ndarray, np.ndarray]], c: float = 0.1) -> VerifierFit:
+    """The verifier fitted on ``rows`` (features, truth) with the best threshold, or None
+    where either kind has fewer than :data:`MIN_INSTANCES` instances."""
+    x = np.concatenate([r[0] for r in rows]) if rows else np.zeros((0, 11))
+    y = np.concatenate([r[1] for r in rows]).astype(bool) if rows else np.zeros(0, bool)
+    pos, neg = int(y.sum()), int((~y).sum())
+    if pos < MIN_INSTANCES or neg < MIN_INSTANCES:
+        return VerifierFit(None, pos, neg, None)
+    v = best_threshold(fit(x, y, c), x, y)
+    pr = precision_recall(v.probability(x), y, v.threshold)
+    return VerifierFit(v, pos, neg, (round(pr[0], 4), round(pr[1], 4)))
