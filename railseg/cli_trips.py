@@ -95,12 +95,30 @@ def segment_scans(
         bool | None,
         typer.Option(help="net: join portal legs into one pole (default: scans.merge_portals)."),
     ] = None,
+    figures: Annotated[
+        Path | None,
+        typer.Option(
+            help="Folder for PNGs of the scans with their classes and poles, once the labels "
+            "are written: scans_000000-000049.png, ... (not inside the trip's inputs)."
+        ),
+    ] = None,
+    figure_every: Annotated[
+        int,
+        typer.Option(
+            min=1, help="--figures: one PNG per this many scans, showing up to 6 of them."
+        ),
+    ] = 50,
     config: Annotated[Path | None, _CONFIG] = None,
 ) -> None:
     """Label the poles of every scan. Example: railseg segment-scans trip/ trip/pred_labels"""
     from railseg.api.poles import labeller
     from railseg.scans.labels import segment_scans as run
 
+    if figures is not None:  # refused before anything is read
+        from railseg.io.atomic_dir import check_outside
+        from railseg.scans.labels import trip_inputs
+
+        check_outside(figures, trip_inputs(trip, model), "figure folder", root=trip)
     settings = _settings(config)
     lab = labeller(
         method, model, settings, threads, min_pole_confidence, verify_poles, merge_portals
@@ -110,9 +128,13 @@ def segment_scans(
     console = Console(stderr=True, highlight=False)
     for note in notes:
         console.print(Text.assemble(("warning: ", "yellow"), note), soft_wrap=True)
-    console.print(
-        Text(f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"), soft_wrap=True
-    )
+    said = f"wrote {n} label file(s) to {out}; {poles} pole instance(s)"
+    if figures is not None:
+        from railseg.scans.figure import write_figures
+
+        pictures = write_figures(trip, out, figures, figure_every, said)
+        said += f"; {len(pictures)} figure(s), one per {figure_every} scans, in {figures}"
+    console.print(Text(said), soft_wrap=True)
 
 
 def export(
