@@ -104,7 +104,7 @@ def _load(trip: Path, labels: Path, stem: str) -> tuple[np.ndarray, np.ndarray]:
     return pts, lab
 
 
-def _clusters(ids: list[int], centres: dict[int, np.ndarray]) -> list:
+def _clusters(ids: list[int], centres: dict[int, np.ndarray]) -> list[tuple[list[int], np.ndarray]]:
     """The ``ids`` in groups of circles that touch (within 2 radii of the group's first),
     each with the first one's centre: one text per group, so that ids do not overlap."""
     groups: list[tuple[list[int], np.ndarray]] = []
@@ -118,7 +118,9 @@ def _clusters(ids: list[int], centres: dict[int, np.ndarray]) -> list:
     return groups
 
 
-def draw_figure(path: Path, scans: list[tuple[str, np.ndarray, np.ndarray]], title: str) -> list:
+def draw_figure(
+    path: Path, scans: list[tuple[str, np.ndarray, np.ndarray]], title: str
+) -> list[Panel]:
     """Write the PNG ``path`` of ``scans`` ((name, points (N, 4), uint32 labels) each, one
     panel each) and return their :class:`Panel`."""
     import matplotlib
