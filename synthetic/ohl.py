@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from synthetic import anchors
+from synthetic import anchors, ohl_other
+from synthetic import mast_designs as md
+from synthetic import mast_shapes as ms
 from synthetic import structures as st
 from synthetic.wire import Wire
 
@@ -60,7 +62,10 @@ def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
     p0, n = ax.xyz[v, :2], ax.normals()[v]
     off = p.mast_offset
     lats = [g[2] for g in grp]
+    spec = md.of(ctx)  # a mix of designs, or None: the scene's mast type and portal rule
+    cross = spec.cross(len(grp)) if spec else None
     portal = len(grp) >= 3 or (len(grp) == 2 and p.portal_prob > 0.5)
+    portal = cross is not None if spec else portal
     if portal:
         legs = [(min(lats) - off, None), (max(lats) + off, None)]
     elif len(grp) == 2:
@@ -81,12 +86,20 @@ def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
     inst = ctx.instance()
     zr = ax.xyz[v, 2]
     top = zr + p.contact_height + p.system_height + float(ctx.rng.uniform(0.5, 1.0))
+    design, dims = spec.mast(cross) if portal and spec else (None, None)
+    top += spec.extra_top(design) if design else 0.0
+    hs = {"head_span": zr + p.contact_height + 0.35} if cross == "head_span" else {}
     for q, (_, serves) in zip(xy, legs, strict=False):
         ctx.keepout.append((float(q[0]), float(q[1]), 2.0))
         if not portal:
             inst = inst if serves is grp[0] else ctx.instance()
+            design, dims = spec.mast(None) if spec else (None, None)
         z0 = float(ctx.ground(q[None])[0]) - 0.3
-        st.mast(ctx.mesh, kind, q, ax.tangents()[v], z0, top, inst)
+        if spec:
+            kind = dims.get("leg", design)
+            ms.build(ctx.mesh, design, q, ax.tangents()[v], z0, top, inst, dims)
+        else:
+            st.mast(ctx.mesh, kind, q, ax.tangents()[v], z0, top, inst)
         ctx.truth["masts"].append(
             {
                 "instance": inst,
@@ -96,11 +109,17 @@ def _place(ctx, i: int, v: int, k: int, supports: dict) -> bool:
                 "portal": portal,
                 "axis": i,
                 "vertex": v,
+                **({"design": design, "dims": dims} if spec else {}),
             }
         )
         for j, vj, _ in grp if portal else [serves]:
-            supports[j].append({"v": vj, "mast": inst, "xy": q, "portal": portal, "beam": top})
-    if portal:
+            sup = {"v": vj, "mast": inst, "xy": q, "portal": portal, "beam": top}
+            supports[j].append(sup | hs)
+    if hs:
+        zm = zr + p.contact_height + p.system_height
+        rec = ms.head_span_wires(ctx, spec.rng, xy, top, zm, hs["head_span"] - 0.35)
+        ctx.truth.setdefault("head_spans", []).append({"instance": inst, **rec})
+    elif portal:
         st.portal_beam(ctx.mesh, [*xy[0], top - 0.2], [*xy[1], top - 0.2], inst)
     return True
 
@@ -164,7 +183,9 @@ def _wires(ctx, i: int, sup: list[dict]) -> None:
         sign = -sign
         q["wire_xy"] = ax.xyz[v, :2] + q["stagger"] * n2[v]
         zc = z[v] + hc
-        if q["portal"]:
+        if "head_span" in q:  # held by the cross-span wires: a link to the lower one
+            ms.registration(ctx, q["wire_xy"], zc, q["head_span"])
+        elif q["portal"]:
             st.hanger(b, q["beam"] - 0.2, q["wire_xy"], zc, n2[v])
         else:
             d = q["wire_xy"] - q["xy"]
@@ -230,53 +251,6 @@ def _span(i: int, va, vb, span: float, sag: float, qa: dict, qb: dict) -> dict:
     }
 
 
-def _sagged(p0, p1, sag: float, step: float = 1.0) -> np.ndarray:
-    n = max(2, int(np.linalg.norm(np.subtract(p1, p0)[:2]) / step) + 1)
-    u = np.linspace(0, 1, n)[:, None]
-    pts = (1 - u) * np.asarray(p0, float) + u * np.asarray(p1, float)
-    pts[:, 2] -= 4 * sag * (u * (1 - u))[:, 0]
-    return pts
-
-
-def _feeders(ctx) -> None:
-    """Feeder / return wires on the mast tops, one per side of each axis (other wire)."""
-    groups: dict[tuple[int, int], list[dict]] = {}
-    for m in ctx.truth["masts"]:
-        ax = ctx.axes[m["axis"]]
-        lat = (np.asarray(m["xy"]) - ax.xyz[m["vertex"], :2]) @ ax.normals()[m["vertex"]]
-        groups.setdefault((m["axis"], int(np.sign(lat))), []).append(m)
-    for ms in groups.values():
-        ms.sort(key=lambda m: m["vertex"])
-        for a, b in zip(ms[:-1], ms[1:], strict=False):
-            span = float(np.hypot(*np.subtract(a["xy"], b["xy"])))
-            if span < 2.2 * ctx.params.mast_spacing:
-                sag = 0.5 * (span / 60) ** 2
-                pts = _sagged([*a["xy"], a["top"] + 0.3], [*b["xy"], b["top"] + 0.3], sag)
-                if ctx.tunnel is not None and ctx.tunnel.contains(pts[:, :2], 1.0).any():
-                    continue  # no feeder over the tunnel roof
-                ctx.wires.append(Wire(pts, OTHER_WIRE, 0.02, "feeder"))
-
-
-def _hv(ctx) -> None:
-    """A high-voltage line crossing the corridor (3 or 6 conductors, other wire)."""
-    rng, ax = ctx.rng, ctx.axes[0]
-    v = int(rng.integers(len(ax.xyz) * 3 // 10, max(len(ax.xyz) * 7 // 10, 1) + 1))
-    n = ax.normals()[v]
-    a = float(rng.uniform(-0.6, 0.6))
-    d = np.array([n[0] * np.cos(a) - n[1] * np.sin(a), n[0] * np.sin(a) + n[1] * np.cos(a)])
-    e = ctx.extent
-    half = 0.5 * np.hypot(e[2] - e[0], e[3] - e[1]) + 20
-    perp = np.array([-d[1], d[0]])
-    z0 = ax.xyz[v, 2] + float(rng.uniform(15, 25))
-    levels = [0.0] if rng.random() < 0.5 else [0.0, 5.0]
-    for dz in levels:
-        for lat in (-4.5, 0.0, 4.5):
-            c = ax.xyz[v, :2] + lat * perp
-            p0, p1 = [*(c - half * d), z0 + dz + 8], [*(c + half * d), z0 + dz + 8]
-            ctx.wires.append(Wire(_sagged(p0, p1, 8.0, 2.0), OTHER_WIRE, 0.03, "hv"))
-    ctx.truth["hv_crossing"] = {"xy": ax.xyz[v, :2].tolist(), "z_low": float(z0)}
-
-
 def add_overhead_line(ctx) -> None:
     """Masts, portals, cantilevers and wires for all axes; feeders and HV crossing if drawn."""
     p = ctx.params
@@ -288,6 +262,8 @@ def add_overhead_line(ctx) -> None:
         for i, sup in supports.items():
             _wires(ctx, i, sup)
         if p.feeder:
-            _feeders(ctx)
+            ohl_other.feeders(ctx)
+        if md.of(ctx) is not None:
+            ctx.truth["mast_designs"] = md.of(ctx).summary(ctx.truth["masts"])
     if p.hv_crossing:
-        _hv(ctx)
+        ohl_other.hv(ctx)
