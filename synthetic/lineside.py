@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from synthetic import lookalikes
 from synthetic import poles as P
 from synthetic.furniture import clear_of_plans
+from synthetic.siting import ground as _ground
+from synthetic.siting import roomy as _roomy
+from synthetic.siting import spot
 from synthetic.wire import Wire
 
 #: signal kind -> (chance, offset range from the track centre line (m), height range (m))
@@ -47,39 +51,6 @@ def draw_params(rng: np.random.Generator, randomise: bool = False) -> dict:
         cable_trough=bool(rng.random() < 0.5),
         lineside_veg_per_100m=float(rng.uniform(0.0, 3.0)),
     )
-
-
-def spot(ctx, off: tuple[float, float], clearance: float, room: float, tries: int = 40):
-    """A point ``off`` m beside a random track vertex that keeps ``clearance`` from every track
-    centre line and ``room`` from every keep-out centre beyond its radius; None if none found.
-
-    Returns (xy, tangent, axis, vertex).
-    """
-    rng = ctx.rng
-    for _ in range(tries):
-        i = int(rng.integers(len(ctx.axes)))
-        ax = ctx.axes[i]
-        m = len(ax.xyz)
-        if m < 8:
-            continue
-        v = int(rng.integers(3, m - 3))
-        sgn = float(rng.choice([-1.0, 1.0]))
-        xy = ax.xyz[v, :2] + sgn * float(rng.uniform(*off)) * ax.normals()[v]
-        if ctx.nearest_track(xy)[0][0] < clearance or not _roomy(ctx, xy, room):
-            continue
-        return xy, ax.tangents()[v], i, v
-    return None
-
-
-def _roomy(ctx, xy, room: float) -> bool:
-    ok = bool(ctx.free(xy, 0.0)[0])
-    for x, y, r in ctx.keepout:
-        ok &= bool(np.hypot(xy[0] - x, xy[1] - y) >= r + room)
-    return ok
-
-
-def _ground(ctx, xy) -> float:
-    return float(ctx.ground(np.asarray(xy, float)[None])[0])
 
 
 def signals(ctx, n: int) -> None:
@@ -121,11 +92,11 @@ def lamp_posts(ctx, n: int) -> None:
         P.record(ctx, inst, "lamp", P.POLE, xy, z0, top)
 
 
-def lighting_poles(ctx, n: int) -> None:
+def lighting_poles(ctx, n: int, rng=None) -> None:
     """``n`` tall lighting poles (10-16 m) with a cross arm, 3.5-6 m from a track."""
-    rng = ctx.rng
+    rng = ctx.rng if rng is None else rng
     for _ in range(n):
-        got = spot(ctx, (3.5, 6.0), 3.2, 1.0)
+        got = spot(ctx, (3.5, 6.0), 3.2, 1.0, rng=rng)
         if got is None:
             continue
         xy, t2, _, _ = got
@@ -136,9 +107,9 @@ def lighting_poles(ctx, n: int) -> None:
         P.record(ctx, inst, "lighting", P.POLE, xy, z0, top)
 
 
-def telegraph_line(ctx) -> None:
+def telegraph_line(ctx, rng=None) -> None:
     """Telegraph poles every ``pole_spacing`` m, 6-10 m beside one axis, wired pole to pole."""
-    p, rng = ctx.params, ctx.rng
+    p, rng = ctx.params, ctx.rng if rng is None else rng
     off = float(rng.uniform(6.0, 10.0))
     cands = [
         (int((ctx.nearest_track(a.xyz[:, :2] + s * off * a.normals())[0] >= 5.0).sum()), i, s)
@@ -263,3 +234,10 @@ def add_all(ctx) -> None:
     cabinets(ctx, max(int(p.n_cabinets), 0))
     if p.telegraph_line:
         telegraph_line(ctx)
+    spec = lookalikes.of(ctx)
+    if spec is not None:  # look-alikes of masts, from their own generator
+        lookalikes.add(ctx, spec)
+        lighting_poles(ctx, spec.counts.get("lighting", 0), spec.rng)
+        if spec.counts.get("telegraph", 0) and not p.telegraph_line:
+            telegraph_line(ctx, spec.rng)
+        spec.record(ctx)

@@ -5,8 +5,10 @@ Every builder adds triangles of one LAS code and one instance id to a
 codes of LAS 1.4 (64 is the catenary wire); none of them is 15 (mast), so the truth never
 calls a signal post or a lamp post a mast:
 
-- 65 :data:`POLE`: lamp posts, platform lamps, telegraph poles, lighting poles, crossing posts
-- 66 :data:`SIGNAL`: post signals (post and head), dwarf signals, speed boards
+- 65 :data:`POLE`: lamp posts (with a short or long arm, or none), platform lamps, telegraph
+  poles, lighting poles, crossing posts
+- 66 :data:`SIGNAL`: post signals (post and head), dwarf signals, speed boards, signal gantries
+- 5 :data:`TRUNK` (high vegetation): bare tree trunks
 - 67 :data:`CABINET`: relay cabinets (location cases) and their plinths
 - 68 :data:`TROUGH`: concrete cable troughs
 """
@@ -18,6 +20,7 @@ import numpy as np
 from synthetic.mesh import MeshBuilder, mat
 
 POLE, SIGNAL, CABINET, TROUGH = 65, 66, 67, 68
+TRUNK = 5  # high vegetation: bare tree trunks (synthetic.lookalikes)
 UP = np.array([0.0, 0.0, 1.0])
 
 
@@ -91,6 +94,73 @@ def lamp_post(
     p0, p1 = np.array([xy[0], xy[1], z0 + height - 0.25]), np.array([xy[0], xy[1], zc])
     b.tube(np.array([p0, p1 + 0.6 * fr[0]]), 0.03, POLE, inst, mat("steel"), 6)
     _box(b, p1 + 0.6 * fr[0], fr, [0.3, 0.13, 0.08], POLE, inst, "steel")
+    return z0 + height
+
+
+def lamp_plain(b: MeshBuilder, xy, z0: float, height: float, inst: int, r: float = 0.08) -> float:
+    """A lamp post without an arm: a post-top lantern (a cone 0.5 m tall) on a plain post."""
+    post(b, xy, z0, height - 0.5, r, POLE, inst)
+    b.cylinders([xy[0], xy[1], z0 + height - 0.5], 0.5, 0.1, 0.25, POLE, inst, mat("steel"), 10)
+    return z0 + height
+
+
+def lamp_arm(
+    b: MeshBuilder, xy, z0: float, height: float, arm2, reach: float, inst: int, r: float = 0.1
+) -> float:
+    """A lamp post whose arm reaches ``reach`` m towards ``arm2``, braced like a cantilever,
+    with a luminaire at its end (the look-alike of a mast with its cantilever)."""
+    fr = _frame(arm2)
+    zt = z0 + height
+    post(b, xy, z0, height - 0.1, r, POLE, inst, taper=0.7, sides=10)
+    base = np.array([xy[0], xy[1], 0.0])
+    tip = base + reach * fr[0] + [0, 0, zt - 0.05]
+    b.tube(np.array([base + [0, 0, zt - 0.35], tip]), 0.04, POLE, inst, mat("steel"), 6)
+    brace = np.array([base + [0, 0, zt - 1.4], base + 0.5 * reach * fr[0] + [0, 0, zt - 0.22]])
+    b.tube(brace, 0.03, POLE, inst, mat("steel"), 6)
+    _box(b, tip - [0, 0, 0.1], fr, [0.35, 0.15, 0.08], POLE, inst, "steel")
+    return zt
+
+
+def signal_gantry(b: MeshBuilder, legs, z0s, beam_z: float, t2, heads, inst: int) -> float:
+    """A signal gantry: two box legs, a beam (0.6 m deep) across the tracks at ``beam_z``
+    (its centre), a walkway, and a signal head hanging over each of ``heads`` facing ``-t2``."""
+    fr = _frame(t2)
+    for q, z0 in zip(legs, z0s, strict=True):
+        _box(
+            b,
+            [q[0], q[1], 0.5 * (z0 - 0.3 + beam_z)],
+            fr,
+            [0.15, 0.15, 0.5 * (beam_z - z0 + 0.3)],
+            SIGNAL,
+            inst,
+            "steel",
+        )
+    p0, p1 = (np.array([q[0], q[1], beam_z]) for q in legs)
+    d = p1 - p0
+    t = d / np.linalg.norm(d)
+    n = np.cross([0, 0, 1.0], t)
+    ax = np.stack([t, n, [0, 0, 1.0]])
+    half = 0.5 * np.linalg.norm(d) + 0.2
+    _box(b, 0.5 * (p0 + p1), ax, [half, 0.2, 0.3], SIGNAL, inst, "steel")
+    walk = 0.5 * (p0 + p1) + [0, 0, -0.32] - 0.5 * float(np.sign(n @ fr[0]) or 1) * n
+    _box(b, walk, ax, [half, 0.35, 0.02], SIGNAL, inst, "steel")
+    for h in heads:
+        c = np.array([h[0], h[1], beam_z - 0.9]) - 0.3 * fr[0]
+        _box(b, c, fr, [0.08, 0.17, 0.55], SIGNAL, inst, "steel")
+        _box(b, c + 0.09 * fr[0], fr, [0.01, 0.32, 0.65], SIGNAL, inst, "steel")
+    return beam_z + 0.3
+
+
+def tree_trunk(b: MeshBuilder, xy, z0: float, height: float, r: float, stubs, inst: int) -> float:
+    """A bare tree trunk (no crown): a tapered wooden cylinder and a few branch stubs
+    ``(azimuth, height fraction, length)``, high vegetation."""
+    b.cylinders([xy[0], xy[1], z0 - 0.3], height + 0.3, r, 0.4 * r, TRUNK, inst, mat("wood"), 8)
+    for az, f, ln in stubs:
+        p0 = np.array([xy[0], xy[1], z0 + f * height])
+        d = np.array([np.cos(az), np.sin(az), 0.8])
+        b.tube(
+            np.array([p0, p0 + ln * d / np.linalg.norm(d)]), 0.4 * r, TRUNK, inst, mat("wood"), 5
+        )
     return z0 + height
 
 

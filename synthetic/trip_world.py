@@ -77,10 +77,24 @@ def prepare_world(
     poles: str = "many",
     lidar: LidarConfig | None = None,
     v_range_kmh: tuple[float, float] = (60.0, 160.0),
+    randomise: bool = False,
+    mast_designs=None,
+    lookalikes=None,
     **scene_overrides,
 ) -> World:
     """Draw network, route and scene for a trip of ``duration`` s at line speeds
-    ``v_range_kmh`` (no scans cast yet)."""
+    ``v_range_kmh`` (no scans cast yet).
+
+    ``randomise`` draws a mix of mast designs and look-alikes of masts per trip
+    (:mod:`synthetic.mast_designs`, :mod:`synthetic.lookalikes`); ``mast_designs``
+    (``"h_beam,lattice"``, a sequence, or one name for a held-out-design trip) and
+    ``lookalikes`` (True, False or counts per kind) set them. Without any of the three the
+    scene is the one of before, byte for byte; with them, only the masts and the added
+    objects change (their draws use generators of their own). ``scene_overrides`` (recorded
+    in trip.json) then also records the designs and look-alikes asked for.
+    """
+    from synthetic import lookalikes as la
+    from synthetic import mast_designs as md
     from synthetic.scene import SceneParams, build_scene
 
     seed = int(rng if isinstance(rng, int) else rng.integers(2**31))
@@ -94,6 +108,14 @@ def prepare_world(
     overrides = {**preset(r["scene"], poles), **scene_overrides}
     params = SceneParams.draw(r["scene"], **overrides)
     route.gauge = cant_base(params.gauge)  # the train rolls with the cant of this gauge
+    designs = md.draw(seed, randomise, mast_designs)
+    alikes = la.draw(seed, randomise, lookalikes)
+    md.attach(params, designs)
+    la.attach(params, alikes)
+    if designs is not None:
+        overrides = {**overrides, "mast_designs": designs.weights}
+    if alikes is not None:
+        overrides = {**overrides, "lookalikes": alikes.counts}
     scene = build_scene(net.axes(), params, r["scene"])
     world = World(
         net,
