@@ -45,6 +45,26 @@ class LidarConfig(BaseModel):
     ego_half_width_m: float = 1.45
     ego_length_m: float = 20.0
     height_m: float = 3.8  # sensor above rail top
+    # written to trip.json only where they differ from these defaults (record()):
+    pattern: Literal["grid", "rosette"] = "grid"  # rosette: synthetic.sensor_patterns
+    mount: Literal["roof", "front"] = "roof"  # what of the own train it sees (ego_boxes)
+    ego_behind_m: float = 1.0  # front mount: the cab face this far behind the sensor
+    pitch_deg: float = 0.0  # nose up positive; the scan is written in the tilted frame
+    intensity_convention: Literal["float", "uint8", "uint16", "reflectivity", "raw"] = "float"
+
+
+#: Fields trip.json records only where they are not the default (older trips stay the same).
+OPTIONAL_FIELDS = ("pattern", "mount", "ego_behind_m", "pitch_deg", "intensity_convention")
+
+
+def record(cfg: LidarConfig) -> dict:
+    """The sensor as trip.json records it: every field, those of :data:`OPTIONAL_FIELDS` only
+    where they differ from the default (absent: a level roof unit, a grid, 0-1 intensity)."""
+    out = cfg.model_dump()
+    for k in OPTIONAL_FIELDS:
+        if out[k] == LidarConfig.model_fields[k].default:
+            del out[k]
+    return out
 
 
 def elevations(cfg: LidarConfig) -> np.ndarray:
@@ -59,6 +79,7 @@ def column_azimuths(cfg: LidarConfig) -> tuple[np.ndarray, np.ndarray]:
 
     Per revolution, columns run clockwise seen from above, from behind over the left and the
     front to the right; the window keeps those within ``hfov_deg / 2`` of straight ahead.
+    A rosette's columns are its time steps: their times are those of the window's columns.
     """
     n = cfg.columns
     if not cfg.columns_per_rev:
@@ -70,8 +91,13 @@ def column_azimuths(cfg: LidarConfig) -> tuple[np.ndarray, np.ndarray]:
     return az[keep], j[keep] / n
 
 
-def ray_directions(cfg: LidarConfig) -> np.ndarray:
-    """Unit ray directions (channels * columns, 3) in the sensor frame, row-major, top row first."""
+def ray_directions(cfg: LidarConfig, index: int = 0) -> np.ndarray:
+    """Unit ray directions (channels * columns, 3) in the sensor frame, row-major, top row first;
+    a rosette's differ from scan to scan (``index``, :mod:`synthetic.sensor_patterns`)."""
+    if cfg.pattern == "rosette":
+        from synthetic.sensor_patterns import rosette_directions
+
+        return rosette_directions(cfg, index)
     el = np.radians(elevations(cfg))
     az = column_azimuths(cfg)[0]
     e, a = np.meshgrid(el, az, indexing="ij")

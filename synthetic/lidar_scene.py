@@ -18,6 +18,8 @@ import open3d as o3d
 from railseg.classes import semantic_kitti_join
 from synthetic.lidar import LidarConfig, column_azimuths, ray_directions
 from synthetic.scan_effects import (
+    DEFAULT_REFLECTIVITY,
+    REFLECTIVITY,
     beam_gains,
     choose_returns,
     detect_probability,
@@ -26,32 +28,10 @@ from synthetic.scan_effects import (
     range_sigma,
     signal,
 )
+from synthetic.sensor_intensity import stored_intensity
+from synthetic.sensor_mount import to_train
 from synthetic.sensors import EGO_CODE
 from synthetic.wire_tubes import closest_approach, tube_mesh
-
-#: Diffuse reflectivity per LAS code (1 = bright; 65 pole, 66 signal, 67 cabinet, 68 trough,
-#: 69 train and 99 own roof painted metal); codes not listed use ``_DEFAULT_REFL``.
-_REFL = {
-    1: 0.3,
-    2: 0.2,
-    3: 0.4,
-    4: 0.45,
-    5: 0.5,
-    6: 0.3,
-    10: 0.6,
-    13: 0.35,
-    14: 0.45,
-    15: 0.35,
-    17: 0.25,
-    64: 0.4,
-    65: 0.35,
-    66: 0.4,
-    67: 0.35,
-    68: 0.3,
-    69: 0.3,
-    99: 0.3,
-}
-_DEFAULT_REFL = 0.3
 
 
 class Returns(NamedTuple):
@@ -93,19 +73,29 @@ class LidarScene:
         self.solid = _raycaster(vertices, triangles)
         self.code = np.asarray(tri_code, np.uint8)
         self.instance = np.asarray(tri_instance, np.uint32)
-        self.table = np.full(256, _DEFAULT_REFL)
-        self.table[list(_REFL)] = list(_REFL.values())
+        self.table = np.full(256, DEFAULT_REFLECTIVITY)
+        self.table[list(REFLECTIVITY)] = list(REFLECTIVITY.values())
         self.refl = self.table[self.code] if reflectance is None else np.asarray(reflectance, float)
         self.porosity = np.zeros(len(self.code)) if porosity is None else np.asarray(porosity)
         tubes = tube_mesh(list(wires), self.cfg.wire_radius_m)
         wv, wt, self.wcode, self.winst, self.wdiam, self.wseg = tubes
         self.wire = _raycaster(wv, wt) if len(wt) else None
-        self.dirs = ray_directions(self.cfg)
         self.col_frac = column_azimuths(self.cfg)[1]
         self.n_columns = len(self.col_frac)
+        self.index = None
+        self._set_rays(0)
         n_beams = len(self.dirs) // max(self.n_columns, 1)
         self.beam_gain = np.repeat(beam_gains(self.cfg, n_beams), self.n_columns)
-        self.ego_t, self.ego_cos = ego_hits(self.dirs, self.cfg)
+        # trains are culled per column by its first ray's heading: per row where rays differ
+        self.per_row = self.cfg.pattern == "rosette" or bool(self.cfg.pitch_deg)
+
+    def _set_rays(self, index: int) -> None:
+        """The rays of scan ``index`` (sensor frame) and which of them the own train stops."""
+        if self.index is not None and (self.cfg.pattern != "rosette" or index == self.index):
+            return
+        self.index = index
+        self.dirs = ray_directions(self.cfg, index)
+        self.ego_t, self.ego_cos = ego_hits(to_train(self.dirs, self.cfg.pitch_deg), self.cfg)
         self.ego = np.isfinite(self.ego_t)  # rays the own train stops
         self.free = np.flatnonzero(~self.ego)
 
@@ -177,7 +167,12 @@ class LidarScene:
         echo["share"][1:, idx] *= 1.0 - cover
 
     def scan(
-        self, poses: np.ndarray, rng: np.random.Generator, ref: np.ndarray | None = None, extra=None
+        self,
+        poses: np.ndarray,
+        rng: np.random.Generator,
+        ref: np.ndarray | None = None,
+        extra=None,
+        index: int = 0,
     ) -> tuple[np.ndarray, np.ndarray]:
         """One scan: float32 (N, 4) x, y, z, intensity in the sensor frame, uint32 labels.
 
@@ -185,8 +180,11 @@ class LidarScene:
         Each point is where the sensor saw it at its column's time, as a real unit reports it;
         with ``cfg.deskewed`` points are given in the frame of ``ref`` (default: the last pose).
         ``extra(o, d, rays)``: range (inf: none), code, instance, cos of hits off the scene.
+        ``index``: the scan's number in the trip (a rosette's rays differ from scan to scan).
+        ``poses`` are those of the sensor's own (pitched) frame.
         """
         poses = np.asarray(poses).reshape(-1, 4, 4)
+        self._set_rays(index)
         o, d = self._rays(poses)
         echo = self._echoes(o, d, rng, extra)
         ret = self._returns(echo, rng)
@@ -220,7 +218,7 @@ class LidarScene:
         free = self.free
         self._cast(o, d, rng, echo, free)
         if extra is not None:  # nearest hit wins (before the wires, which a train hides)
-            hit = extra(o, d, free)
+            hit = self._extra(extra, o, d, free)
             merge_solid(echo, free, *hit, self.table[hit[1]])
         self._wires(o, d, echo, free)
         ego = self.ego  # the own train: opaque, nothing cast behind it
@@ -228,6 +226,21 @@ class LidarScene:
         echo["share"][1, ego], echo["code"][1, ego] = 1, EGO_CODE
         echo["refl"][1, ego] = self.table[EGO_CODE]
         return echo
+
+    def _extra(self, extra, o: np.ndarray, d: np.ndarray, rays: np.ndarray) -> tuple:
+        """``extra``'s hits of ``rays``; row by row where the rays of a column do not share
+        its first ray's heading (a pitched unit, a rosette)."""
+        if not self.per_row:
+            return extra(o, d, rays)
+        n = self.n_columns
+        t, cos = np.full(len(rays), np.inf), np.ones(len(rays))
+        code, inst = np.zeros(len(rays), np.uint8), np.zeros(len(rays), np.uint32)
+        row = rays // n
+        for b in np.unique(row):
+            sel = np.flatnonzero(row == b)
+            part = slice(b * n, (b + 1) * n)
+            t[sel], code[sel], inst[sel], cos[sel] = extra(o[part], d[part], rays[sel] - b * n)
+        return t, code, inst, cos
 
     def _returns(self, echo: dict, rng: np.random.Generator) -> Returns:
         """The echoes the sensor detects and reports, with their signal and measured range."""
@@ -267,8 +280,15 @@ class LidarScene:
             local = (world - ref[:3, 3]) @ ref[:3, :3]
         else:  # as measured: the sensor frame at the column's time
             local = self.dirs[ray] * r[:, None]
-        te = ret.true_range
-        raw = ret.signal * np.maximum(te, 0.3) ** 2 / (1.0 + (te / 80.0) ** 2)
-        inten = np.clip(raw * rng.normal(1.0, 0.05, len(ray)), 0.0, 1.0)
+        noise = rng.normal(1.0, 0.05, len(ray))
+        cfg = self.cfg
+        inten = stored_intensity(
+            cfg.intensity_convention,
+            ret.signal,
+            ret.true_range,
+            self.beam_gain[ray],
+            noise,
+            cfg.range_10pct_m,
+        )
         pts = np.hstack([local, inten[:, None]]).astype(np.float32)
         return pts, semantic_kitti_join(echo["code"][e, ray], echo["inst"][e, ray] & 0xFFFF)

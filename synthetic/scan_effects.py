@@ -13,6 +13,30 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Diffuse reflectivity per LAS code (1 = bright; 65 pole, 66 signal, 67 cabinet, 68 trough,
+#: 69 train and 99 own roof painted metal); codes not listed use ``DEFAULT_REFLECTIVITY``.
+REFLECTIVITY: dict[int, float] = {
+    1: 0.3,
+    2: 0.2,
+    3: 0.4,
+    4: 0.45,
+    5: 0.5,
+    6: 0.3,
+    10: 0.6,
+    13: 0.35,
+    14: 0.45,
+    15: 0.35,
+    17: 0.25,
+    64: 0.4,
+    65: 0.35,
+    66: 0.4,
+    67: 0.35,
+    68: 0.3,
+    69: 0.3,
+    99: 0.3,
+}
+DEFAULT_REFLECTIVITY = 0.3
+
 
 def signal(refl, share, cos, r, gain) -> np.ndarray:
     """Received signal of echoes (relative units, see the module docstring)."""
@@ -41,8 +65,19 @@ def beam_gains(cfg, n: int) -> np.ndarray:
 
 
 def ego_boxes(cfg) -> np.ndarray:
-    """Boxes (K, 2, 3) of the own train in the sensor frame (x forward, z up): the car body
-    below the roof, reaching ``ego_ahead_m`` ahead of the sensor, and roof equipment."""
+    """Boxes (K, 2, 3) of the own train in the train frame at the sensor (x forward, z up).
+
+    ``roof``: the car body below the roof, reaching ``ego_ahead_m`` ahead of the sensor, and
+    roof equipment. ``front`` (a unit on the cab front): the cab from 0.3 m above rail top to
+    at least 1 m above the sensor, its face ``ego_behind_m`` behind the sensor, and the two
+    lamp housings beside the unit (``|y|`` from 1.1 m) that reach forward to its plane: every
+    ray behind the sensor hits the cab."""
+    if getattr(cfg, "mount", "roof") == "front":
+        w, b = cfg.ego_half_width_m, cfg.ego_behind_m
+        lo, top = 0.3 - cfg.height_m, max(4.3 - cfg.height_m, 1.0)
+        body = [[-cfg.ego_length_m, -w, lo], [-b, w, top]]
+        left, right = [[-b - 0.01, 1.1, lo], [0.0, w, top]], [[-b - 0.01, -w, lo], [0.0, -1.1, top]]
+        return np.array([body, left, right], np.float64)
     top = -cfg.ego_mount_m
     body = [
         [-cfg.ego_length_m, -cfg.ego_half_width_m, top - 3.0],
@@ -53,7 +88,8 @@ def ego_boxes(cfg) -> np.ndarray:
 
 
 def ego_hits(dirs: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray]:
-    """Range to the own train along each sensor-frame ray (inf: none) and |cos| of incidence."""
+    """Range to the own train along each ray (train frame, :func:`synthetic.sensor_mount.to_train`;
+    inf: none) and |cos| of incidence."""
     t_best = np.full(len(dirs), np.inf)
     cos = np.ones(len(dirs))
     if cfg.ego == "none":

@@ -20,6 +20,7 @@ from synthetic.limits import SettingError, check, check_duration
 from synthetic.osm import MapErrors
 from synthetic.outdir import TRIP_OUTPUTS, prepare_outdir
 from synthetic.sensor_config import lidar_config
+from synthetic.sensor_mount import check_mount, mounted
 from synthetic.trip_output import write_trip_files
 from synthetic.trip_world import LOOKAHEAD_M, World, prepare_world, rngs
 
@@ -51,8 +52,10 @@ def generate_trip(
     ``deskewed``, ``ego``, ...) or, prefixed ``scene_``, SceneParams fields
     (``scene_station=False``).
 
-    ``sensor`` names a preset (os1-64, os1-128, os2-128, hdl-64e, generic; default: ``lidar``
-    or the generic sensor); ``randomise`` draws the sensor and line speeds across their
+    ``sensor`` names a preset (:data:`synthetic.sensors.SENSORS`; default: ``lidar`` or the
+    generic sensor); ``height_m``, ``pitch_deg`` and ``intensity_convention`` set the mount
+    and the stored intensity (:mod:`synthetic.sensor_mount`, :mod:`synthetic.sensor_intensity`);
+    ``randomise`` draws the sensor and line speeds across their
     documented ranges (:data:`synthetic.sensors.RANDOM_RANGES`). ``gauge`` (m, default 1.435)
     sets the rails, sleepers, the OSM ``gauge`` tag and the roll the cant gives the train.
     ``trains``: none, parked (beside the route), passing (on the other main track) or both
@@ -82,6 +85,7 @@ def generate_trip(
         check("gnss-rate-hz", gnss_rate_hz, "gnss rate_hz")
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
     world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
+    world.traj = mounted(world.traj, cfg.pitch_deg)  # poses of the unit's own (pitched) frame
     given = {"rate_hz": gnss_rate_hz, "sigma_m": gnss_sigma_m, "bias_sigma_m": gnss_bias_m}
     rate = {k: float(v) for k, v in given.items() if v is not None}
     gcfg = gnss or draw_gnss_config(r["gnss"], **rate)
@@ -122,9 +126,8 @@ def cast_scans(
         p = world.traj.poses(col_t) if cfg.motion_distortion else poses[k]
         ct = col_t if cfg.motion_distortion else np.full_like(col_t, times[k])
         extra = caster.at(ct, p[..., :3, 3])  # trains at the columns' times
-        pts, lab = world.lidar.scan(
-            p, np.random.default_rng([seed, 1000 + k]), ref=poses[k], extra=extra
-        )
+        rng = np.random.default_rng([seed, 1000 + k])
+        pts, lab = world.lidar.scan(p, rng, ref=poses[k], extra=extra, index=k)
         pts.tofile(outdir / "velodyne" / f"{k:06d}.bin")
         lab.tofile(outdir / "labels" / f"{k:06d}.label")
         for c, n in zip(*np.unique(lab & 0xFFFF, return_counts=True), strict=True):
@@ -145,6 +148,8 @@ def check_settings(
     for name in ("rate_hz", "channels", "columns", "hfov_deg", "max_range_m"):
         check(name.replace("_", "-"), getattr(cfg, name), name)
     check_duration(duration, cfg.rate_hz, "duration")
+    check_mount("sensor-height-m", cfg.height_m, "height_m")
+    check_mount("sensor-pitch-deg", cfg.pitch_deg, "pitch_deg")
     if gnss is not None:
         check("gnss-rate-hz", gnss.rate_hz, "gnss rate_hz")
     if poles not in ("many", "few"):

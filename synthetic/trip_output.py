@@ -13,6 +13,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from synthetic.gnss import GnssConfig, simulate_gnss, without_outage, write_gnss_csv
+from synthetic.lidar import record
 from synthetic.osm import dump_frame, write_osm
 from synthetic.trip_world import World, gnss_zones
 
@@ -81,7 +82,7 @@ def write_trip_files(
     )
     meta = {
         **run,
-        "lidar": world.lidar.cfg.model_dump(),
+        "lidar": record(world.lidar.cfg),
         "gnss": {
             **gcfg.model_dump(),
             "n_fixes": len(fixes),
