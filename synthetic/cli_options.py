@@ -85,3 +85,23 @@ GNSS_BIAS = typer.Option(
     rich_help_panel=PANEL_MAP,
     show_default=False,
 )
+
+SENSOR_HEIGHT = typer.Option(
+    help="Sensor above rail top (m), between 1.5 and 5; default: the preset's (roof 3.8, cab "
+    "front 2.2, behind the windscreen 2.8). Example: --sensor-height-m 2.5",
+    rich_help_panel=PANEL_SENSOR,
+    show_default=False,
+)
+SENSOR_PITCH = typer.Option(
+    help="Mount pitch (deg, nose up positive), between -20 and 20; the scan is written in the "
+    "tilted frame, poses.txt is its pose (default 0). Example: --sensor-pitch-deg -8",
+    rich_help_panel=PANEL_SENSOR,
+    show_default=False,
+)
+INTENSITY_CONVENTION = typer.Option(
+    help="Stored intensity: float (0-1, default), uint8 (0-255), uint16 (0-65535), "
+    "reflectivity (calibrated, 0-100 %, range-independent) or raw (counts falling as 1 / r², "
+    "0-65535). Example: --intensity-convention reflectivity",
+    rich_help_panel=PANEL_SENSOR,
+    show_default=False,
+)

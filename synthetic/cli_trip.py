@@ -13,6 +13,7 @@ from synthetic.cli_options import (
     GNSS_BIAS,
     GNSS_OUTAGE,
     GNSS_SIGMA,
+    INTENSITY_CONVENTION,
     MAP_MAST_OFFSET,
     MAP_MASTS,
     MAP_MASTS_MOVED,
@@ -22,6 +23,8 @@ from synthetic.cli_options import (
     PANEL_SENSOR,
     PROGRESS,
     SEED,
+    SENSOR_HEIGHT,
+    SENSOR_PITCH,
     ranged,
 )
 from synthetic.limits import SettingError, check, check_duration
@@ -39,6 +42,19 @@ class Sensor(StrEnum):
     os1_128 = "os1-128"
     os2_128 = "os2-128"
     hdl_64e = "hdl-64e"
+    vlp_16 = "vlp-16"
+    hdl_32e = "hdl-32e"
+    os1_64_front = "os1-64-front"
+    at128 = "at128"
+    avia = "avia"
+
+
+class Intensity(StrEnum):
+    float = "float"
+    uint8 = "uint8"
+    uint16 = "uint16"
+    reflectivity = "reflectivity"
+    raw = "raw"
 
 
 class Trains(StrEnum):
@@ -90,8 +106,10 @@ def trip(
         Sensor | None,
         typer.Option(
             help="Sensor preset from its datasheet: os1-64, os1-128 (Ouster OS1, 45 deg; default), "
-            "os2-128 (Ouster OS2, 22.5 deg), hdl-64e (Velodyne, +2..-24.9 deg), generic (seed "
-            "001's 64 x 1024 over 120 deg). Example: --sensor hdl-64e",
+            "os2-128 (Ouster OS2, 22.5 deg), hdl-64e, hdl-32e, vlp-16 (Velodyne), os1-64-front "
+            "(on the cab front, the cab hides the rear half), at128 (Hesai-like raster, 120 x "
+            "25.4 deg), avia (Livox-like rosette, 70.4 deg), generic (seed 001's 64 x 1024 over "
+            "120 deg). Example: --sensor hdl-64e",
             rich_help_panel=PANEL_SENSOR,
             show_default=False,
         ),
@@ -101,8 +119,8 @@ def trip(
         typer.Option(
             "--randomise",
             help="Draw the sensor (unless --sensor is given), its columns, rate, "
-            "noise, range, beam gains, dropout, mount, ego box and the line speeds across their "
-            "documented ranges. Example: --randomise",
+            "noise, range, beam gains, dropout, mount height and pitch, ego box, intensity "
+            "convention and the line speeds across their documented ranges. Example: --randomise",
             rich_help_panel=PANEL_SENSOR,
         ),
     ] = False,
@@ -185,6 +203,9 @@ def trip(
             show_default=False,
         ),
     ] = None,
+    sensor_height_m: Annotated[float | None, SENSOR_HEIGHT] = None,
+    sensor_pitch_deg: Annotated[float | None, SENSOR_PITCH] = None,
+    intensity_convention: Annotated[Intensity | None, INTENSITY_CONVENTION] = None,
     gnss_rate_hz: Annotated[
         float | None,
         typer.Option(
@@ -219,7 +240,11 @@ def trip(
         ("gnss-rate-hz", gnss_rate_hz),
     ):
         check(name, value)
+    from synthetic.sensor_mount import check_mount
     from synthetic.sensors import PRESETS
+
+    check_mount("sensor-height-m", sensor_height_m)
+    check_mount("sensor-pitch-deg", sensor_pitch_deg)
 
     name = sensor.value if sensor else (None if randomise else "os1-128")
     check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])
@@ -233,6 +258,9 @@ def trip(
         "max_range_m": max_range_m,
         "ego": ego.value if ego else None,
         "dual_returns": dual_returns or None,
+        "height_m": sensor_height_m,
+        "pitch_deg": sensor_pitch_deg,
+        "intensity_convention": intensity_convention.value if intensity_convention else None,
     }
     errors = MapErrors.of_options(map_masts, map_masts_moved, map_mast_offset_m, map_rail_offset_m)
     if gnss_outage_s >= duration:
