@@ -9,8 +9,9 @@ with cross-span wires). A group of two tracks gets a cross structure with ``cros
 one of three or more always. Restricting the designs to one (``designs=("lattice",)``) gives
 a held-out-design trip: side masts are all of it; a design left out never appears, except
 that a group of three or more tracks still gets a portal when neither cross design is allowed
-(its legs H-beam or lattice, recorded as design ``portal``). With only cross designs, single
-tracks get portals or head-spans too.
+(recorded as design ``portal``). Portal legs are H-beam or lattice, of an allowed one where
+there is one (else H-beam); head-span legs lattice (heavy H-beam where only H-beam is
+allowed). With only cross designs, single tracks get portals or head-spans too.
 
 Each mast's truth record gains ``design`` (one of :data:`DESIGNS`) and ``dims``;
 ``truth["mast_designs"]`` holds the mix and the count per design, ``truth["head_spans"]``
@@ -71,9 +72,16 @@ class MastDesigns:
         if cross is None:
             design = self._pick(self._allowed(SIDE))
             return design, draw_dims(design, self.rng)
-        if cross == "head_span":
-            return cross, {**draw_dims("head_span", self.rng), "leg": "lattice"}
         legs = self._allowed(("h_beam", "lattice"))
+        if cross == "head_span":  # lattice legs, heavy H-beams where lattice is left out
+            if legs == ["h_beam"]:
+                return cross, {
+                    **draw_dims("h_beam", self.rng),
+                    "width": 0.3,
+                    "depth": 0.45,
+                    "leg": "h_beam",
+                }
+            return cross, {**draw_dims("head_span", self.rng), "leg": "lattice"}
         leg = self._pick(legs) if legs else "h_beam"
         return cross, {**draw_dims(leg, self.rng), "leg": leg}
 
