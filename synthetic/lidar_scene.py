@@ -30,6 +30,7 @@ from synthetic.scan_effects import (
 )
 from synthetic.sensor_intensity import stored_intensity
 from synthetic.sensor_mount import to_train
+from synthetic.sensor_patterns import row_groups
 from synthetic.sensors import EGO_CODE
 from synthetic.wire_tubes import closest_approach, tube_mesh
 
@@ -86,8 +87,6 @@ class LidarScene:
         self._set_rays(0)
         n_beams = len(self.dirs) // max(self.n_columns, 1)
         self.beam_gain = np.repeat(beam_gains(self.cfg, n_beams), self.n_columns)
-        # trains are culled per column by its first ray's heading: per row where rays differ
-        self.per_row = self.cfg.pattern == "rosette" or bool(self.cfg.pitch_deg)
 
     def _set_rays(self, index: int) -> None:
         """The rays of scan ``index`` (sensor frame) and which of them the own train stops."""
@@ -98,6 +97,7 @@ class LidarScene:
         self.ego_t, self.ego_cos = ego_hits(to_train(self.dirs, self.cfg.pitch_deg), self.cfg)
         self.ego = np.isfinite(self.ego_t)  # rays the own train stops
         self.free = np.flatnonzero(~self.ego)
+        self.groups = row_groups(self.dirs, self.n_columns, self.cfg.pitch_deg)
 
     @classmethod
     def from_scene(cls, scene, cfg: LidarConfig | None = None) -> LidarScene:
@@ -228,18 +228,19 @@ class LidarScene:
         return echo
 
     def _extra(self, extra, o: np.ndarray, d: np.ndarray, rays: np.ndarray) -> tuple:
-        """``extra``'s hits of ``rays``; row by row where the rays of a column do not share
-        its first ray's heading (a pitched unit, a rosette)."""
-        if not self.per_row:
+        """``extra``'s hits of ``rays``, cast by groups of rows that share their first row's
+        heading in each column (one group but for a pitched unit or a rosette: the trains are
+        culled column by column by that heading, :mod:`synthetic.trip_trains`)."""
+        if len(self.groups) == 1:
             return extra(o, d, rays)
         n = self.n_columns
         t, cos = np.full(len(rays), np.inf), np.ones(len(rays))
         code, inst = np.zeros(len(rays), np.uint8), np.zeros(len(rays), np.uint32)
         row = rays // n
-        for b in np.unique(row):
-            sel = np.flatnonzero(row == b)
-            part = slice(b * n, (b + 1) * n)
-            t[sel], code[sel], inst[sel], cos[sel] = extra(o[part], d[part], rays[sel] - b * n)
+        for r0, r1 in self.groups:
+            sel = np.flatnonzero((row >= r0) & (row < r1))
+            part = slice(r0 * n, r1 * n)
+            t[sel], code[sel], inst[sel], cos[sel] = extra(o[part], d[part], rays[sel] - r0 * n)
         return t, code, inst, cos
 
     def _returns(self, echo: dict, rng: np.random.Generator) -> Returns:

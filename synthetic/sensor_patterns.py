@@ -1,4 +1,5 @@
-"""Ray patterns that are not a beams x columns grid: the non-repetitive rosette.
+"""Ray patterns that are not a level beams x columns grid: the non-repetitive rosette, and the
+groups of rows whose rays share a heading per column (:func:`row_groups`, for a pitched unit).
 
 A Livox-like unit steers its lasers with two wedge prisms turning at different, incommensurate
 rates (Risley prisms): each prism deflects the beam by a quarter of the field of view, so the
@@ -16,6 +17,8 @@ out like a grid's (channels x columns, row-major), so each column's time is the 
 from __future__ import annotations
 
 import numpy as np
+
+from synthetic.sensor_mount import to_train
 
 #: Lasers of the unit (Livox Avia: six).
 ROSETTE_LASERS = 6
@@ -43,3 +46,24 @@ def rosette_directions(cfg, index: int) -> np.ndarray:
     psi = np.arctan2(v, u)
     d = np.stack([np.cos(off), np.sin(off) * np.cos(psi), np.sin(off) * np.sin(psi)], -1)
     return d.reshape(-1, 3)
+
+
+#: Most a ray's heading may differ from its column's first ray's in one group (rad).
+HEADING_TOL = 0.02
+
+
+def row_groups(dirs: np.ndarray, n_columns: int, pitch_deg: float) -> list[tuple[int, int]]:
+    """Row ranges ``[r0, r1)`` of the ray grid within which every ray's heading in the train
+    frame lies within :data:`HEADING_TOL` of row ``r0``'s in the same column."""
+    rows = len(dirs) // max(n_columns, 1)
+    if rows <= 1:
+        return [(0, rows)]
+    d = to_train(dirs, pitch_deg).reshape(rows, n_columns, 3)
+    head = np.arctan2(d[..., 1], d[..., 0])
+    groups, start = [], 0
+    for r in range(1, rows):
+        dev = np.abs((head[r] - head[start] + np.pi) % (2 * np.pi) - np.pi).max()
+        if dev > HEADING_TOL:
+            groups.append((start, r))
+            start = r
+    return [*groups, (start, rows)]

@@ -190,3 +190,16 @@ def test_trip_json_records_only_what_differs_from_a_level_float_grid():
     rec = record(cfg)
     assert rec["pitch_deg"] == -4.0 and rec["intensity_convention"] == "raw"
     assert rec["height_m"] == 2.0 and rec["pattern"] == "rosette" and rec["mount"] == "front"
+
+
+def test_trains_are_cast_by_rows_that_share_a_heading():
+    from synthetic.sensor_patterns import row_groups
+
+    for name in ("os1-128", "hdl-64e", "at128", "generic"):  # level grids: one group
+        sc = box_scene(cfg_of(name, columns=512) if name != "at128" else cfg_of(name))
+        assert sc.groups == [(0, sc.cfg.channels)]
+    pitched = box_scene(cfg_of("os1-128", columns=512, pitch_deg=-10.0))
+    assert 2 <= len(pitched.groups) <= 16 and pitched.groups[-1][1] == 128
+    rosette = box_scene(cfg_of("avia"))
+    assert rosette.groups == [(r, r + 1) for r in range(12)]  # every laser its own heading
+    assert row_groups(np.zeros((0, 3)), 4, 0.0) == [(0, 0)]
