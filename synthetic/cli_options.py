@@ -105,3 +105,19 @@ INTENSITY_CONVENTION = typer.Option(
     rich_help_panel=PANEL_SENSOR,
     show_default=False,
 )
+MAST_DESIGNS = typer.Option(
+    "--mast-designs",
+    help="Mast designs to draw from, comma-separated: h_beam, lattice, concrete, portal, "
+    "head_span (one name: a held-out-design trip; drawn under --randomise). "
+    "Example: --mast-designs lattice",
+    rich_help_panel=PANEL_SCENE,
+    show_default=False,
+)
+LOOKALIKES = typer.Option(
+    "--lookalikes/--no-lookalikes",
+    help="Look-alikes of masts (lamp posts with and without arms, signal gantries, bare trunks, "
+    "tall platform lamps); drawn under --randomise unless --no-lookalikes. "
+    "Example: --lookalikes",
+    rich_help_panel=PANEL_SCENE,
+    show_default=False,
+)

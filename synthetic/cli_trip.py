@@ -14,10 +14,12 @@ from synthetic.cli_options import (
     GNSS_OUTAGE,
     GNSS_SIGMA,
     INTENSITY_CONVENTION,
+    LOOKALIKES,
     MAP_MAST_OFFSET,
     MAP_MASTS,
     MAP_MASTS_MOVED,
     MAP_RAIL_OFFSET,
+    MAST_DESIGNS,
     OVERWRITE,
     PANEL_SCENE,
     PANEL_SENSOR,
@@ -206,6 +208,8 @@ def trip(
     sensor_height_m: Annotated[float | None, SENSOR_HEIGHT] = None,
     sensor_pitch_deg: Annotated[float | None, SENSOR_PITCH] = None,
     intensity_convention: Annotated[Intensity | None, INTENSITY_CONVENTION] = None,
+    mast_designs: Annotated[str | None, MAST_DESIGNS] = None,
+    lookalikes: Annotated[bool | None, LOOKALIKES] = None,
     gnss_rate_hz: Annotated[
         float | None,
         typer.Option(
@@ -245,6 +249,13 @@ def trip(
 
     check_mount("sensor-height-m", sensor_height_m)
     check_mount("sensor-pitch-deg", sensor_pitch_deg)
+    if mast_designs is not None:
+        from synthetic import mast_designs as md
+
+        try:
+            md.parse(mast_designs)
+        except ValueError as exc:
+            raise SettingError(f"--mast-designs: {exc}") from None
 
     name = sensor.value if sensor else (None if randomise else "os1-128")
     check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])
@@ -262,6 +273,7 @@ def trip(
         "pitch_deg": sensor_pitch_deg,
         "intensity_convention": intensity_convention.value if intensity_convention else None,
     }
+    scene = {"scene_mast_designs": mast_designs, "scene_lookalikes": lookalikes}
     errors = MapErrors.of_options(map_masts, map_masts_moved, map_mast_offset_m, map_rail_offset_m)
     if gnss_outage_s >= duration:
         raise SettingError(f"--gnss-outage-s {gnss_outage_s:g} must be shorter than --duration")
@@ -283,6 +295,6 @@ def trip(
         trains=trains.value,
         motion_distortion=motion_distortion,
         deskewed=deskewed,
-        **{k: v for k, v in given.items() if v is not None},
+        **{k: v for k, v in {**given, **scene}.items() if v is not None},
     )
     print(f"wrote {out}")

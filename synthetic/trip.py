@@ -84,7 +84,7 @@ def generate_trip(
     if gnss_rate_hz is not None:
         check("gnss-rate-hz", gnss_rate_hz, "gnss rate_hz")
     outdir = prepare_outdir(outdir, TRIP_OUTPUTS, overwrite)
-    world = prepare_world(seed, duration, poles, cfg, v_range, **scene_opts)
+    world = prepare_world(seed, duration, poles, cfg, v_range, randomise, **scene_opts)
     world.traj = mounted(world.traj, cfg.pitch_deg)  # poses of the unit's own (pitched) frame
     given = {"rate_hz": gnss_rate_hz, "sigma_m": gnss_sigma_m, "bias_sigma_m": gnss_bias_m}
     rate = {k: float(v) for k, v in given.items() if v is not None}

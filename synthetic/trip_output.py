@@ -105,9 +105,15 @@ def write_trip_files(
         "scene_overrides": world.scene_overrides,
         "scene_params": truth.get("params", {}),
         "masts": [
-            {"instance": m["instance"], "xy": m["xy"], "portal": m.get("portal", False)}
+            {
+                "instance": m["instance"],
+                "xy": m["xy"],
+                "portal": m.get("portal", False),
+                **({"design": m["design"]} if "design" in m else {}),
+            }
             for m in truth.get("masts", [])
         ],
+        **{k: truth[k] for k in ("mast_designs", "lookalikes", "head_spans") if k in truth},
         "map_errors": map_err,
         "counts": {"scans": len(times), "points_per_code": counts},
         "turnouts": truth.get("turnouts", []),
