@@ -3,6 +3,7 @@
     python -m bench.generalization                        # every family, 3 min adaptations
     python -m bench.generalization --families uav-dense external --adapt-minutes 2
     python -m bench.generalization --families --extra bench/data/heldout_7400 --no-adapt
+    python -m bench.generalization --scans ...   # scan poles (bench/generalization_scans.py)
 
 Test families are folders of 3 synthetic tiles of 100 m, each drawn outside what the shipped
 model trained on in one respect (generated here on first use, from seeds no training or
@@ -87,6 +88,10 @@ def cell(iou: np.ndarray) -> str:
 
 
 def main() -> None:
+    if sys.argv[1:2] == ["--scans"]:  # the scan section: bench/generalization_scans.py
+        from bench.generalization_scans import main as scans
+
+        return scans(sys.argv[2:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--families", nargs="*", default=[*FAMILIES, "external"])
     ap.add_argument("--extra", nargs="*", type=Path, default=[], help="more folders of tiles")

@@ -79,3 +79,14 @@ def test_the_confidence_rule_counts_the_network_mast_points_only() -> None:
     own_idx, own_inst = drop_unsure_poles(idx, probs, inst, 0.8, counted=mast > 0.5)
     assert (all_idx != MAST).all()
     assert (own_idx == MAST).all() and (own_inst > 0).all()
+
+
+def test_a_model_s_own_verifier_beside_it_is_the_one_used(tmp_path) -> None:
+    from railseg.scans.pole_verify import verifier_for
+
+    model = tmp_path / "adapted.onnx"
+    assert verifier_for(model) is None  # nothing beside it: the shipped verifier
+    assert verifier_for(None) is None
+    (tmp_path / "adapted.verify.json").write_text("{}")
+    assert verifier_for(model) == tmp_path / "adapted.verify.json"
+    assert verifier_for(model, tmp_path / "mine.json") == tmp_path / "mine.json"  # settings win

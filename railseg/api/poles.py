@@ -22,7 +22,7 @@ from railseg.config import Settings, as_settings
 from railseg.errors import InputError
 from railseg.localization.landmarks import check_instances
 from railseg.scans.labels import label_scan
-from railseg.scans.pole_verify import Verifier, load_verifier
+from railseg.scans.pole_verify import Verifier, load_verifier, verifier_for
 
 #: where the shipped scan model is (its card: railseg/models/scan.json)
 SCAN_MODEL = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
@@ -69,7 +69,9 @@ def labeller(
     """The :class:`PoleLabeller` of ``segment-scans`` options: ``method`` classical or net,
     ``model`` the scan ONNX model (default: the shipped one), ``threads`` onnxruntime's
     (default ``net.threads``, else the cores), ``verify`` and ``portals`` the verifier and
-    the portal merge (default: ``scans.verify_poles``, ``scans.merge_portals``). The model
+    the portal merge (default: ``scans.verify_poles``, ``scans.merge_portals``; the verifier
+    is ``scans.verifier``, else ``MODEL.verify.json`` beside the model, else the shipped
+    one: :func:`railseg.scans.pole_verify.verifier_for`). The model
     and verifier are loaded and checked here (one line for a missing or wrong one).
 
     Example::
@@ -88,9 +90,8 @@ def labeller(
         return PoleLabeller("classical", portals=portals)
     path = Path(model) if model is not None else SCAN_MODEL
     net = loaded(path, onnx_threads(threads or settings.net.threads, 0), "scan")
-    verifier = (
-        load_verifier(cfg.verifier) if (cfg.verify_poles if verify is None else verify) else None
-    )
+    use = cfg.verify_poles if verify is None else verify
+    verifier = load_verifier(verifier_for(path, cfg.verifier)) if use else None
     return PoleLabeller("net", net, min_confidence, verifier, portals)
 
 

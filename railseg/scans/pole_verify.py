@@ -115,6 +115,16 @@ def verifier_from_json(d: dict) -> Verifier:
     return Verifier(*arr, intercept, threshold)
 
 
+def verifier_for(model: Path | str | None, given: Path | str | None = None) -> Path | None:
+    """The verifier file to use with scan ``model``: ``given`` (``scans.verifier``), else
+    ``MODEL.verify.json`` beside the model when there is one (what ``railseg adapt-scans``
+    writes with an adapted model), else None (the shipped one)."""
+    if given is not None:
+        return Path(given)
+    beside = Path(model).with_suffix(".verify.json") if model is not None else None
+    return beside if beside is not None and beside.is_file() else None
+
+
 def load_verifier(path: Path | str | None = None) -> Verifier:
     """The verifier of a JSON file (default: the shipped one), checked against FEATURES."""
     path = Path(path) if path is not None else MODEL
