@@ -9,7 +9,8 @@ half of its points belong to one truth mast instance (the rule of ``railseg.scan
 With the verifier, network points of a mast probability >= ``--floor`` are mast points too
 (``railseg.scans.pole_verify.widen``), here as in ``segment-scans``. A logistic regression
 (scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
-is fitted on the ``--train`` seeds. Its threshold is chosen at the pole level: of 0.2, 0.3, ...
+is fitted on the ``--train`` seeds (``railseg.scans.verify_fit.fit``, which
+``railseg adapt-scans`` uses too). Its threshold is chosen at the pole level: of 0.2, 0.3, ...
 0.8, the one of the largest min(pole precision, pole recall) of the
 ``segment-scans`` default steps on the ``--train`` trips. The ``--val`` seeds report the figures.
 
@@ -36,10 +37,10 @@ from railseg.scans.pole_verify import (
     MAST_FLOOR,
     MODEL,
     Verifier,
-    expand,
     instance_features,
     widen,
 )
+from railseg.scans.verify_fit import THRESHOLDS, fit
 
 HELD_OUT = {7600, 7601}
 
@@ -111,18 +112,6 @@ def _pr(p: np.ndarray, y: np.ndarray, t: float) -> list[float]:
     keep = p >= t
     tp = (y & keep).sum()
     return [round(float(tp / max(keep.sum(), 1)), 3), round(float(tp / max(y.sum(), 1)), 3)]
-
-
-def fit(x: np.ndarray, y: np.ndarray, c: float) -> Verifier:
-    """Logistic regression on the expanded standardised features (threshold 0.5)."""
-    from sklearn.linear_model import LogisticRegression
-
-    mean, scale = x.mean(0), np.maximum(x.std(0), 1e-6)
-    clf = LogisticRegression(C=c, max_iter=5000).fit(expand((x - mean) / scale), y)
-    return Verifier(mean, scale, clf.coef_[0], float(clf.intercept_[0]), 0.5)
-
-
-THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 
 
 def pole_scores(trips: list, v: Verifier, floor: float) -> list[float]:

@@ -19,6 +19,10 @@ The mast IoU is given twice: with every truth point, and with the points of trut
 (*ignore*: cantilevers, registration arms) left out, as the class map says.
 
     python -m bench.quality.scan_poles --seeds 7600 7601 --duration 3
+
+``--trip DIR`` (repeatable) scores existing trip folders instead of generated seeds (e.g. a
+trip that ``railseg adapt-scans`` adapted a model on: ``--model M.onnx --verifier
+M.verify.json``).
 """
 
 from __future__ import annotations
@@ -99,6 +103,9 @@ def main() -> None:
     ap.add_argument("--name", default="scan_poles")
     ap.add_argument("--verifier", type=Path, default=None, help="pole verifier JSON (shipped)")
     ap.add_argument(
+        "--trip", type=Path, action="append", default=None, help="score this trip folder instead"
+    )
+    ap.add_argument(
         "--intensity-gain",
         type=float,
         default=1.0,
@@ -122,7 +129,7 @@ def main() -> None:
         "verify_only": (0.0, ver, False),
     }
     scores = {k: Score() for k in rows}
-    trips = [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
+    trips = a.trip or [trip_dir(a.data, s, a.duration, a.poles) for s in a.seeds]
     for trip in trips:
         for scan in sorted((trip / "velodyne").glob("*.bin")):
             pts = read_bin(scan)

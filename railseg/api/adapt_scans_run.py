@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+import onnx
 from scipy.spatial import cKDTree
 
 from railseg.api.adapt_place import gnss_poses, replay_poses
@@ -35,10 +36,10 @@ from railseg.api.adapt_scans_train import (
     refit_verifier,
     train_scan_round,
 )
+from railseg.errors import InputError
 from railseg.io.atomic import atomic_path
 from railseg.localization.railmap import RailMap
 from railseg.localization.trip_io import Trip
-from railseg.net.ckpt_export import write_checked
 from railseg.net.export import example_inputs, export_onnx
 from railseg.net.module import RailSegModule, initial_model
 from railseg.net.runtime import OnnxSegmenter
@@ -48,10 +49,14 @@ from railseg.scans.adapt_teacher import (
     TeacherConfig,
     Verdicts,
     candidates,
+    lateral_limit,
+    place,
     scan_labels,
     verdicts,
 )
+from railseg.scans.labels import label_scan
 from railseg.scans.pole_verify import MODEL as BASE_VERIFIER
+from railseg.scans.pole_verify import Verifier, load_verifier
 from railseg.scans.verify_fit import write_verifier
 
 #: seconds kept for the final export, the check and the verifier (besides its pass)
@@ -95,6 +100,7 @@ class ScanCard:
     replay_placed: int | None
     verifier: dict
     teacher: dict
+    seconds: dict  # teacher, each round's training, replay, verifier
 
 
 @dataclass
@@ -106,18 +112,23 @@ class TripScan:
     cand: ScanCandidates
 
 
-def teach(trip: Trip, picks: np.ndarray, base: OnnxSegmenter, cfg: TeacherConfig) -> list[TripScan]:
-    """Every picked scan read once, labelled by the base network and the classical detector."""
-    from railseg.classical.poles import detect_poles
-
+def teach(
+    trip: Trip,
+    picks: np.ndarray,
+    base: OnnxSegmenter,
+    cfg: TeacherConfig,
+    verifier: Verifier | None = None,
+) -> list[TripScan]:
+    """Every picked scan read once, labelled by the base network and the classical detector
+    (``verifier``: the base's, for the candidates' plausibility)."""
     out = []
     for k in picks:
         pts = trip.scan(int(k))
         if len(pts) < 64:
             continue
         idx, probs = base.predict(pts[:, :3], pts[:, 3])
-        cls = detect_poles(pts)
-        cand = candidates(pts[:, :3], idx, probs, cls.instance, cfg)
+        cls = label_scan(pts, "classical") >> 16  # the classical detector's instances
+        cand = candidates(pts[:, :3], idx, probs, cls, cfg, verifier)
         n = len(pts)
         cloud = Cloud(
             trip.scans[int(k)].stem,
@@ -133,12 +144,18 @@ def teach(trip: Trip, picks: np.ndarray, base: OnnxSegmenter, cfg: TeacherConfig
 
 
 def label_all(
-    scans: list[TripScan], poses: np.ndarray, masts: cKDTree | None, cfg: TeacherConfig
+    scans: list[TripScan], poses: np.ndarray, rmap: RailMap, cfg: TeacherConfig
 ) -> Verdicts:
-    """Every teacher scan labelled at ``poses`` (in place); the counts."""
+    """Every teacher scan labelled at ``poses`` (in place) by ``rmap``'s masts; the counts."""
+    masts = cKDTree(rmap.poles) if len(rmap.poles) else None
+    limit = lateral_limit(rmap.nearest(rmap.poles)[2] if len(rmap.poles) else [], cfg)
     total = Verdicts()
     for s in scans:
-        v = verdicts(s.cand, poses[s.k], masts, cfg)
+        lateral = None
+        if s.cand.candidates:
+            feet = np.array([c.foot for c in s.cand.candidates])
+            lateral = rmap.nearest(place(feet, poses[s.k]))[2]
+        v = verdicts(s.cand, poses[s.k], masts, cfg, lateral, limit)
         s.cloud.labels, s.cloud.weights, counts = scan_labels(s.cloud.xyz, s.cand, v, cfg)
         total += counts
     return total
@@ -157,11 +174,12 @@ def adapt_scans(
     budget = opts.minutes * 60.0 - WRITE_SECONDS
     say = progress or (lambda what, frac: None)
     base = OnnxSegmenter(opts.base, threads=opts.threads, preset="scan")
-    masts = cKDTree(rmap.poles) if len(rmap.poles) else None
     say("teacher labels", 0.0)
     t_teach = time.perf_counter()
-    scans = teach(trip, spread(len(trip), opts.max_scans), base, opts.teacher)
-    per_scan = (time.perf_counter() - t_teach) / max(len(scans), 1)
+    picks = spread(len(trip), opts.max_scans)
+    scans = teach(trip, picks, base, opts.teacher, load_verifier(opts.base_verifier))
+    took = {"teacher": round(time.perf_counter() - t_teach, 1)}
+    per_scan = took["teacher"] / max(len(scans), 1)
     poses = gnss_poses(trip, rmap)
     module = RailSegModule(preset="scan", lr=opts.lr, class_weights=CLASS_WEIGHTS, freeze_norm=True)
     module.model = init = initial_model(opts.base)
@@ -176,9 +194,11 @@ def adapt_scans(
                 student = Path(tmp) / "round1.onnx"
                 export_onnx(module.model, student, example_inputs(module.net_cfg))
                 say("round 2: the replay places the scans", 1 / opts.rounds)
+                t_rep = time.perf_counter()
                 poses, placed = replay_poses(trip, student, poses, opts.seed, opts.threads)
+                took["replay"] = round(time.perf_counter() - t_rep, 1)
             placement.append("gnss" if r == 0 else "replay")
-            total = label_all(scans, poses, masts, opts.teacher)
+            total = label_all(scans, poses, rmap, opts.teacher)
             counts.append(asdict(total))
             shares.append(float(np.mean(np.concatenate([s.cloud.weights > 0 for s in scans]))))
             later = replay_seconds * (opts.rounds - r - 1)
@@ -195,7 +215,9 @@ def adapt_scans(
                 tick=lambda f, r=r: say(f"round {r + 1}/{opts.rounds}", (r + f) / opts.rounds),
             )
             steps.append(done.steps)
+            took[f"round {r + 1}"] = round(done.seconds, 1)
         say("the pole verifier", 1.0)
+        t_ver = time.perf_counter()
         final = Path(tmp) / "final.onnx"
         export_onnx(module.model, final, example_inputs(module.net_cfg))
         seg = OnnxSegmenter(final, threads=opts.threads, preset="scan")
@@ -204,31 +226,33 @@ def adapt_scans(
             idx, probs = seg.predict(s.cloud.xyz, s.cloud.intensity)
             rows.append(instance_rows(s.cloud.xyz, idx, probs, s.cloud.labels))
         vfit = refit_verifier(rows)
-    card = ScanCard(
-        base=str(opts.base),
-        trip=str(trip.root),
-        scans=len(trip),
-        scans_used=len(scans),
-        minutes=round((time.perf_counter() - t0) / 60.0, 2),
-        rounds=opts.rounds,
-        steps=steps,
-        seed=opts.seed,
-        map_masts=len(rmap.poles),
-        placement=placement,
-        candidates=counts,
-        labelled_share=[round(v, 4) for v in shares],
-        replay_placed=placed,
-        verifier={
-            "refitted": vfit.verifier is not None,
-            "positives": vfit.positives,
-            "negatives": vfit.negatives,
-            "instance_precision_recall": vfit.precision_recall,
-            "scans": len(verify_picks),
-            "file": verifier_path(out).name,
-        },
-        teacher=asdict(opts.teacher),
-    )
-    write_model(module, out, card, vfit.verifier, opts.base_verifier)
+        took["verifier"] = round(time.perf_counter() - t_ver, 1)
+        card = ScanCard(
+            base=str(opts.base),
+            trip=str(trip.root),
+            scans=len(trip),
+            scans_used=len(scans),
+            minutes=round((time.perf_counter() - t0) / 60.0, 2),
+            rounds=opts.rounds,
+            steps=steps,
+            seed=opts.seed,
+            map_masts=len(rmap.poles),
+            placement=placement,
+            candidates=counts,
+            labelled_share=[round(v, 4) for v in shares],
+            replay_placed=placed,
+            verifier={
+                "refitted": vfit.verifier is not None,
+                "positives": vfit.positives,
+                "negatives": vfit.negatives,
+                "instance_precision_recall": vfit.precision_recall,
+                "scans": len(verify_picks),
+                "file": verifier_path(out).name,
+            },
+            teacher=asdict(opts.teacher),
+            seconds=took,
+        )
+        write_model(final, out, card, vfit.verifier, opts.base_verifier)
     return card
 
 
@@ -238,9 +262,11 @@ def verifier_path(model: Path) -> Path:
 
 
 def write_model(
-    module: RailSegModule, out: Path, card: ScanCard, verifier: object, base_verifier: Path
+    final: Path, out: Path, card: ScanCard, verifier: object, base_verifier: Path
 ) -> None:
-    """The verifier (or a copy of the base's), the card and then the model, each atomically."""
+    """The verifier (or a copy of the base's), the card and then the model (``final`` with the
+    card in its metadata, loaded back and checked before it replaces ``out``), each atomically;
+    the model last, so that no model stands without its verifier."""
     text = json.dumps(asdict(card), indent=2)
     vpath = verifier_path(out)
     if verifier is not None:
@@ -250,4 +276,12 @@ def write_model(
             shutil.copyfile(base_verifier, tmp)
     with atomic_path(out.with_suffix(".json")) as tmp:
         tmp.write_text(text + "\n")
-    write_checked(module.model, out, {"card": text})
+    model = onnx.load(str(final))
+    entry = model.metadata_props.add()
+    entry.key, entry.value = "card", text
+    with atomic_path(out) as tmp:
+        onnx.save(model, str(tmp))
+        try:
+            OnnxSegmenter(tmp, threads=1, preset="scan")
+        except InputError as exc:
+            raise InputError(out, exc.problem) from None

@@ -6,18 +6,22 @@ points, widened to a mast probability of ``pole_verify.MAST_FLOOR`` as the verif
 grouped by :func:`railseg.scans.labels.group_instances`). A candidate of either source
 *agrees* when at least ``agree_share`` of its points lie in an instance of the other.
 
-Each candidate's trunk (:func:`railseg.scans.pole_verify.trunk_axis`) is placed in the map
-frame by the scan's pose (x, y, heading; the sensor frame is x forward, y left) and judged by
-the mapped masts (``power=catenary_mast``, incomplete and a few metres off):
+Each candidate is *plausible* when the base pole verifier gives it at least
+``verifier_min`` (:mod:`railseg.scans.pole_verify`: wires near its top, by a track, tall and
+narrow) and its trunk stands no farther from the map's nearest rail than the mapped masts
+do (their 95th percentile, plus ``lateral_margin_m``: lamp posts stand farther out). Its
+trunk (:func:`railseg.scans.pole_verify.trunk_axis`) is placed in the map frame by the
+scan's pose (x, y, heading; the sensor frame is x forward, y left) and judged by the mapped
+masts (``power=catenary_mast``, incomplete and a few metres off):
 
-- within ``radius_m`` of a mapped mast: a mast (*positive*);
-- farther than ``far_factor`` x ``radius_m`` from every mapped mast where the map has masts
-  (one within ``coverage_m``): not a mast (*negative*), unless both sources agree on it, since
-  the map misses masts (on development trip 8802, 24 of the 29 agreed candidates far from
-  every mapped mast were real masts the map left out, and 1 of the 70 that did not agree):
-  then it is left out (*unsure*);
-- where the map has no masts: a mast when both sources agree, else not;
-- between ``radius_m`` and the far radius: left out.
+- within ``radius_m`` of a mapped mast: a mast (*positive*) when plausible, else left out
+  (*unsure*: wire and cantilever pieces beside a mast);
+- farther: a mast when plausible and both sources agree (the map misses masts: on the
+  held-out trip 8801 the agreed plausible candidates far from every mapped mast were 147 real
+  masts and 10 others), left out when plausible and only one source finds it; when not
+  plausible, not a mast (*negative*) beyond ``far_factor`` x ``radius_m``, left out between;
+- where the map has no mast within ``coverage_m``: a mast when plausible and agreed, left
+  out when plausible only, else not a mast.
 
 A negative's points take their most probable class other than mast. The rest of the scan:
 the points of unsure candidates and those within ``margin_m`` of any candidate are left out
@@ -37,7 +41,15 @@ from scipy.spatial import cKDTree
 
 from railseg.classes import IGNORE_INDEX, MAST
 from railseg.scans.labels import group_instances
-from railseg.scans.pole_verify import MAST_FLOOR, MIN_POINTS, instance_groups, trunk_axis, widen
+from railseg.scans.pole_verify import (
+    MAST_FLOOR,
+    MIN_POINTS,
+    Verifier,
+    instance_features,
+    instance_groups,
+    trunk_axis,
+    widen,
+)
 
 POSITIVE, NEGATIVE, UNSURE = 1, 0, -1
 
@@ -53,6 +65,8 @@ class TeacherConfig:
     margin_m: float = 1.0
     context_confidence: float = 0.9
     min_points: int = MIN_POINTS
+    verifier_min: float = 0.5
+    lateral_margin_m: float = 0.5
 
 
 @dataclass
@@ -63,6 +77,7 @@ class Candidate:
     foot: np.ndarray  # (2,) sensor-frame xy of the trunk
     source: str  # "classical" or "net"
     agree: bool
+    mast_p: float = 1.0  # the base verifier's probability (1 without a verifier)
 
 
 @dataclass
@@ -96,9 +111,25 @@ class Verdicts:
         return self
 
 
-def _groups(inst: np.ndarray, xyz: np.ndarray, source: str, least: int) -> list[Candidate]:
-    ids, members = instance_groups(np.asarray(inst, np.int64), least)
-    return [Candidate(m, trunk_axis(xyz[m]), source, False) for m in members]
+def _groups(
+    inst: np.ndarray,
+    xyz: np.ndarray,
+    source: str,
+    least: int,
+    wide: np.ndarray,
+    probs: np.ndarray,
+    verifier: Verifier | None,
+) -> list[Candidate]:
+    inst = np.asarray(inst, np.int64)
+    ids, members = instance_groups(inst, least)
+    p = np.ones(len(ids))
+    if verifier is not None and len(ids):
+        got, feats = instance_features(xyz, wide, probs, inst, least)
+        p = verifier.probability(feats[np.searchsorted(got, ids)])
+    return [
+        Candidate(m, trunk_axis(xyz[m]), source, False, float(q))
+        for m, q in zip(members, p, strict=True)
+    ]
 
 
 def candidates(
@@ -107,14 +138,16 @@ def candidates(
     net_probs: np.ndarray,
     classical_inst: np.ndarray,
     cfg: TeacherConfig,
+    verifier: Verifier | None = None,
 ) -> ScanCandidates:
-    """The candidates of one scan (module docstring) and its context labels."""
+    """The candidates of one scan (module docstring; ``verifier``: the base's, for their
+    plausibility) and its context labels."""
     xyz = np.asarray(xyz, np.float64)
     wide = widen(net_idx, net_probs, MAST_FLOOR)
     net_inst = group_instances(xyz, wide == MAST).astype(np.int64)
     cls_inst = np.asarray(classical_inst, np.int64)
-    out = _groups(cls_inst, xyz, "classical", cfg.min_points)
-    out += _groups(net_inst, xyz, "net", cfg.min_points)
+    out = _groups(cls_inst, xyz, "classical", cfg.min_points, wide, net_probs, verifier)
+    out += _groups(net_inst, xyz, "net", cfg.min_points, wide, net_probs, verifier)
     for c in out:
         other = net_inst if c.source == "classical" else cls_inst
         c.agree = bool((other[c.points] > 0).mean() >= cfg.agree_share)
@@ -135,24 +168,42 @@ def place(feet: np.ndarray, pose: np.ndarray) -> np.ndarray:
     )
 
 
+def lateral_limit(mast_lateral: np.ndarray, cfg: TeacherConfig) -> float:
+    """How far from the nearest mapped rail a mast may stand: the mapped masts' own 95th
+    percentile (``mast_lateral``: each mapped mast's distance to the map's nearest rail) plus
+    ``lateral_margin_m``; no limit without mapped masts."""
+    if not len(mast_lateral):
+        return float("inf")
+    return float(np.percentile(mast_lateral, 95)) + cfg.lateral_margin_m
+
+
 def verdicts(
-    sc: ScanCandidates, pose: np.ndarray, masts: cKDTree | None, cfg: TeacherConfig
+    sc: ScanCandidates,
+    pose: np.ndarray,
+    masts: cKDTree | None,
+    cfg: TeacherConfig,
+    lateral: np.ndarray | None = None,
+    lateral_max: float = float("inf"),
 ) -> np.ndarray:
-    """POSITIVE, NEGATIVE or UNSURE per candidate of a scan placed at ``pose``."""
+    """POSITIVE, NEGATIVE or UNSURE per candidate of a scan placed at ``pose`` (``lateral``:
+    each placed trunk's distance to the map's nearest rail; module docstring)."""
     n = len(sc.candidates)
     if not n:
         return np.zeros(0, np.int64)
     agree = np.array([c.agree for c in sc.candidates])
-    if masts is None:
-        return np.where(agree, POSITIVE, NEGATIVE)
-    world = place(np.array([c.foot for c in sc.candidates]), pose)
-    d, _ = masts.query(world, distance_upper_bound=cfg.coverage_m)
-    covered = np.isfinite(d)
-    far = d > cfg.far_factor * cfg.radius_m
+    ok = np.array([c.mast_p >= cfg.verifier_min for c in sc.candidates])
+    if lateral is not None:
+        ok &= np.asarray(lateral) <= lateral_max
     out = np.full(n, UNSURE)
-    out[d <= cfg.radius_m] = POSITIVE
-    out[covered & far & ~agree] = NEGATIVE
-    out[~covered] = np.where(agree[~covered], POSITIVE, NEGATIVE)
+    if masts is None:
+        d = np.full(n, np.inf)
+    else:
+        world = place(np.array([c.foot for c in sc.candidates]), pose)
+        d, _ = masts.query(world, distance_upper_bound=cfg.coverage_m)
+    near, covered = d <= cfg.radius_m, np.isfinite(d)
+    out[ok & (near | agree)] = POSITIVE
+    out[~ok & ~covered] = NEGATIVE
+    out[~ok & covered & (d > cfg.far_factor * cfg.radius_m)] = NEGATIVE
     return out
 
 
