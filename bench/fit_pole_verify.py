@@ -45,23 +45,29 @@ from railseg.scans.verify_fit import THRESHOLDS, fit
 HELD_OUT = {7600, 7601}
 
 
-def seeds(text: str) -> list[int]:
-    """``7700-7719`` or ``7700,7705``: the seeds, refusing held-out ones."""
+def seeds(text: str) -> list[str]:
+    """``7700-7719``, ``7700,7705`` or with ``r`` (``9300-9305r``: trips drawn with
+    ``--randomise``): the trip keys, refusing held-out seeds."""
     out = []
     for part in text.split(","):
-        a, _, b = part.partition("-")
-        out += list(range(int(a), int(b or a) + 1))
-    if HELD_OUT & set(out):
-        raise SystemExit(f"seeds {sorted(HELD_OUT & set(out))} are held out")
+        drawn = "r" if part.endswith("r") else ""
+        a, _, b = part.removesuffix("r").partition("-")
+        out += [f"{k}{drawn}" for k in range(int(a), int(b or a) + 1)]
+    held = sorted(HELD_OUT & {int(k.removesuffix("r")) for k in out})
+    if held:
+        raise SystemExit(f"seeds {held} are held out")
     return out
 
 
-def trip_dir(root: Path, seed: int, duration: float) -> Path:
-    """A development trip, generated once (the call of ``bench.quality.scan_poles``)."""
-    out = root / f"trip_{seed}_many_{duration:g}s"
+def trip_dir(root: Path, key: str, duration: float) -> Path:
+    """A development trip, generated once (the call of ``bench.quality.scan_poles``; a key
+    ending in ``r`` draws the trip with ``--randomise``)."""
+    seed, drawn = key.removesuffix("r"), key.endswith("r")
+    out = root / f"trip_{seed}_{'r' if drawn else 'many'}_{duration:g}s"
     if not (out / "velodyne").is_dir():
-        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", str(seed)]
-        cmd += ["--duration", str(duration), "--poles", "many", "--no-progress"]
+        cmd = [sys.executable, "-m", "synthetic", "trip", str(out), "--seed", seed]
+        cmd += ["--duration", str(duration), "--no-progress"]
+        cmd += ["--randomise"] if drawn else ["--poles", "many"]
         subprocess.run(cmd, check=True)
     return out
 
@@ -141,9 +147,9 @@ def main() -> None:
     )
     ap.add_argument("--out", type=Path, default=MODEL)
     a = ap.parse_args()
+    cache = a.data / f"net_cache_{a.model.stem}"  # each model's outputs apart
     data = {
-        s: network_outputs(trip_dir(a.data, s, a.duration), a.data / "net_cache", a.model)
-        for s in a.train + a.val
+        s: network_outputs(trip_dir(a.data, s, a.duration), cache, a.model) for s in a.train + a.val
     }
     tables = {s: instance_table(d, a.floor) for s, d in data.items()}
     command = "python -m bench.fit_pole_verify " + " ".join(sys.argv[1:])

@@ -49,7 +49,7 @@ FAMILIES: dict[str, list[str]] = {
     ],
     "mount 4 m, pitch +5": ["--seed", "8108", "--sensor-height-m", "4", "--sensor-pitch-deg", "5"],
     "raw intensity": ["--seed", "8109", "--intensity-convention", "raw"],
-    "0-65535 intensity": ["--seed", "8110", "--intensity-convention", "u16"],
+    "0-65535 intensity": ["--seed", "8110", "--intensity-convention", "uint16"],
     "masts: lattice": ["--seed", "8111", "--mast-designs", "lattice"],
     "masts: concrete": ["--seed", "8112", "--mast-designs", "concrete"],
     "masts: portal": ["--seed", "8113", "--mast-designs", "portal"],

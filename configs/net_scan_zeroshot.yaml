@@ -12,7 +12,8 @@ trainer:
   accelerator: cpu
   devices: 1
   deterministic: true
-  max_epochs: 80
+  max_epochs: 40
+  check_val_every_n_epoch: 4  # two validation trips of whole scans: every epoch doubles the time
   max_time: "00:00:30:00"
   log_every_n_steps: 5
   num_sanity_val_steps: 0
@@ -39,7 +40,7 @@ trainer:
       init_args:
         monitor: val/iou_mast
         mode: max
-        patience: 100  # the one-cycle rate anneals over all 80 epochs
+        patience: 100  # the one-cycle rate anneals over all 40 epochs
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step
