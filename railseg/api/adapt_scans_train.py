@@ -3,7 +3,7 @@
 :func:`train_scan_round` is :func:`railseg.net.adapt_loop.train_round` for the ``scan`` preset
 (range crops of 40-80 m about the sensor as in ``configs/net_scan.yaml``, every BatchNorm
 frozen, the same warm-up and cosine rate; the steps estimated from the first
-:data:`~railseg.net.adapt_loop.CALIBRATION` steps and again at :data:`RECALIBRATION`): crop
+:data:`~railseg.net.adapt_loop.CALIBRATION` steps and again every :data:`RECALIBRATION`): crop
 ``k`` of round ``r`` is drawn from ``numpy.random.default_rng([seed, r, k])``, so fixed
 ``steps`` and the same seed give the same weights. :func:`refit_verifier` fits the pole
 verifier on the adapted model's own instances, each labelled by the teacher
@@ -46,9 +46,9 @@ SCAN_AUGMENT = Augment(
 )
 #: cross-entropy weights of other, rail, contact wire, catenary wire, mast (configs/net_scan.yaml)
 CLASS_WEIGHTS = [1.0, 2.0, 2.0, 2.0, 4.0]
-#: the step at which the number of steps is estimated again, from the rate since CALIBRATION
-#: (the first steps are slower: on their estimate alone, a 15-minute run on trip 8801 ended
-#: after 7.0 minutes)
+#: every this many steps the number of steps is estimated again from the rate since
+#: CALIBRATION (the first steps are slower, and the rate varies with the crops and the load:
+#: on the first estimate alone, a 15-minute run on trip 8801 ended after 7.0 minutes)
 RECALIBRATION = 24
 #: the fewest teacher instances of each kind the verifier is refitted on (else: the base's)
 MIN_INSTANCES = 10
@@ -93,8 +93,8 @@ def train_scan_round(
         spent = time.perf_counter() - t0
         if steps is None and k == CALIBRATION:
             total, t_cal = max(CALIBRATION + 1, int(seconds / max(spent / k, 1e-6))), spent
-        if steps is None and k == RECALIBRATION < total:  # the steady rate, first steps left out
-            rate = (spent - t_cal) / (k - CALIBRATION)
+        if steps is None and k > CALIBRATION and k % RECALIBRATION == 0:  # the rate since
+            rate = (spent - t_cal) / (k - CALIBRATION)  # the first (slow) steps, again
             total = max(k + 1, k + int((seconds - spent) / max(rate, 1e-6)))
         if steps is None and spent > seconds and k >= CALIBRATION:
             break
