@@ -21,8 +21,8 @@ The mast IoU is given twice: with every truth point, and with the points of trut
     python -m bench.quality.scan_poles --seeds 7600 7601 --duration 3
 
 ``--trip DIR`` (repeatable) scores existing trip folders instead of generated seeds (e.g. a
-trip that ``railseg adapt-scans`` adapted a model on: ``--model M.onnx --verifier
-M.verify.json``).
+trip that ``railseg adapt-scans`` adapted ``--model M.onnx`` on; its ``M.verify.json`` is
+read as ``segment-scans`` reads it).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from railseg.scans.labels import (
     read_bin,
 )
 from railseg.scans.pole_scores import MAST_CODE, PoleCounts, score_poles
-from railseg.scans.pole_verify import load_verifier
+from railseg.scans.pole_verify import load_verifier, verifier_for
 
 #: a least mean mast probability of network pole instances (``--min-pole-confidence``),
 #: chosen on development trips (seeds 7700/7701: median 0.96 for real masts against 0.76 for
@@ -101,7 +101,12 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=DATA / "scan_poles")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--name", default="scan_poles")
-    ap.add_argument("--verifier", type=Path, default=None, help="pole verifier JSON (shipped)")
+    ap.add_argument(
+        "--verifier",
+        type=Path,
+        default=None,
+        help="pole verifier JSON (default: MODEL.verify.json beside --model, else the shipped)",
+    )
     ap.add_argument(
         "--trip", type=Path, action="append", default=None, help="score this trip folder instead"
     )
@@ -113,7 +118,7 @@ def main() -> None:
     )
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
-    ver = load_verifier(a.verifier)
+    ver = load_verifier(verifier_for(a.model, a.verifier))
     rows = {
         "classical": "classical detector",
         "net": "network",

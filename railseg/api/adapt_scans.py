@@ -56,10 +56,10 @@ def adapt_scans(
     ``trip`` is a trip folder (``velodyne/*.bin``, ``times.txt``, ``gnss.csv``, ``frame.json``,
     ``map.osm`` with ``power=catenary_mast`` nodes); its ``labels/`` and ``poses.txt`` are
     never read. ``out`` is the ONNX model to write; its card goes beside it as ``OUT.json`` and
-    its refitted pole verifier as ``OUT.verify.json`` (``segment-scans --model OUT`` reads it
-    with ``scans.verifier``). Pole candidates of the classical detector and of ``base``
-    (default: the shipped scan model) are placed by the GNSS fixes (``rounds`` 2: then again
-    by a replay with the first round's model) and judged by the mapped masts within
+    its refitted pole verifier as ``OUT.verify.json`` (``segment-scans --model OUT`` uses it
+    unless ``scans.verifier`` names another). Pole candidates of the classical detector and
+    of ``base`` (default: the shipped scan model) are placed by the GNSS fixes (``rounds`` 2:
+    then again by a replay with the first round's model) and judged by the mapped masts within
     ``radius_m``; ``base`` is fine-tuned on up to ``max_scans`` scans for ``minutes`` (or
     ``steps`` per round: the same seed and steps give the same weights). ``config``: the
     settings (``net.threads``); ``progress`` is called with (what, fraction done). Bad input

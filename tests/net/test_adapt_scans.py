@@ -82,12 +82,12 @@ def test_adapt_scans_writes_model_card_and_verifier_and_repeats(trip, tmp_path, 
     ver = json.loads(out[0].with_suffix(".verify.json").read_text())
     assert ver["features"] and 0 <= ver["threshold"] <= 1
     assert {p.name: p.read_bytes() for p in (trip / "velodyne").iterdir()} == before
-    # the adapted model and its verifier label the trip
-    cfg = tmp_path / "v.yaml"
-    cfg.write_text(f"scans:\n  verifier: {out[0].with_suffix('.verify.json')}\n")
+    # the adapted model labels the trip, with the verifier beside it
+    from railseg.scans.pole_verify import verifier_for
+
+    assert verifier_for(out[0]) == out[0].with_suffix(".verify.json")
     labels = tmp_path / "labels"
-    main(["segment-scans", str(trip), str(labels), "--method", "net", "--model", str(out[0]),
-          "-c", str(cfg)])  # fmt: skip
+    main(["segment-scans", str(trip), str(labels), "--method", "net", "--model", str(out[0])])
     assert len(list(labels.glob("*.label"))) == len(before)
 
 
