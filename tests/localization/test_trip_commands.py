@@ -104,7 +104,7 @@ def test_replay_refuses_a_frame_without_origin_and_scans_of_nan(trip, cfg, tmp_p
 
 @pytest.fixture(scope="module")
 def long_trip(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return make_trip(tmp_path_factory.mktemp("tl") / "trip", scans=60)
+    return make_trip(tmp_path_factory.mktemp("tl") / "trip", scans=240)
 
 
 def _interrupted(args: list, sig: int, after: float, marker: Path | None = None) -> tuple[int, str]:
@@ -127,9 +127,9 @@ def _interrupted(args: list, sig: int, after: float, marker: Path | None = None)
 def test_an_interrupted_segment_scans_writes_no_label_and_says_so(long_trip, tmp_path, sig):
     out = tmp_path / "pred"
     args = ["segment-scans", long_trip, out, "--method", "net", "--threads", "1"]
-    rc, text = _interrupted(args, sig, 0.3, tmp_path / ".pred.railseg-*")
+    rc, text = _interrupted(args, sig, 0.05, tmp_path / ".pred.railseg-*")
     assert rc == 128 + sig and "Traceback" not in text, text
-    assert "of 60 scans; no label file written" in text and not out.exists()
+    assert "of 240 scans; no label file written" in text and not out.exists()
     assert list(tmp_path.iterdir()) == []  # the temporary folder is gone too
 
 
