@@ -66,6 +66,18 @@ def test_points_widened_into_a_tiny_instance_go_back_to_other() -> None:
     assert (out_idx == OTHER).all() and (out_inst == 0).all()
 
 
+def test_a_tiny_instance_of_network_mast_points_is_no_pole_with_the_verifier() -> None:
+    """Six points the network calls mast (0.9) far from anything: too few to judge, so with the
+    verifier they take their other class and no id; without it they stay a mast instance."""
+    few = np.column_stack([np.full(6, 30.0), np.full(6, 8.0), np.arange(6) * 0.3])
+    idx = np.full(6, MAST, np.uint8)
+    probs = _probs(idx, np.full(6, 0.9))
+    out_idx, out_inst = net_instances(few, idx, probs, verifier=load_verifier())
+    assert (out_idx == OTHER).all() and (out_inst == 0).all()
+    plain_idx, plain_inst = net_instances(few, idx, probs)
+    assert (plain_idx == MAST).all() and len(np.unique(plain_inst)) == 1 and plain_inst[0] > 0
+
+
 def test_the_confidence_rule_counts_the_network_mast_points_only() -> None:
     """An instance of 20 confident mast points (0.95) and 30 widened ones (0.2): unsure by the
     mean of all (0.5), sure by the mean of the network's own mast points."""

@@ -104,8 +104,10 @@ def net_instances(
     the verifier (:func:`railseg.scans.pole_verify.verify_poles`) and the portal merge
     (:func:`railseg.scans.pole_portals.merge_portals`, with ``portals``). The confidence of
     ``min_confidence`` is the mean over the network's own mast points, so widening does not
-    change it; points that widening made mast go back to their class where their instance is
-    too small to judge (fewer than ``pole_verify.MIN_POINTS``)."""
+    change it. With the verifier, instances too small to judge (fewer than
+    ``pole_verify.MIN_POINTS`` points) are given back too: a few mast points are no pole (on
+    development trips 7705-7709 this halved the instances a scan and raised the mast IoU from
+    0.856 to 0.858)."""
     own = idx == classes.MAST
     if verifier is not None:
         idx = widen(idx, probs, floor)
@@ -113,10 +115,9 @@ def net_instances(
     if min_confidence > 0:
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence, counted=own)
     if verifier is not None:
-        promoted = (idx == classes.MAST) & ~own
         idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
-        size = np.bincount(inst, minlength=1)  # widen promoted only argmax-other points
-        idx, inst = give_back(idx, probs, inst, promoted & (inst > 0) & (size[inst] < MIN_POINTS))
+        size = np.bincount(inst, minlength=1)  # too small to judge: not a pole
+        idx, inst = give_back(idx, probs, inst, (inst > 0) & (size[inst] < MIN_POINTS))
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst

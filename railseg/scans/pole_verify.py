@@ -241,7 +241,8 @@ def verify_poles(
     verifier: Verifier,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the instances the verifier rejects given back (module docstring).
-    Instances of fewer than MIN_POINTS points are kept as they are (too few to judge)."""
+    Instances of fewer than MIN_POINTS points are kept as they are (too few to judge; the
+    caller, :func:`railseg.scans.labels.net_instances`, gives them back)."""
     ids, feats = instance_features(xyz, idx, probs, inst)
     if not len(ids):
         return idx, inst
