@@ -1,6 +1,7 @@
 """``railseg adapt-scans``' training: one round over the teacher's scans, and the verifier's refit.
 
-:func:`train_scan_round` is :func:`railseg.net.adapt_loop.train_round` for the ``scan`` preset
+:func:`train_scan_round` is, like :func:`railseg.net.adapt_loop.train_round`, a
+:func:`~railseg.net.adapt_loop.run_steps` loop, for the ``scan`` preset
 (range crops of 40-80 m about the sensor as in ``configs/net_scan.yaml``, every BatchNorm
 frozen, the same warm-up and cosine rate; the steps estimated from the first
 :data:`~railseg.net.adapt_loop.CALIBRATION` steps and again every :data:`RECALIBRATION`): crop
@@ -12,17 +13,15 @@ verifier on the adapted model's own instances, each labelled by the teacher
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from railseg.classes import IGNORE_INDEX, MAST
-from railseg.net.adapt_loop import CALIBRATION, Round, lr_at
+from railseg.net.adapt_loop import Round, run_steps
 from railseg.net.augment import Augment, augment
-from railseg.net.batches import Collate, make_sample
+from railseg.net.batches import Sample, make_sample
 from railseg.net.module import RailSegModule
 from railseg.net.sources import Cloud
 from railseg.scans.adapt_teacher import instance_truth
@@ -68,41 +67,24 @@ def train_scan_round(
     """Train ``module`` in place on crops of ``scans`` for ``steps`` steps (None: as many as
     ``seconds`` allow); ``tick`` gets the fraction of the round done."""
     cfg = module.net_cfg
-    coll = Collate(cfg)
-    opt = torch.optim.AdamW(module.parameters(), lr=lr, weight_decay=1e-4)
-    module.train(True)
-    t0 = time.perf_counter()
-    total = steps if steps is not None else 10**9
-    losses: list[float] = []
-    k = 0
-    while k < total:
-        rng = np.random.default_rng([seed, round_index, k])
+
+    def draw(rng: np.random.Generator) -> Sample | None:
         crop, _ = augment(scans[int(rng.integers(len(scans)))], rng, SCAN_AUGMENT)
-        k += 1
-        if len(crop) >= SCAN_AUGMENT.min_points and (crop.labels != IGNORE_INDEX).any():
-            span = total if total < 10**9 else 20 * CALIBRATION
-            for group in opt.param_groups:
-                group["lr"] = lr_at(k - 1, span, lr)
-            batch = coll([make_sample(crop, "scan", cfg.intensity, cfg.frame)])
-            logits = module(batch["feats"], batch["tables"])
-            loss = module.loss(logits, batch["labels"], batch["weights"])["loss"]
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            losses.append(float(loss.detach()))
-        spent = time.perf_counter() - t0
-        if steps is None and k == CALIBRATION:
-            total, t_cal = max(CALIBRATION + 1, int(seconds / max(spent / k, 1e-6))), spent
-        if steps is None and k > CALIBRATION and k % RECALIBRATION == 0:  # the rate since
-            rate = (spent - t_cal) / (k - CALIBRATION)  # the first (slow) steps, again
-            total = max(k + 1, k + int((seconds - spent) / max(rate, 1e-6)))
-        if steps is None and spent > seconds and k >= CALIBRATION:
-            break
-        if tick is not None:
-            tick(min(1.0, k / total if total < 10**9 else spent / max(seconds, 1e-9)))
-    module.eval()
-    tail = losses[-max(1, len(losses) // 4) :] if losses else [float("nan")]
-    return Round(k, time.perf_counter() - t0, float(np.mean(tail)))
+        if len(crop) < SCAN_AUGMENT.min_points or not (crop.labels != IGNORE_INDEX).any():
+            return None
+        return make_sample(crop, "scan", cfg.intensity, cfg.frame)
+
+    return run_steps(
+        module,
+        draw,
+        seed=seed,
+        round_index=round_index,
+        lr=lr,
+        steps=steps,
+        seconds=seconds,
+        tick=tick,
+        recalibrate=RECALIBRATION,
+    )
 
 
 @dataclass
