@@ -118,7 +118,8 @@ def main() -> None:
     )
     a = ap.parse_args()
     net = OnnxSegmenter(a.model, threads=a.threads, preset="scan")
-    ver = load_verifier(verifier_for(a.model, a.verifier))
+    ver_path = verifier_for(a.model, a.verifier)
+    ver = load_verifier(ver_path)
     rows = {
         "classical": "classical detector",
         "net": "network",
@@ -160,7 +161,7 @@ def main() -> None:
         "",
         f"- model `{a.model.name}`; {n} scans from trips {', '.join(p.name for p in trips)} "
         f"(--poles {a.poles}); {a.threads} onnxruntime threads; load {load} at the end; "
-        f"verifier `{a.verifier or 'shipped'}`; intensities x {a.intensity_gain:g}",
+        f"verifier `{ver_path or 'shipped'}`; intensities x {a.intensity_gain:g}",
         "- a pole: a mast instance with >= 10 points within 60 m (`railseg/scans/pole_scores.py`); "
         f"mast = LAS code {MAST_CODE}, lamp and signal posts are not masts",
         "",
