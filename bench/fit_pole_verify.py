@@ -10,7 +10,12 @@ With the verifier, network points of a mast probability >= ``--floor`` are mast 
 (``railseg.scans.pole_verify.widen``), here as in ``segment-scans``. A logistic regression
 (scikit-learn, on the standardised features and their pairwise products, L2 strength 1/``--c``)
 is fitted on the ``--train`` seeds (``railseg.scans.verify_fit.fit``, which
-``railseg adapt-scans`` uses too). Its threshold is chosen at the pole level: of 0.2, 0.3, ...
+``railseg adapt-scans`` uses too). With ``--hard-negatives``, the truth instances of the
+training trips that are not masts (look-alikes, posts, trunks, gantries: every instance of
+another code) join the fit as negatives with the network's view of their points, their mean
+mast probability drawn from the training masts' (seeded): the network fooled, as it is on
+sensors and posts it has not seen, so that the verifier learns to judge them by their shape
+and place too. Its threshold is chosen at the pole level: of 0.2, 0.3, ...
 0.8, the one of the largest min(pole precision, pole recall) of the
 ``segment-scans`` default steps on the ``--train`` trips. The ``--val`` seeds report the figures.
 
@@ -114,6 +119,29 @@ def instance_table(d: np.lib.npyio.NpzFile, floor: float) -> tuple[np.ndarray, n
     return np.concatenate(rows), np.asarray(ys, bool)
 
 
+def lookalike_table(d: np.lib.npyio.NpzFile, floor: float, max_range: float = 60.0) -> np.ndarray:
+    """Features (K, F) of the truth instances of every scan of a trip that are not masts
+    (instances of another code, within ``max_range``), with the network's labels around them."""
+    rows = []
+    for k in range(int(d["n"])):
+        xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
+        code, tid = truth & 0xFFFF, (truth >> 16).astype(np.int64)
+        inst = np.where((code != 15) & (tid > 0), tid, 0)
+        idx = widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
+        _, feats = instance_features(xyz, idx, probs, inst)
+        rows.append(feats[feats[:, FEATURES.index("range_m")] <= max_range])
+    return np.concatenate(rows) if rows else np.zeros((0, len(FEATURES)))
+
+
+def fooled(x: np.ndarray, y: np.ndarray, hard: np.ndarray, seed: int = 0) -> np.ndarray:
+    """``hard`` negatives with their mean mast probability drawn from the masts' of ``x``."""
+    out = hard.copy()
+    rng = np.random.default_rng(seed)
+    col = FEATURES.index("mast_prob")
+    out[:, col] = rng.choice(x[y, col], len(out)) if y.any() and len(out) else out[:, col]
+    return out
+
+
 def _pr(p: np.ndarray, y: np.ndarray, t: float) -> list[float]:
     keep = p >= t
     tp = (y & keep).sum()
@@ -146,6 +174,11 @@ def main() -> None:
         "--floor", type=float, default=MAST_FLOOR, help="railseg.scans.pole_verify.widen"
     )
     ap.add_argument("--out", type=Path, default=MODEL)
+    ap.add_argument(
+        "--hard-negatives",
+        action="store_true",
+        help="the training trips' non-mast truth instances as negatives, the network fooled",
+    )
     a = ap.parse_args()
     cache = a.data / f"net_cache_{a.model.stem}"  # each model's outputs apart
     data = {
@@ -155,6 +188,11 @@ def main() -> None:
     command = "python -m bench.fit_pole_verify " + " ".join(sys.argv[1:])
     x, y = (np.concatenate([tables[s][i] for s in a.train]) for i in (0, 1))
     xv, yv = (np.concatenate([tables[s][i] for s in a.val]) for i in (0, 1))
+    n_hard = 0
+    if a.hard_negatives:
+        hard = fooled(x, y, np.concatenate([lookalike_table(data[s], a.floor) for s in a.train]))
+        n_hard = len(hard)
+        x, y = np.concatenate([x, hard]), np.concatenate([y, np.zeros(n_hard, bool)])
     v = fit(x, y, a.c)
     pole = {
         t: pole_scores([data[s] for s in a.train], replace(v, threshold=t), a.floor)
@@ -169,6 +207,7 @@ def main() -> None:
         "floor": a.floor,
         "command": command,
         "train_masts_others": [int(y.sum()), int((~y).sum())],
+        "hard_negatives": n_hard,
         "val_masts_others": [int(yv.sum()), int((~yv).sum())],
         "pole_precision_recall_by_threshold_train": {f"{t:.1f}": pole[t] for t in pole},
         "train_instance_precision_recall": _pr(v.probability(x), y, v.threshold),

@@ -15,6 +15,11 @@ A pole detector trained on masts alone takes these for masts; a scene with a
   track centre), 6-8 m above it (catenary height), half of them with a short arm.
 - ``lighting``, ``telegraph`` (65): more lighting poles, and a telegraph line where the scene
   has none (:mod:`synthetic.lineside`).
+- ``bare_post`` (65): plain thin posts with nothing on top (canopy columns, sign, camera and
+  fence posts), 3.5-6.5 m tall, 0.04-0.08 m in radius: in a row along the platform (every
+  6-15 m, 1-3 m in from its edge, under the wires of its track) where the scene has one, else
+  2.8-8 m from a track. Drawn from their own generator (``default_rng([seed, 103])``), so
+  that the other look-alikes of a seed stand where they stood before the kind existed.
 
 Sizes are approximate (typical practice). Everything is drawn from the spec's own generator:
 the other objects take the same draws as without it (vegetation that would stand on an added
@@ -38,6 +43,7 @@ KINDS = (
     "platform_lamp_tall",
     "lighting",
     "telegraph",
+    "bare_post",
 )
 ATTR = "lookalikes_spec"  # the SceneParams attribute (not a field) that carries a spec
 
@@ -48,6 +54,9 @@ class Lookalikes:
 
     counts: dict[str, int]
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0), repr=False)
+    posts_rng: np.random.Generator = field(
+        default_factory=lambda: np.random.default_rng(1), repr=False
+    )
     placed: dict[str, int] = field(default_factory=dict)
 
     def record(self, ctx) -> None:
@@ -65,11 +74,12 @@ def draw(seed: int, randomise: bool = False, lookalikes=None) -> Lookalikes | No
     if lookalikes is False or (lookalikes is None and not randomise):
         return None
     rng = np.random.default_rng([int(seed), 102])
+    posts = np.random.default_rng([int(seed), 103])
     if isinstance(lookalikes, dict):
         bad = set(lookalikes) - set(KINDS)
         if bad:
             raise ValueError(f"unknown look-alike kinds {sorted(bad)}; kinds: {', '.join(KINDS)}")
-        return Lookalikes({k: int(lookalikes.get(k, 0)) for k in KINDS}, rng)
+        return Lookalikes({k: int(lookalikes.get(k, 0)) for k in KINDS}, rng, posts)
     counts = {
         "lamp_plain": int(rng.integers(0, 6)),
         "lamp_arm": int(rng.integers(1, 6)),
@@ -78,8 +88,9 @@ def draw(seed: int, randomise: bool = False, lookalikes=None) -> Lookalikes | No
         "platform_lamp_tall": int(rng.integers(0, 5)),
         "lighting": int(rng.integers(0, 4)),
         "telegraph": int(rng.random() < 0.5),
+        "bare_post": int(posts.integers(0, 13)),
     }
-    return Lookalikes(counts, rng)
+    return Lookalikes(counts, rng, posts)
 
 
 def of(ctx) -> Lookalikes | None:
@@ -210,8 +221,40 @@ def _platform_lamps(ctx, spec: Lookalikes) -> None:
         _placed(spec, "platform_lamp_tall")
 
 
+def _bare_posts(ctx, spec: Lookalikes) -> None:
+    rng, left = spec.posts_rng, spec.counts.get("bare_post", 0)
+    plat = ctx.truth.get("platform")
+    if plat and left and rng.random() < 0.7:  # a row along the platform
+        ax = ctx.axes[plat["axis"]]
+        lo, hi = sorted((plat["v0"], plat["v1"]))
+        inward = float(rng.uniform(1.0, min(3.0, max(1.0, plat["width"] - 0.5))))
+        v = lo + 3 + int(rng.integers(0, 6))
+        while left and v < hi - 3:
+            n = ax.normals()[v]
+            xy = ax.xyz[v, :2] + plat["side"] * (plat["edge"] + inward) * n
+            if not _near_things(ctx, xy, 1.0) and ctx.nearest_track(xy)[0][0] > plat["edge"]:
+                z0 = float(ax.xyz[v, 2] + plat["height"])
+                _bare_post(ctx, spec, xy, z0)
+                left -= 1
+            v += int(rng.integers(6, 16))  # the axis' vertices are about a metre apart
+    for _ in range(left):
+        got = spot(ctx, (2.8, 8.0), 2.6, 0.8, rng=rng)
+        if got is not None:
+            _bare_post(ctx, spec, got[0], ground(ctx, got[0]))
+
+
+def _bare_post(ctx, spec: Lookalikes, xy, z0: float) -> None:
+    rng, inst = spec.posts_rng, ctx.instance()
+    h, r = float(rng.uniform(3.5, 6.5)), float(rng.uniform(0.04, 0.08))
+    top = P.post(ctx.mesh, xy, z0, h, r, P.POLE, inst, taper=1.0)
+    ctx.keepout.append((float(xy[0]), float(xy[1]), 0.8))
+    P.record(ctx, inst, "bare_post", P.POLE, xy, z0, top)
+    _placed(spec, "bare_post")
+
+
 def add(ctx, spec: Lookalikes) -> None:
-    """Place the spec's lamp posts, trunks, gantries and tall platform lamps."""
+    """Place the spec's lamp posts, trunks, gantries, tall platform lamps and bare posts."""
     _platform_lamps(ctx, spec)
     _gantries(ctx, spec)
     _poles(ctx, spec)
+    _bare_posts(ctx, spec)

@@ -114,3 +114,26 @@ def test_same_seed_same_bytes(busy):
     assert again.truth["lookalikes"] == busy.truth["lookalikes"]
     for f in ("vertices", "triangles", "tri_code", "tri_instance"):
         assert getattr(again.meshes, f).tobytes() == getattr(busy.meshes, f).tobytes()
+
+
+def test_bare_posts_are_thin_short_and_keep_the_other_draws():
+    """Bare posts: plain 3.5-6.5 m posts of at most 0.08 m radius, code 65, off the tracks;
+    a spec with them places every other look-alike where a spec without them does."""
+    ask = {"bare_post": 6, "lamp_plain": 2}
+    with_posts = scene_of(23, la.draw(23, lookalikes=ask))
+    without = scene_of(23, la.draw(23, lookalikes=ask | {"bare_post": 0}))
+    m, axes = with_posts.meshes, with_posts.axes
+    posts = [q for q in with_posts.truth["poles"] if q["kind"] == "bare_post"]
+    assert len(posts) == with_posts.truth["lookalikes"]["placed"]["bare_post"] >= 4
+    allxy = np.concatenate([a.xyz[:, :2] for a in axes])
+    for q in posts:
+        sel = m.tri_instance == q["instance"]
+        v = m.vertices[np.unique(m.triangles[sel])]
+        assert set(np.unique(m.tri_code[sel]).tolist()) == {P.POLE}
+        assert np.hypot(*(v[:, :2] - q["xy"]).T).max() <= 0.08 + 1e-6
+        assert 3.5 <= q["height"] <= 6.5 + 1e-6
+        assert np.hypot(*(allxy - q["xy"]).T).min() >= 2.0
+    lamps = [q for q in with_posts.truth["poles"] if q["kind"] == "lamp_plain"]
+    assert lamps == [q for q in without.truth["poles"] if q["kind"] == "lamp_plain"]
+    rand = la.draw(5, randomise=True)
+    assert 0 <= rand.counts["bare_post"] <= 12
