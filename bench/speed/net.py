@@ -148,19 +148,32 @@ def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
 
 
 def scan_latency(model: Path, scan: Path, threads: int, repeats: int = 20) -> dict:
-    """Median wall time of predict() on one scan, and its stage split."""
-    from railseg.classical.poles import read_scan
+    """Median wall times on one scan, interleaved: predict(), the whole ``segment-scans --method
+    net`` default (network, pole verifier, portal merge) and the classical pole detector; the
+    stage split of predict()."""
+    from railseg.api.poles import labeller
+    from railseg.classical.poles import detect_poles, read_scan
+    from railseg.config import Settings
     from railseg.net.runtime import OnnxSegmenter
 
     pts = read_scan(scan)
     seg = OnnxSegmenter(model, threads=threads, preset="scan")
+    full = labeller("net", model, Settings(), threads=threads)
     seg.predict(pts[:, :3], pts[:, 3])  # warm up
+    full.label(pts)
+    detect_poles(pts)
     seg.timings = dict.fromkeys(seg.timings, 0.0)
-    times = []
+    times, whole, classical = [], [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         seg.predict(pts[:, :3], pts[:, 3])
         times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        full.label(pts)
+        whole.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        detect_poles(pts)
+        classical.append(time.perf_counter() - t0)
     stages = {k: v / repeats * 1e3 for k, v in seg.timings.items()}
     one = OnnxSegmenter(model, threads=1, preset="scan")
     cpu = []
@@ -171,6 +184,8 @@ def scan_latency(model: Path, scan: Path, threads: int, repeats: int = 20) -> di
     return {
         "points": len(pts),
         "median_ms": statistics.median(times) * 1e3,
+        "segment_scans_ms": statistics.median(whole) * 1e3,
+        "classical_ms": statistics.median(classical) * 1e3,
         "stages_ms": stages,
         "cpu1_ms": min(cpu) * 1e3,
     }
@@ -270,6 +285,11 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
         "| scan stages (features / tables / onnxruntime) | "
         + " / ".join(f"{sc['stages_ms'][k]:.1f}" for k in ("features", "tables", "onnx"))
         + " ms |",
+        f"| the same scan through `segment-scans --method net` (network, pole verifier, portal "
+        f"merge), median of 20 | {sc['segment_scans_ms']:.1f} ms |",
+        f"| the same scan through the classical pole detector, median of 20 (interleaved) | "
+        f"{sc['classical_ms']:.1f} ms: the network takes "
+        f"**{sc['median_ms'] / sc['classical_ms']:.1f}x** its time |",
         f"| one scan at 1 thread, CPU time (best of 5) | {sc['cpu1_ms']:.1f} ms |",
     ]
     if mem:
