@@ -121,7 +121,9 @@ def main() -> None:
             f"ALS full tile, {tag}, incl. 2 LAZ + json ({r['files']} files): "
             f"{r['tile_total_s']:.2f} s (target <= 5 s)",
         ]
-    for sensor in ("generic", "os1-64", "os1-128", "os2-128", "hdl-64e"):
+    from synthetic.sensor_presets import SENSORS
+
+    for sensor in SENSORS:
         dt, pts = bench_scan(sensor=sensor)
         lines.append(
             f"train-LiDAR scan, {sensor}: {dt:.3f} s, {pts / 1e3:.1f} k points (target <= 0.2 s)"
