@@ -97,14 +97,15 @@ def test_a_mast_is_kept_and_a_lamp_post_of_a_usual_confidence_given_back() -> No
     assert (idx[lamp] == MAST).all()  # the inputs are left as they were
 
 
-def _legs(x: float, reach: float, beam: bool):
-    """Two legs 5.6 m either side of the track at ``x`` (tops at +3.5 m); each one's top
-    points reach ``reach`` m towards the other; with ``beam``, a beam between them."""
+def _legs(x: float, reach: float, beam: bool, top: float = 3.5):
+    """Two legs 5.6 m either side of the track at ``x`` (tops at ``top``, the ground at
+    -4.1 m); each one's top points reach ``reach`` m towards the other; with ``beam``, a beam
+    between them."""
     parts = []
     for y, s in ((5.6, -1.0), (-5.6, 1.0)):
-        parts.append((_column(x, y, -4.0, 3.5), MAST, 0.9))
+        parts.append((_column(x, y, -4.0, top), MAST, 0.9))
         if reach:
-            parts.append((_line((x, y, 3.3), (x, y + s * reach, 3.3)), MAST, 0.9))
+            parts.append((_line((x, y, top - 0.2), (x, y + s * reach, top - 0.2)), MAST, 0.9))
     if beam:
         parts.append((_line((x, 4.5, 3.3), (x, -4.5, 3.3), 0.2), OTHER, 0.0))
     return _scene(parts)
@@ -135,6 +136,19 @@ def test_a_portal_over_the_sensor_is_one_instance_without_its_beam() -> None:
     xyz, idx, _ = _legs(30.0, 0.0, beam=False)
     _, far = merge_portals(xyz, idx, group_instances(xyz, idx == MAST))
     assert len(np.unique(far[far > 0])) == 2  # far ahead, its beam would be in view
+
+
+def test_the_tall_legs_of_a_head_span_become_one_instance_without_a_beam() -> None:
+    """Legs 11.2 m apart across the track, 30 m ahead, no beam seen: 11.5 m tall (a
+    head-span) they are joined; 7.6 m tall (two masts facing each other) they stay apart."""
+    xyz, idx, _ = _legs(30.0, 0.3, beam=False, top=7.4)
+    inst = group_instances(xyz, idx == MAST)
+    assert len(np.unique(inst[inst > 0])) == 2
+    _, joined = merge_portals(xyz, idx, inst)
+    assert len(np.unique(joined[joined > 0])) == 1
+    xyz, idx, _ = _legs(30.0, 0.3, beam=False)
+    _, apart = merge_portals(xyz, idx, group_instances(xyz, idx == MAST))
+    assert len(np.unique(apart[apart > 0])) == 2
 
 
 def test_net_instances_runs_the_verifier_and_the_merge() -> None:

@@ -6,6 +6,17 @@ their tops, and labels the beam points as mast; a pair with no beam seen is join
 looks like a portal passing over the sensor, its beam above the field of view (OVERHEAD_*).
 Rules and numbers were set on development trips (seeds 7700-7719: 56 portal pairs against 2
 pairs of separate masts joined by the overhead rule).
+
+A head-span (two tall masts across the tracks, the wires hung from cross-span wires between
+their tops) is one mast instance too; its cross-span wires are too thin to be seen as a beam.
+Its legs stand 10-14 m above the rails, where a side mast carrying a cantilever stands 7-10 m
+(synthetic/README.md, from common practice): a pair across the track (as OVERHEAD_ACROSS)
+HEADSPAN_SPAN apart whose tops both stand at least HEADSPAN_TOP above their local ground
+(:class:`railseg.scans.pole_verify.LocalGround`), within HEADSPAN_DTOP of each other, is
+joined. On development trips 7700-7719 and 9300-9309 (randomised) no pair of separate masts
+across the track reached 9.7 m (of 839), and 6 of the 19 pairs of head-span legs the network
+gave as two instances were joined (the others have a leg above the field of view or seen in
+part).
 """
 
 from __future__ import annotations
@@ -15,7 +26,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from railseg.classes import MAST, OTHER
-from railseg.scans.pole_verify import MIN_POINTS, instance_groups, trunk_axis
+from railseg.scans.pole_verify import MIN_POINTS, LocalGround, instance_groups, trunk_axis
 
 PORTAL_SPAN = (4.0, 25.0)  # m between the two legs' axes
 PORTAL_GAP = 3.0  # m: at most this much of the beam unseen between the legs' top arms, or ...
@@ -29,6 +40,9 @@ BEAM_HALF_WIDTH = 0.5  # m
 OVERHEAD_ACROSS = 0.3
 OVERHEAD_AHEAD = 12.0  # m
 OVERHEAD_REACH = 0.6  # m
+HEADSPAN_SPAN = (8.0, 16.0)  # m between the legs' axes
+HEADSPAN_TOP = 10.0  # m, each leg's top above its local ground at least
+HEADSPAN_DTOP = 2.5  # m, most difference of the two legs' heights
 
 
 def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]:
@@ -58,6 +72,18 @@ def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]
     return (beam if gap <= PORTAL_GAP or cover >= PORTAL_COVER else None), overhead
 
 
+def _head_span(pa: np.ndarray, pb: np.ndarray, heights: np.ndarray) -> bool:
+    """Do legs at ``pa`` and ``pb`` of these heights above their ground look like a head-span?"""
+    u = pb - pa
+    span = float(np.hypot(*u))
+    return bool(
+        HEADSPAN_SPAN[0] <= span <= HEADSPAN_SPAN[1]
+        and abs(u[0]) / span < OVERHEAD_ACROSS
+        and heights.min() >= HEADSPAN_TOP
+        and abs(heights[0] - heights[1]) <= HEADSPAN_DTOP
+    )
+
+
 def merge_portals(
     xyz: np.ndarray, idx: np.ndarray, inst: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -67,13 +93,15 @@ def merge_portals(
     if len(ids) < 2:
         return idx, inst
     legs = [(trunk_axis(xyz[m]), float(xyz[m, 2].max()), m) for m in members]
+    ground = LocalGround(xyz)
+    height = np.array([top - ground(axis, xyz[m]) for axis, top, m in legs])
     pairs, beams = [], []
     for i in range(len(ids)):
         for j in range(i + 1, len(ids)):
             beam, overhead = _beam(xyz, legs[i], legs[j])
             if beam is not None:
                 beams.append((i, beam))
-            if beam is not None or overhead:
+            if beam is not None or overhead or _head_span(legs[i][0], legs[j][0], height[[i, j]]):
                 pairs.append((i, j))
     if not pairs:
         return idx, inst

@@ -160,6 +160,23 @@ def trunk_axis(p: np.ndarray) -> np.ndarray:
     return np.median(p[low, :2], axis=0)
 
 
+class LocalGround:
+    """The ground under an instance: the 5 % height quantile of the scan's points within
+    GROUND_NEAR of its axis, or its own lowest point where that is lower or none is near."""
+
+    def __init__(self, xyz: np.ndarray) -> None:
+        self.xyz = xyz
+        self.order = np.argsort(xyz[:, 0], kind="stable")
+        self.x = xyz[self.order, 0]
+
+    def __call__(self, axis: np.ndarray, points: np.ndarray) -> float:
+        lo, hi = np.searchsorted(self.x, [axis[0] - GROUND_NEAR, axis[0] + GROUND_NEAR])
+        box = self.xyz[self.order[lo:hi]]
+        box = box[np.hypot(box[:, 0] - axis[0], box[:, 1] - axis[1]) <= GROUND_NEAR]
+        ground = float(points[:, 2].min())  # no point near the axis (a bent or hollow one)
+        return min(float(np.quantile(box[:, 2], 0.05)), ground) if len(box) else ground
+
+
 def instance_features(
     xyz: np.ndarray,
     idx: np.ndarray,
@@ -175,17 +192,11 @@ def instance_features(
     rails, _ = _tree(xyz, idx == RAIL)
     wires, wsel = _tree(xyz, (idx == CONTACT_WIRE) | (idx == CATENARY_WIRE))
     wire_range = np.sort(np.hypot(xyz[wsel, 0], xyz[wsel, 1]))
-    xs = np.argsort(xyz[:, 0], kind="stable")
-    xsorted = xyz[xs, 0]
+    ground_of = LocalGround(xyz)
     for k, mem in enumerate(members):
         p = xyz[mem]
         c = trunk_axis(p)
-        lo, hi = np.searchsorted(xsorted, [c[0] - GROUND_NEAR, c[0] + GROUND_NEAR])
-        box = xyz[xs[lo:hi]]
-        box = box[np.hypot(box[:, 0] - c[0], box[:, 1] - c[1]) <= GROUND_NEAR]
-        ground = float(p[:, 2].min())  # no point near the axis (a bent or hollow instance)
-        if len(box):
-            ground = min(float(np.quantile(box[:, 2], 0.05)), ground)
+        ground = ground_of(c, p)
         top = float(p[:, 2].max())
         rad = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1])
         rail_m = min(float(rails.query(c)[0]), CAP) if rails is not None else CAP
