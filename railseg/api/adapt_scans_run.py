@@ -11,7 +11,9 @@
    (:func:`railseg.api.adapt_scans_train.train_scan_round`), for its share of the budget.
 4. **Verifier**: the pole verifier is refitted on the adapted model's instances of up to
    ``verify_scans`` of the teacher's scans, each labelled by the teacher; it is written beside
-   the model as ``MODEL.verify.json`` (the base's is copied where too few instances exist).
+   the model as ``MODEL.verify.json`` (the base's is copied where either kind has fewer
+   instances than the regression has coefficients:
+   :data:`railseg.api.adapt_scans_train.MIN_INSTANCES`).
 5. **Card**: ONNX metadata ``card`` and ``MODEL.json``.
 """
 

@@ -26,7 +26,7 @@ from railseg.net.module import RailSegModule
 from railseg.net.sources import Cloud
 from railseg.scans.adapt_teacher import instance_truth
 from railseg.scans.labels import group_instances
-from railseg.scans.pole_verify import MAST_FLOOR, Verifier, instance_features, widen
+from railseg.scans.pole_verify import FEATURES, MAST_FLOOR, Verifier, instance_features, widen
 from railseg.scans.verify_fit import best_threshold, fit, precision_recall
 
 #: range crops of the trip's scans (the sensor's own conventions kept, a little varied)
@@ -49,8 +49,11 @@ CLASS_WEIGHTS = [1.0, 2.0, 2.0, 2.0, 4.0]
 #: CALIBRATION (the first steps are slower, and the rate varies with the crops and the load:
 #: on the first estimate alone, a 15-minute run on trip 8801 ended after 7.0 minutes)
 RECALIBRATION = 24
-#: the fewest teacher instances of each kind the verifier is refitted on (else: the base's)
-MIN_INSTANCES = 10
+#: the fewest teacher instances of each kind the verifier is refitted on (else: the base's):
+#: as many as the regression has coefficients (11 features and their 66 products). With 10,
+#: a 2-minute trip (seed 8803) gave 30 negatives, and its refit verifier scored worse on the
+#: trip's truth than the base's (pole precision 0.929 against 0.945, every fifth scan)
+MIN_INSTANCES = len(FEATURES) * (len(FEATURES) + 3) // 2
 
 
 def train_scan_round(
@@ -112,7 +115,7 @@ def instance_rows(
 def refit_verifier(rows: list[tuple[np.ndarray, np.ndarray]], c: float = 0.1) -> VerifierFit:
     """The verifier fitted on ``rows`` (features, truth) with the best threshold, or None
     where either kind has fewer than :data:`MIN_INSTANCES` instances."""
-    x = np.concatenate([r[0] for r in rows]) if rows else np.zeros((0, 11))
+    x = np.concatenate([r[0] for r in rows]) if rows else np.zeros((0, len(FEATURES)))
     y = np.concatenate([r[1] for r in rows]).astype(bool) if rows else np.zeros(0, bool)
     pos, neg = int(y.sum()), int((~y).sum())
     if pos < MIN_INSTANCES or neg < MIN_INSTANCES:
