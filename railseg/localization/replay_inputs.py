@@ -208,12 +208,24 @@ def lidar_speed(trip: Trip, cfg: OdometryConfig, period: float, most: float = 60
     return scan_speed(trip.scan(0), trip.scan(1), cfg, period, most)
 
 
+def _normals(xyz: np.ndarray, k: int = 10) -> np.ndarray:
+    """Unit normals (N, 3) of points: the least-variance axis of each one's ``k`` nearest."""
+    _, nb = cKDTree(xyz).query(xyz, k=min(k, len(xyz)))
+    nb = nb.reshape(len(xyz), -1)
+    q = xyz[nb] - xyz[nb].mean(axis=1, keepdims=True)
+    return np.linalg.eigh(np.einsum("nki,nkj->nij", q, q))[1][:, :, 0]
+
+
 def scan_speed(
     first: np.ndarray, second: np.ndarray, cfg: OdometryConfig, period: float, most: float = 60.0
 ) -> float:
     """The speed (m/s, 0 to ``most``) between two consecutive scans: the shift forward that
-    lays the second's points onto the first's best (mean distance to the nearest, capped at
-    1 m; 0.1 m steps, then 0.01 m), over the period. 0 where either scan is empty.
+    lays the second's points onto the first's surfaces best (mean point-to-plane distance to
+    the nearest point, capped at 1 m, 1 m where none is within it; 0.1 m steps, then 0.01 m),
+    over the period. 0 where either scan is empty. Point to plane: a surface that does not
+    change along the track (ballast, a cutting wall) costs the same at every shift, where a
+    point-to-point cost preferred no shift at all on a fixed beam pattern (0 m/s at 38 m/s on
+    a 120-degree unit; 36.1 with this cost).
 
     Example::
 
@@ -222,14 +234,17 @@ def scan_speed(
     a, b = _cloud(first, cfg), _cloud(second, cfg)
     if not len(a) or not len(b):
         return 0.0
-    tree = cKDTree(a)
+    tree, normal = cKDTree(a), _normals(a)
+
+    def cost(d: float) -> float:
+        moved = b + (d, 0.0, 0.0)
+        dist, j = tree.query(moved, distance_upper_bound=1.0)
+        near = np.isfinite(dist)
+        off = np.abs(np.einsum("ij,ij->i", moved[near] - a[j[near]], normal[j[near]]))
+        return float((np.minimum(off, 1.0).sum() + (~near).sum()) / len(b))
 
     def best(shifts: np.ndarray) -> float:
-        cost = [
-            np.minimum(tree.query(b + (d, 0.0, 0.0), distance_upper_bound=1.0)[0], 1.0).mean()
-            for d in shifts
-        ]
-        return float(shifts[int(np.argmin(cost))])
+        return float(shifts[int(np.argmin([cost(d) for d in shifts]))])
 
     d = best(np.arange(0.0, most * period + 1e-9, 0.1))
     return best(np.arange(max(d - 0.1, 0.0), d + 0.1 + 1e-9, 0.01)) / period
