@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from cliruns import run_cli
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from loc_trips import make_trip
 
@@ -182,7 +182,12 @@ def _break(root: Path, how: str, rng: np.random.Generator) -> None:
         shutil.rmtree(root / "velodyne")
         (root / "velodyne").mkdir()
     elif how == "shuffle_gnss":
-        lines = (root / "gnss.csv").read_text().splitlines()
+        try:
+            lines = (root / "gnss.csv").read_text().splitlines()
+        except (OSError, UnicodeDecodeError):
+            return  # an earlier break dropped or garbled it
+        if not lines or any(len(ln.split(",")) != 5 for ln in lines[1:]):
+            return
         cols = list(rng.permutation(5))
         rows = [",".join(np.array(ln.split(","))[cols]) for ln in lines[1:]]
         (root / "gnss.csv").write_text("\n".join([lines[0], *rows]) + "\n")
@@ -192,6 +197,8 @@ def _break(root: Path, how: str, rng: np.random.Generator) -> None:
     max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(breaks=st.lists(BREAKS, min_size=1, max_size=2), seed=st.integers(0, 2**16))
+@example(breaks=["garbage_gnss", "shuffle_gnss"], seed=0)  # a shuffle after the file is gone
+@example(breaks=["drop_gnss", "shuffle_gnss"], seed=0)
 def test_random_broken_trips_exit_0_or_2_and_leave_all_or_nothing(trip, cfg, tmp_path_factory,
                                                                   breaks, seed):  # fmt: skip
     base = tmp_path_factory.mktemp("prop")
