@@ -43,7 +43,9 @@ def mounted(xyz: np.ndarray, height: float, pitch_deg: float) -> np.ndarray:
 @settings(max_examples=25, deadline=None)
 @given(st.floats(1.5, 4.0), st.floats(-10.0, 5.0), st.integers(0, 2**16))
 def test_the_bed_plane_gives_the_mounting_height_and_pitch(height, pitch, seed) -> None:
-    xyz = mounted(corridor(seed), height, pitch)
+    # 7.5 points/m², still sparser than a 64-beam scan ahead; at 1.5 (n=6000) about one draw
+    # in 300 left under 3 points a cell on the bed and the fit took the platform for a roll
+    xyz = mounted(corridor(seed, n=30000), height, pitch)
     a, b, _ = ground_plane(xyz)
     assert a == pytest.approx(-height / np.cos(np.radians(pitch)), abs=0.1)
     assert np.degrees(np.arctan(-b)) == pytest.approx(pitch, abs=0.5)
