@@ -106,12 +106,17 @@ def _truth(inst: np.ndarray, ids: np.ndarray, truth: np.ndarray) -> list[bool]:
     return out
 
 
+def _scans(d: np.lib.npyio.NpzFile, floor: float):
+    """Per cached scan: points, probabilities, truth and the network's labels widened."""
+    for k in range(int(d["n"])):
+        xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
+        yield xyz, probs, truth, widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
+
+
 def instance_table(d: np.lib.npyio.NpzFile, floor: float) -> tuple[np.ndarray, np.ndarray]:
     """Features (K, F) and truth (K,) of the network's instances of every scan of a trip."""
     rows, ys = [], []
-    for k in range(int(d["n"])):
-        xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
-        idx = widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
+    for xyz, probs, truth, idx in _scans(d, floor):
         inst = group_instances(xyz, idx == MAST)
         ids, feats = instance_features(xyz, idx, probs, inst)
         rows.append(feats)
@@ -123,11 +128,9 @@ def lookalike_table(d: np.lib.npyio.NpzFile, floor: float, max_range: float = 60
     """Features (K, F) of the truth instances of every scan of a trip that are not masts
     (instances of another code, within ``max_range``), with the network's labels around them."""
     rows = []
-    for k in range(int(d["n"])):
-        xyz, probs, truth = d[f"pts{k}"][:, :3], d[f"probs{k}"].astype(np.float32), d[f"truth{k}"]
+    for xyz, probs, truth, idx in _scans(d, floor):
         code, tid = truth & 0xFFFF, (truth >> 16).astype(np.int64)
         inst = np.where((code != 15) & (tid > 0), tid, 0)
-        idx = widen(probs.argmax(axis=1).astype(np.uint8), probs, floor)
         _, feats = instance_features(xyz, idx, probs, inst)
         rows.append(feats[feats[:, FEATURES.index("range_m")] <= max_range])
     return np.concatenate(rows) if rows else np.zeros((0, len(FEATURES)))

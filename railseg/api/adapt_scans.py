@@ -14,12 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from railseg.api.adapt import check_output
-from railseg.api.adapt_scans_run import ScanCard, verifier_path
+from railseg.api.adapt_scans_run import ScanCard
+from railseg.api.poles import SCAN_MODEL
 from railseg.config import Settings, as_settings
 from railseg.errors import InputError
-
-#: the scan model ``adapt_scans`` starts from unless given ``base``
-SCAN_BASE = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
+from railseg.scans.pole_verify import beside
 
 
 def check_scan_base(path: Path) -> None:
@@ -88,10 +87,10 @@ def adapt_scans(
         raise InputError(trip / "gnss.csv", "no GNSS fixes: cannot place the scans on the map")
     if not 1 <= rounds <= 2:
         raise InputError(rounds, "--rounds must be 1 (GNSS) or 2 (then a replay)")
-    base_path = Path(base) if base is not None else SCAN_BASE
+    base_path = Path(base) if base is not None else SCAN_MODEL
     check_scan_base(base_path)
     check_output(out, [trip, base_path])
-    for extra in (out.with_suffix(".json"), verifier_path(out)):
+    for extra in (out.with_suffix(".json"), beside(out)):
         check_output(extra, [trip, base_path])
     trip_data = read_trip(trip)
     settings = as_settings(config)

@@ -58,7 +58,7 @@ from railseg.scans.adapt_teacher import (
 )
 from railseg.scans.labels import label_scan
 from railseg.scans.pole_verify import MODEL as BASE_VERIFIER
-from railseg.scans.pole_verify import Verifier, load_verifier
+from railseg.scans.pole_verify import Verifier, beside, load_verifier
 from railseg.scans.verify_fit import write_verifier
 
 #: seconds kept for the final export, the check and the verifier (besides its pass)
@@ -249,18 +249,13 @@ def adapt_scans(
                 "negatives": vfit.negatives,
                 "instance_precision_recall": vfit.precision_recall,
                 "scans": len(verify_picks),
-                "file": verifier_path(out).name,
+                "file": beside(out).name,
             },
             teacher=asdict(opts.teacher),
             seconds=took,
         )
         write_model(final, out, card, vfit.verifier, opts.base_verifier)
     return card
-
-
-def verifier_path(model: Path) -> Path:
-    """Where an adapted model's pole verifier is: ``MODEL.verify.json`` beside ``MODEL.onnx``."""
-    return model.with_suffix(".verify.json")
 
 
 def write_model(
@@ -270,7 +265,7 @@ def write_model(
     card in its metadata, loaded back and checked before it replaces ``out``), each atomically;
     the model last, so that no model stands without its verifier."""
     text = json.dumps(asdict(card), indent=2)
-    vpath = verifier_path(out)
+    vpath = beside(out)
     if verifier is not None:
         write_verifier(vpath, verifier, {"adapt_scans": card.trip, **card.verifier})
     else:

@@ -26,7 +26,6 @@ from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.scans.pole_portals import merge_portals
 from railseg.scans.pole_verify import (
     MAST_FLOOR,
-    MIN_POINTS,
     Verifier,
     give_back,
     verify_poles,
@@ -116,8 +115,6 @@ def net_instances(
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence, counted=own)
     if verifier is not None:
         idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
-        size = np.bincount(inst, minlength=1)  # too small to judge: not a pole
-        idx, inst = give_back(idx, probs, inst, (inst > 0) & (size[inst] < MIN_POINTS))
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst

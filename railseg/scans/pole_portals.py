@@ -21,6 +21,8 @@ part).
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -72,16 +74,16 @@ def _beam(xyz: np.ndarray, a: tuple, b: tuple) -> tuple[np.ndarray | None, bool]
     return (beam if gap <= PORTAL_GAP or cover >= PORTAL_COVER else None), overhead
 
 
-def _head_span(pa: np.ndarray, pb: np.ndarray, heights: np.ndarray) -> bool:
-    """Do legs at ``pa`` and ``pb`` of these heights above their ground look like a head-span?"""
+def _across(pa: np.ndarray, pb: np.ndarray) -> bool:
+    """Do legs at ``pa`` and ``pb`` stand across the track at a head-span's span?"""
     u = pb - pa
     span = float(np.hypot(*u))
-    return bool(
-        HEADSPAN_SPAN[0] <= span <= HEADSPAN_SPAN[1]
-        and abs(u[0]) / span < OVERHEAD_ACROSS
-        and heights.min() >= HEADSPAN_TOP
-        and abs(heights[0] - heights[1]) <= HEADSPAN_DTOP
-    )
+    return HEADSPAN_SPAN[0] <= span <= HEADSPAN_SPAN[1] and abs(u[0]) / span < OVERHEAD_ACROSS
+
+
+def _tall_pair(ha: float, hb: float) -> bool:
+    """Are legs of these heights above their ground a head-span's?"""
+    return min(ha, hb) >= HEADSPAN_TOP and abs(ha - hb) <= HEADSPAN_DTOP
 
 
 def merge_portals(
@@ -94,14 +96,20 @@ def merge_portals(
         return idx, inst
     legs = [(trunk_axis(xyz[m]), float(xyz[m, 2].max()), m) for m in members]
     ground = LocalGround(xyz)
-    height = np.array([top - ground(axis, xyz[m]) for axis, top, m in legs])
+
+    @cache
+    def height(k: int) -> float:  # asked for only where a pair stands across the track
+        axis, top, m = legs[k]
+        return top - ground(axis, xyz[m])
+
     pairs, beams = [], []
     for i in range(len(ids)):
         for j in range(i + 1, len(ids)):
             beam, overhead = _beam(xyz, legs[i], legs[j])
             if beam is not None:
                 beams.append((i, beam))
-            if beam is not None or overhead or _head_span(legs[i][0], legs[j][0], height[[i, j]]):
+            span = _across(legs[i][0], legs[j][0]) and _tall_pair(height(i), height(j))
+            if beam is not None or overhead or span:
                 pairs.append((i, j))
     if not pairs:
         return idx, inst

@@ -121,8 +121,14 @@ def verifier_for(model: Path | str | None, given: Path | str | None = None) -> P
     writes with an adapted model), else None (the shipped one)."""
     if given is not None:
         return Path(given)
-    beside = Path(model).with_suffix(".verify.json") if model is not None else None
-    return beside if beside is not None and beside.is_file() else None
+    near = beside(model) if model is not None else None
+    return near if near is not None and near.is_file() else None
+
+
+def beside(model: Path | str) -> Path:
+    """Where a scan model's own pole verifier is: ``MODEL.verify.json`` beside ``MODEL.onnx``
+    (what ``railseg adapt-scans`` writes)."""
+    return Path(model).with_suffix(".verify.json")
 
 
 def load_verifier(path: Path | str | None = None) -> Verifier:
@@ -165,11 +171,12 @@ class LocalGround:
     GROUND_NEAR of its axis, or its own lowest point where that is lower or none is near."""
 
     def __init__(self, xyz: np.ndarray) -> None:
-        self.xyz = xyz
-        self.order = np.argsort(xyz[:, 0], kind="stable")
-        self.x = xyz[self.order, 0]
+        self.xyz, self.order, self.x = xyz, None, None  # sorted by x on the first call
 
     def __call__(self, axis: np.ndarray, points: np.ndarray) -> float:
+        if self.order is None:
+            self.order = np.argsort(self.xyz[:, 0], kind="stable")
+            self.x = self.xyz[self.order, 0]
         lo, hi = np.searchsorted(self.x, [axis[0] - GROUND_NEAR, axis[0] + GROUND_NEAR])
         box = self.xyz[self.order[lo:hi]]
         box = box[np.hypot(box[:, 0] - axis[0], box[:, 1] - axis[1]) <= GROUND_NEAR]
@@ -251,11 +258,9 @@ def verify_poles(
     inst: np.ndarray,
     verifier: Verifier,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Labels and ids with the instances the verifier rejects given back (module docstring).
-    Instances of fewer than MIN_POINTS points are kept as they are (too few to judge; the
-    caller, :func:`railseg.scans.labels.net_instances`, gives them back)."""
+    """Labels and ids with the instances the verifier rejects given back (module docstring),
+    and those of fewer than MIN_POINTS points too: too few to judge, so no pole."""
     ids, feats = instance_features(xyz, idx, probs, inst)
-    if not len(ids):
-        return idx, inst
-    bad = ids[verifier.probability(feats) < verifier.threshold]
-    return give_back(idx, probs, inst, np.isin(inst, bad) & (inst > 0))
+    bad = ids[verifier.probability(feats) < verifier.threshold] if len(ids) else ids
+    small = np.bincount(inst, minlength=1) < MIN_POINTS
+    return give_back(idx, probs, inst, (inst > 0) & (np.isin(inst, bad) | small[inst]))
