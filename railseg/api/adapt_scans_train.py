@@ -75,7 +75,7 @@ def train_scan_round(
         crop, _ = augment(scans[int(rng.integers(len(scans)))], rng, SCAN_AUGMENT)
         if len(crop) < SCAN_AUGMENT.min_points or not (crop.labels != IGNORE_INDEX).any():
             return None
-        return make_sample(crop, "scan", cfg.intensity, cfg.frame)
+        return make_sample(crop, cfg)
 
     return run_steps(
         module,

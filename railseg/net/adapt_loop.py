@@ -146,7 +146,7 @@ def train_round(
         crop, _ = augment(pool[int(rng.integers(len(pool)))], rng, aug)
         if len(crop) < aug.min_points or not (crop.labels != 255).any():
             return None
-        return make_sample(crop, "als", module.net_cfg.intensity)
+        return make_sample(crop, module.net_cfg)
 
     return run_steps(
         module,

@@ -45,15 +45,18 @@ from railseg.net.sources import Cloud
 Sample = dict[str, np.ndarray]
 
 
-def make_sample(
-    cloud: Cloud, preset: str, intensity_norm: str = "raw", frame: str = "sensor"
-) -> Sample:
-    """Features, model-frame xyz, labels and weights of a (cropped) cloud
-    (``intensity_norm`` and ``frame``: the model's ``NetConfig.intensity`` and ``.frame``)."""
-    xyz = model_frame(cloud.xyz.astype(np.float64), preset, frame) - crop_offset(cloud.xyz, preset)
-    xyz = xyz.astype(np.float32)
+def make_sample(cloud: Cloud, cfg: NetConfig) -> Sample:
+    """Features, model-frame xyz, labels and weights of a (cropped) cloud, as the model of
+    ``cfg`` reads them (its preset, frame, intensity and returns)."""
+    xyz = model_frame(cloud.xyz.astype(np.float64), cfg.preset, cfg.frame)
+    xyz = (xyz - crop_offset(cloud.xyz, cfg.preset)).astype(np.float32)
     feats = point_features(
-        xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns, intensity_norm
+        xyz,
+        cloud.intensity,
+        cloud.return_number,
+        cloud.number_of_returns,
+        cfg.intensity,
+        returns=cfg.returns,
     )
     return {"feats": feats, "xyz": xyz, "labels": cloud.labels, "weights": cloud.weights}
 
@@ -101,14 +104,12 @@ class CropDataset(Dataset):
         self,
         clouds: Sequence[Cloud],
         aug: Augment,
-        preset: str,
+        cfg: NetConfig,
         seed: int,
         samples: int,
-        intensity_norm: str = "raw",
-        frame: str = "sensor",
     ) -> None:
-        self.clouds, self.aug, self.preset, self.seed = list(clouds), aug, preset, seed
-        self.samples, self.intensity_norm, self.frame = samples, intensity_norm, frame
+        self.clouds, self.aug, self.cfg, self.seed = list(clouds), aug, cfg, seed
+        self.samples = samples
         self.order = np.random.default_rng([seed, 1 << 21]).permutation(len(self.clouds))
 
     def cloud_index(self, epoch: int, k: int) -> int:
@@ -122,7 +123,7 @@ class CropDataset(Dataset):
         epoch, k = key
         rng = np.random.default_rng([self.seed, epoch, k])
         cloud, _ = augment(self.clouds[self.cloud_index(epoch, k)], rng, self.aug)
-        return make_sample(cloud, self.preset, self.intensity_norm, self.frame)
+        return make_sample(cloud, self.cfg)
 
 
 def window_index(xyz: np.ndarray, window_m: float) -> list[np.ndarray]:
@@ -142,13 +143,10 @@ class WindowDataset(Dataset):
     def __init__(
         self,
         clouds: Sequence[Cloud],
-        preset: str,
+        cfg: NetConfig,
         window_m: float,
-        intensity_norm: str = "raw",
-        frame: str = "sensor",
     ) -> None:
-        self.clouds, self.preset, self.intensity_norm = list(clouds), preset, intensity_norm
-        self.frame = frame
+        self.clouds, self.cfg = list(clouds), cfg
         self.items = []
         for c, cloud in enumerate(self.clouds):
             parts = window_index(cloud.xyz, window_m) if window_m > 0 else [np.arange(len(cloud))]
@@ -160,7 +158,7 @@ class WindowDataset(Dataset):
     def __getitem__(self, i: int | tuple[int, int]) -> Sample:
         c, idx = self.items[i[1] if isinstance(i, tuple) else i]
         cloud, _ = augment(self.clouds[c].take(idx), np.random.default_rng(0), NO_AUGMENT)
-        return make_sample(cloud, self.preset, self.intensity_norm, self.frame)
+        return make_sample(cloud, self.cfg)
 
 
 class Collate:

@@ -13,7 +13,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from railseg.classes import NUM_CLASSES
-from railseg.net.inputs import FEATURES, IntensityNorm, ScanFrame
+from railseg.net.inputs import FEATURES, IntensityNorm, ReturnsUse, ScanFrame
 from railseg.net.voxels import size_ratios
 from railseg.section import Section
 
@@ -44,6 +44,9 @@ class NetConfig(Section):
     # "level" (heights above the track bed ahead: any mounting height and pitch alike;
     # railseg.net.inputs.model_frame)
     frame: ScanFrame = "sensor"
+    # return numbers: "read" (models exported before this field) or "ignore" (their two
+    # features always zero: surveys number returns in their own ways; railseg.net.inputs)
+    returns: ReturnsUse = "read"
 
     @model_validator(mode="after")
     def _consistent(self) -> NetConfig:

@@ -209,13 +209,7 @@ class RailDataModule(L.LightningDataModule):
         (:class:`~railseg.net.batches.EpochSampler`); ``batch_size`` is per process."""
         coll = self.collate()
         ds = CropDataset(
-            self.train_clouds,
-            self.augment,
-            self.preset,
-            self.seed,
-            self.samples_per_epoch,
-            coll.cfg.intensity,
-            coll.cfg.frame,
+            self.train_clouds, self.augment, coll.cfg, self.seed, self.samples_per_epoch
         )
         rank, world = self.shard()
         sampler = EpochSampler(len(ds), self.seed, rank=rank, world=world)
@@ -232,10 +226,7 @@ class RailDataModule(L.LightningDataModule):
         if not self.val_clouds:
             return []
         coll = self.collate()
-        cfg = coll.cfg
-        ds = WindowDataset(
-            self.val_clouds, self.preset, self.val_window_m, cfg.intensity, cfg.frame
-        )
+        ds = WindowDataset(self.val_clouds, coll.cfg, self.val_window_m)
         return DataLoader(
             ds, batch_size=1, shuffle=False, collate_fn=coll, num_workers=self.num_workers
         )

@@ -14,7 +14,10 @@ in the order of :data:`FEATURES`:
   or the file's intensity scale (a shipped model that read raw counts lost nearly every rail at
   half or twice the training scale: ``bench/results/net_intensity.md``).
 - ``return_number``: 0 for the first return, 1 for the last of several ((r-1)/(n-1));
-  ``number_of_returns``: min(n, 7) / 7; zeros where absent.
+  ``number_of_returns``: min(n, 7) / 7; zeros where absent, and always with
+  ``returns="ignore"`` (``NetConfig.returns``): a model that read them took every point of
+  several returns for a wire and lost every wire on a survey that numbers one return a
+  pulse (``docs/network.md``, "Zero-shot").
 - ``height``: height above the local ground, tanh(h / 10); ``height_near`` tanh(h / 0.5)
   (rail heads stand 0.15-0.2 m above the bed). The ground is the low quantile of each
   occupied ``GROUND_CELL`` cell, then the minimum over its 3x3 occupied neighbours (sparse
@@ -248,8 +251,17 @@ def _intensity(
     return np.clip(f, 0.0, 2.0).astype(np.float32)
 
 
-def _returns(rn: np.ndarray | None, nr: np.ndarray | None, n: int) -> tuple[np.ndarray, ...]:
-    if rn is None or nr is None:
+#: whether a model reads the return numbers (``NetConfig.returns``; module docstring)
+ReturnsUse = Literal["read", "ignore"]
+RETURNS_USES: tuple[str, ...] = get_args(ReturnsUse)
+
+
+def _returns(
+    rn: np.ndarray | None, nr: np.ndarray | None, n: int, use: str = "read"
+) -> tuple[np.ndarray, ...]:
+    if use not in RETURNS_USES:
+        raise ValueError(f"returns must be one of {RETURNS_USES}, got {use!r}")
+    if rn is None or nr is None or use == "ignore":
         return np.zeros(n, np.float32), np.zeros(n, np.float32)
     r = np.asarray(rn, np.float32)
     m = np.maximum(np.asarray(nr, np.float32), 1.0)
@@ -264,9 +276,11 @@ def point_features(
     number_of_returns: np.ndarray | None = None,
     intensity_norm: str = "raw",
     segments: Segments | None = None,
+    returns: str = "read",
 ) -> np.ndarray:
     """(N, len(FEATURES)) float32 features of points in the model frame (module docstring);
-    ``intensity_norm`` is the model's ``NetConfig.intensity``. With ``segments`` (packed
+    ``intensity_norm`` and ``returns`` are the model's ``NetConfig.intensity`` and
+    ``.returns``. With ``segments`` (packed
     blocks, each in its own frame) every run gets the features it would get alone."""
     xyz = np.asarray(xyz_local, np.float32)
     n = len(xyz)
@@ -277,7 +291,7 @@ def point_features(
     out[:, 1] = xyz[:, 1] / XY_SCALE
     out[:, 2] = xyz[:, 2] / Z_SCALE
     out[:, 3] = _intensity(intensity, n, intensity_norm, segments)
-    out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n)
+    out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n, returns)
     h = xyz[:, 2] - ground_height(xyz, segments=segments)
     out[:, 6] = np.tanh(h / 10.0)
     out[:, 7] = np.tanh(h / 0.5)

@@ -51,7 +51,7 @@ def _feeds(config_json: str) -> tuple[tuple[str, np.ndarray], ...]:
     xyz, intensity, returns, number = probe_scene()
     shift = _SCAN_SHIFT if cfg.preset == "scan" else -crop_offset(xyz, cfg.preset)
     local = model_frame(xyz + shift, cfg.preset, cfg.frame).astype(np.float32)
-    feats = point_features(local, intensity, returns, number, intensity_norm=cfg.intensity)
+    feats = point_features(local, intensity, returns, number, cfg.intensity, returns=cfg.returns)
     tables = build_tables(local, cfg.voxel_sizes, cfg.max_per_voxel, conv_scales(cfg))
     return (("feats", feats), *tables.as_inputs().items())
 

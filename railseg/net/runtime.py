@@ -209,7 +209,9 @@ class OnnxSegmenter:
         local = (p - off).astype(np.float32)
         t0 = time.perf_counter()
         attrs = [a if a is None or idx is None else a[idx] for a in extras]
-        feats = point_features(local, *attrs, intensity_norm=self.cfg.intensity, segments=seg)
+        feats = point_features(
+            local, *attrs, self.cfg.intensity, segments=seg, returns=self.cfg.returns
+        )
         self.timings["features"] += time.perf_counter() - t0
         return softmax(self.logits(local, feats, seg))
 

@@ -11,6 +11,7 @@ from railseg.classes import IGNORE_INDEX, MAST, OTHER, RAIL
 from railseg.errors import InputError, RailsegError
 from railseg.net.augment import Augment, augment
 from railseg.net.batches import Collate, CropDataset, window_index
+from railseg.net.config import PRESETS
 from railseg.net.data import RailDataModule, read_als_pseudo, read_scan_pseudo
 from railseg.net.sources import Cloud, confidence_labels, read_als_truth, read_scan_truth
 
@@ -177,13 +178,17 @@ def test_list_scans_reads_a_trip_or_a_folder_of_trips(tmp_path):
 def test_every_cloud_is_drawn_whatever_the_samples_per_epoch(n_clouds, samples):
     """The bug this guards: the k-th sample took the k-th cloud, so clouds past
     ``samples_per_epoch`` were never trained on (64 ALS tiles, 32 used)."""
-    ds = CropDataset([_cloud(10, i) for i in range(n_clouds)], Augment(), "als", 0, samples)
+    ds = CropDataset(
+        [_cloud(10, i) for i in range(n_clouds)], Augment(), PRESETS["als"], 0, samples
+    )
     epochs = -(-n_clouds // samples)  # every cloud once in this many epochs
     drawn = [ds.cloud_index(e, k) for e in range(epochs) for k in range(samples)]
     assert set(drawn) == set(range(n_clouds))
     counts = np.bincount(drawn, minlength=n_clouds)
     assert counts.max() - counts.min() <= 1  # taken round, not at random
-    again = CropDataset([_cloud(10, i) for i in range(n_clouds)], Augment(), "als", 0, samples)
+    again = CropDataset(
+        [_cloud(10, i) for i in range(n_clouds)], Augment(), PRESETS["als"], 0, samples
+    )
     assert [again.cloud_index(e, k) for e in range(epochs) for k in range(samples)] == drawn
 
 
