@@ -18,7 +18,8 @@ from railseg.api.adapt_scans_run import ScanCard
 from railseg.api.poles import SCAN_MODEL
 from railseg.config import Settings, as_settings
 from railseg.errors import InputError
-from railseg.scans.pole_verify import beside
+from railseg.scans.pole_verify import MODEL as SHIPPED_VERIFIER
+from railseg.scans.pole_verify import beside, verifier_for
 
 
 def check_scan_base(path: Path) -> None:
@@ -106,6 +107,7 @@ def adapt_scans(
         rounds=rounds,
         steps=steps,
         base=base_path,
+        base_verifier=verifier_for(base_path, settings.scans.verifier) or SHIPPED_VERIFIER,
         max_scans=max_scans,
         teacher=TeacherConfig(radius_m=radius_m),
     )

@@ -91,6 +91,21 @@ def test_adapt_scans_writes_model_card_and_verifier_and_repeats(trip, tmp_path, 
     assert len(list(labels.glob("*.label"))) == len(before)
 
 
+def test_a_base_keeps_its_own_verifier_where_none_is_refitted(trip, tmp_path):
+    import railseg
+    from railseg.scans.pole_verify import MODEL, beside
+
+    base = tmp_path / "base.onnx"
+    shutil.copy(ROOT / "railseg" / "models" / "scan.onnx", base)
+    own = json.loads(MODEL.read_text())
+    own["threshold"] = 0.123  # not the shipped verifier
+    beside(base).write_text(json.dumps(own))
+    out = tmp_path / "out.onnx"
+    card = railseg.adapt_scans(trip, out, steps=1, base=base)
+    assert not card.verifier["refitted"]  # 3 scans: too few instances to refit on
+    assert beside(out).read_bytes() == beside(base).read_bytes()
+
+
 def test_adapt_scans_refuses_bad_input_with_one_line(trip, tmp_path, capsys):
     out = tmp_path / "m.onnx"
     args = ["--steps", "1", "--no-progress"]
