@@ -1,14 +1,16 @@
 """Airborne laser scanning of a scene: flight strips, occlusion, multiple returns, thin wires.
 
 Pulses come from parallel flight strips at ``altitude`` with scan angles up to
-``max_scan_angle``; open3d's ``RaycastingScene`` finds the hits. Porous materials (vegetation,
-mesh fences) give a return with some chance and let the pulse go on, so trees give 2nd/3rd
-returns. Thin wires are inflated to the footprint radius in the ray scene; a hit on one is
-kept with probability ``wire_gain * diameter / footprint`` and snapped onto the wire axis,
-otherwise the pulse passes on to what lies below. Survey presets and parameter ranges:
-:mod:`synthetic.survey`; the error model (footprint mixing on solid surfaces, range noise by
-incidence and material, per-strip offsets, boresight and gain): :mod:`synthetic.als_errors`,
-off with ``ALSParams(errors=False)``. Tiles: :mod:`synthetic.tiles`.
+``max_scan_angle``, across the track or, with ``look_tilt_deg``, looking ahead and back by
+that much (more points on the sides of masts); open3d's ``RaycastingScene`` finds the hits.
+Porous materials (vegetation, mesh fences) give a return with some chance and let the pulse go
+on, so trees give 2nd/3rd returns. Thin wires are inflated to the footprint radius in the ray
+scene; a hit on one is kept with probability ``wire_gain * diameter / footprint`` and snapped
+onto the wire axis, otherwise the pulse passes on to what lies below. Survey presets and
+parameter ranges: :mod:`synthetic.survey`; the error model (footprint mixing on solid surfaces,
+range noise by incidence and material, per-strip offsets, boresight and gain):
+:mod:`synthetic.als_errors`, off with ``ALSParams(errors=False)``. Tiles:
+:mod:`synthetic.tiles`.
 """
 
 from __future__ import annotations
@@ -66,7 +68,11 @@ def _pulses(p: ALSParams, bbox, zref: float, rng: np.random.Generator):
         inside = (ground[:, 0] >= x0) & (ground[:, 0] < x1) & (ground[:, 1] >= y0)
         inside &= ground[:, 1] < y1
         al, an, ground = al[inside], an[inside], ground[inside]
-        org = np.column_stack([c + al[:, None] * f + ck * a, np.full(len(al), zref + h)])
+        back = al
+        if p.look_tilt_deg > 0:  # the sensor stands behind (or ahead of) the point it hits
+            look = rng.integers(-1, 2, len(al))
+            back = al - look * h * np.tan(np.radians(p.look_tilt_deg))
+        org = np.column_stack([c + back[:, None] * f + ck * a, np.full(len(al), zref + h)])
         d = np.column_stack([ground, np.full(len(al), zref)]) - org
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         out.append((org, d, np.degrees(an), np.full(len(al), k), al / p.speed + 900.0 * k))

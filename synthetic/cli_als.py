@@ -68,6 +68,16 @@ def als(
             show_default=False,
         ),
     ] = None,
+    look_tilt: Annotated[
+        float | None,
+        typer.Option(
+            help=f"Forward and backward look of the scanner, {ranged('look-tilt')}: each "
+            "pulse looks ahead, down or back by this (more points on the sides of masts); "
+            "0 unless --randomise draws it (0-20). Example: --look-tilt 15",
+            rich_help_panel=PANEL_SURVEY,
+            show_default=False,
+        ),
+    ] = None,
     ideal: Annotated[
         bool,
         typer.Option(
@@ -125,6 +135,7 @@ def als(
         ("density", density),
         ("tracks", tracks),
         ("gauge", gauge),
+        ("look-tilt", look_tilt),
     ):
         check(name, value)
     from synthetic.tiles import generate_tiles
@@ -145,5 +156,6 @@ def als(
         survey=survey.value if survey else None,
         ideal=ideal,
         randomise=randomise,
+        als_overrides=None if look_tilt is None else {"look_tilt_deg": float(look_tilt)},
     )
     print(f"wrote {len(paths)} files to {outdir}")

@@ -45,6 +45,7 @@ RANGES: dict[str, Range] = {
     "density": Range(1, 150, "pts/m²"),  # and size² x density <= 15 M points (synthetic.tiles)
     "tracks": Range(1, 4, integer=True),
     "gauge": Range(0.6, 2.0, "m"),
+    "look-tilt": Range(0, 30, "°"),
     "duration": Range(0.05, 600, "s"),  # and at least one scan period, see check_duration
     "rate-hz": Range(1, 20, "Hz"),
     "channels": Range(1, 256, integer=True),

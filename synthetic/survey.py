@@ -66,6 +66,9 @@ RANGES: dict[str, dict[str, tuple[tuple[float, float], tuple[float, float]]]] = 
 }
 
 
+#: degrees, the range ``randomise`` draws ``ALSParams.look_tilt_deg`` in
+LOOK_TILT_DEG = (0.0, 20.0)
+
 #: Return numbering conventions of ALS files (``ALSParams.returns``).
 RETURN_CONVENTIONS = ("full", "single", "first_last")
 
@@ -107,6 +110,11 @@ class ALSParams:
     # return numbering of the file: "full" (every echo, r of n), "single" (every point 1 of 1:
     # a survey that numbers no returns) or "first_last" (only the first and last echo kept)
     returns: str = "full"
+    # forward/backward look of the scan plane, degrees: 0 looks straight down across the
+    # track (every default survey); above 0 each pulse looks ahead, down or back by this
+    # (scanners that look forward and back, or oblique ones, sample masts' sides more).
+    # Drawn in 0-20 with ``randomise``
+    look_tilt_deg: float = 0.0
 
     @classmethod
     def draw(
@@ -144,6 +152,7 @@ class ALSParams:
         if randomise:  # drawn last: the draws above stay those of earlier versions
             d["material_gain"] = tuple(float(g) for g in np.exp(rng.uniform(-0.7, 0.7, 16)))
             d["returns"] = str(rng.choice(RETURN_CONVENTIONS))
+            d["look_tilt_deg"] = float(rng.uniform(*LOOK_TILT_DEG))
         m = {**d, **overrides}
         if survey != "fixed-wing" and track_heading is not None and track_point is not None:
             lo, hi = _range("n_strips", survey, randomise)

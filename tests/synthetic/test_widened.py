@@ -71,3 +71,23 @@ def test_randomise_draws_the_widened_ranges():
 def test_an_unknown_return_convention_is_refused(tmp_path):
     with pytest.raises(ValueError, match="returns must be one of"):
         _tile(tmp_path, "x", als={"returns": "all"})
+
+
+def test_a_tilted_look_puts_more_points_on_the_masts(tmp_path):
+    def masts(name, tilt):
+        las, meta = _tile(tmp_path, name, als={"density": 30.0, "look_tilt_deg": tilt})
+        assert meta["als"]["look_tilt_deg"] == tilt
+        return int((np.asarray(las.classification) == 15).sum()), len(las.points)
+
+    (flat, n_flat), (tilted, n_tilted) = masts("flat", 0.0), masts("tilt", 20.0)
+    assert tilted > 1.5 * flat  # the sides of the masts face the sensor
+    assert abs(n_tilted - n_flat) < 0.1 * n_flat  # about the same density
+    assert ALSParams.draw(np.random.default_rng(0)).look_tilt_deg == 0.0
+    drawn = [ALSParams.draw(np.random.default_rng(s), randomise=True) for s in range(50)]
+    assert (
+        0.0
+        <= min(a.look_tilt_deg for a in drawn)
+        < 5.0
+        < 15.0
+        < max(a.look_tilt_deg for a in drawn)
+    )
