@@ -27,6 +27,22 @@ class Survey(StrEnum):
     fixed_wing = "fixed-wing"
 
 
+class Returns(StrEnum):  # synthetic.survey.RETURN_CONVENTIONS
+    full = "full"
+    single = "single"
+    first_last = "first_last"
+
+
+def als_overrides(look_tilt: float | None, returns: Returns | None) -> dict | None:
+    """The survey settings given on the command line (None: every one drawn)."""
+    ov: dict = {}
+    if look_tilt is not None:
+        ov["look_tilt_deg"] = float(look_tilt)
+    if returns is not None:
+        ov["returns"] = returns.value
+    return ov or None
+
+
 def als(
     outdir: Annotated[Path, typer.Argument(help="Folder for the tiles. Example: out/als")],
     tiles: Annotated[
@@ -74,6 +90,16 @@ def als(
             help=f"Forward and backward look of the scanner, {ranged('look-tilt')}: each "
             "pulse looks ahead, down or back by this (more points on the sides of masts); "
             "0 unless --randomise draws it (0-20). Example: --look-tilt 15",
+            rich_help_panel=PANEL_SURVEY,
+            show_default=False,
+        ),
+    ] = None,
+    returns: Annotated[
+        Returns | None,
+        typer.Option(
+            help="Return numbering of the files: full (every echo, r of n), single (every "
+            "point 1 of 1) or first_last (only the first and last echo kept); full unless "
+            "--randomise draws it. Example: --returns single",
             rich_help_panel=PANEL_SURVEY,
             show_default=False,
         ),
@@ -156,6 +182,6 @@ def als(
         survey=survey.value if survey else None,
         ideal=ideal,
         randomise=randomise,
-        als_overrides=None if look_tilt is None else {"look_tilt_deg": float(look_tilt)},
+        als_overrides=als_overrides(look_tilt, returns),
     )
     print(f"wrote {len(paths)} files to {outdir}")

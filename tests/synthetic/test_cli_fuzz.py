@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from synthetic.cli import main
 from synthetic.limits import RANGES
 
-ALS = ["tiles", "seed", "start", "size", "density", "tracks", "gauge"]
+ALS = ["tiles", "seed", "start", "size", "density", "tracks", "gauge", "look-tilt"]
 TRIP = ["seed", "duration", "gauge", "channels", "columns", "hfov-deg", "rate-hz",
         "max-range-m", "gnss-rate-hz"]  # fmt: skip
 

@@ -91,3 +91,14 @@ def test_a_tilted_look_puts_more_points_on_the_masts(tmp_path):
         < 15.0
         < max(a.look_tilt_deg for a in drawn)
     )
+
+
+def test_the_command_line_sets_the_look_and_the_numbering(tmp_path, monkeypatch):
+    from synthetic.cli import main
+
+    calls = []
+    monkeypatch.setattr("synthetic.tiles.generate_tiles", lambda *a, **k: calls.append(k) or [])
+    for extra in ([], ["--look-tilt", "12.5", "--returns", "first_last"]):
+        main(["als", str(tmp_path / "out"), "--no-progress", *extra])
+    assert calls[0]["als_overrides"] is None  # drawn as before
+    assert calls[1]["als_overrides"] == {"look_tilt_deg": 12.5, "returns": "first_last"}
