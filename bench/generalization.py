@@ -40,6 +40,10 @@ FAMILIES: dict[str, list[str]] = {
     "fixed-wing": ["--seed", "7702", "--survey", "fixed-wing"],
     "sparse-8": ["--seed", "7704", "--density", "8"],
     "randomised": ["--seed", "7703", "--randomise"],
+    # the helicopter family's tiles, every point numbered 1 of 1
+    "helicopter-single": ["--seed", "7700", "--survey", "helicopter", "--returns", "single"],
+    # a scanner looking 20 degrees ahead and back (the top of the --randomise range)
+    "oblique-20": ["--seed", "7705", "--survey", "helicopter", "--look-tilt", "20"],
 }
 EXTERNAL = ROOT.parent / "shared" / "external" / "als"
 
