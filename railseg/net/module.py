@@ -85,8 +85,7 @@ class RailSegModule(L.LightningModule):
             "blocks",
             "point_width",
             "max_per_voxel",
-            "intensity",
-        )
+        )  # how the inputs are read (intensity, returns, frame) may change in fine-tuning
         ours, theirs = self.net_cfg.model_dump(), init.cfg.model_dump()
         differ = [f"{k} {ours[k]} vs {theirs[k]}" for k in arch if ours[k] != theirs[k]]
         if differ:

@@ -113,3 +113,25 @@ def test_median_model_gives_the_same_labels_at_any_intensity_scale(tmp_path) -> 
     a = seg.predict(xyz, i)[1]
     b = seg.predict(xyz, (i // 2).astype(np.uint16))[1]
     assert np.abs(a - b).max() < 1e-3
+
+
+def test_local_feature_reads_contrast_with_the_points_own_cell() -> None:
+    from railseg.net.inputs import LOCAL_CELL
+    from railseg.net.segments import Segments
+
+    rng = np.random.default_rng(3)
+    bed = np.column_stack([rng.uniform(0, LOCAL_CELL, (400, 2)), np.zeros(400)])
+    road = bed + [3 * LOCAL_CELL, 0, 0]  # a bright surface in a cell of its own
+    rail = np.column_stack([rng.uniform(0, LOCAL_CELL, 20), np.full(20, 1.0), np.full(20, 0.2)])
+    xyz = np.concatenate([bed, road, rail]).astype(np.float32)
+    i = np.concatenate([np.full(400, 8000), np.full(400, 24000), np.full(20, 24000)])
+    f = point_features(xyz, i.astype(np.uint16), intensity_norm="local")[:, COL]
+    assert np.allclose(f[400:800], 0.5) and (f[800:] > 1.4).all()  # as bright, other contrast
+    scaled = point_features(xyz, (i // 2).astype(np.uint16), intensity_norm="local")[:, COL]
+    assert np.allclose(f, scaled, atol=1e-3)
+    # packed blocks: every run gets the features it gets alone
+    seg = Segments.of_sizes(np.array([400, 420]))
+    packed = point_features(xyz, i.astype(np.uint16), intensity_norm="local", segments=seg)
+    alone = [point_features(xyz[s], i[s].astype(np.uint16), intensity_norm="local")
+             for s in (slice(0, 400), slice(400, None))]  # fmt: skip
+    assert np.array_equal(packed[:, COL], np.concatenate(alone)[:, COL])
