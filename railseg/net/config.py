@@ -13,7 +13,8 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from railseg.classes import NUM_CLASSES
-from railseg.net.inputs import FEATURES, IntensityNorm, ReturnsUse, ScanFrame
+from railseg.net.inputs import FEATURES, ScanFrame
+from railseg.net.readings import IntensityNorm, ReturnsUse
 from railseg.net.voxels import size_ratios
 from railseg.section import Section
 

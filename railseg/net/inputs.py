@@ -13,9 +13,9 @@ in the order of :data:`FEATURES`:
   (the crop or block), then clipped to [0, 2]: the feature no longer depends on the sensor's
   or the file's intensity scale (a shipped model that read raw counts lost nearly every rail at
   half or twice the training scale: ``bench/results/net_intensity.md``). With ``"local"``
-  they are divided by twice the median of the positive ones in the point's ``LOCAL_CELL`` xy
-  cell instead: a rail is bright against its own bed, a bright road or platform is not
-  against itself.
+  they are divided by twice the median of the positive ones in the point's xy cell of
+  ``readings.LOCAL_CELL`` instead: a rail is bright against its own bed, a bright road or
+  platform is not against itself. :mod:`railseg.net.readings` reads both columns.
 - ``return_number``: 0 for the first return, 1 for the last of several ((r-1)/(n-1));
   ``number_of_returns``: min(n, 7) / 7; zeros where absent, and always with
   ``returns="ignore"`` (``NetConfig.returns``): a model that read them took every point of
@@ -46,6 +46,7 @@ from railseg.features import (
     group_quantiles,
     occupied_cells,
 )
+from railseg.net.readings import intensity_feature, returns_features
 from railseg.net.segments import Segments
 from railseg.net.voxels import group_keys, pack_coords
 
@@ -72,7 +73,6 @@ GROUND_QUANTILE = 0.05
 EIGEN_VOXEL = 1.0  # m
 COLUMN_CELL = 1.0  # m
 COLUMN_QUANTILES = [0.1, 0.9]
-LOCAL_CELL = 4.0  # m: ``intensity="local"`` divides by twice the median of this xy cell
 
 
 def crop_offset(xyz: np.ndarray, preset: str) -> np.ndarray:
@@ -229,76 +229,6 @@ def model_frame(xyz: np.ndarray, preset: str, frame: str = "sensor") -> np.ndarr
     return above_plane(xyz, ground_plane(xyz))
 
 
-#: the intensity feature's reading (``NetConfig.intensity``; module docstring)
-IntensityNorm = Literal["raw", "median", "local"]
-INTENSITY_NORMS: tuple[str, ...] = get_args(IntensityNorm)
-
-
-def _local_half(xyz: np.ndarray, f: np.ndarray, segments: Segments | None) -> np.ndarray:
-    """Twice the median positive intensity of each point's ``LOCAL_CELL`` xy cell (NaN where
-    the cell has none); cells of each run of ``segments`` apart."""
-    if segments is None:
-        ids = occupied_cells(xyz[:, :2], LOCAL_CELL)[0]
-    else:
-        ids = segments.cells(xyz[:, :2], LOCAL_CELL)[0]
-    pos = f > 0
-    i, v = ids[pos], f[pos]
-    counts = np.bincount(i, minlength=int(ids.max()) + 1)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    order = np.lexsort((v, i))
-    half = np.full(len(counts), np.nan, np.float32)
-    has = counts > 0
-    lo, hi = first[has] + (counts[has] - 1) // 2, first[has] + counts[has] // 2
-    half[has] = v[order[lo]] + v[order[hi]]  # twice the median (two middle values averaged)
-    return half[ids]
-
-
-def _intensity(
-    v: np.ndarray | None,
-    n: int,
-    norm: str = "raw",
-    segments: Segments | None = None,
-    xyz: np.ndarray | None = None,
-) -> np.ndarray:
-    if norm not in INTENSITY_NORMS:
-        raise ValueError(f"intensity_norm must be one of {INTENSITY_NORMS}, got {norm!r}")
-    if v is None:
-        return np.zeros(n, np.float32)
-    v = np.asarray(v)
-    f = v.astype(np.float32) / 65535.0 if np.issubdtype(v.dtype, np.integer) else v
-    f = np.nan_to_num(np.asarray(f, np.float32), nan=0.0, posinf=0.0, neginf=0.0)
-    if norm == "local":
-        half = _local_half(xyz, f, segments)
-        f = np.where(np.isnan(half), np.float32(0.0), f / np.where(half > 0, half, 1.0))
-    elif norm == "median" and segments is not None:  # each run by its own median
-        half = 2.0 * segments.median(f, f > 0)[segments.gid]
-        f = np.where(np.isnan(half), np.float32(0.0), f / half)
-    elif norm == "median":
-        pos = f[f > 0]
-        if not len(pos):
-            return np.zeros(n, np.float32)
-        f = f / (2.0 * float(np.median(pos)))
-    return np.clip(f, 0.0, 2.0).astype(np.float32)
-
-
-#: whether a model reads the return numbers (``NetConfig.returns``; module docstring)
-ReturnsUse = Literal["read", "ignore"]
-RETURNS_USES: tuple[str, ...] = get_args(ReturnsUse)
-
-
-def _returns(
-    rn: np.ndarray | None, nr: np.ndarray | None, n: int, use: str = "read"
-) -> tuple[np.ndarray, ...]:
-    if use not in RETURNS_USES:
-        raise ValueError(f"returns must be one of {RETURNS_USES}, got {use!r}")
-    if rn is None or nr is None or use == "ignore":
-        return np.zeros(n, np.float32), np.zeros(n, np.float32)
-    r = np.asarray(rn, np.float32)
-    m = np.maximum(np.asarray(nr, np.float32), 1.0)
-    order = np.clip((r - 1.0) / np.maximum(m - 1.0, 1.0), 0.0, 1.0)
-    return order.astype(np.float32), (np.minimum(m, 7.0) / 7.0).astype(np.float32)
-
-
 def point_features(
     xyz_local: np.ndarray,
     intensity: np.ndarray | None = None,
@@ -320,8 +250,8 @@ def point_features(
     out[:, 0] = xyz[:, 0] / XY_SCALE
     out[:, 1] = xyz[:, 1] / XY_SCALE
     out[:, 2] = xyz[:, 2] / Z_SCALE
-    out[:, 3] = _intensity(intensity, n, intensity_norm, segments, xyz)
-    out[:, 4], out[:, 5] = _returns(return_number, number_of_returns, n, returns)
+    out[:, 3] = intensity_feature(intensity, n, intensity_norm, segments, xyz)
+    out[:, 4], out[:, 5] = returns_features(return_number, number_of_returns, n, returns)
     h = xyz[:, 2] - ground_height(xyz, segments=segments)
     out[:, 6] = np.tanh(h / 10.0)
     out[:, 7] = np.tanh(h / 0.5)

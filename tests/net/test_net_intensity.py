@@ -116,7 +116,7 @@ def test_median_model_gives_the_same_labels_at_any_intensity_scale(tmp_path) -> 
 
 
 def test_local_feature_reads_contrast_with_the_points_own_cell() -> None:
-    from railseg.net.inputs import LOCAL_CELL
+    from railseg.net.readings import LOCAL_CELL
     from railseg.net.segments import Segments
 
     rng = np.random.default_rng(3)
