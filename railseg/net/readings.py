@@ -9,7 +9,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from railseg.features import occupied_cells
-from railseg.net.segments import Segments
+from railseg.net.segments import Segments, group_median
 
 LOCAL_CELL = 4.0  # m: ``intensity="local"`` divides by twice the median of this xy cell
 
@@ -26,16 +26,7 @@ def _local_half(xyz: np.ndarray, f: np.ndarray, segments: Segments | None) -> np
         ids = occupied_cells(xyz[:, :2], LOCAL_CELL)[0]
     else:
         ids = segments.cells(xyz[:, :2], LOCAL_CELL)[0]
-    pos = f > 0
-    i, v = ids[pos], f[pos]
-    counts = np.bincount(i, minlength=int(ids.max()) + 1)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    order = np.lexsort((v, i))
-    half = np.full(len(counts), np.nan, np.float32)
-    has = counts > 0
-    lo, hi = first[has] + (counts[has] - 1) // 2, first[has] + counts[has] // 2
-    half[has] = v[order[lo]] + v[order[hi]]  # twice the median (two middle values averaged)
-    return half[ids]
+    return 2 * group_median(ids, f, int(ids.max()) + 1, f > 0)[ids]
 
 
 def intensity_feature(

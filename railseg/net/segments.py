@@ -41,21 +41,8 @@ class Segments:
         return np.maximum.reduceat(v, self.starts)
 
     def median(self, v: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
-        """(G,) median of ``v`` (of its ``mask`` elements) per run, as ``np.median`` gives it
-        (the mean of the two middle values of an even count; NaN where a run has none)."""
-        gid = self.gid if mask is None else self.gid[mask]
-        vals = v if mask is None else v[mask]
-        counts = np.bincount(gid, minlength=len(self))
-        first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-        s = vals[np.lexsort((vals, gid))]
-        out = np.full(len(self), np.nan, dtype=np.result_type(v.dtype, np.float32))
-        has = counts > 0
-        half, c0 = counts[has] // 2, first[has]
-        upper = s[c0 + half]
-        lower = s[c0 + np.maximum(half - 1, 0)]
-        even = counts[has] % 2 == 0
-        out[has] = np.where(even, (lower + upper) / 2, upper)
-        return out
+        """(G,) median of ``v`` (of its ``mask`` elements) per run (:func:`group_median`)."""
+        return group_median(self.gid, v, len(self), mask)
 
     def cells(self, xy: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, int]:
         """Cell id per point of (block, xy cell), sorted unique flat keys, and the key step of
@@ -100,3 +87,24 @@ class Segments:
         for r in rel:
             flat = flat * (int(r.max()) + 1) + r
         return np.unique(flat, return_inverse=True)[1].ravel()
+
+
+def group_median(
+    gid: np.ndarray, v: np.ndarray, n_groups: int, mask: np.ndarray | None = None
+) -> np.ndarray:
+    """(n_groups,) median of ``v`` (of its ``mask`` elements) per group id ``gid`` (any order),
+    as ``np.median`` gives it (the mean of the two middle values of an even count; NaN where a
+    group has none)."""
+    gid = gid if mask is None else gid[mask]
+    vals = v if mask is None else v[mask]
+    counts = np.bincount(gid, minlength=n_groups)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    s = vals[np.lexsort((vals, gid))]
+    out = np.full(n_groups, np.nan, dtype=np.result_type(v.dtype, np.float32))
+    has = counts > 0
+    half, c0 = counts[has] // 2, first[has]
+    upper = s[c0 + half]
+    lower = s[c0 + np.maximum(half - 1, 0)]
+    even = counts[has] % 2 == 0
+    out[has] = np.where(even, (lower + upper) / 2, upper)
+    return out
