@@ -18,7 +18,12 @@ therefore falls back on a class only on evidence that the network is the one wro
 - **confused**: it labels more than :data:`MAX_CONFUSED` of the teacher's points of one
   railway class as another railway class (both classes fall back: wires called masts);
 - **over-labelled**: more than :data:`MAX_SPILL` of its class points lie where the teacher is
-  sure of "other" (ballast called rail).
+  sure of "other" (ballast called rail), leaving out the points that the rules' own track
+  finder explains on the network's rails (:func:`railseg.crosscheck.excused`: the rails of a
+  track the teacher missed, and the wires and masts beside it);
+- **missed objects**: the network misses (labels under a third of) at least
+  :data:`MIN_MISSED` of the teacher's masts, and at least :data:`MAX_MISSED_SHARE` of them
+  (:func:`railseg.crosscheck.missed_instances`): a mast design it never learnt.
 
 A tile in which the teacher finds no railway at all keeps the network's labels (the teacher
 is silent there: a sparse or unusual tile), with a note. :func:`blend` gives the teacher's
@@ -40,6 +45,16 @@ MIN_COVERAGE = 0.3
 MAX_CONFUSED = 0.5
 #: ... or whose network points lie where the teacher is sure of "other" beyond this share
 MAX_SPILL = 0.5
+#: ... or of whose objects (masts) it misses at least this many
+MIN_MISSED = 2
+#: ... when they are at least this share of the teacher's objects of the class
+MAX_MISSED_SHARE = 1 / 3
+
+
+def _sure(teacher: np.ndarray, teacher_probs: np.ndarray, min_confidence: float) -> np.ndarray:
+    """Where the teacher's probability of its own label is at least ``min_confidence``."""
+    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
+    return conf[:, 0] >= min_confidence
 
 
 def _confident(
@@ -50,8 +65,7 @@ def _confident(
     net, teacher = np.asarray(net), np.asarray(teacher)
     if len(net) != len(teacher) or len(teacher_probs) != len(teacher):
         raise ValueError("net, teacher and teacher_probs need one row per point")
-    conf = np.take_along_axis(np.asarray(teacher_probs), teacher[:, None].astype(np.int64), 1)
-    sure = conf[:, 0] >= min_confidence
+    sure = _sure(teacher, teacher_probs, min_confidence)
     return net[sure], teacher[sure]
 
 
@@ -73,11 +87,23 @@ def agreement(
 
 
 def fallback_reasons(
-    net: np.ndarray, teacher: np.ndarray, teacher_probs: np.ndarray, min_confidence: float
+    net: np.ndarray,
+    teacher: np.ndarray,
+    teacher_probs: np.ndarray,
+    min_confidence: float,
+    excused: np.ndarray | None = None,
+    missed: dict[int, tuple[int, int]] | None = None,
 ) -> dict[str, str]:
     """Class name -> why ``auto`` takes the teacher's labels for it (module docstring); empty
-    where the teacher finds no railway on its confident points."""
+    where the teacher finds no railway on its confident points.
+
+    ``excused`` (N,) bool: points left out of the over-labelled share
+    (:func:`railseg.crosscheck.excused`); ``missed``: class index -> (objects the network
+    misses, the teacher's objects) (:func:`railseg.crosscheck.missed_instances`).
+    """
     n, t = _confident(net, teacher, teacher_probs, min_confidence)
+    if excused is not None:
+        excused = np.asarray(excused)[_sure(np.asarray(teacher), teacher_probs, min_confidence)]
     counts = {k: int(np.count_nonzero(t == k)) for k in classes.RAILWAY_INDICES}
     out: dict[str, str] = {}
     if not any(c >= MIN_POINTS for c in counts.values()):
@@ -98,10 +124,17 @@ def fallback_reasons(
                     out.setdefault(names[j], why)
         nk = n == k
         if counts[k] >= MIN_POINTS and np.count_nonzero(nk) >= MIN_POINTS:
-            spill = float(np.count_nonzero(nk & (t == classes.OTHER)) / np.count_nonzero(nk))
+            against = nk & (t == classes.OTHER)
+            if excused is not None:
+                against &= ~excused
+            spill = float(np.count_nonzero(against) / np.count_nonzero(nk))
             if spill > MAX_SPILL:
                 why = f"{spill:.0%} of the network's points lie where the teacher is sure of other"
                 out.setdefault(names[k], why)
+        lost, of = (missed or {}).get(k, (0, 0))
+        if lost >= MIN_MISSED and lost >= MAX_MISSED_SHARE * of:
+            why = f"the network misses {lost} of the teacher's {of} {names[k]}s"
+            out.setdefault(names[k], why)
     return out
 
 

@@ -64,10 +64,14 @@ def classify_tile(
     ``tracks`` receives the teacher's tracks (local coordinates).
     """
     xyz, codes = context if context is not None else (tile.local_xyz(), tile.classification)
-    indices, probs = classify_points(xyz, codes, settings, own=len(tile), tracks=tracks)
+    found: list[Track] = []
+    indices, probs = classify_points(xyz, codes, settings, own=len(tile), tracks=found)
+    if tracks is not None:
+        tracks.extend(found)
     if Method(method) is Method.classical:
         return indices, probs
-    return _with_network(tile, settings, Method(method), indices, probs, notes, checks)
+    teacher = (indices, probs, found)
+    return _with_network(tile, settings, Method(method), teacher, notes, checks)
 
 
 def segment_file(
@@ -142,14 +146,17 @@ def _with_network(
     tile: Tile,
     settings: Settings,
     method: Method,
-    teacher: np.ndarray,
-    teacher_probs: np.ndarray,
+    teacher_run: tuple[np.ndarray, np.ndarray, list[Track]],
     notes: list[str] | None,
     checks: dict | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The network's labels of a tile, checked against the teacher's (``auto``: blended)."""
+    """The network's labels of a tile, checked against the teacher's (its labels,
+    probabilities and tracks; ``auto``: blended)."""
     from railseg import agreement as ag
+    from railseg import crosscheck as cc
     from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
+
+    teacher, teacher_probs, teacher_tracks = teacher_run
 
     src = tile.path
     notes = notes if notes is not None else []
@@ -160,7 +167,8 @@ def _with_network(
             "finds rails poorly without (--method classical does not need them)"
         )
     net = segmenter(settings)
-    indices, probs = net.predict(tile.local_xyz(), **attrs, source=str(src))
+    xyz = tile.local_xyz()
+    indices, probs = net.predict(xyz, **attrs, source=str(src))
     if net.skipped:
         notes.append(
             f"{src}: {net.skipped:,} of {len(tile):,} points lie in "
@@ -169,7 +177,9 @@ def _with_network(
         )
     conf = settings.net.agree_confidence
     agree = ag.agreement(indices, teacher, teacher_probs, conf)
-    reasons = ag.fallback_reasons(indices, teacher, teacher_probs, conf)
+    reasons = cc.auto_reasons(
+        xyz, indices, teacher, teacher_probs, teacher_tracks, conf, settings.classical.rails
+    )
     fallback = sorted(reasons) if method is Method.auto else []
     if checks is not None:
         checks.update(agreement=agree, fallback=fallback)

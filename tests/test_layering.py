@@ -48,6 +48,7 @@ MAY_IMPORT = {
     "railseg.classes": (),
     "railseg.threads": (),
     "railseg.agreement": ("railseg.classes",),
+    "railseg.crosscheck": ("railseg.classes", "railseg.agreement", "railseg.classical"),
     "railseg.io": ("railseg.errors", "railseg.classes"),
     "railseg.io.config": ("railseg.section",),
     "railseg.features": (),
@@ -70,6 +71,7 @@ MAY_IMPORT = {
         "railseg.io",
         "railseg.classical",
         "railseg.agreement",
+        "railseg.crosscheck",
     ),
     "railseg.segment_tile": (
         *BASE,
@@ -80,6 +82,7 @@ MAY_IMPORT = {
         "railseg.config",
         "railseg.threads",
         "railseg.agreement",
+        "railseg.crosscheck",
     ),
     "railseg.segmentation": ("railseg.io", "railseg.classes", "railseg.classical.tracks"),
     "railseg.api": (

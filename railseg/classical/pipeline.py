@@ -17,9 +17,10 @@ import numpy as np
 from railseg import classes
 from railseg.classical.config import ClassicalConfig
 from railseg.classical.corridor import Corridor
+from railseg.classical.gauge import check_gauge
 from railseg.classical.labels import assign, to_probs
 from railseg.classical.masts import segment_masts
-from railseg.classical.rails import check_gauge, detect_tracks, label_rails
+from railseg.classical.rails import detect_tracks, label_rails
 from railseg.classical.tracks import Track
 from railseg.classical.wires import segment_wires
 

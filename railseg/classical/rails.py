@@ -11,13 +11,12 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 from scipy.spatial import cKDTree
 
 from railseg.classical.corridor import Corridor
+from railseg.classical.gauge import measure_gauge
 from railseg.classical.rails_config import RailsConfig
 from railseg.classical.tracker import follow_both
 from railseg.classical.tracks import Track, resample
@@ -48,46 +47,69 @@ def _paired(hist: np.ndarray, shift: int) -> np.ndarray:
 
 
 def find_seeds(p: np.ndarray, cfg: RailsConfig, bin_m: float = 0.04) -> list[tuple]:
-    """(score, centre xy, unit direction) of gauge-paired line pairs, best first."""
-    half = cfg.half_span
-    shift = int(round(half / bin_m))
+    """(score, centre xy, unit direction) of gauge-paired line pairs, best first.
+
+    The Hough runs per ``cfg.block`` square, on two grids half a block apart: a track that
+    runs along one grid's block edge has its two rails in two blocks there, and both in one
+    block of the other grid.
+    """
+    shift = int(round(cfg.half_span / bin_m))
     theta = np.radians(np.arange(0.0, 180.0, 1.0))
     normals = np.stack([-np.sin(theta), np.cos(theta)], 1)
-    ids, blocks, _ = occupied_cells(p, cfg.block)  # only blocks that hold candidates
     seeds = []
-    order = np.argsort(ids, kind="stable")
-    bounds = np.searchsorted(ids[order], np.arange(len(blocks) + 1))
-    for b in range(len(blocks)):
-        sel = order[bounds[b] : bounds[b + 1]]
-        if len(sel) < max(4 * cfg.min_support, 2 * cfg.seed_min_score):
-            continue  # each rail of a pair needs seed_min_score points
-        q = p[sel, :2] - p[sel, :2].mean(axis=0)
-        rho = q @ normals.T  # (n, T)
-        nb = int(np.ceil(2 * np.abs(rho).max() / bin_m)) + 2 * shift + 4
-        k = np.floor(rho / bin_m)
-        k += np.arange(len(theta)) * float(nb) + nb // 2  # flat (theta, bin) index
-        hist = np.bincount(k.astype(np.int64).ravel(), minlength=len(theta) * nb)
-        hist = _wrapped(hist.reshape(len(theta), nb), 1)
-        hist = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # bins j-1, j, j+1
-        if _paired(hist, shift).max() + 1e-6 < cfg.seed_min_score:
-            continue  # the background subtraction only lowers the scores
-        hist = hist.astype(float)
-        hist -= uniform_filter1d(hist, 15, axis=1, mode="constant")
-        np.maximum(hist, 0.0, out=hist)
-        pair = _paired(hist, shift)
-        for _ in range(4):  # a few tracks per block
-            ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
-            score = pair[ti, bi]
-            if score < cfg.seed_min_score:
-                break
-            r0 = (bi - nb // 2 + 0.5) * bin_m
-            on = np.abs(np.abs(rho[:, ti] - r0) - half) < 2 * bin_m
-            t = np.array([np.cos(theta[ti]), np.sin(theta[ti])])
-            along = np.median(q[on] @ t) if on.any() else 0.0
-            c = p[sel, :2].mean(axis=0) + r0 * normals[ti] + along * t
-            seeds.append((float(score), c, t))
-            pair[max(ti - 10, 0) : ti + 11, max(bi - shift, 0) : bi + shift + 1] = 0.0
+    if len(p) == 0:
+        return seeds
+    lo = np.floor(p[:, :2].min(axis=0) / cfg.block) * cfg.block
+    for offset in (0.0, 0.5 * cfg.block):
+        ids, blocks, _ = occupied_cells(p, cfg.block, lo - offset)  # blocks with candidates
+        order = np.argsort(ids, kind="stable")
+        bounds = np.searchsorted(ids[order], np.arange(len(blocks) + 1))
+        for b in range(len(blocks)):
+            sel = order[bounds[b] : bounds[b + 1]]
+            if len(sel) >= max(4 * cfg.min_support, 2 * cfg.seed_min_score):
+                seeds += _block_seeds(p[sel, :2], cfg, shift, theta, normals, bin_m)
     seeds.sort(key=lambda s: -s[0])
+    return seeds
+
+
+def _block_seeds(
+    xy: np.ndarray,
+    cfg: RailsConfig,
+    shift: int,
+    theta: np.ndarray,
+    normals: np.ndarray,
+    bin_m: float,
+) -> list[tuple]:
+    """Up to four seeds of one block's candidates (each rail of a pair needs
+    ``seed_min_score`` points)."""
+    half = cfg.half_span
+    q = xy - xy.mean(axis=0)
+    rho = q @ normals.T  # (n, T)
+    nb = int(np.ceil(2 * np.abs(rho).max() / bin_m)) + 2 * shift + 4
+    k = np.floor(rho / bin_m)
+    k += np.arange(len(theta)) * float(nb) + nb // 2  # flat (theta, bin) index
+    hist = np.bincount(k.astype(np.int64).ravel(), minlength=len(theta) * nb)
+    hist = _wrapped(hist.reshape(len(theta), nb), 1)
+    hist = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # bins j-1, j, j+1
+    if _paired(hist, shift).max() + 1e-6 < cfg.seed_min_score:
+        return []  # the background subtraction only lowers the scores
+    hist = hist.astype(float)
+    hist -= uniform_filter1d(hist, 15, axis=1, mode="constant")
+    np.maximum(hist, 0.0, out=hist)
+    pair = _paired(hist, shift)
+    seeds = []
+    for _ in range(4):  # a few tracks per block
+        ti, bi = np.unravel_index(np.argmax(pair), pair.shape)
+        score = pair[ti, bi]
+        if score < cfg.seed_min_score:
+            break
+        r0 = (bi - nb // 2 + 0.5) * bin_m
+        on = np.abs(np.abs(rho[:, ti] - r0) - half) < 2 * bin_m
+        t = np.array([np.cos(theta[ti]), np.sin(theta[ti])])
+        along = np.median(q[on] @ t) if on.any() else 0.0
+        c = xy.mean(axis=0) + r0 * normals[ti] + along * t
+        seeds.append((float(score), c, t))
+        pair[max(ti - 10, 0) : ti + 11, max(bi - shift, 0) : bi + shift + 1] = 0.0
     return seeds
 
 
@@ -104,7 +126,8 @@ def _to_track(rows: np.ndarray, cfg: RailsConfig) -> Track | None:
     track = Track.from_axis(axis, half, confidence=float(ok.mean()))
     track.left[:, 2] += 0.5 * cant
     track.right[:, 2] -= 0.5 * cant
-    return track if track.length >= cfg.min_length else None
+    keep = track.length >= cfg.min_length and track.confidence >= cfg.min_confidence
+    return track if keep else None
 
 
 def _smooth(values: np.ndarray, weights: np.ndarray, half: int) -> np.ndarray:
@@ -175,11 +198,18 @@ def density_scaled(ids: np.ndarray, cfg: RailsConfig) -> RailsConfig:
     return cfg.model_copy(update=update)
 
 
-def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
-    """Tracks (any number, any heading, curved, graded) in a local-coordinate tile."""
+def detect_tracks(
+    xyz: np.ndarray, cfg: RailsConfig, candidates: np.ndarray | None = None
+) -> list[Track]:
+    """Tracks (any number, any heading, curved, graded) in a local-coordinate tile.
+
+    ``candidates``: the indices of the points that may be rail heads, instead of
+    :func:`rail_candidates` (another labeller's rail points, to be checked for gauge-paired
+    lines: :mod:`railseg.agreement`).
+    """
     ids = occupied_cells(xyz, cfg.cell)[0]
     cfg = density_scaled(ids, cfg)
-    cand = rail_candidates(xyz, cfg, ids)
+    cand = rail_candidates(xyz, cfg, ids) if candidates is None else np.asarray(candidates)
     if len(cand) < 4 * cfg.min_support:
         return []
     pts = np.asarray(xyz[cand], dtype=np.float64)
@@ -196,49 +226,6 @@ def detect_tracks(xyz: np.ndarray, cfg: RailsConfig) -> list[Track]:
     for t in tracks:
         t.gauge = measure_gauge(t, pts, tree, cfg)
     return tracks
-
-
-def measure_gauge(track: Track, pts: np.ndarray, tree: cKDTree, cfg: RailsConfig) -> float:
-    """Median inner-face gauge (m) of a fitted track over its 10 m sections; NaN if unknown.
-
-    Per section: the distance between the two rail lines minus the head width, plus how far
-    each rail's head points (within ``search_tol``) lie outside its line, so a gauge the
-    tracker was not set for is measured too.
-    """
-    vert = np.arange(len(track.axis)) // 10
-    outward = []
-    for line, side in ((track.left, 1.0), (track.right, -1.0)):
-        tang = np.gradient(line[:, :2], axis=0)
-        tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-9)
-        near = tree.query_ball_point(line[:, :2], 0.5)
-        idx = np.unique(np.concatenate([np.asarray(i, dtype=np.int64) for i in near]))
-        med = np.full(vert[-1] + 1, np.nan)
-        if len(idx):
-            _, j = cKDTree(line[:, :2]).query(pts[idx, :2])
-            rel = pts[idx] - line[j]
-            out = side * (tang[j, 0] * rel[:, 1] - tang[j, 1] * rel[:, 0])
-            ok = (np.abs(out) < cfg.search_tol) & (np.abs(rel[:, 2]) < 0.06)
-            for k in np.unique(vert[j[ok]]):
-                sel = out[ok][vert[j[ok]] == k]
-                med[k] = np.median(sel) if len(sel) >= 3 else np.nan
-        outward.append(med)
-    width = np.linalg.norm(track.left[:, :2] - track.right[:, :2], axis=1)
-    width = np.bincount(vert, width) / np.bincount(vert)
-    gauge = width - cfg.head_width + outward[0] + outward[1]
-    return float(np.nanmedian(gauge)) if np.isfinite(gauge).any() else float("nan")
-
-
-def check_gauge(tracks: list[Track], cfg: RailsConfig) -> None:
-    """Warn when the measured gauge is off the setting by > ``gauge_warn`` on most track."""
-    total = sum(t.length for t in tracks)
-    off = [t for t in tracks if abs(t.gauge - cfg.gauge) > cfg.gauge_warn]
-    if total >= max(cfg.gauge_warn_length, 1e-9) and sum(t.length for t in off) > 0.5 * total:
-        measured = float(np.median([t.gauge for t in off]))
-        warnings.warn(
-            f"measured track gauge {measured:.3f} m differs from the setting "
-            f"rails.gauge={cfg.gauge:.3f} m on most of the track; set rails.gauge",
-            stacklevel=2,
-        )
 
 
 def label_rails(

@@ -46,6 +46,13 @@ class RailsConfig(Section):
     min_support: int = Field(4, ge=1, description="rail points a window needs to continue")
     max_gap: float = Field(16.0, gt=0, description="m the tracker coasts without support")
     min_length: float = Field(20.0, gt=0, description="shortest track kept (m)")
+    min_confidence: float = Field(
+        0.45,
+        ge=0,
+        le=1,
+        description="a track whose rails the tracker found on under this share of its steps "
+        "is dropped (ground edges, kerbs)",
+    )
     top_offset: float = Field(0.01, description="rail top above the mean of head points (m)")
     label_profile: list[tuple[float, float]] = Field(
         [(0.06, 0.22), (0.075, 0.20), (0.09, 0.175)],

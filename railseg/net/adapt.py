@@ -33,6 +33,7 @@ import numpy as np
 from railseg import agreement as ag
 from railseg.classes import IGNORE_INDEX, RAILWAY_INDICES
 from railseg.classical.config import ClassicalConfig
+from railseg.crosscheck import auto_reasons
 from railseg.errors import InputError, RailsegError
 from railseg.io.atomic import atomic_path
 from railseg.net.adapt_loop import train_round
@@ -114,13 +115,15 @@ def teach(
     out = []
     for path in paths:
         cloud, codes = read_als(path)
-        idx, probs = classify(cloud.xyz, codes, cfg)
+        tracks: list = []
+        idx, probs = classify(cloud.xyz, codes, cfg, tracks=tracks)
         target, target_probs = idx, probs
         if base is not None:
             n, nprobs = base.predict(
                 cloud.xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns
             )
-            why = ag.fallback_reasons(n, idx, probs, opts.min_confidence)
+            conf = opts.min_confidence
+            why = auto_reasons(cloud.xyz, n, idx, probs, tracks, conf, cfg.rails)
             target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why))
         cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
         sure = cloud.labels != IGNORE_INDEX

@@ -93,3 +93,35 @@ def test_labels_cover_head_web_and_foot(small_tile):
 def test_no_tracks_on_flat_ground():
     xyz = flat_ground() - [85000.0, 446000.0, 0.0]
     assert detect_tracks(xyz, RailsConfig()) == []
+
+
+def _straight_tracks(axes_x: list[float], seed: int = 0) -> np.ndarray:
+    """Rail heads and ballast of straight tracks along y (axes at ``axes_x``), 0-100 m."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(min(axes_x) - 4, max(axes_x) + 4, 60_000)
+    y = rng.uniform(0, 100, len(x))
+    lat = np.min(np.abs(x[:, None] - np.array(axes_x)), axis=1)
+    head = np.abs(lat - HALF_SPAN) < 0.036
+    z = -0.2 + rng.normal(0, 0.015, len(x)) + np.where(head, 0.2, 0.0)
+    return np.column_stack([x, y, z])
+
+
+def test_finds_a_track_along_a_seed_block_edge():
+    """Two tracks 4 m apart, the second on the edge x = 24 m of the 24 m seed blocks: its two
+    rails fall in two blocks of that grid, and the other grid (half a block off) finds it."""
+    cfg = RailsConfig()
+    xyz = _straight_tracks([20.0, 24.0])
+    found = sorted(float(np.median(t.axis[:, 0])) for t in detect_tracks(xyz, cfg))
+    assert np.allclose(found, [20.0, 24.0], atol=0.03)
+    assert cfg.block == 24.0 and np.floor(xyz[:, 0].min() / cfg.block) == 0  # the edge at 24
+
+
+def test_a_track_supported_on_under_min_confidence_of_its_length_is_dropped():
+    """Rail heads on 6 m of every 20 m: the tracker coasts across the 14 m gaps, and finds
+    rails on part of its steps only; with min_confidence above that share the track is dropped."""
+    xyz = _straight_tracks([20.0])
+    gap = (xyz[:, 1] % 20 > 6) & (np.abs(np.abs(xyz[:, 0] - 20.0) - HALF_SPAN) < 0.036)
+    xyz[gap, 2] -= 0.2  # rail heads flattened into the ballast
+    (track,) = detect_tracks(xyz, RailsConfig(min_confidence=0.0))
+    assert track.length > 50 and track.confidence < 0.8
+    assert detect_tracks(xyz, RailsConfig(min_confidence=track.confidence + 0.01)) == []

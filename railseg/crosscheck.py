@@ -1,0 +1,129 @@
+"""The geometry behind ``--method auto``'s checks (:mod:`railseg.agreement`).
+
+Two facts that the labels alone do not show:
+
+- **Where the teacher is not sure of "other".** The rules label nothing on a track they did
+  not find, and there their "other" is silence, not evidence. :func:`excused` runs the rules'
+  own track finder on the points the *network* calls rail (gauge-paired lines,
+  :func:`railseg.classical.rails.detect_tracks`) and returns the points such a track explains:
+  the network's rail points on its rail lines, and, around a track of the network's that the
+  teacher did not find, every point nearer to it than to the teacher's tracks. Bright ground
+  that a network calls rail forms no gauge-paired lines and stays unexcused.
+- **Which masts the network misses.** :func:`missed_instances` splits the teacher's points of
+  a class into objects (groups of points within :data:`LINK_M` in plan) and counts those of
+  which the network labels under :data:`MIN_COVERAGE` of the points: a mast the network does
+  not see at all, as on surveys whose masts look unlike any it trained on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from railseg import agreement as ag
+from railseg import classes
+from railseg.classical.rails import detect_tracks
+from railseg.classical.rails_config import RailsConfig
+from railseg.classical.tracks import Track, resample
+
+#: A network rail point within this (m, in plan) of a rail line of its own tracks is explained
+RAIL_TOL = 0.3
+#: ... and within this of the line's height (m)
+RAIL_DZ = 0.5
+#: A track of the network's is one the teacher lacks where its axis lies this far (m) from
+#: every axis of the teacher's, on most of its length
+NEW_TRACK_M = 1.5
+#: Around a track the teacher lacks, points this near its axis (m, in plan) are excused: its
+#: wires, cantilevers and masts (masts stand 2.5-4.5 m beside the axis)
+REACH_M = 5.0
+#: Points of one object lie within this (m, in plan) of another point of it
+LINK_M = 0.8
+#: The fewest points an object needs to count
+MIN_OBJECT_POINTS = 10
+#: An object of which the network labels under this share is missed
+MIN_COVERAGE = 0.3
+
+
+def network_tracks(xyz: np.ndarray, net: np.ndarray, cfg: RailsConfig) -> list[Track]:
+    """The tracks whose gauge-paired rail lines the network's rail points form."""
+    rails = np.flatnonzero(np.asarray(net) == classes.RAIL)
+    if len(rails) < 4 * cfg.min_support:
+        return []
+    return detect_tracks(np.asarray(xyz, np.float64), cfg, rails)
+
+
+def _lines(tracks: list[Track], which: str) -> np.ndarray:
+    if which == "rails":
+        return np.concatenate([resample(r, 0.25) for t in tracks for r in (t.left, t.right)])
+    return np.concatenate([resample(t.axis, 0.5) for t in tracks])
+
+
+def excused(
+    xyz: np.ndarray, net: np.ndarray, teacher_tracks: list[Track], cfg: RailsConfig
+) -> np.ndarray:
+    """(N,) bool: the points where the teacher's "other" is no evidence against the network
+    (module docstring)."""
+    xyz, net = np.asarray(xyz, np.float64), np.asarray(net)
+    out = np.zeros(len(xyz), bool)
+    own = network_tracks(xyz, net, cfg)
+    if not own:
+        return out
+    rails = np.flatnonzero(net == classes.RAIL)
+    lines = _lines(own, "rails")
+    d, j = cKDTree(lines[:, :2]).query(xyz[rails, :2])
+    out[rails[(d < RAIL_TOL) & (np.abs(xyz[rails, 2] - lines[j, 2]) < RAIL_DZ)]] = True
+    if teacher_tracks:
+        theirs = cKDTree(_lines(teacher_tracks, "axis")[:, :2])
+        new = [t for t in own if np.median(theirs.query(t.axis[:, :2])[0]) > NEW_TRACK_M]
+    else:
+        theirs, new = None, own
+    if not new:
+        return out
+    d_new = cKDTree(_lines(new, "axis")[:, :2]).query(xyz[:, :2])[0]
+    near = d_new < REACH_M
+    if theirs is not None:
+        near &= d_new < theirs.query(xyz[:, :2])[0]
+    return out | near
+
+
+def objects(xy: np.ndarray) -> np.ndarray:
+    """An object id per point: points linked within :data:`LINK_M` in plan share one."""
+    xy = np.asarray(xy, np.float64)
+    if len(xy) == 0:
+        return np.zeros(0, np.int64)
+    pairs = cKDTree(xy[:, :2]).query_pairs(LINK_M, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(xy),) * 2)
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def missed_instances(
+    xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int
+) -> tuple[int, int]:
+    """(missed, objects): how many of the teacher's objects of class ``k`` (of at least
+    :data:`MIN_OBJECT_POINTS` points) the network labels under :data:`MIN_COVERAGE` of."""
+    pts = np.flatnonzero(np.asarray(teacher) == k)
+    ids = objects(np.asarray(xyz)[pts, :2])
+    if len(ids) == 0:
+        return 0, 0
+    size = np.bincount(ids)
+    hit = np.bincount(ids, weights=(np.asarray(net)[pts] == k).astype(float), minlength=len(size))
+    big = size >= MIN_OBJECT_POINTS
+    return int(np.count_nonzero(big & (hit < MIN_COVERAGE * size))), int(np.count_nonzero(big))
+
+
+def auto_reasons(
+    xyz: np.ndarray,
+    net: np.ndarray,
+    teacher: np.ndarray,
+    teacher_probs: np.ndarray,
+    teacher_tracks: list[Track],
+    min_confidence: float,
+    cfg: RailsConfig,
+) -> dict[str, str]:
+    """:func:`railseg.agreement.fallback_reasons` with this module's two checks: what
+    ``--method auto`` and ``railseg adapt``'s teacher (with ``--base``) fall back on."""
+    excuse = excused(xyz, net, teacher_tracks, cfg)
+    missed = {classes.MAST: missed_instances(xyz, net, teacher, classes.MAST)}
+    return ag.fallback_reasons(net, teacher, teacher_probs, min_confidence, excuse, missed)

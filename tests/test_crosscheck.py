@@ -1,0 +1,92 @@
+"""The geometry behind --method auto's checks (railseg/crosscheck.py): the network's own tracks
+excuse a track the teacher missed, and masts the network does not see are counted."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg import agreement as ag
+from railseg import classes
+from railseg import crosscheck as cc
+from railseg.classical.labels import to_probs
+from railseg.classical.rails import detect_tracks
+from railseg.classical.rails_config import RailsConfig
+
+CFG = RailsConfig()
+HALF = CFG.half_span
+
+
+def _two_tracks(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Ballast, rail heads and contact wires of two straight tracks along y (axes x = 10 and
+    x = 14.5), and bright ground patches at x = 25-30; (xyz, truth indices)."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(5, 32, 80_000), rng.uniform(0, 100, 80_000)
+    lat = np.minimum(np.abs(x - 10.0), np.abs(x - 14.5))
+    head = (np.abs(lat - HALF) < 0.036) & (x < 20)
+    z = -0.2 + rng.normal(0, 0.015, len(x)) + np.where(head, 0.2, 0.0)
+    wire_x = np.repeat([10.0, 14.5], [200, 400])  # the second wire scanned twice as densely
+    wire_y = np.concatenate([np.linspace(0, 100, 200), np.linspace(0, 100, 400)])
+    wire = np.column_stack([wire_x, wire_y, np.full(600, 5.5)])
+    xyz = np.vstack([np.column_stack([x, y, z]), wire])
+    truth = np.concatenate([np.where(head, classes.RAIL, classes.OTHER), np.full(600, 2)])
+    return xyz, truth.astype(np.uint8)
+
+
+def test_a_track_the_teacher_missed_is_excused_bright_ground_is_not():
+    xyz, truth = _two_tracks()
+    teacher = truth.copy()
+    teacher[(xyz[:, 0] > 12.25)] = classes.OTHER  # the teacher found the track at x = 10 only
+    teacher_tracks = detect_tracks(xyz[xyz[:, 0] < 12.25], CFG)
+    assert len(teacher_tracks) == 1
+    net = truth.copy()
+    blobs = (xyz[:, 0] > 25) & (xyz[:, 0] < 30) & (xyz[:, 1] % 20 < 8)
+    net[blobs] = classes.RAIL  # bright ground the network calls rail
+    ok = cc.excused(xyz, net, teacher_tracks, CFG)
+    second = xyz[:, 0] > 12.25
+    assert ok[(truth == classes.RAIL) & second].mean() > 0.95  # its rails
+    assert ok[(truth == 2) & second].all()  # its wires
+    assert not ok[blobs].any()  # no gauge-paired lines in bright ground
+    assert not ok[(truth == 2) & ~second].any()  # the teacher's own track is the teacher's
+    probs = to_probs(teacher, np.ones(len(teacher), np.float32))
+    without = ag.fallback_reasons(net, teacher, probs, 0.5)
+    with_ = ag.fallback_reasons(net, teacher, probs, 0.5, ok)
+    assert {"rail", "contact_wire"} <= set(without)
+    assert "contact_wire" not in with_  # the missed track's wires are no spill
+    net_only_tracks = truth.copy()
+    assert ag.fallback_reasons(net_only_tracks, teacher, probs, 0.5, ok) == {}
+
+
+def test_no_tracks_in_the_networks_rails_excuse_nothing():
+    xyz, truth = _two_tracks()
+    none = np.zeros(len(xyz), np.uint8)
+    assert not cc.excused(xyz, none, [], CFG).any()
+    assert cc.network_tracks(xyz, none, CFG) == []
+
+
+def _masts(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` mast columns of 60 points each, 50 m apart; (xyz, object id)."""
+    xyz = np.concatenate(
+        [
+            np.column_stack(
+                [rng.normal(50 * i, 0.1, 60), rng.normal(3.5, 0.1, 60), rng.uniform(0, 8, 60)]
+            )
+            for i in range(n)
+        ]  # fmt: skip
+    )
+    return xyz, np.repeat(np.arange(n), 60)
+
+
+def test_missed_masts_are_counted_and_fall_back():
+    rng = np.random.default_rng(1)
+    xyz, ids = _masts(6, rng)
+    teacher = np.full(len(xyz), classes.MAST, np.uint8)
+    net = teacher.copy()
+    net[np.isin(ids, [0, 1, 2])] = classes.OTHER  # three masts unseen
+    net[(ids == 3) & (rng.random(len(xyz)) < 0.5)] = classes.OTHER  # one half seen: not missed
+    assert cc.missed_instances(xyz, net, teacher, classes.MAST) == (3, 6)
+    assert len(np.unique(cc.objects(xyz[:, :2]))) == 6
+    probs = to_probs(teacher, np.ones(len(teacher), np.float32))
+    why = ag.fallback_reasons(net, teacher, probs, 0.5, missed={classes.MAST: (3, 6)})
+    assert "misses 3 of the teacher's 6 masts" in why["mast"]
+    one = ag.fallback_reasons(net, teacher, probs, 0.5, missed={classes.MAST: (1, 6)})
+    assert "mast" not in one  # a single mast is no evidence (a pole the rules took for one)
