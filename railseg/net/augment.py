@@ -31,7 +31,9 @@ class Augment:
     subsampling (time per step on a 2-core CPU). ``intensity_gain``: all intensities times
     1 +- up to this; ``intensity_gamma``: raised to exp(u), u uniform in +- this (the contrast
     between materials differs between sensors); ``intensity_drop``: the probability that a
-    crop has none (all zeros, as a file without intensities is read).
+    crop has none (all zeros, as a file without intensities is read); ``intensity_noise``:
+    each point's intensity times exp(N(0, sigma)), sigma uniform in 0..this per crop (surveys
+    whose ground returns vary by a factor of three, so that brightness alone is no rail).
 
     Survey conventions that one generator holds fixed (``docs/network.md``, "Zero-shot"):
     ``class_intensity``: the intensities of each class's points times exp(u), u uniform in
@@ -62,6 +64,7 @@ class Augment:
     intensity_gain: float = 0.1
     intensity_gamma: float = 0.0
     intensity_drop: float = 0.0
+    intensity_noise: float = 0.0
     class_intensity: float = 0.0
     returns_single: float = 0.0
     returns_drop: float = 0.0
@@ -158,6 +161,11 @@ def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud
     if aug.intensity_gamma > 0:
         gamma = np.exp(rng.uniform(-aug.intensity_gamma, aug.intensity_gamma))
         out.intensity = np.power(np.maximum(out.intensity, 0.0), gamma).astype(np.float32)
+    if aug.intensity_noise > 0:
+        sigma = rng.uniform(0.0, aug.intensity_noise)
+        out.intensity = (out.intensity * np.exp(rng.normal(0.0, sigma, len(xyz)))).astype(
+            np.float32
+        )
     if aug.class_intensity > 0:
         gains = np.exp(rng.uniform(-aug.class_intensity, aug.class_intensity, 256))
         out.intensity = (out.intensity * gains[out.labels]).astype(np.float32)

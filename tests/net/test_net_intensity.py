@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -95,6 +96,24 @@ def test_intensity_gamma_and_drop_are_seeded() -> None:
     for r in kept:
         assert (np.diff(r[order]) >= 0).all()
     assert any(not np.allclose(r, c.intensity) for r in kept)
+
+
+def test_intensity_noise_is_per_point_seeded_and_spread_up_to_its_bound() -> None:
+    """Each point's intensity times exp(N(0, sigma)), sigma drawn in 0..intensity_noise per
+    crop: the order of the intensities changes, their logs spread by at most about sigma."""
+    aug = Augment(crop="none", rotate_deg=0, flip=False, scale_min=1, scale_max=1, jitter=0,
+                  dropout=0, density_min=1, intensity_gain=0, intensity_noise=0.5,
+                  max_points=0)  # fmt: skip
+    c = _cloud(4000)
+    runs = [augment(c, np.random.default_rng(s), aug)[0].intensity for s in range(6)]
+    again = [augment(c, np.random.default_rng(s), aug)[0].intensity for s in range(6)]
+    assert all(np.array_equal(a, b) for a, b in zip(runs, again, strict=True))
+    spread = [float(np.std(np.log(r / c.intensity))) for r in runs]
+    assert all(0.0 <= s < 0.5 * 1.1 for s in spread) and max(spread) > 0.05
+    order = np.argsort(c.intensity, kind="stable")
+    assert any((np.diff(r[order]) < 0).any() for r in runs)  # brightness no longer ranks
+    off = augment(c, np.random.default_rng(0), replace(aug, intensity_noise=0.0))[0]
+    assert np.array_equal(off.intensity, c.intensity)
 
 
 def test_median_model_gives_the_same_labels_at_any_intensity_scale(tmp_path) -> None:
