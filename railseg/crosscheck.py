@@ -127,3 +127,41 @@ def auto_reasons(
     excuse = excused(xyz, net, teacher_tracks, cfg)
     missed = {classes.MAST: missed_instances(xyz, net, teacher, classes.MAST)}
     return ag.fallback_reasons(net, teacher, teacher_probs, min_confidence, excuse, missed)
+
+
+def seen_in_part(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int) -> np.ndarray:
+    """(N,) bool: the teacher's points of class ``k`` that the network calls "other", on
+    objects of which it labels at least :data:`MIN_COVERAGE` as ``k`` itself (a mast that both
+    see, whose foot or top only the teacher labels)."""
+    net, teacher = np.asarray(net), np.asarray(teacher)
+    out = np.zeros(len(net), bool)
+    pts = np.flatnonzero(teacher == k)
+    ids = objects(np.asarray(xyz)[pts, :2])
+    if len(ids) == 0:
+        return out
+    size = np.bincount(ids)
+    hit = np.bincount(ids, weights=(net[pts] == k).astype(float), minlength=len(size))
+    seen = (size >= MIN_OBJECT_POINTS) & (hit >= MIN_COVERAGE * size)
+    out[pts[seen[ids] & (net[pts] == classes.OTHER)]] = True
+    return out
+
+
+def auto_blend(
+    xyz: np.ndarray,
+    net: np.ndarray,
+    net_probs: np.ndarray | None,
+    teacher: np.ndarray,
+    teacher_probs: np.ndarray,
+    fallback: list[str],
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`railseg.agreement.blend`, and where masts do not fall back, the teacher's labels
+    on the masts the network sees in part (:func:`seen_in_part`)."""
+    idx, probs = ag.blend(net, net_probs, teacher, teacher_probs, fallback)
+    if classes.NAMES[classes.MAST] in fallback:
+        return idx, probs
+    fill = seen_in_part(xyz, net, teacher, classes.MAST)
+    idx[fill] = classes.MAST
+    if probs is not None and fill.any():
+        probs = np.array(probs, copy=True)  # blend may hand back the network's own array
+        probs[fill] = np.asarray(teacher_probs)[fill]
+    return idx, probs

@@ -192,7 +192,9 @@ def _with_network(
             f"{src}: the classical teacher finds no railway here and the network does; "
             "its labels are kept unchecked"
         )
-    return ag.blend(indices, probs, teacher, teacher_probs, fallback)
+    if method is not Method.auto:
+        return indices, probs
+    return cc.auto_blend(xyz, indices, probs, teacher, teacher_probs, fallback)
 
 
 def _any_positive(values: np.ndarray | None) -> bool:

@@ -90,3 +90,24 @@ def test_missed_masts_are_counted_and_fall_back():
     assert "misses 3 of the teacher's 6 masts" in why["mast"]
     one = ag.fallback_reasons(net, teacher, probs, 0.5, missed={classes.MAST: (1, 6)})
     assert "mast" not in one  # a single mast is no evidence (a pole the rules took for one)
+
+
+def test_auto_completes_the_masts_the_network_sees_in_part_and_no_others():
+    rng = np.random.default_rng(2)
+    xyz, ids = _masts(4, rng)
+    teacher = np.full(len(xyz), classes.MAST, np.uint8)
+    net = teacher.copy()
+    low = xyz[:, 2] < 3.0
+    net[(ids == 0) & low] = classes.OTHER  # mast 0: its foot unseen
+    net[ids == 1] = classes.OTHER  # mast 1: unseen (a pole the rules may have taken for a mast)
+    net[(ids == 2) & low] = classes.CONTACT_WIRE  # mast 2: its foot called another class
+    net_probs = to_probs(net, np.ones(len(net), np.float32))
+    before = net_probs.copy()
+    probs = to_probs(teacher, np.full(len(teacher), 0.9, np.float32))
+    fill = cc.seen_in_part(xyz, net, teacher, classes.MAST)
+    assert np.array_equal(fill, (ids == 0) & low)
+    idx, out = cc.auto_blend(xyz, net, net_probs, teacher, probs, [])
+    assert np.array_equal(idx[fill], teacher[fill]) and np.array_equal(idx[~fill], net[~fill])
+    assert np.allclose(out[fill], probs[fill]) and np.array_equal(net_probs, before)
+    idx, _ = cc.auto_blend(xyz, net, net_probs, teacher, probs, ["mast"])
+    assert np.array_equal(idx, teacher)  # a fallback takes the teacher's masts whole
