@@ -10,7 +10,7 @@ Two facts that the labels alone do not show:
   teacher did not find, every point nearer to it than to the teacher's tracks. Bright ground
   that a network calls rail forms no gauge-paired lines and stays unexcused.
 - **Which masts the network misses.** :func:`missed_instances` splits the teacher's points of
-  a class into objects (groups of points within :data:`LINK_M` in plan) and counts those of
+  a class into objects (groups of touching :data:`LINK_M` cells in plan) and counts those of
   which the network labels under :data:`MIN_COVERAGE` of the points: a mast the network does
   not see at all, as on surveys whose masts look unlike any it trained on.
 """
@@ -38,7 +38,7 @@ NEW_TRACK_M = 1.5
 #: Around a track the teacher lacks, points this near its axis (m, in plan) are excused: its
 #: wires, cantilevers and masts (masts stand 2.5-4.5 m beside the axis)
 REACH_M = 5.0
-#: Points of one object lie within this (m, in plan) of another point of it
+#: Objects are groups of touching cells of this edge (m, in plan)
 LINK_M = 0.8
 #: The fewest points an object needs to count
 MIN_OBJECT_POINTS = 10
@@ -89,13 +89,27 @@ def excused(
 
 
 def objects(xy: np.ndarray) -> np.ndarray:
-    """An object id per point: points linked within :data:`LINK_M` in plan share one."""
+    """An object id per point: points in touching :data:`LINK_M` cells (in plan, the eight
+    around a cell included) share one. Linear in the points: a dense mast of thousands of
+    points is a handful of cells, not millions of point pairs."""
     xy = np.asarray(xy, np.float64)
     if len(xy) == 0:
         return np.zeros(0, np.int64)
-    pairs = cKDTree(xy[:, :2]).query_pairs(LINK_M, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(xy),) * 2)
-    return connected_components(graph, directed=False)[1].astype(np.int64)
+    ij = np.floor((xy[:, :2] - xy[:, :2].min(axis=0)) / LINK_M).astype(np.int64) + 1
+    width = int(ij[:, 1].max()) + 2
+    cells, inverse = np.unique(ij[:, 0] * width + ij[:, 1], return_inverse=True)
+    rows, cols = [], []
+    for di in (0, 1):
+        for dj in (-1, 0, 1) if di else (1,):
+            j = np.searchsorted(cells, cells + di * width + dj)
+            hit = (j < len(cells)) & (
+                cells[np.minimum(j, len(cells) - 1)] == cells + di * width + dj
+            )
+            rows.append(np.flatnonzero(hit))
+            cols.append(j[hit])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(cells),) * 2)
+    return connected_components(graph, directed=False)[1][inverse.ravel()].astype(np.int64)
 
 
 def missed_instances(
