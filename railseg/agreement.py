@@ -27,7 +27,8 @@ therefore falls back on a class only on evidence that the network is the one wro
 
 A tile in which the teacher finds no railway at all keeps the network's labels (the teacher
 is silent there: a sparse or unusual tile), with a note. :func:`blend` gives the teacher's
-labels to the points either of them puts in a class that falls back.
+labels to the points either of them puts in a class that falls back, and to the points of a
+mask (``also``: :func:`railseg.crosscheck.completion`, the masts the network sees in part).
 """
 
 from __future__ import annotations
@@ -149,14 +150,17 @@ def blend(
     teacher: np.ndarray,
     teacher_probs: np.ndarray,
     fallback: list[str],
+    also: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """The network's labels (and probabilities), but the teacher's on every point that either
-    of them puts in a class of ``fallback`` (names)."""
+    of them puts in a class of ``fallback`` (names), and where ``also`` (N,) bool is set."""
     ks = [classes.NAMES.index(name) for name in fallback]
     idx = np.array(net, copy=True)
-    if not ks:
-        return idx, net_probs
     take = np.isin(net, ks) | np.isin(teacher, ks)
+    if also is not None:
+        take |= np.asarray(also, bool)
+    if not take.any():
+        return idx, net_probs
     idx[take] = np.asarray(teacher)[take]
     probs = None
     if net_probs is not None:

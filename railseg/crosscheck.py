@@ -160,22 +160,12 @@ def seen_in_part(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int) 
     return out
 
 
-def auto_blend(
-    xyz: np.ndarray,
-    net: np.ndarray,
-    net_probs: np.ndarray | None,
-    teacher: np.ndarray,
-    teacher_probs: np.ndarray,
-    fallback: list[str],
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """:func:`railseg.agreement.blend`, and where masts do not fall back, the teacher's labels
-    on the masts the network sees in part (:func:`seen_in_part`)."""
-    idx, probs = ag.blend(net, net_probs, teacher, teacher_probs, fallback)
+def completion(
+    xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, fallback: list[str]
+) -> np.ndarray:
+    """(N,) bool: where ``--method auto`` takes the teacher's label beyond the classes that
+    fall back: where masts do not, the masts the network sees in part
+    (:func:`seen_in_part`; pass it to :func:`railseg.agreement.blend` as ``also``)."""
     if classes.NAMES[classes.MAST] in fallback:
-        return idx, probs
-    fill = seen_in_part(xyz, net, teacher, classes.MAST)
-    idx[fill] = classes.MAST
-    if probs is not None and fill.any():
-        probs = np.array(probs, copy=True)  # blend may hand back the network's own array
-        probs[fill] = np.asarray(teacher_probs)[fill]
-    return idx, probs
+        return np.zeros(len(net), bool)
+    return seen_in_part(xyz, net, teacher, classes.MAST)

@@ -194,7 +194,8 @@ def _with_network(
         )
     if method is not Method.auto:
         return indices, probs
-    return cc.auto_blend(xyz, indices, probs, teacher, teacher_probs, fallback)
+    also = cc.completion(xyz, indices, teacher, fallback)
+    return ag.blend(indices, probs, teacher, teacher_probs, fallback, also)
 
 
 def _any_positive(values: np.ndarray | None) -> bool:

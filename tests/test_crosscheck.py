@@ -106,8 +106,10 @@ def test_auto_completes_the_masts_the_network_sees_in_part_and_no_others():
     probs = to_probs(teacher, np.full(len(teacher), 0.9, np.float32))
     fill = cc.seen_in_part(xyz, net, teacher, classes.MAST)
     assert np.array_equal(fill, (ids == 0) & low)
-    idx, out = cc.auto_blend(xyz, net, net_probs, teacher, probs, [])
+    assert np.array_equal(cc.completion(xyz, net, teacher, []), fill)
+    idx, out = ag.blend(net, net_probs, teacher, probs, [], fill)
     assert np.array_equal(idx[fill], teacher[fill]) and np.array_equal(idx[~fill], net[~fill])
     assert np.allclose(out[fill], probs[fill]) and np.array_equal(net_probs, before)
-    idx, _ = cc.auto_blend(xyz, net, net_probs, teacher, probs, ["mast"])
-    assert np.array_equal(idx, teacher)  # a fallback takes the teacher's masts whole
+    assert not cc.completion(xyz, net, teacher, ["mast"]).any()  # a fallback takes them whole
+    idx, _ = ag.blend(net, net_probs, teacher, probs, ["mast"])
+    assert np.array_equal(idx, teacher)

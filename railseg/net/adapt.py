@@ -33,7 +33,7 @@ import numpy as np
 from railseg import agreement as ag
 from railseg.classes import IGNORE_INDEX, RAILWAY_INDICES
 from railseg.classical.config import ClassicalConfig
-from railseg.crosscheck import auto_blend, auto_reasons
+from railseg.crosscheck import auto_reasons, completion
 from railseg.errors import InputError, RailsegError
 from railseg.io.atomic import atomic_path
 from railseg.net.adapt_loop import train_round
@@ -124,7 +124,8 @@ def teach(
             )
             conf = opts.min_confidence
             why = auto_reasons(cloud.xyz, n, idx, probs, tracks, conf, cfg.rails)
-            target, target_probs = auto_blend(cloud.xyz, n, nprobs, idx, probs, sorted(why))
+            also = completion(cloud.xyz, n, idx, sorted(why))
+            target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why), also)
         cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
         sure = cloud.labels != IGNORE_INDEX
         out.append(Survey(path, cloud, idx, probs, np.asarray(target), sure))
