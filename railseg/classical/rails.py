@@ -2,10 +2,12 @@
 
 1. Candidates: points 0.10-0.32 m above the bed level (a low quantile per 1 m cell), in cells
    that are not slopes.
-2. Seeds: per block, a Hough over headings scores pairs of candidate lines ``rails.gauge`` +
-   ``head_width`` apart (1.507 m at standard gauge).
-3. Tracks: :func:`railseg.classical.tracker.follow_both` from the best unexplained seeds; each
-   track's gauge is then measured, and a warning says when it disagrees with the setting.
+2. Seeds: per block (two grids, half a block apart), a Hough over headings scores pairs of
+   candidate lines ``rails.gauge`` + ``head_width`` apart (1.507 m at standard gauge).
+3. Tracks: :func:`railseg.classical.tracker.follow_both` from the best unexplained seeds,
+   kept when long enough and found on ``rails.min_confidence`` of their steps; each track's
+   gauge is then measured (:mod:`railseg.classical.gauge`), and a warning says when it
+   disagrees with the setting.
 4. Labels: every point within the rail's cross-section (head, web, foot) of a fitted rail.
 """
 
@@ -205,7 +207,7 @@ def detect_tracks(
 
     ``candidates``: the indices of the points that may be rail heads, instead of
     :func:`rail_candidates` (another labeller's rail points, to be checked for gauge-paired
-    lines: :mod:`railseg.agreement`).
+    lines: :mod:`railseg.crosscheck`).
     """
     ids = occupied_cells(xyz, cfg.cell)[0]
     cfg = density_scaled(ids, cfg)
