@@ -28,7 +28,8 @@ therefore falls back on a class only on evidence that the network is the one wro
 A tile in which the teacher finds no railway at all keeps the network's labels (the teacher
 is silent there: a sparse or unusual tile), with a note. :func:`blend` gives the teacher's
 labels to the points either of them puts in a class that falls back, and to the points of a
-mask (``also``: :func:`railseg.crosscheck.completion`, the masts the network sees in part).
+mask (``also``: :func:`railseg.crosscheck.auto_checks`: masts the network sees in part, or
+alone).
 """
 
 from __future__ import annotations

@@ -44,6 +44,9 @@ LINK_M = 0.8
 MIN_OBJECT_POINTS = 10
 #: An object of which the network labels under this share is missed
 MIN_COVERAGE = 0.3
+#: A teacher that finds at least this many masts in a tile sees its survey's masts: a mast of
+#: the network's of which it labels under :data:`MIN_COVERAGE` is taken as it labels it
+MIN_TEACHER_OBJECTS = 3
 
 
 def network_tracks(xyz: np.ndarray, net: np.ndarray, cfg: RailsConfig) -> list[Track]:
@@ -112,22 +115,55 @@ def objects(xy: np.ndarray) -> np.ndarray:
     return connected_components(graph, directed=False)[1][inverse.ravel()].astype(np.int64)
 
 
+def _objects_of(
+    xyz: np.ndarray, labels: np.ndarray, other: np.ndarray, k: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The points ``labels`` puts in class ``k``, their object ids, each object's size and
+    how many of its points ``other`` puts in ``k`` too."""
+    pts = np.flatnonzero(np.asarray(labels) == k)
+    ids = objects(np.asarray(xyz)[pts, :2])
+    size = np.bincount(ids) if len(ids) else np.zeros(0, np.int64)
+    hit = np.bincount(ids, weights=(np.asarray(other)[pts] == k).astype(float), minlength=len(size))
+    return pts, ids, size, hit
+
+
 def missed_instances(
     xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int
 ) -> tuple[int, int]:
     """(missed, objects): how many of the teacher's objects of class ``k`` (of at least
     :data:`MIN_OBJECT_POINTS` points) the network labels under :data:`MIN_COVERAGE` of."""
-    pts = np.flatnonzero(np.asarray(teacher) == k)
-    ids = objects(np.asarray(xyz)[pts, :2])
-    if len(ids) == 0:
-        return 0, 0
-    size = np.bincount(ids)
-    hit = np.bincount(ids, weights=(np.asarray(net)[pts] == k).astype(float), minlength=len(size))
+    _, _, size, hit = _objects_of(xyz, teacher, net, k)
     big = size >= MIN_OBJECT_POINTS
     return int(np.count_nonzero(big & (hit < MIN_COVERAGE * size))), int(np.count_nonzero(big))
 
 
-def auto_reasons(
+def seen_in_part(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int) -> np.ndarray:
+    """(N,) bool: the teacher's points of class ``k`` that the network calls "other", on
+    objects of which it labels at least :data:`MIN_COVERAGE` as ``k`` itself (a mast that both
+    see, whose foot or top only the teacher labels)."""
+    out = np.zeros(len(net), bool)
+    pts, ids, size, hit = _objects_of(xyz, teacher, net, k)
+    seen = (size >= MIN_OBJECT_POINTS) & (hit >= MIN_COVERAGE * size)
+    out[pts[seen[ids] & (np.asarray(net)[pts] == classes.OTHER)]] = True
+    return out
+
+
+def unseen_by_teacher(
+    xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int, excuse: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: the network's points of class ``k`` on objects of which the teacher labels
+    under :data:`MIN_COVERAGE`, in a tile where the teacher finds :data:`MIN_TEACHER_OBJECTS`
+    of its own; ``excuse`` points (beside a track the teacher missed) left out."""
+    out = np.zeros(len(net), bool)
+    if missed_instances(xyz, teacher, teacher, k)[1] < MIN_TEACHER_OBJECTS:
+        return out
+    pts, ids, size, hit = _objects_of(xyz, net, teacher, k)
+    extra = (size >= MIN_OBJECT_POINTS) & (hit < MIN_COVERAGE * size)
+    out[pts[extra[ids] & ~np.asarray(excuse)[pts]]] = True
+    return out
+
+
+def auto_checks(
     xyz: np.ndarray,
     net: np.ndarray,
     teacher: np.ndarray,
@@ -135,37 +171,16 @@ def auto_reasons(
     teacher_tracks: list[Track],
     min_confidence: float,
     cfg: RailsConfig,
-) -> dict[str, str]:
-    """:func:`railseg.agreement.fallback_reasons` with this module's two checks: what
-    ``--method auto`` and ``railseg adapt``'s teacher (with ``--base``) fall back on."""
+) -> tuple[dict[str, str], np.ndarray]:
+    """What ``--method auto`` and ``railseg adapt``'s teacher (with ``--base``) do: the
+    classes that fall back (:func:`railseg.agreement.fallback_reasons` with this module's
+    checks, class name -> why) and, where masts do not, the points that take the teacher's
+    label besides (``also`` of :func:`railseg.agreement.blend`): the masts the network sees
+    in part (:func:`seen_in_part`) and those only it sees (:func:`unseen_by_teacher`)."""
     excuse = excused(xyz, net, teacher_tracks, cfg)
     missed = {classes.MAST: missed_instances(xyz, net, teacher, classes.MAST)}
-    return ag.fallback_reasons(net, teacher, teacher_probs, min_confidence, excuse, missed)
-
-
-def seen_in_part(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, k: int) -> np.ndarray:
-    """(N,) bool: the teacher's points of class ``k`` that the network calls "other", on
-    objects of which it labels at least :data:`MIN_COVERAGE` as ``k`` itself (a mast that both
-    see, whose foot or top only the teacher labels)."""
-    net, teacher = np.asarray(net), np.asarray(teacher)
-    out = np.zeros(len(net), bool)
-    pts = np.flatnonzero(teacher == k)
-    ids = objects(np.asarray(xyz)[pts, :2])
-    if len(ids) == 0:
-        return out
-    size = np.bincount(ids)
-    hit = np.bincount(ids, weights=(net[pts] == k).astype(float), minlength=len(size))
-    seen = (size >= MIN_OBJECT_POINTS) & (hit >= MIN_COVERAGE * size)
-    out[pts[seen[ids] & (net[pts] == classes.OTHER)]] = True
-    return out
-
-
-def completion(
-    xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray, fallback: list[str]
-) -> np.ndarray:
-    """(N,) bool: where ``--method auto`` takes the teacher's label beyond the classes that
-    fall back: where masts do not, the masts the network sees in part
-    (:func:`seen_in_part`; pass it to :func:`railseg.agreement.blend` as ``also``)."""
-    if classes.NAMES[classes.MAST] in fallback:
-        return np.zeros(len(net), bool)
-    return seen_in_part(xyz, net, teacher, classes.MAST)
+    why = ag.fallback_reasons(net, teacher, teacher_probs, min_confidence, excuse, missed)
+    if classes.NAMES[classes.MAST] in why:
+        return why, np.zeros(len(net), bool)
+    also = seen_in_part(xyz, net, teacher, classes.MAST)
+    return why, also | unseen_by_teacher(xyz, net, teacher, classes.MAST, excuse)

@@ -177,7 +177,7 @@ def _with_network(
         )
     conf = settings.net.agree_confidence
     agree = ag.agreement(indices, teacher, teacher_probs, conf)
-    reasons = cc.auto_reasons(
+    reasons, also = cc.auto_checks(
         xyz, indices, teacher, teacher_probs, teacher_tracks, conf, settings.classical.rails
     )
     fallback = sorted(reasons) if method is Method.auto else []
@@ -194,7 +194,6 @@ def _with_network(
         )
     if method is not Method.auto:
         return indices, probs
-    also = cc.completion(xyz, indices, teacher, fallback)
     return ag.blend(indices, probs, teacher, teacher_probs, fallback, also)
 
 

@@ -106,10 +106,27 @@ def test_auto_completes_the_masts_the_network_sees_in_part_and_no_others():
     probs = to_probs(teacher, np.full(len(teacher), 0.9, np.float32))
     fill = cc.seen_in_part(xyz, net, teacher, classes.MAST)
     assert np.array_equal(fill, (ids == 0) & low)
-    assert np.array_equal(cc.completion(xyz, net, teacher, []), fill)
     idx, out = ag.blend(net, net_probs, teacher, probs, [], fill)
     assert np.array_equal(idx[fill], teacher[fill]) and np.array_equal(idx[~fill], net[~fill])
     assert np.allclose(out[fill], probs[fill]) and np.array_equal(net_probs, before)
-    assert not cc.completion(xyz, net, teacher, ["mast"]).any()  # a fallback takes them whole
     idx, _ = ag.blend(net, net_probs, teacher, probs, ["mast"])
+    assert np.array_equal(idx, teacher)
+
+
+def test_masts_only_the_network_sees_follow_a_teacher_that_sees_this_surveys_masts():
+    rng = np.random.default_rng(3)
+    xyz, ids = _masts(6, rng)
+    teacher = np.where(ids < 4, classes.MAST, classes.OTHER).astype(np.uint8)  # it sees 4
+    net = np.full(len(xyz), classes.MAST, np.uint8)  # the network sees all 6
+    none = np.zeros(len(xyz), bool)
+    got = cc.unseen_by_teacher(xyz, net, teacher, classes.MAST, none)
+    assert np.array_equal(got, ids >= 4)
+    excuse = ids == 5  # beside a track the teacher missed: kept
+    assert np.array_equal(cc.unseen_by_teacher(xyz, net, teacher, classes.MAST, excuse), ids == 4)
+    few = np.where(ids < 2, classes.MAST, classes.OTHER).astype(np.uint8)  # it sees 2 of 6
+    assert not cc.unseen_by_teacher(xyz, net, few, classes.MAST, none).any()
+    probs = to_probs(teacher, np.ones(len(teacher), np.float32))
+    why, also = cc.auto_checks(np.c_[xyz[:, :2], xyz[:, 2]], net, teacher, probs, [], 0.5, CFG)
+    assert "mast" not in why and np.array_equal(also, ids >= 4)
+    idx, _ = ag.blend(net, None, teacher, probs, sorted(why), also)
     assert np.array_equal(idx, teacher)

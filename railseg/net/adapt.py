@@ -33,7 +33,7 @@ import numpy as np
 from railseg import agreement as ag
 from railseg.classes import IGNORE_INDEX, RAILWAY_INDICES
 from railseg.classical.config import ClassicalConfig
-from railseg.crosscheck import auto_reasons, completion
+from railseg.crosscheck import auto_checks
 from railseg.errors import InputError, RailsegError
 from railseg.io.atomic import atomic_path
 from railseg.net.adapt_loop import train_round
@@ -123,8 +123,7 @@ def teach(
                 cloud.xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns
             )
             conf = opts.min_confidence
-            why = auto_reasons(cloud.xyz, n, idx, probs, tracks, conf, cfg.rails)
-            also = completion(cloud.xyz, n, idx, sorted(why))
+            why, also = auto_checks(cloud.xyz, n, idx, probs, tracks, conf, cfg.rails)
             target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why), also)
         cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
         sure = cloud.labels != IGNORE_INDEX
