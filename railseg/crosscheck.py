@@ -18,8 +18,6 @@ Two facts that the labels alone do not show:
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from railseg import agreement as ag
@@ -27,6 +25,7 @@ from railseg import classes
 from railseg.classical.rails import detect_tracks
 from railseg.classical.rails_config import RailsConfig
 from railseg.classical.tracks import Track, resample
+from railseg.features import cell_components
 
 #: A network rail point within this (m, in plan) of a rail line of its own tracks is explained
 RAIL_TOL = 0.3
@@ -93,26 +92,13 @@ def excused(
 
 def objects(xy: np.ndarray) -> np.ndarray:
     """An object id per point: points in touching :data:`LINK_M` cells (in plan, the eight
-    around a cell included) share one. Linear in the points: a dense mast of thousands of
-    points is a handful of cells, not millions of point pairs."""
+    around a cell included) share one (:func:`railseg.features.cell_components`: linear in
+    the points, so a dense mast of thousands of points is a handful of cells)."""
     xy = np.asarray(xy, np.float64)
     if len(xy) == 0:
         return np.zeros(0, np.int64)
-    ij = np.floor((xy[:, :2] - xy[:, :2].min(axis=0)) / LINK_M).astype(np.int64) + 1
-    width = int(ij[:, 1].max()) + 2
-    cells, inverse = np.unique(ij[:, 0] * width + ij[:, 1], return_inverse=True)
-    rows, cols = [], []
-    for di in (0, 1):
-        for dj in (-1, 0, 1) if di else (1,):
-            j = np.searchsorted(cells, cells + di * width + dj)
-            hit = (j < len(cells)) & (
-                cells[np.minimum(j, len(cells) - 1)] == cells + di * width + dj
-            )
-            rows.append(np.flatnonzero(hit))
-            cols.append(j[hit])
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(cells),) * 2)
-    return connected_components(graph, directed=False)[1][inverse.ravel()].astype(np.int64)
+    ij = np.floor((xy[:, :2] - xy[:, :2].min(axis=0)) / LINK_M).astype(np.int64)
+    return cell_components(ij[:, 0], ij[:, 1])
 
 
 def _objects_of(

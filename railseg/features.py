@@ -1,7 +1,7 @@
 """Neighbourhood geometry shared by the rule-based stages and the network.
 
-Grid cells, neighbourhoods, eigenvalue features, per-cell height quantiles and axis frames.
-Everything is vectorised over grid cells (sort-based grouping, ``bincount`` moment sums,
+Grid cells and their connected components, neighbourhoods, eigenvalue features, per-cell
+height quantiles and axis frames. Everything is vectorised over grid cells (sort-based grouping, ``bincount`` moment sums,
 batched ``eigvalsh``), so a 2M-point tile costs a few tenths of a second, and only occupied
 cells are ever stored, so memory follows the points, not the area. Inputs are local
 coordinates (tile origin subtracted).
@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 
@@ -53,6 +55,27 @@ def compact_cells(i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     else:
         keys, ids = np.unique(flat, return_inverse=True)
     return ids.ravel(), np.column_stack([keys // ny, keys % ny])
+
+
+def cell_components(i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """A component id per point of non-negative integer xy cells (i, j): points in touching
+    occupied cells (the eight around a cell included) share one, numbered in the row-major
+    order of their first cell, as ``scipy.ndimage.label`` numbers a dense grid. Linear in the
+    points, whatever the area: only occupied cells are looked at."""
+    if len(i) == 0:
+        return np.zeros(0, np.int64)
+    ids, keys = compact_cells(np.asarray(i), np.asarray(j))
+    w = int(keys[:, 1].max()) + 3  # a free column on each side: no neighbour wraps a row
+    flat = (keys[:, 0] + 1) * w + keys[:, 1] + 1  # ascending (keys are row-major)
+    rows, cols = [], []
+    for step in (1, w - 1, w, w + 1):  # right, below-left, below, below-right
+        at = np.minimum(np.searchsorted(flat, flat + step), len(flat) - 1)
+        hit = flat[at] == flat + step
+        rows.append(np.flatnonzero(hit))
+        cols.append(at[hit])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(flat),) * 2)
+    return connected_components(graph, directed=False)[1][ids].astype(np.int64)
 
 
 def group_quantiles(ids: np.ndarray, values: np.ndarray, qs: list[float]) -> np.ndarray:

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from railseg.features import (
     axis_frame,
+    cell_components,
     eigen_features,
     group_covariance,
     group_quantiles,
@@ -71,3 +73,16 @@ def test_axis_frame_of_a_graded_line():
     np.testing.assert_allclose(f.h, [5.0 - 0.21, 0.0], atol=1e-9)
     assert list(f.track) == [0, 0]
     assert axis_frame([], pts).track.tolist() == [-1, -1]
+
+
+def test_cell_components_number_touching_cells_as_a_dense_grid_label_does():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        ij = rng.integers(0, int(rng.integers(1, 30)), (int(rng.integers(1, 300)), 2))
+        occ = np.zeros(tuple(ij.max(0) + 1), bool)
+        occ[ij[:, 0], ij[:, 1]] = True
+        lab, _ = ndimage.label(occ, structure=np.ones((3, 3)))
+        assert np.array_equal(cell_components(ij[:, 0], ij[:, 1]), lab[ij[:, 0], ij[:, 1]] - 1)
+    far = np.array([0, 10**9]), np.array([0, 10**9])  # two cells 10^9 apart: no dense grid
+    assert cell_components(*far).tolist() == [0, 1]
+    assert len(cell_components(np.zeros(0, np.int64), np.zeros(0, np.int64))) == 0

@@ -48,7 +48,12 @@ MAY_IMPORT = {
     "railseg.classes": (),
     "railseg.threads": (),
     "railseg.agreement": ("railseg.classes",),
-    "railseg.crosscheck": ("railseg.classes", "railseg.agreement", "railseg.classical"),
+    "railseg.crosscheck": (
+        "railseg.classes",
+        "railseg.agreement",
+        "railseg.classical",
+        "railseg.features",
+    ),
     "railseg.io": ("railseg.errors", "railseg.classes"),
     "railseg.io.config": ("railseg.section",),
     "railseg.features": (),
