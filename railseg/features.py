@@ -1,10 +1,10 @@
 """Neighbourhood geometry shared by the rule-based stages and the network.
 
 Grid cells and their connected components, neighbourhoods, eigenvalue features, per-cell
-height quantiles and axis frames. Everything is vectorised over grid cells (sort-based grouping, ``bincount`` moment sums,
-batched ``eigvalsh``), so a 2M-point tile costs a few tenths of a second, and only occupied
-cells are ever stored, so memory follows the points, not the area. Inputs are local
-coordinates (tile origin subtracted).
+height quantiles and axis frames. Everything is vectorised over grid cells (sort-based
+grouping, ``bincount`` moment sums, batched ``eigvalsh``), so a 2M-point tile costs a few
+tenths of a second, and only occupied cells are ever stored, so memory follows the points,
+not the area. Inputs are local coordinates (tile origin subtracted).
 """
 
 from __future__ import annotations
