@@ -75,20 +75,22 @@ def inputs(folder: Path) -> list[Path]:
     return sorted(folder.glob("*_input.laz"))
 
 
-def settings_for(model: Path) -> Settings:
+def settings_for(model: Path, least: float | None = None) -> Settings:
     s = Settings()
-    s.net = s.net.model_copy(update={"model": model})
+    update = {"model": model} | ({} if least is None else {"auto_min_probability": least})
+    s.net = s.net.model_copy(update=update)
     return s
 
 
-def scores(folder: Path, method: str, model: Path) -> np.ndarray:
-    """Pooled IoU (K,) of one method on a folder's input tiles."""
-    s = settings_for(model)
+def scores(folder: Path, method: str, model: Path, least: float | None = None) -> np.ndarray:
+    """Pooled IoU (K,) of one method on a folder's input tiles (``least``: auto's
+    ``net.auto_min_probability``, default the setting's)."""
+    s = settings_for(model, least)
     return pooled(folder, lambda t: classify_tile(t, s, method)[0])
 
 
 def cell(iou: np.ndarray) -> str:
-    return " / ".join(f"{iou[k]:.2f}" for k in RAILWAY_INDICES)
+    return " / ".join(f"{iou[k]:.3f}" for k in RAILWAY_INDICES)
 
 
 def main() -> None:
@@ -104,6 +106,9 @@ def main() -> None:
     ap.add_argument("--adapt-minutes", type=float, default=3.0)
     ap.add_argument("--no-matrix", action="store_true", help="adapted models on their own only")
     ap.add_argument("--name", default="generalization")
+    ap.add_argument(
+        "--auto-min-probability", type=float, default=None, help="auto's net.auto_min_probability"
+    )
     a = ap.parse_args()
     from railseg.net.adapt import AdaptOptions, adapt
 
@@ -114,7 +119,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for fam, folder in folders.items():
             t0 = time.perf_counter()
-            got = {m: scores(folder, m, a.model) for m in ("classical", "net", "auto")}
+            got = {
+                m: scores(folder, m, a.model, a.auto_min_probability)
+                for m in ("classical", "net", "auto")
+            }
             rows[fam] = got
             if a.no_adapt:
                 print(f"{fam}: " + ", ".join(f"{m} {cell(v)}" for m, v in got.items()), flush=True)
@@ -143,8 +151,12 @@ def main() -> None:
         "| family | classical | shipped (net) | auto | adapted | adapted mIoU - classical |",
         "|---|---|---|---|---|---|",
     ]
+    least = a.auto_min_probability
+    least = Settings().net.auto_min_probability if least is None else least
+    lines[4] = lines[4].replace("`;", f"`; auto's net.auto_min_probability {least:g};", 1)
     if a.no_adapt:
-        lines[4] = f"Pooled IoU, {names}; model `{a.model.name}`."
+        lines[4] = f"Pooled IoU, {names}; model `{a.model.name}`; auto's "
+        lines[4] += f"net.auto_min_probability {least:g}."
         lines[-2:] = ["| folder | classical | shipped (net) | auto |", "|---|---|---|---|"]
     for fam, got in rows.items():
         cells = " | ".join(cell(got[m]) for m in got)

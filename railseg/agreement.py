@@ -20,7 +20,9 @@ therefore falls back on a class only on evidence that the network is the one wro
 - **over-labelled**: more than :data:`MAX_SPILL` of its class points lie where the teacher is
   sure of "other" (ballast called rail), leaving out the points that the rules' own track
   finder explains on the network's rails (:func:`railseg.crosscheck.excused`: the rails of a
-  track the teacher missed, and the wires and masts beside it);
+  track the teacher missed, and the wires and masts beside it; and
+  :func:`railseg.crosscheck.paired_wires`: contact and messenger wires where the teacher has
+  none);
 - **missed objects**: the network misses (labels under a third of) at least
   :data:`MIN_MISSED` of the teacher's masts, and at least :data:`MAX_MISSED_SHARE` of them
   (:func:`railseg.crosscheck.missed_instances`): a mast design it never learnt.
@@ -138,6 +140,18 @@ def fallback_reasons(
             why = f"the network misses {lost} of the teacher's {of} {names[k]}s"
             out.setdefault(names[k], why)
     return out
+
+
+def unsure(net: np.ndarray, net_probs: np.ndarray | None, min_probability: float) -> np.ndarray:
+    """(N,) bool: the points the network puts in a railway class at a probability of its own
+    label under ``min_probability`` (none without ``net_probs``). On every development and
+    held-out tile the median rail probability of the network's false rail points (ballast and
+    sleepers beside the rails) was 0.57-0.91, of its true ones 0.99-1.00 (``docs/network.md``)."""
+    net = np.asarray(net)
+    if net_probs is None or min_probability <= 0:
+        return np.zeros(len(net), bool)
+    own = np.take_along_axis(np.asarray(net_probs), net[:, None].astype(np.int64), 1)[:, 0]
+    return np.isin(net, classes.RAILWAY_INDICES) & (own < min_probability)
 
 
 def teacher_silent(teacher: np.ndarray) -> bool:

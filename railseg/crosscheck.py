@@ -1,6 +1,6 @@
 """The geometry behind ``--method auto``'s checks (:mod:`railseg.agreement`).
 
-Two facts that the labels alone do not show:
+Three facts that the labels alone do not show:
 
 - **Where the teacher is not sure of "other".** The rules label nothing on a track they did
   not find, and there their "other" is silence, not evidence. :func:`excused` runs the rules'
@@ -13,6 +13,12 @@ Two facts that the labels alone do not show:
   a class into objects (groups of touching :data:`LINK_M` cells in plan) and counts those of
   which the network labels under :data:`MIN_COVERAGE` of the points: a mast the network does
   not see at all, as on surveys whose masts look unlike any it trained on.
+- **Where the teacher has no wires.** :func:`paired_wires`: over a turnout's branch or a track
+  the rules did not follow, the teacher labels no wire, and there too its "other" is silence.
+  A contact wire with a messenger above it (the pair a catenary system hangs as, 0.2-3 m
+  apart) is what the network's wire points form there; a lone band of points does not. Such
+  pairs are no spill, and the masts within :data:`REACH_M` of them are not masts that only
+  the network sees (:func:`unseen_by_teacher`): they hold those wires.
 """
 
 from __future__ import annotations
@@ -43,6 +49,15 @@ LINK_M = 0.8
 MIN_OBJECT_POINTS = 10
 #: An object of which the network labels under this share is missed
 MIN_COVERAGE = 0.3
+#: Wire points of the network's this far (m, in plan) from every wire point of the teacher's
+#: are where the teacher has no wire
+NO_TEACHER_WIRE_M = 1.5
+#: A contact wire point and a messenger point this near in plan (m) are one pair ...
+PAIR_M = 1.0
+#: ... when the messenger lies this far above (m; system heights run 0.3-2 m)
+SYSTEM_HEIGHT_M = (0.2, 3.0)
+#: Neighbours looked at per point for its pair
+PAIR_K = 8
 #: A teacher that finds at least this many masts in a tile sees its survey's masts: a mast of
 #: the network's of which it labels under :data:`MIN_COVERAGE` is taken as it labels it
 MIN_TEACHER_OBJECTS = 3
@@ -88,6 +103,43 @@ def excused(
     if theirs is not None:
         near &= d_new < theirs.query(xyz[:, :2])[0]
     return out | near
+
+
+def _has_partner(xyz: np.ndarray, pts: np.ndarray, partners: np.ndarray, lo: float, hi: float):
+    """(len(pts),) bool: whether one of a point's PAIR_K nearest ``partners`` (in plan, within
+    PAIR_M) lies ``lo``..``hi`` m above it."""
+    if not len(pts) or not len(partners):
+        return np.zeros(len(pts), bool)
+    k = min(PAIR_K, len(partners))
+    d, j = cKDTree(xyz[partners, :2]).query(xyz[pts, :2], k=k, distance_upper_bound=PAIR_M)
+    d, j = d.reshape(len(pts), k), j.reshape(len(pts), k)
+    ok = np.isfinite(d)
+    dz = np.where(ok, xyz[partners[np.minimum(j, len(partners) - 1)], 2] - xyz[pts, 2, None], 0)
+    return (ok & (dz >= lo) & (dz <= hi)).any(axis=1)
+
+
+def paired_wires(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray) -> np.ndarray:
+    """(N,) bool: the network's contact and catenary wire points where the teacher has no wire
+    (:data:`NO_TEACHER_WIRE_M`) that pair with a wire of the other kind (module docstring)."""
+    xyz, net = np.asarray(xyz, np.float64), np.asarray(net)
+    out = np.zeros(len(xyz), bool)
+    contact = np.flatnonzero(net == classes.CONTACT_WIRE)
+    messenger = np.flatnonzero(net == classes.CATENARY_WIRE)
+    if not len(contact) or not len(messenger):
+        return out
+    theirs = np.flatnonzero(np.isin(teacher, (classes.CONTACT_WIRE, classes.CATENARY_WIRE)))
+    if len(theirs):
+        tree = cKDTree(xyz[theirs, :2])
+        contact, messenger = (
+            w[tree.query(xyz[w, :2], distance_upper_bound=NO_TEACHER_WIRE_M)[0] > NO_TEACHER_WIRE_M]
+            for w in (contact, messenger)
+        )
+    lo, hi = SYSTEM_HEIGHT_M
+    out[contact] = _has_partner(xyz, contact, np.flatnonzero(net == classes.CATENARY_WIRE), lo, hi)
+    out[messenger] = _has_partner(
+        xyz, messenger, np.flatnonzero(net == classes.CONTACT_WIRE), -hi, -lo
+    )
+    return out
 
 
 def objects(xy: np.ndarray) -> np.ndarray:
@@ -157,16 +209,29 @@ def auto_checks(
     teacher_tracks: list[Track],
     min_confidence: float,
     cfg: RailsConfig,
+    net_probs: np.ndarray | None = None,
+    min_probability: float = 0.0,
 ) -> tuple[dict[str, str], np.ndarray]:
     """What ``--method auto`` and ``railseg adapt``'s teacher (with ``--base``) do: the
     classes that fall back (:func:`railseg.agreement.fallback_reasons` with this module's
     checks, class name -> why) and, where masts do not, the points that take the teacher's
     label besides (``also`` of :func:`railseg.agreement.blend`): the masts the network sees
-    in part (:func:`seen_in_part`) and those only it sees (:func:`unseen_by_teacher`)."""
-    excuse = excused(xyz, net, teacher_tracks, cfg)
+    in part (:func:`seen_in_part`) and those only it sees (:func:`unseen_by_teacher`), but
+    for the masts beside the wire pairs the teacher lacks (:func:`paired_wires`); and, with
+    ``net_probs``, the points the network puts in a railway class at a probability under
+    ``min_probability`` (:func:`railseg.agreement.unsure`)."""
+    xyz = np.asarray(xyz, np.float64)
+    unsure = ag.unsure(net, net_probs, min_probability)
+    pairs = paired_wires(xyz, net, teacher)
+    excuse = excused(xyz, net, teacher_tracks, cfg) | pairs
     missed = {classes.MAST: missed_instances(xyz, net, teacher, classes.MAST)}
     why = ag.fallback_reasons(net, teacher, teacher_probs, min_confidence, excuse, missed)
     if classes.NAMES[classes.MAST] in why:
-        return why, np.zeros(len(net), bool)
+        return why, unsure
     also = seen_in_part(xyz, net, teacher, classes.MAST)
-    return why, also | unseen_by_teacher(xyz, net, teacher, classes.MAST, excuse)
+    masts = np.flatnonzero(np.asarray(net) == classes.MAST)
+    if pairs.any() and len(masts):  # masts beside those wires hold them
+        d = cKDTree(xyz[pairs, :2]).query(xyz[masts, :2], distance_upper_bound=REACH_M)[0]
+        excuse = excuse.copy()
+        excuse[masts[d < REACH_M]] = True
+    return why, unsure | also | unseen_by_teacher(xyz, net, teacher, classes.MAST, excuse)

@@ -178,7 +178,15 @@ def _with_network(
     conf = settings.net.agree_confidence
     agree = ag.agreement(indices, teacher, teacher_probs, conf)
     reasons, also = cc.auto_checks(
-        xyz, indices, teacher, teacher_probs, teacher_tracks, conf, settings.classical.rails
+        xyz,
+        indices,
+        teacher,
+        teacher_probs,
+        teacher_tracks,
+        conf,
+        settings.classical.rails,
+        probs,
+        settings.net.auto_min_probability,
     )
     fallback = sorted(reasons) if method is Method.auto else []
     if checks is not None:

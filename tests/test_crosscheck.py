@@ -130,3 +130,81 @@ def test_masts_only_the_network_sees_follow_a_teacher_that_sees_this_surveys_mas
     assert "mast" not in why and np.array_equal(also, ids >= 4)
     idx, _ = ag.blend(net, None, teacher, probs, sorted(why), also)
     assert np.array_equal(idx, teacher)
+    # wires of the network's pass beside mast 5 where the teacher has none: mast 5 is kept
+    pair, pair_t = _wires_along_x(240.0, 260.0, 0.5)
+    xyz2 = np.vstack([xyz, pair])
+    net2, teacher2 = np.concatenate([net, pair_t]), np.concatenate([teacher, 0 * pair_t])
+    probs2 = to_probs(teacher2, np.ones(len(teacher2), np.float32))
+    why, also = cc.auto_checks(xyz2, net2, teacher2, probs2, [], 0.5, CFG)
+    assert np.array_equal(also[: len(xyz)], ids == 4) and not also[len(xyz) :].any()
+
+
+def _wires_along_x(x0: float, x1: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+    """A contact wire at 5.5 m along x (y fixed) and its messenger 1.2 m above."""
+    xyz, labels = _wires(x0, x1, y, True)
+    return xyz[:, [1, 0, 2]], labels
+
+
+def _wires(y0: float, y1: float, x: float, messenger: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A contact wire at 5.5 m along y (x fixed) and, with ``messenger``, its messenger 1.2 m
+    above; (xyz, truth indices)."""
+    y = np.linspace(y0, y1, int(4 * (y1 - y0)))
+    cw = np.column_stack([np.full(len(y), x), y, np.full(len(y), 5.5)])
+    if not messenger:
+        return cw, np.full(len(y), classes.CONTACT_WIRE, np.uint8)
+    cat = cw + [0.0, 0.1, 1.2]
+    labels = np.repeat([classes.CONTACT_WIRE, classes.CATENARY_WIRE], len(y)).astype(np.uint8)
+    return np.vstack([cw, cat]), labels
+
+
+def test_a_wire_pair_where_the_teacher_has_no_wire_is_excused_a_lone_band_is_not():
+    rng = np.random.default_rng(3)
+    ground = np.column_stack(
+        [rng.uniform(0, 60, 20_000), rng.uniform(0, 100, 20_000), np.zeros(20_000)]
+    )
+    main, main_t = _wires(0, 100, 10.0, True)  # the track the teacher follows
+    branch, branch_t = _wires(0, 100, 20.0, True)  # a branch it does not
+    band = np.column_stack([np.full(200, 40.0), np.linspace(0, 50, 200), np.full(200, 7.0)])
+    xyz = np.vstack([ground, main, branch, band])
+    net = np.concatenate(
+        [
+            np.zeros(20_000, np.uint8),
+            main_t,
+            branch_t,
+            np.full(200, classes.CATENARY_WIRE, np.uint8),
+        ]
+    )
+    teacher = net.copy()
+    teacher[20_000 + len(main) :] = classes.OTHER  # silent on the branch and the band
+    ok = cc.paired_wires(xyz, net, teacher)
+    on_branch = np.zeros(len(xyz), bool)
+    on_branch[20_000 + len(main) : 20_000 + len(main) + len(branch)] = True
+    assert ok[on_branch].mean() > 0.95  # both wires of the branch
+    assert not ok[-200:].any()  # a band with no contact wire below it
+    assert not ok[20_000 : 20_000 + len(main)].any()  # where the teacher has wires, it speaks
+    probs = to_probs(teacher, np.ones(len(teacher), np.float32))
+    assert "catenary_wire" in ag.fallback_reasons(net, teacher, probs, 0.5)
+    # the band alone (200 of 1,000 catenary points) is under the spill limit once the branch is
+    assert "catenary_wire" not in ag.fallback_reasons(net, teacher, probs, 0.5, ok)
+    lone, lone_t = _wires(0, 100, 30.0, False)  # a contact wire alone (a trolley wire)
+    assert not cc.paired_wires(lone, lone_t, np.zeros(len(lone), np.uint8)).any()
+
+
+def test_auto_takes_the_teachers_labels_where_the_network_is_unsure():
+    rng = np.random.default_rng(4)
+    xyz, ids = _masts(2, rng)
+    teacher = np.where(ids == 0, classes.MAST, classes.OTHER).astype(np.uint8)
+    net = np.full(len(xyz), classes.MAST, np.uint8)  # mast 1 too, but unsure of it
+    p = np.where(ids == 0, 0.97, 0.6).astype(np.float32)
+    net_probs = to_probs(net, p)
+    assert np.array_equal(ag.unsure(net, net_probs, 0.9), ids == 1)
+    assert not ag.unsure(net, net_probs, 0.0).any() and not ag.unsure(net, None, 0.9).any()
+    other = np.zeros(len(xyz), np.uint8)  # an unsure "other" is the network's own
+    assert not ag.unsure(other, to_probs(other, p), 0.9).any()
+    probs = to_probs(teacher, np.ones(len(teacher), np.float32))
+    _, also = cc.auto_checks(xyz, net, teacher, probs, [], 0.5, CFG, net_probs, 0.9)
+    assert np.array_equal(also, ids == 1)
+    idx, _ = ag.blend(net, net_probs, teacher, probs, [], also)
+    assert np.array_equal(idx, teacher)
+    _, kept = cc.auto_checks(xyz, net, teacher, probs, [], 0.5, CFG)  # without: kept
+    assert not kept.any()

@@ -39,6 +39,7 @@ from railseg.io.atomic import atomic_path
 from railseg.net.adapt_loop import train_round
 from railseg.net.anchor import ANCHOR, load_anchor
 from railseg.net.ckpt_export import write_checked
+from railseg.net.config import NetRunConfig
 from railseg.net.export import example_inputs, export_onnx
 from railseg.net.module import RailSegModule, initial_model
 from railseg.net.runtime import OnnxSegmenter
@@ -65,6 +66,8 @@ class AdaptOptions:
     anchor: Path = ANCHOR
     min_confidence: float = 0.5
     student_confidence: float = 0.9
+    # the base's railway labels under this probability take the rules' (with teacher "auto")
+    auto_min_probability: float = NetRunConfig().auto_min_probability
     anchor_share: float = 0.25
     # the first round's labels: "rules" (the classical teacher's) or "auto" (the base model
     # where the rules show no sign of it being wrong, the rules elsewhere: railseg.agreement)
@@ -123,7 +126,10 @@ def teach(
                 cloud.xyz, cloud.intensity, cloud.return_number, cloud.number_of_returns
             )
             conf = opts.min_confidence
-            why, also = auto_checks(cloud.xyz, n, idx, probs, tracks, conf, cfg.rails)
+            least = opts.auto_min_probability
+            why, also = auto_checks(
+                cloud.xyz, n, idx, probs, tracks, conf, cfg.rails, nprobs, least
+            )
             target, target_probs = ag.blend(n, nprobs, idx, probs, sorted(why), also)
         cloud.labels, cloud.weights = confidence_labels(target, target_probs, opts.min_confidence)
         sure = cloud.labels != IGNORE_INDEX

@@ -93,6 +93,13 @@ class NetRunConfig(Section):
         description="the teacher's points counted in the agreement: its 'other' points and the "
         "railway points it gives at least this confidence",
     )
+    auto_min_probability: float = Field(
+        0.9,
+        ge=0.0,
+        le=1.0,
+        description="--method auto: the network's railway labels of a lower probability take "
+        "the teacher's labels",
+    )
     threads: int | None = Field(
         None,
         ge=1,
