@@ -90,8 +90,9 @@ def segment_file(
     ``settings.run.buffer`` m of the tile are classified with it as context, and only the
     tile's own points are written (a neighbour that cannot be read is left out, with a line in
     ``notes``). The network classifies a tile in overlapping blocks of its own; with it,
-    ``checks`` receives the per-class ``agreement`` with the teacher and the classes that fell
-    back to it (``fallback``, ``auto`` only), and ``notes`` a line where they do not agree.
+    ``checks`` receives the per-class ``agreement`` with the teacher, the classes that fell
+    back to it (``fallback``, ``auto`` only) and the share of points whose label ``auto`` took
+    from it (``from_rules``), and ``notes`` a line where they do not agree.
     """
     method = Method(method)
     buffered = bool(neighbours) and settings.run.buffer > 0
@@ -101,7 +102,7 @@ def segment_file(
         remember(key, tile.xyz, tile.classification, tile.header.mins, tile.header.maxs)
     seg = segment_tile(tile, settings, method, neighbours, notes)
     if checks is not None and method is not Method.classical:
-        checks.update(agreement=seg.agreement, fallback=seg.fallback)
+        checks.update(agreement=seg.agreement, fallback=seg.fallback, from_rules=seg.from_rules)
     seg.write(dst)
     return seg.found_railway, len(tile)
 
@@ -139,6 +140,7 @@ def segment_tile(
         checks.get("agreement", {}),
         checks.get("fallback", []),
         settings.io.write_probabilities,
+        checks.get("from_rules"),
     )
 
 
@@ -202,7 +204,10 @@ def _with_network(
         )
     if method is not Method.auto:
         return indices, probs
-    return ag.blend(indices, probs, teacher, teacher_probs, fallback, also)
+    idx, out = ag.blend(indices, probs, teacher, teacher_probs, fallback, also)
+    if checks is not None:
+        checks.update(from_rules=float(np.count_nonzero(idx != indices) / max(len(idx), 1)))
+    return idx, out
 
 
 def _any_positive(values: np.ndarray | None) -> bool:

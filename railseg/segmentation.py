@@ -76,7 +76,9 @@ class Segmentation:
       "other" keeps the input's code, a stale railway code becoming 1);
     - ``tracks``: the tracks found (:class:`TrackLine`), ``notes``: the one-line warnings
       the command line prints, ``agreement`` and ``fallback``: the network against the
-      classical teacher per class (``net`` and ``auto``; empty for ``classical``).
+      classical teacher per class (``net`` and ``auto``; empty for ``classical``), and
+      ``from_rules``: the share of points whose label ``auto`` took from the teacher (None
+      for the other methods).
 
     Example::
 
@@ -94,6 +96,7 @@ class Segmentation:
     agreement: dict[str, float | None] = field(default_factory=dict)
     fallback: list[str] = field(default_factory=list)
     write_probabilities: bool = True
+    from_rules: float | None = None
 
     def __len__(self) -> int:
         return len(self.classes)

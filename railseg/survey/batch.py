@@ -258,6 +258,7 @@ def _account(
         entry.seconds, entry.points = round(res.seconds, 3), res.points
         if res.ok and res.checks:
             entry.agreement, entry.fallback = res.checks["agreement"], res.checks["fallback"]
+            entry.from_rules = res.checks.get("from_rules")
         manifest.record_or_warn(entry, lambda msg: say("warning", "yellow", msg))
 
 

@@ -44,9 +44,11 @@ class Entry:
     seconds: float = 0.0
     points: int = 0
     # network runs: the agreement with the classical teacher per railway class
-    # (railseg.agreement) and the classes that took the teacher's labels (auto)
+    # (railseg.agreement), the classes that took the teacher's labels (auto) and the share of
+    # points whose label auto took from the teacher
     agreement: dict | None = None
     fallback: list | None = None
+    from_rules: float | None = None
 
 
 def digest(text: str) -> str:

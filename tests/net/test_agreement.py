@@ -109,6 +109,12 @@ def test_auto_with_a_model_that_disagrees_gives_the_teachers_labels(tmp_path, sm
     entry = next(iter(manifest["tiles"].values()))
     assert set(entry["agreement"]) == {classes.NAMES[k] for k in classes.RAILWAY_INDICES}
     assert entry["fallback"]  # stored with the output
+    net = laspy.read(_run(tmp_path, small_tile, "net", "--model", model) / "a.laz")
+    a = laspy.read(auto / "a.laz")
+    changed = np.count_nonzero(a.classification != net.classification) / len(a.points)
+    assert entry["from_rules"] >= changed > 0  # the share of points auto took from the rules
+    table = err[err.index("network vs classical teacher") :]
+    assert f"{100 * entry['from_rules']:.1f} %" in table  # and printed per tile
 
 
 def test_net_keeps_its_own_labels_and_warns(tmp_path, small_tile, capsys):
@@ -119,3 +125,5 @@ def test_net_keeps_its_own_labels_and_warns(tmp_path, small_tile, capsys):
     assert "--method auto takes the rules' here" in err
     manifest = json.loads((out / ".railseg-manifest.json").read_text())
     assert all(e["fallback"] == [] for e in manifest["tiles"].values())
+    assert all(e["from_rules"] is None for e in manifest["tiles"].values())
+    assert " %" not in err[err.index("network vs classical teacher") :]
