@@ -36,10 +36,10 @@ def adapt(
     teacher: Annotated[
         str,
         typer.Option(
-            help="The first round's labels: rules (the classical teacher) or auto (the base "
-            "model where the rules show no sign of it being wrong)."
+            help="The first round's labels: auto (the base model where the rules show no sign "
+            "of it being wrong, the rules elsewhere) or rules (the classical teacher alone)."
         ),
-    ] = "rules",
+    ] = "auto",
     config: Annotated[
         Path | None, typer.Option("--config", "-c", help="YAML: the teacher's settings.")
     ] = None,

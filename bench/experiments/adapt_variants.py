@@ -4,7 +4,8 @@
 
 Each variant adapts the shipped model on a family's own input tiles for ``--minutes`` and is
 scored by the family's truth (pooled IoU rail / contact / catenary / mast, railway mIoU),
-beside the classical rules. Written to ``bench/results/adapt_variants.md``.
+beside the classical rules, the shipped model zero-shot and ``--method auto``. Written to
+``bench/results/adapt_variants.md`` (``--name``).
 """
 
 from __future__ import annotations
@@ -35,11 +36,12 @@ def main() -> None:
     ap.add_argument("--families", nargs="+", default=["sparse-8", "randomised"])
     ap.add_argument("--minutes", type=float, default=3.0)
     ap.add_argument("--variants", nargs="*", default=list(VARIANTS))
+    ap.add_argument("--name", default="adapt_variants", help="bench/results/NAME.md")
     a = ap.parse_args()
     model = ROOT / "railseg" / "models" / "als.onnx"
     rw = list(RAILWAY_INDICES)
     lines = [
-        "# adapt_variants",
+        f"# {a.name}",
         "",
         f"`python -m bench.experiments.adapt_variants {' '.join(sys.argv[1:])}`",
         "",
@@ -49,8 +51,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for fam in a.families:
             folder = family_folder(fam)
-            rules = scores(folder, "classical", model)
-            lines.append(f"| {fam} | classical rules | {cell(rules)} | {rules[rw].mean():.3f} |")
+            rows = {"classical": "classical rules", "net": "shipped, zero-shot"}
+            for method, what in (rows | {"auto": "shipped, --method auto"}).items():
+                got = scores(folder, method, model)
+                lines.append(f"| {fam} | {what} | {cell(got)} | {got[rw].mean():.3f} |")
             for name in a.variants:
                 opts = replace(AdaptOptions(a.minutes), **VARIANTS[name])
                 out = Path(tmp) / "m.onnx"
@@ -61,7 +65,7 @@ def main() -> None:
                 )
                 print(lines[-1], flush=True)
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "adapt_variants.md").write_text("\n".join(lines) + "\n")
+    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

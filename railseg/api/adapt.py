@@ -66,18 +66,20 @@ def adapt(
     base: str | Path | None = None,
     rounds: int = 3,
     steps: int | None = None,
-    teacher: str = "rules",
+    teacher: str = "auto",
     config: Settings | str | Path | Mapping[str, Any] | None = None,
     progress: Callable[[str, float], None] | None = None,
 ) -> Card:
     """Fine-tune the ALS network on unlabelled tiles of your own survey; returns its card.
 
     ``tiles`` is a LAS/LAZ file or a folder; ``out`` the ONNX model to write (its card goes
-    beside it as ``OUT.json``). The classical teacher labels the tiles; its confident labels,
+    beside it as ``OUT.json``). The classical teacher labels the tiles (``teacher="auto"``,
+    the default: blended with the base model's labels as ``--method auto`` blends them);
+    its confident labels,
     mixed with the shipped synthetic anchor crops, fine-tune ``base`` (default: the shipped
     ALS model) for ``rounds`` rounds in ``minutes`` (or ``steps`` per round, reproducible),
-    the student relabelling the tiles between rounds. ``teacher`` is ``"rules"`` or
-    ``"auto"``; ``config`` the settings (the teacher's, ``net.threads``); ``progress`` is
+    the student relabelling the tiles between rounds. ``teacher`` is ``"auto"`` or
+    ``"rules"``; ``config`` the settings (the teacher's, ``net.threads``); ``progress`` is
     called with (what, fraction done). The same seed and ``steps`` give the same weights.
     Bad input raises :class:`~railseg.errors.RailsegError` before any tile is read.
 

@@ -1,9 +1,11 @@
 """``railseg adapt``: the ALS network fine-tuned on a survey's own, unlabelled tiles.
 
 1. **Teacher.** The classical pipeline labels every tile (it estimates its bands from the
-   data, so it holds on any survey); its points of confidence ``min_confidence`` or more are
-   the first round's labels (the rest is ignored). A survey in which it finds no railway at all
-   has nothing to adapt to: one line, no model.
+   data, so it holds on any survey), and with ``teacher = "auto"`` (the default) the base
+   model's labels are blended in where the rules show no sign of it being wrong (the
+   ``--method auto`` blend, :func:`railseg.crosscheck.auto_checks`); the points of confidence
+   ``min_confidence`` or more are the first round's labels (the rest is ignored). A survey in
+   which the rules find no railway at all has nothing to adapt to: one line, no model.
 2. **Rounds.** Each round fine-tunes the network (from ``base``, every BatchNorm frozen) on
    crops of the tiles mixed with the synthetic anchor set (:mod:`railseg.net.anchor`,
    ``anchor_share`` of the crops), for its share of the time budget
@@ -69,9 +71,9 @@ class AdaptOptions:
     # the base's railway labels under this probability take the rules' (with teacher "auto")
     auto_min_probability: float = NetRunConfig().auto_min_probability
     anchor_share: float = 0.25
-    # the first round's labels: "rules" (the classical teacher's) or "auto" (the base model
-    # where the rules show no sign of it being wrong, the rules elsewhere: railseg.agreement)
-    teacher: str = "rules"
+    # the first round's labels: "auto" (the base model where the rules show no sign of it
+    # being wrong, the rules elsewhere: railseg.agreement) or "rules" (the classical teacher's)
+    teacher: str = "auto"
     lr: float = 0.002
     threads: int = 2
 
