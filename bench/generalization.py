@@ -140,23 +140,22 @@ def main() -> None:
                 flush=True,
             )
     names = " / ".join(NAMES[k].removesuffix("_wire") for k in rw)
+    least = a.auto_min_probability
+    least = Settings().net.auto_min_probability if least is None else least
+    used = f"model `{a.model.name}`; auto's net.auto_min_probability {least:g}"
     lines = [
         f"# {a.name}",
         "",
         f"`python -m bench.generalization {' '.join(sys.argv[1:])}`",
         "",
-        f"Pooled IoU, {names}; model `{a.model.name}`; adaptations of "
+        f"Pooled IoU, {names}; {used}; adaptations of "
         f"{a.adapt_minutes:g} min on each family's own input tiles.",
         "",
         "| family | classical | shipped (net) | auto | adapted | adapted mIoU - classical |",
         "|---|---|---|---|---|---|",
     ]
-    least = a.auto_min_probability
-    least = Settings().net.auto_min_probability if least is None else least
-    lines[4] = lines[4].replace("`;", f"`; auto's net.auto_min_probability {least:g};", 1)
     if a.no_adapt:
-        lines[4] = f"Pooled IoU, {names}; model `{a.model.name}`; auto's "
-        lines[4] += f"net.auto_min_probability {least:g}."
+        lines[4] = f"Pooled IoU, {names}; {used}."
         lines[-2:] = ["| folder | classical | shipped (net) | auto |", "|---|---|---|---|"]
     for fam, got in rows.items():
         cells = " | ".join(cell(got[m]) for m in got)

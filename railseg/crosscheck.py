@@ -128,17 +128,19 @@ def paired_wires(xyz: np.ndarray, net: np.ndarray, teacher: np.ndarray) -> np.nd
     if not len(contact) or not len(messenger):
         return out
     theirs = np.flatnonzero(np.isin(teacher, (classes.CONTACT_WIRE, classes.CATENARY_WIRE)))
-    if len(theirs):
-        tree = cKDTree(xyz[theirs, :2])
-        contact, messenger = (
-            w[tree.query(xyz[w, :2], distance_upper_bound=NO_TEACHER_WIRE_M)[0] > NO_TEACHER_WIRE_M]
-            for w in (contact, messenger)
-        )
+    tree = cKDTree(xyz[theirs, :2]) if len(theirs) else None
+
+    def unseen(w: np.ndarray) -> np.ndarray:  # those of ``w`` far from every teacher wire
+        if tree is None:
+            return w
+        return w[
+            tree.query(xyz[w, :2], distance_upper_bound=NO_TEACHER_WIRE_M)[0] > NO_TEACHER_WIRE_M
+        ]
+
     lo, hi = SYSTEM_HEIGHT_M
-    out[contact] = _has_partner(xyz, contact, np.flatnonzero(net == classes.CATENARY_WIRE), lo, hi)
-    out[messenger] = _has_partner(
-        xyz, messenger, np.flatnonzero(net == classes.CONTACT_WIRE), -hi, -lo
-    )
+    c, m = unseen(contact), unseen(messenger)
+    out[c] = _has_partner(xyz, c, messenger, lo, hi)
+    out[m] = _has_partner(xyz, m, contact, -hi, -lo)
     return out
 
 
@@ -232,6 +234,5 @@ def auto_checks(
     masts = np.flatnonzero(np.asarray(net) == classes.MAST)
     if pairs.any() and len(masts):  # masts beside those wires hold them
         d = cKDTree(xyz[pairs, :2]).query(xyz[masts, :2], distance_upper_bound=REACH_M)[0]
-        excuse = excuse.copy()
-        excuse[masts[d < REACH_M]] = True
+        excuse[masts[d < REACH_M]] = True  # excuse is this call's own array
     return why, unsure | also | unseen_by_teacher(xyz, net, teacher, classes.MAST, excuse)

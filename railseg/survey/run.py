@@ -155,17 +155,17 @@ def print_agreement(report: RunReport, most: int = 20) -> None:
     names = list(checks[0][1]["agreement"])
     table = Table(title="network vs classical teacher (IoU on the teacher's confident points)")
     table.add_column("tile", overflow="fold")
-    auto = any(c.get("from_rules") is not None for _, c in checks)
-    cols = (*(n.removesuffix("_wire") for n in names), "rules used for")
-    for col in (*cols, "points from rules") if auto else cols:
+    taken = [c.get("from_rules") for _, c in checks]  # auto only
+    auto = any(v is not None for v in taken)
+    cols = [*(n.removesuffix("_wire") for n in names), "rules used for"]
+    for col in cols + ["points from rules"] * auto:
         table.add_column(col, justify="right")
 
     def cell(v: float | None) -> str:
         return "-" if v is None else f"{v:.2f}"
 
-    def share(c: dict) -> tuple[str, ...]:
-        v = c.get("from_rules")
-        return (("-" if v is None else f"{100 * v:.1f} %"),) if auto else ()
+    def percent(v: float | None) -> list[str]:  # the last column, with auto
+        return ["-" if v is None else f"{100 * v:.1f} %"] * auto
 
     rows = checks if len(checks) <= most else []
     for src, c in rows:
@@ -173,7 +173,7 @@ def print_agreement(report: RunReport, most: int = 20) -> None:
             Path(src).name,
             *(cell(c["agreement"][k]) for k in names),
             ", ".join(c["fallback"]),
-            *share(c),
+            *percent(c.get("from_rules")),
         )
     if not rows:
         for label, fn in (("lowest", np.min), ("median", np.median)):
@@ -182,15 +182,12 @@ def print_agreement(report: RunReport, most: int = 20) -> None:
                 got = [c["agreement"][k] for _, c in checks if c["agreement"][k] is not None]
                 vals.append(cell(float(fn(got)) if got else None))
             n_fell = sum(bool(c["fallback"]) for _, c in checks)
-            most_taken = max((c.get("from_rules") or 0.0 for _, c in checks), default=0.0)
+            first = label == "lowest"
+            most_taken = f"at most {100 * max(v or 0.0 for v in taken):.1f} %"
             table.add_row(
                 f"{label} of {len(checks)}",
                 *vals,
-                f"{n_fell} tiles" if label == "lowest" else "",
-                *(
-                    (f"at most {100 * most_taken:.1f} %" if label == "lowest" else "",)
-                    if auto
-                    else ()
-                ),
+                f"{n_fell} tiles" if first else "",
+                *[most_taken if first else ""] * auto,
             )
     Console(stderr=True, highlight=False).print(table)
