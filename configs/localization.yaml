@@ -49,6 +49,8 @@ localization:
     min_forward_info: 0.02   # forward information per keypoint below which a scan is degenerate
     ground_clearance_m: 0.4  # points this close above the local ground left out of ICP (0: off; the ground's rings stall ICP at low speed)
     min_above_ground: 200    # fewer points above the ground: ICP keeps the whole scan
+    slow_refine_m: 1.0       # forward motion per scan below which it is measured point to plane (0: off; a fixed beam pattern holds ICP at low speed)
+    keyframe_m: 3.0          # the slow refinement's keyframe is renewed after this much motion (m)
     deskew: true             # undo the sweep's motion (constant velocity)
     sweep_start_deg: null    # azimuth of the first column (deg, +left; 180: behind, as Ouster);
     sweep_deg: null          #   azimuth swept clockwise per period; null: the trip's sensor, else 180 / 360
@@ -66,6 +68,10 @@ localization:
     recover_after: 3         # disagreeing good fixes before re-injecting
     recover_gate_m: 12.0     # a fix this far disagrees (m)
     inject_fraction: 0.3     # particles re-drawn on recovery
+    reseed_fraction: 0.02    # particles moved along the estimate's track per scan with poles
+    reseed_radius_m: 15.0    # as far ahead or behind (m)
+    reseed_weight: 0.001     # their weight against the particles' mean weight (they must earn it)
+    reseed_max_spread_m: 100.0  # no reseeding while the particles spread wider (m; 100: always)
     heading_window_m: 6.0    # half window of the smoothed heading
     group_radius_m: 20.0     # m, particles pooled into the estimate (near the heaviest, same track and way)
     motion_smoothing: 10.0   # scans over which the filter's speed is smoothed (replay)

@@ -2,7 +2,7 @@
 
     python -m bench.experiments.localization_dev record --work W TRIP_DIR [TRIP_DIR ...]
     python -m bench.experiments.localization_dev rerun --work W [--set filter.a0_m=0.02 ...] \
-        [--seeds 0 1 2] [--flip none across along both] [--scans N]
+        [--seeds 0 1 2] [--flip none across along both] [--scans N] [--gnss all first]
 
 ``record`` replays each trip once (the scan network as pole detector, as ``railseg replay``
 does) and keeps what every scan's sensing gave the filter (odometry step, detections, the
@@ -15,7 +15,9 @@ filter; close, not bit for bit, to a full replay with the new settings). ``--fli
 of each trip whose GNSS errors (fix minus truth, in the truth's track frame) are mirrored across
 the track, along it, or both: the same error statistics, other errors. Prints the along-track
 ATE RMSE (m) and the share of scans on the correct track per trip and flip (mean over seeds) and
-their mean.
+their mean. ``--gnss first`` gives the filter the first good fix only and the LiDAR's start
+speed, as ``railseg replay --gnss first`` does (the sensing stays the record's, made with every
+fix).
 
 Never run it on the held-out trips of ``bench.quality.localization`` (seeds 104, 107, 203, 208).
 """
@@ -32,10 +34,11 @@ import numpy as np
 import yaml
 
 from railseg.localization.config import LocalizationConfig
-from railseg.localization.filterloop import trip_loop
+from railseg.localization.filterloop import FilterLoop, trip_loop, trip_priors
 from railseg.localization.mcl import RailMcl
 from railseg.localization.railmap import RailMap
 from railseg.localization.replay import replay, truth_of
+from railseg.localization.replay_inputs import lidar_speed
 from railseg.localization.scoring import on_track
 from railseg.localization.trajectory import trajectory_metrics
 from railseg.localization.trip_io import read_trip
@@ -102,6 +105,7 @@ class Prepared:
     all_times: np.ndarray
     gt_xyz: np.ndarray
     gt_yaw: np.ndarray
+    lidar_speed: float  # the start speed of --gnss first (m/s)
 
 
 def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
@@ -111,6 +115,7 @@ def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
     good = g.std <= cfg.measure.gnss_max_std_m
     gt_xyz, gt_yaw, _ = truth_of(trip, rmap, cfg)
     s = min(len(trip), scans or len(trip))
+    period = trip_priors(trip.times, g.t[good], g.xy[good])[0]
     return Prepared(
         rec["inputs"],
         rmap,
@@ -119,15 +124,24 @@ def prepare(rec: dict, cfg: LocalizationConfig, scans: int | None) -> Prepared:
         trip.times,
         gt_xyz,
         gt_yaw,
+        lidar_speed(trip, cfg.odometry, period),
     )
 
 
-def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tuple[float, float]:
+def rerun_one(
+    p: Prepared, cfg: LocalizationConfig, seed: int, how: str, gnss: str = "all"
+) -> tuple[float, float]:
     s = len(p.times)
     ft, fxy, fstd = p.fixes
     fxy = flipped(fxy, ft, p.all_times, p.gt_xyz, p.gt_yaw, how)
     mcl = RailMcl(p.rmap, cfg.filter, cfg.measure, seed, cfg.tracks_seen, cfg.bend)
-    loop = trip_loop(mcl, cfg, p.times, (ft, fxy, fstd))
+    if gnss == "first":
+        period = trip_priors(p.times, ft, fxy)[0]
+        loop = FilterLoop(mcl, cfg, period, p.lidar_speed)
+        loop.add_fixes(ft[:1], fxy[:1], fstd[:1])
+        loop.start()
+    else:
+        loop = trip_loop(mcl, cfg, p.times, (ft, fxy, fstd))
     for k in range(s):
         loop.step(p.times[k], p.inputs[k])
     xyz = np.column_stack([loop.xy, p.gt_xyz[:s, 2]])
@@ -137,7 +151,12 @@ def rerun_one(p: Prepared, cfg: LocalizationConfig, seed: int, how: str) -> tupl
 
 
 def rerun(
-    work: Path, pairs: list[str], seeds: list[int], flips: list[str], scans: int | None
+    work: Path,
+    pairs: list[str],
+    seeds: list[int],
+    flips: list[str],
+    scans: int | None,
+    gnss: str = "all",
 ) -> None:
     cfg = settings(pairs)
     recs = sorted(work.glob("*.pkl"))
@@ -148,12 +167,12 @@ def rerun(
         with open(path, "rb") as f:
             prep = prepare(pickle.load(f), cfg, scans)
         for how in flips:
-            runs = [rerun_one(prep, cfg, seed, how) for seed in seeds]
+            runs = [rerun_one(prep, cfg, seed, how, gnss) for seed in seeds]
             names.append(path.stem + ("" if how == "none" else f"/{how}"))
             ates.append(np.mean([a for a, _ in runs]))
             oks.append(np.mean([o for _, o in runs]))
             print(f"{names[-1]}: ATE {ates[-1]:.2f} m, on track {100 * oks[-1]:.1f} %", flush=True)
-    print(f"settings: {' '.join(pairs) or 'defaults'}; seeds {seeds}")
+    print(f"settings: {' '.join(pairs) or 'defaults'}; seeds {seeds}; --gnss {gnss}")
     print("| | " + " | ".join(names) + " | mean |")
     print("|---" * (len(names) + 2) + "|")
     print("| ATE | " + " | ".join(f"{a:.2f}" for a in ates) + f" | **{np.mean(ates):.2f}** |")
@@ -178,11 +197,12 @@ def main() -> None:
         "--flip", nargs="*", default=["none"], choices=["none", "across", "along", "both"]
     )
     q.add_argument("--scans", type=int, default=None)
+    q.add_argument("--gnss", choices=["all", "first"], default="all")
     a = ap.parse_args()
     if a.cmd == "record":
         record(a.work, a.trips)
     else:
-        rerun(a.work, a.pairs, a.seeds, a.flip, a.scans)
+        rerun(a.work, a.pairs, a.seeds, a.flip, a.scans, a.gnss)
 
 
 if __name__ == "__main__":

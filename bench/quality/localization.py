@@ -217,8 +217,9 @@ HEADER = (
 
 SIDE_HEADER = (
     "| #Poles | Trip | Length | ATE along RMSE all / first | max error all / first "
-    "| on track % all / first | RTF wall all / first | GNSS fixes given all / first |\n"
-    "|---|---|---|---|---|---|---|---|"
+    "| on track % all / first | NEES along all / first | within 2 spreads % all / first "
+    "| odometry drift % all / first | RTF wall all / first | GNSS fixes given all / first |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -236,6 +237,9 @@ def _side(name: str, poles: str, ms: dict[str, dict]) -> str:
         " / ".join(f"{m['ate_along']['rmse']:.2f}" for m in (a, f)),
         pair("max_error_m", "{:.2f}"),
         pair("on_correct_track", "{:.1f}", 100.0),
+        " / ".join(f"{m['consistency']['nees_mean']:.2f}" for m in (a, f)),
+        " / ".join(f"{100 * m['consistency']['within_2_sigma']:.1f}" for m in (a, f)),
+        " / ".join(f"{m['odometry']['drift_pct']:+.2f}" for m in (a, f)),
         pair("real_time_factor", "{:.2f}"),
         " / ".join(str(m["counts"]["gnss_fixes_given"]) for m in (a, f)),
     ]

@@ -17,8 +17,10 @@ Per scan:
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
-directions. Recovery: after ``recover_after`` good fixes in a row disagree with the estimate,
-``inject_fraction`` of the particles are drawn anew around the fix. After every scan
+directions. Recovery (:mod:`railseg.localization.recovery`): after ``recover_after`` good
+fixes in a row disagree with the estimate, ``inject_fraction`` of the particles are drawn anew
+around the fix; on every scan with poles, ``reseed_fraction`` of them are moved along the
+estimate's track within ``reseed_radius_m``, at low weight. After every scan
 ``hop_fraction`` of them are offered the same place on a parallel track
 (:mod:`railseg.localization.hop`, weight cut by ``hop_weight``), so that a filter locked on the
 adjacent track comes back; ``hop_flip`` of those reverse while the motion is under
@@ -33,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
+from railseg.localization import recovery
 from railseg.localization.bend import Bend, BendConfig, bend_loglik
 from railseg.localization.hop import RailGraph, parallel_hops
 from railseg.localization.measure import (
@@ -61,6 +64,14 @@ class FilterConfig(Section):
     recover_after: int = Field(3, ge=1, description="disagreeing good fixes before re-injecting")
     recover_gate_m: float = Field(12.0, gt=0, description="a fix this far disagrees (m)")
     inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
+    reseed_fraction: float = Field(
+        0.02, ge=0, le=1, description="particles moved along the track per scan with poles"
+    )
+    reseed_radius_m: float = Field(15.0, gt=0, description="as far ahead or behind (m)")
+    reseed_weight: float = Field(1e-3, gt=0, le=1, description="their weight, the mean one's 1")
+    reseed_max_spread_m: float = Field(
+        100.0, gt=0, description="no reseeding while the particles spread wider (m)"
+    )
     heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
     group_radius_m: float = Field(20.0, gt=0, description="particles pooled into the estimate")
     motion_smoothing: float = Field(10.0, ge=1, description="scans smoothing the speed (replay)")
@@ -136,7 +147,7 @@ class RailMcl:
         left = np.column_stack([-np.sin(h), np.cos(h)])
         return xy + lat[:, None] * left, h
 
-    def _draw_around(self, xy: np.ndarray, radius: float, n: int) -> tuple[np.ndarray, ...]:
+    def draw_around(self, xy: np.ndarray, radius: float, n: int) -> tuple[np.ndarray, ...]:
         r = radius * np.sqrt(self.rng.random(n))
         a = self.rng.uniform(-np.pi, np.pi, n)
         pts = xy + np.column_stack([r * np.cos(a), r * np.sin(a)])
@@ -145,10 +156,15 @@ class RailMcl:
         lat = self.rng.normal(0.0, 0.1, n)
         return edge, frac, dirn, lat
 
+    def forget(self, idx: np.ndarray) -> None:
+        """These particles were drawn anew or moved: no GNSS history, poses recomputed."""
+        self.memory.forget(idx)
+        self._cache = None
+
     def start(self, fix_xy: np.ndarray, fix_std: float) -> None:
         """Spread particles along the edges near the first fix, both directions."""
         radius = max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix_std)
-        self.edge, self.frac, self.dirn, self.lat = self._draw_around(
+        self.edge, self.frac, self.dirn, self.lat = self.draw_around(
             np.asarray(fix_xy, float), radius, self.cfg.particles
         )
         self.logw = np.zeros(self.cfg.particles)
@@ -190,6 +206,7 @@ class RailMcl:
         (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`) and the own
         track's bend (:mod:`~.bend`)."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
+        recovery.reseed_along(self, len(feet))
         self.scatter.tick()
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
@@ -209,7 +226,7 @@ class RailMcl:
         self.logw += ll
         self.logw -= self.logw.max()
         est, recovered = self.estimate(), False
-        if fix is not None and self._check_fix(est, fix):
+        if fix is not None and recovery.check_fix(self, est, fix):
             est, recovered = self.estimate(), True
         est.recovered = recovered
         self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading
@@ -235,26 +252,6 @@ class RailMcl:
         self.memory.forget(idx)
         moved = self._poses(self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx])
         self._cache[0][idx], self._cache[1][idx] = moved
-
-    def _check_fix(self, est: Estimate, fix: tuple[np.ndarray, float]) -> bool:
-        gate = max(self.cfg.recover_gate_m, 3.0 * fix[1])
-        if np.hypot(*(est.xy - fix[0])) <= gate:
-            self.misses = 0
-            return False
-        self.misses += 1
-        if self.misses < self.cfg.recover_after:
-            return False
-        self.misses = 0
-        n = len(self.edge)
-        k = max(1, int(round(self.cfg.inject_fraction * n)))
-        idx = np.sort(self.rng.choice(n, k, replace=False))
-        radius = max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix[1])
-        e, f, d, la = self._draw_around(np.asarray(fix[0], float), radius, k)
-        self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx] = e, f, d, la
-        self.logw[idx] = np.max(self.logw)  # drawn anew with full weight
-        self._cache = None
-        self.memory.forget(idx)
-        return True
 
     def weights(self) -> np.ndarray:
         """Normalised weights (N,)."""

@@ -16,6 +16,10 @@ leaving a stop ICP matched the new rings to the old ones and reported 50-70 % of
 without any sign of degeneracy (docs/architecture.md, "Traps"). The forward information is
 measured on what ICP used, so it is higher without the ground's upward normals (0.18-0.29 per
 keypoint on the dev trips of bench/results/localization.md, against 0.08-0.12 with them).
+Below ``slow_refine_m`` of forward motion per scan, point-to-point ICP still sees too little
+(a beam pattern samples the same sensor-relative places every scan):
+:class:`~railseg.localization.plane_shift.SlowShift` measures that motion point to plane
+against a keyframe instead.
 
 :func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
 from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and
@@ -33,6 +37,7 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import cKDTree
 
+from railseg.localization.plane_shift import SlowShift, thin
 from railseg.localization.sweep import column_fraction, resolve_sweep
 from railseg.net.inputs import ground_height
 from railseg.section import Section
@@ -54,6 +59,10 @@ class OdometryConfig(Section):
     min_above_ground: int = Field(
         200, ge=0, description="fewer points above the ground: ICP keeps the whole scan"
     )
+    slow_refine_m: float = Field(
+        1.0, ge=0, description="forward motion per scan below which it is measured point to plane"
+    )
+    keyframe_m: float = Field(3.0, gt=0, description="the slow refinement's keyframe renewal (m)")
     deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
     sweep_start_deg: float | None = Field(
         None, description="azimuth of the first column (deg, +left); null: the trip's sensor"
@@ -150,6 +159,7 @@ class Odometry:
         kc.registration.convergence_criterion = self.cfg.convergence
         kc.registration.max_num_threads = self.cfg.threads
         self.icp = KissICP(kc)
+        self.slow = SlowShift(self.cfg.keyframe_m)
         self.started = False
         self._fine: np.ndarray | None = None
         voxelize = self.icp.voxelize
@@ -175,4 +185,9 @@ class Odometry:
         if first:
             return OdomStep(0.0, 0.0, 0.0, info, True)
         degenerate = info < self.cfg.min_forward_info
-        return OdomStep(float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel), info, degenerate)
+        dx, dy, dyaw = float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel)
+        if abs(dx) < self.cfg.slow_refine_m:  # point-to-point ICP sees too little motion
+            dx = self.slow.refine(thin(pts), dx, dy, dyaw)
+        else:
+            self.slow.reset()
+        return OdomStep(dx, dy, dyaw, info, degenerate)

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from railseg.errors import InputError
 from railseg.localization.config import LocalizationConfig
@@ -29,6 +28,7 @@ from railseg.localization.fix_checks import check_fixes, check_fixes_inside, che
 from railseg.localization.frame import read_frame
 from railseg.localization.groundtruth import ground_truth_from_gnss
 from railseg.localization.odometry import OdometryConfig, above_ground
+from railseg.localization.plane_shift import PlaneCost, thin
 from railseg.localization.railmap import RailMap
 from railseg.localization.trajectory import poses_to_xyz_yaw
 from railseg.localization.trip_io import (
@@ -196,8 +196,7 @@ def _cloud(scan: np.ndarray, cfg: OdometryConfig, voxel: float = 0.3) -> np.ndar
     """The points ICP uses (within range, above the ground), one per ``voxel`` (m)."""
     xyz = scan[:, :3].astype(np.float64)
     r = np.hypot(xyz[:, 0], xyz[:, 1])
-    xyz = above_ground(xyz[(r >= cfg.min_range_m) & (r <= cfg.max_range_m)], cfg)
-    return xyz[np.unique(np.floor(xyz / voxel).astype(np.int64), axis=0, return_index=True)[1]]
+    return thin(above_ground(xyz[(r >= cfg.min_range_m) & (r <= cfg.max_range_m)], cfg), voxel)
 
 
 def lidar_speed(trip: Trip, cfg: OdometryConfig, period: float, most: float = 60.0) -> float:
@@ -206,14 +205,6 @@ def lidar_speed(trip: Trip, cfg: OdometryConfig, period: float, most: float = 60
     if len(trip) < 2:
         return 0.0
     return scan_speed(trip.scan(0), trip.scan(1), cfg, period, most)
-
-
-def _normals(xyz: np.ndarray, k: int = 10) -> np.ndarray:
-    """Unit normals (N, 3) of points: the least-variance axis of each one's ``k`` nearest."""
-    _, nb = cKDTree(xyz).query(xyz, k=min(k, len(xyz)))
-    nb = nb.reshape(len(xyz), -1)
-    q = xyz[nb] - xyz[nb].mean(axis=1, keepdims=True)
-    return np.linalg.eigh(np.einsum("nki,nkj->nij", q, q))[1][:, :, 0]
 
 
 def scan_speed(
@@ -234,14 +225,10 @@ def scan_speed(
     a, b = _cloud(first, cfg), _cloud(second, cfg)
     if not len(a) or not len(b):
         return 0.0
-    tree, normal = cKDTree(a), _normals(a)
+    plane = PlaneCost(a)
 
     def cost(d: float) -> float:
-        moved = b + (d, 0.0, 0.0)
-        dist, j = tree.query(moved, distance_upper_bound=1.0)
-        near = np.isfinite(dist)
-        off = np.abs(np.einsum("ij,ij->i", moved[near] - a[j[near]], normal[j[near]]))
-        return float((np.minimum(off, 1.0).sum() + (~near).sum()) / len(b))
+        return plane(b + (d, 0.0, 0.0))
 
     def best(shifts: np.ndarray) -> float:
         return float(shifts[int(np.argmin([cost(d) for d in shifts]))])

@@ -64,16 +64,17 @@ def test_first_gives_the_filter_one_fix(trip: Path, config: Path, tmp_path: Path
     assert m_first["on_correct_track"] == 1.0 and m_first["ate_along"]["rmse"] < 1.0
 
 
-def test_later_fixes_correct_a_wrong_first_fix_only_under_all(tmp_path: Path, config: Path) -> None:
-    """A first fix 14 m ahead: --gnss all follows the later fixes back, --gnss first cannot."""
+def test_a_wrong_first_fix_is_corrected_by_later_fixes_or_by_the_poles(
+    tmp_path: Path, config: Path
+) -> None:
+    """A first fix 14 m ahead: --gnss all follows the later fixes back; --gnss first comes back
+    by the poles it sees (the particles start within 15 m of the fix)."""
     trip = make_trip(tmp_path / "trip", scans=25, gnss_offset=(14.0, 0.0))
-    err = {}
     for mode in ("all", "first"):
         assert _replay(trip, tmp_path / mode, config, "--gnss", mode) == 0
         est = np.loadtxt(tmp_path / mode / "estimate.tum")[:, 1]
         gt = np.loadtxt(tmp_path / mode / "groundtruth.tum")[:, 1]
-        err[mode] = abs(est[-1] - gt[-1])
-    assert err["all"] < err["first"]
+        assert abs(est[-1] - gt[-1]) < 0.5, mode
 
 
 def test_start_by_hand_on_a_trip_without_gnss(trip: Path, config: Path, tmp_path: Path) -> None:

@@ -1,0 +1,61 @@
+"""The slow odometry's point-to-plane shift (railseg.localization.plane_shift): a beam pattern
+that samples a wall at the same sensor-relative places every scan tells no motion; the poles
+facing the track do, and SlowShift finds it where ICP reported none."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.localization.odometry import Odometry, OdometryConfig
+from railseg.localization.plane_shift import PlaneCost, SlowShift, best_shift, thin
+
+
+def _scan(s: float, poles: bool = True) -> np.ndarray:
+    """The sensor at x = s: a wall 5 m to the left sampled by a fixed pattern (the same points
+    in the sensor's frame at every s) and, with ``poles``, three poles 3 m to the right."""
+    xr, zr = np.meshgrid(np.arange(2.0, 50.0, 0.5), np.arange(0.5, 6.0, 0.5))
+    wall = np.column_stack([xr.ravel(), np.full(xr.size, 5.0), zr.ravel()])
+    if not poles:
+        return wall
+    th, z = np.meshgrid(np.linspace(0.2, np.pi - 0.2, 12), np.arange(0.5, 7.0, 0.25))
+    cyl = [
+        np.column_stack(
+            [xc + 0.15 * np.cos(th.ravel()), -3.0 + 0.15 * np.sin(th.ravel()), z.ravel()]
+        )
+        for xc in (12.0, 27.0, 41.0)
+    ]
+    return np.vstack([wall, *[c - (s, 0.0, 0.0) for c in cyl]])
+
+
+def test_slow_shift_finds_the_motion_icp_did_not_report() -> None:
+    slow = SlowShift()
+    assert slow.refine(thin(_scan(0.0)), 0.0, 0.0, 0.0) == 0.0  # the keyframe
+    got = [slow.refine(thin(_scan(0.07 * k)), 0.0, 0.0, 0.0) for k in (1, 2, 3, 4)]
+    assert np.all(np.abs(np.array(got) - 0.07) < 0.025), got  # ICP said no motion
+    assert abs(sum(got) - 0.28) < 0.02, got  # against the keyframe: no drift
+
+
+def test_a_surface_that_does_not_change_along_the_track_keeps_icps_motion() -> None:
+    slow = SlowShift()
+    slow.refine(thin(_scan(0.0, poles=False)), 0.0, 0.0, 0.0)
+    assert slow.refine(thin(_scan(0.07, poles=False)), 0.02, 0.0, 0.0) == 0.02
+
+
+def test_best_shift_on_a_known_cost() -> None:
+    x, c = best_shift(lambda d: (d - 0.237) ** 2, 0.0)
+    assert abs(x - 0.237) < 0.006 and c < 1e-4
+    ref = thin(_scan(0.0))
+    cost = PlaneCost(ref)
+    assert cost(ref) < 1e-9 and cost(ref + (0.0, 0.0, 5.0)) > cost(ref)
+
+
+def test_odometry_off_switch_and_keyframe_reset() -> None:
+    odo = Odometry(OdometryConfig(slow_refine_m=0.0))
+    assert odo.cfg.slow_refine_m == 0.0 and odo.slow.key is None
+    slow = SlowShift(keyframe_m=0.1)
+    slow.refine(thin(_scan(0.0)), 0.0, 0.0, 0.0)
+    first = slow.key
+    slow.refine(thin(_scan(0.15)), 0.15, 0.0, 0.0)  # past keyframe_m: renewed at this scan
+    assert slow.key is not first and np.allclose(slow.pose, np.eye(3))
+    slow.reset()
+    assert slow.key is None
