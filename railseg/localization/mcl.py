@@ -33,10 +33,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import Field
 
-from railseg.localization import recovery
 from railseg.localization.bend import Bend, BendConfig, bend_loglik
+from railseg.localization.filter_config import FilterConfig
 from railseg.localization.hop import RailGraph, parallel_hops
 from railseg.localization.measure import (
     GnssMemory,
@@ -46,42 +45,8 @@ from railseg.localization.measure import (
     landmark_loglik,
     motion_loglik,
 )
+from railseg.localization.recovery import Recovery
 from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig, seen_loglik
-from railseg.section import Section
-
-
-class FilterConfig(Section):
-    particles: int = Field(800, ge=10, description="number of particles")
-    a0_m: float = Field(0.05, ge=0, description="along-track noise std per scan (m)")
-    a1: float = Field(0.05, ge=0, description="along-track noise per metre moved")
-    degenerate_a0_m: float = Field(0.15, ge=0, description="a0 while odometry is degenerate (m)")
-    degenerate_a1: float = Field(0.1, ge=0, description="a1 while odometry is degenerate")
-    lat_std_m: float = Field(0.03, ge=0, description="lateral random walk per scan (m)")
-    lat_max_m: float = Field(1.0, ge=0, description="largest lateral offset (m)")
-    init_radius_m: float = Field(15.0, gt=0, description="least radius around the first fix")
-    init_sigmas: float = Field(3.0, gt=0, description="radius in fix std when larger")
-    resample_ratio: float = Field(0.5, gt=0, le=1, description="resample when N_eff/N is below")
-    recover_after: int = Field(3, ge=1, description="disagreeing good fixes before re-injecting")
-    recover_gate_m: float = Field(12.0, gt=0, description="a fix this far disagrees (m)")
-    inject_fraction: float = Field(0.3, ge=0, le=1, description="particles re-drawn on recovery")
-    reseed_fraction: float = Field(
-        0.02, ge=0, le=1, description="particles moved along the track per scan with poles"
-    )
-    reseed_radius_m: float = Field(15.0, gt=0, description="as far ahead or behind (m)")
-    reseed_weight: float = Field(1e-3, gt=0, le=1, description="their weight, the mean one's 1")
-    reseed_max_spread_m: float = Field(
-        100.0, gt=0, description="no reseeding while the particles spread wider (m)"
-    )
-    heading_window_m: float = Field(6.0, gt=0, description="half window of the smoothed heading")
-    group_radius_m: float = Field(20.0, gt=0, description="particles pooled into the estimate")
-    motion_smoothing: float = Field(10.0, ge=1, description="scans smoothing the speed (replay)")
-    max_jump_m: float = Field(3.0, gt=0, description="a larger change per scan is a mode jump")
-    hop_fraction: float = Field(0.01, ge=0, le=1, description="particles offered a hop per scan")
-    hop_min_m: float = Field(2.5, gt=0, description="nearest parallel track offered (m)")
-    hop_max_m: float = Field(8.0, gt=0, description="farthest parallel track offered (m)")
-    hop_weight: float = Field(1.0, gt=0, le=1, description="weight factor of a hop to a track")
-    hop_flip: float = Field(0.5, ge=0, le=1, description="share of hops that reverse direction")
-    flip_below_m: float = Field(0.05, gt=0, description="hops reverse only below this motion (m)")
 
 
 @dataclass
@@ -96,7 +61,7 @@ class Estimate:
     recovered: bool
 
 
-class RailMcl:
+class RailMcl(Recovery):
     """The particle filter; :meth:`start`, then :meth:`step` once per scan."""
 
     def __init__(
@@ -206,7 +171,7 @@ class RailMcl:
         (K,) of the neighbour tracks seen (m, left positive; :mod:`~.tracks_seen`) and the own
         track's bend (:mod:`~.bend`)."""
         old_xy, old_h = self.predict(dx, dyaw, degenerate)
-        recovery.reseed_along(self, len(feet))
+        self.reseed_along(len(feet))
         self.scatter.tick()
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
@@ -226,7 +191,7 @@ class RailMcl:
         self.logw += ll
         self.logw -= self.logw.max()
         est, recovered = self.estimate(), False
-        if fix is not None and recovery.check_fix(self, est, fix):
+        if fix is not None and self.check_fix(est.xy, fix):
             est, recovered = self.estimate(), True
         est.recovered = recovered
         self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading

@@ -22,6 +22,8 @@ sleeper ends, platform edges), so its best shift is the train's.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -61,7 +63,11 @@ class PlaneCost:
         return float((np.minimum(off, 1.0).sum() + (~near).sum()) / max(len(pts), 1))
 
 
-def best_shift(cost, centre: float, steps=((0.05, 0.3), (0.01, 0.04))) -> tuple[float, float]:
+def best_shift(
+    cost: Callable[[float], float],
+    centre: float,
+    steps: tuple[tuple[float, float], ...] = ((0.05, 0.3), (0.01, 0.04)),
+) -> tuple[float, float]:
     """(shift, its cost): ``cost(shift)`` least on grids of (step, half width) about ``centre``,
     each grid about the last one's best."""
     best, c_best = centre, cost(centre)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 from loc_trips import two_track_edges
 
-from railseg.localization import recovery
 from railseg.localization.mcl import FilterConfig, RailMcl
 from railseg.localization.measure import MeasureConfig
 from railseg.localization.railmap import RailMap
@@ -55,9 +54,9 @@ def test_reseeding_is_seeded_and_needs_poles() -> None:
     f.start(np.array([0.0, 0.0]), 0.5)
     f.step(2.0, 0.0, 0.0, False, np.zeros((0, 2)), np.zeros(0))
     state = (f.edge.copy(), f.frac.copy())
-    assert recovery.reseed_along(f, 0) == 0  # no poles seen: nothing to judge them by
+    assert f.reseed_along(0) == 0  # no poles seen: nothing to judge them by
     assert np.array_equal(f.edge, state[0]) and np.array_equal(f.frac, state[1])
-    moved = recovery.reseed_along(f, 3)
+    moved = f.reseed_along(3)
     assert 0 < moved < 400 and np.count_nonzero(f.frac != state[1]) <= moved
     f.spread = f.cfg.reseed_max_spread_m + 1.0  # the particles cover metres already
-    assert recovery.reseed_along(f, 3) == 0
+    assert f.reseed_along(3) == 0
