@@ -67,10 +67,11 @@ def best_shift(
     cost: Callable[[float], float],
     centre: float,
     steps: tuple[tuple[float, float], ...] = ((0.05, 0.3), (0.01, 0.04)),
+    at_centre: float | None = None,
 ) -> tuple[float, float]:
     """(shift, its cost): ``cost(shift)`` least on grids of (step, half width) about ``centre``,
-    each grid about the last one's best."""
-    best, c_best = centre, cost(centre)
+    each grid about the last one's best; ``at_centre``: ``cost(centre)`` where known."""
+    best, c_best = centre, cost(centre) if at_centre is None else at_centre
     for step, half in steps:
         grid = best + np.arange(-half, half + 1e-9, step)
         cs = [cost(float(x)) for x in grid]
@@ -114,8 +115,8 @@ class SlowShift:
             return self.key(np.column_stack([moved, pts[:, 2]]))
 
         x0 = float(pose[0, 2])
-        x, c = best_shift(cost, x0)
         c0 = cost(x0)
+        x, c = best_shift(cost, x0, at_centre=c0)
         if c > c0 - max(self.min_gain * c0, 1e-3):
             x = x0  # no clear preference: a surface the cost cannot see along either
         out = dx + (x - x0)
