@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railseg.localization.odometry import Odometry, OdometryConfig
+from railseg.localization.odometry import Odometry, OdometryConfig, se2
 from railseg.localization.plane_shift import PlaneCost, SlowShift, best_shift, thin
 
 
@@ -47,6 +47,27 @@ def test_best_shift_on_a_known_cost() -> None:
     ref = thin(_scan(0.0))
     cost = PlaneCost(ref)
     assert cost(ref) < 1e-9 and cost(ref + (0.0, 0.0, 5.0)) > cost(ref)
+
+
+def _ground() -> np.ndarray:
+    """Flat ground on a fixed grid in the sensor's frame (a pattern that moves with it)."""
+    xr, yr = np.meshgrid(np.arange(3.0, 40.0, 0.4), np.arange(-8.0, 8.0, 0.4))
+    return np.column_stack([xr.ravel(), yr.ravel(), np.zeros(xr.size)])
+
+
+def test_odometry_leaving_a_stop_sees_the_motion_only_with_the_slow_refinement() -> None:
+    """KISS-ICP on the fixed pattern: about nothing of 2.03 m at 0.07 m a scan."""
+    moved = {}
+    for slow in (0.0, 1.0):
+        odo = Odometry(OdometryConfig(slow_refine_m=slow))
+        motion, total = np.eye(4), 0.0
+        for k in range(30):
+            step = odo.step(np.vstack([_scan(0.07 * k), _ground()]), motion)
+            if k:
+                total += step.dx
+                motion = se2(step.dx, step.dy, step.dyaw)
+        moved[slow] = total
+    assert moved[0.0] < 0.3 and abs(moved[1.0] - 0.07 * 29) < 0.2, moved
 
 
 def test_odometry_off_switch_and_keyframe_reset() -> None:
