@@ -25,6 +25,7 @@ import numpy as np
 
 from bench.paths import RESULTS
 from railseg.localization.config import LocalizationConfig
+from railseg.localization.consistency import odometry_drift
 from railseg.localization.odometry import OdometryConfig
 from railseg.localization.replay import replay
 from synthetic.route import draw_speed_profile
@@ -39,34 +40,28 @@ def stopped_seed(sensor: str, base: int, duration: float) -> int:
     for seed in range(base, base + 100):
         r = rngs(seed)
         v_range = lidar_config(r["sensor"], sensor)[1]
-        prof = draw_speed_profile(rngs(seed)["speed"], duration, v_range)
+        prof = draw_speed_profile(r["speed"], duration, v_range)
         if prof.stops and prof.stops[0][0] == 0.0:
             return seed
     raise SystemExit(f"{sensor}: no seed in {base}-{base + 99} starts at a standstill")
-
-
-def drift(inputs: list, truth_xy: np.ndarray, first_s: float, period: float) -> tuple:
-    """(drift % over the constrained scans, the same over the first ``first_s`` s)."""
-    step = np.r_[0.0, np.hypot(*np.diff(truth_xy, axis=0).T)]
-    dx = np.array([np.nan if s.step is None or s.step.degenerate else s.step.dx for s in inputs])
-    dx[0] = np.nan
-    ok = np.isfinite(dx)
-    early = ok & (np.arange(len(dx)) * period < first_s)
-
-    def pct(sel: np.ndarray) -> float:
-        moved = step[sel].sum()
-        return 100.0 * (dx[sel].sum() - moved) / moved if moved > 0 else float("nan")
-
-    return pct(ok), pct(early), float(step[early].sum())
 
 
 def run(trip: Path, out: Path, slow: float) -> dict:
     cfg = LocalizationConfig(odometry=OdometryConfig(slow_refine_m=slow))
     res = replay(trip, out, landmarks="classical", cfg=cfg, progress=False, keep_inputs=True)
     truth = np.loadtxt(out / "groundtruth.tum")[:, 1:3]
-    period = float(np.median(np.diff(res.times)))
-    total, early, early_m = drift(res.inputs, truth, 10.0, period)
-    return {"drift": total, "early": early, "early_m": early_m, "ate": res.metrics["ate_along"]}
+    dx = np.array(
+        [np.nan if s.step is None or s.step.degenerate else s.step.dx for s in res.inputs]
+    )
+    dx[0] = np.nan  # the first scan moves nothing
+    first = int(np.count_nonzero(res.times - res.times[0] < 10.0 - 1e-9))  # the first 10 s
+    early = odometry_drift(dx[:first], truth[:first])
+    return {
+        "drift": odometry_drift(dx, truth)["drift_pct"],
+        "early": early["drift_pct"],
+        "early_m": early["distance_m"],
+        "ate": res.metrics["ate_along"],
+    }
 
 
 def main() -> None:

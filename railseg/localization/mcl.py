@@ -126,9 +126,14 @@ class RailMcl(Recovery):
         self.memory.forget(idx)
         self._cache = None
 
+    def init_radius(self, fix_std: float) -> float:
+        """How far around a fix of ``fix_std`` particles are drawn (m): at the start and on
+        re-injection."""
+        return max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix_std)
+
     def start(self, fix_xy: np.ndarray, fix_std: float) -> None:
         """Spread particles along the edges near the first fix, both directions."""
-        radius = max(self.cfg.init_radius_m, self.cfg.init_sigmas * fix_std)
+        radius = self.init_radius(fix_std)
         self.edge, self.frac, self.dirn, self.lat = self.draw_around(
             np.asarray(fix_xy, float), radius, self.cfg.particles
         )

@@ -32,7 +32,7 @@ from railseg.localization.hop import RailGraph
 class Recovery:
     """The two ways back, as methods of the filter (:class:`~.mcl.RailMcl` inherits them):
     they read and move its particles, and it draws them around a point and forgets their
-    GNSS history (``draw_around``, ``forget``)."""
+    GNSS history (``init_radius``, ``draw_around``, ``forget``)."""
 
     cfg: FilterConfig
     map: RailGraph
@@ -61,8 +61,7 @@ class Recovery:
         n = len(self.edge)
         k = max(1, int(round(cfg.inject_fraction * n)))
         idx = np.sort(self.rng.choice(n, k, replace=False))
-        radius = max(cfg.init_radius_m, cfg.init_sigmas * fix[1])
-        e, f, d, la = self.draw_around(np.asarray(fix[0], float), radius, k)
+        e, f, d, la = self.draw_around(np.asarray(fix[0], float), self.init_radius(fix[1]), k)
         self.edge[idx], self.frac[idx], self.dirn[idx], self.lat[idx] = e, f, d, la
         self.logw[idx] = np.max(self.logw)  # drawn anew with full weight
         self.forget(idx)
