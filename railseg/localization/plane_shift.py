@@ -73,7 +73,8 @@ def best_shift(
     each grid about the last one's best; ``at_centre``: ``cost(centre)`` where known."""
     best, c_best = centre, cost(centre) if at_centre is None else at_centre
     for step, half in steps:
-        grid = best + np.arange(-half, half + 1e-9, step)
+        offsets = np.arange(-half, half + 1e-9, step)
+        grid = best + offsets[np.abs(offsets) > 1e-12]  # the best so far is known already
         cs = [cost(float(x)) for x in grid]
         k = int(np.argmin(cs))
         if cs[k] < c_best:
