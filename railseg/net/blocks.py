@@ -42,15 +42,16 @@ class Blocks:
 CHUNK = 1 << 20
 
 
-def block_index(xyz: np.ndarray, block: float, overlap: float) -> Blocks:
+def block_index(xyz: np.ndarray, block: float, overlap: float, shift: float = 0.0) -> Blocks:
     """The :class:`Blocks` of ``xyz``: occupied ``block`` squares grown by ``overlap``.
 
     One block of every point when everything fits in a grown square. A point lies in the
-    block of its own square and in each occupied neighbour whose grown square holds it.
+    block of its own square and in each occupied neighbour whose grown square holds it. The
+    squares' grid starts ``shift`` metres below the points' least x and least y.
     """
     x, y = (np.asarray(xyz[:, k], np.float64) for k in range(2))
     n = len(x)
-    lo = np.array([x.min(), y.min()])
+    lo = np.array([x.min() - shift, y.min() - shift])
     if x.max() - lo[0] <= block + 2 * overlap and y.max() - lo[1] <= block + 2 * overlap:
         return Blocks(np.arange(n), np.array([0, n]))
     # memory: int32 cells and int8 sides per point; each neighbour's candidates by mask

@@ -37,6 +37,10 @@ class NetConfig(Section):
     # mIoU on held-out tiles (bench/results/net_blocks.md)
     block_m: float = 45.0
     overlap_m: float = 2.5
+    # block grids run on an input wider than one block, each shifted by block_m / grids in x
+    # and y, probabilities averaged: a point's label no longer hangs on where the one grid
+    # cuts (docs/network.md, "Two block grids"). Models exported before this field ran one.
+    grids: int = Field(1, ge=1, le=4)
     # intensity feature: "raw" (counts / 65535) or "median" (divided by twice the median of
     # the crop or block: independent of the sensor's scale; railseg.net.inputs). Models
     # exported before this field read "raw", as they were trained.
@@ -63,7 +67,7 @@ class NetConfig(Section):
 
 
 PRESETS: dict[str, NetConfig] = {
-    "als": NetConfig(preset="als", intensity="median"),
+    "als": NetConfig(preset="als", intensity="median", grids=2),
     # scans are sparse far out (a voxel per point at every fine scale): coarser voxels and
     # a narrower point branch keep one 64x1024 scan within the 10 Hz budget (bench/speed/net.py)
     "scan": NetConfig(
@@ -94,7 +98,7 @@ class NetRunConfig(Section):
         "railway points it gives at least this confidence",
     )
     auto_min_probability: float = Field(
-        0.9,
+        0.8,
         ge=0.0,
         le=1.0,
         description="--method auto: the network's railway labels of a lower probability take "

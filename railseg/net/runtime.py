@@ -10,15 +10,15 @@ block (:mod:`railseg.net.probe`) are not finite or not one per class, is an
 ``predict(xyz_local, intensity=None, return_number=None, number_of_returns=None)`` computes
 the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
 Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
-by ``overlap_m`` on every side; probabilities of points seen by several blocks are averaged.
-Blocks of fewer than :data:`MIN_BLOCK_POINTS` points cannot show a railway and are not run
-(their points, where no other block holds them, are labelled other; :attr:`skipped` counts
-them). Blocks of fewer than :data:`PACK_BELOW` points run packed, many to one onnxruntime call,
-each in its own crop frame with its own cells and voxels (:mod:`railseg.net.segments`): a
-sparse cloud costs time by its points, not by the area it spans. Blocks run in a fixed
-order, so outputs do not depend on the thread count or the run. Zero points, non-finite
-coordinates, or non-finite scores of the model on the input are an
-:class:`~railseg.errors.InputError`.
+by ``overlap_m`` on every side, on ``grids`` grids each shifted by ``block_m / grids``;
+probabilities of points seen by several blocks are averaged. Blocks of fewer than
+:data:`MIN_BLOCK_POINTS` points cannot show a railway and are not run (their points, where
+no other block holds them, are labelled other; :attr:`skipped` counts them). Blocks of fewer
+than :data:`PACK_BELOW` points run packed, many to one onnxruntime call, each in its own crop
+frame with its own cells and voxels (:mod:`railseg.net.segments`): a sparse cloud costs time
+by its points, not by the area it spans. Blocks run in a fixed order, so outputs do not
+depend on the thread count or the run. Zero points, non-finite coordinates, or non-finite
+scores of the model on the input are an :class:`~railseg.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -173,20 +173,18 @@ class OnnxSegmenter:
             if a is not None and len(a) != n:
                 raise InputError(source, f"an attribute has {len(a)} values for {n} points")
         xyz = model_frame(xyz, self.cfg.preset, self.cfg.frame)
-        blocks = block_index(xyz, self.cfg.block_m, self.cfg.overlap_m)
+        cfg = self.cfg
+        shifts = [g * cfg.block_m / cfg.grids for g in range(cfg.grids)]
+        # every grid's index before the (N, K) sums: their temporaries never add up
+        grids = [block_index(xyz, cfg.block_m, cfg.overlap_m, shift) for shift in shifts]
         self.skipped = 0
-        if len(blocks) == 1:  # a scan or a small tile: no copies, no accumulation
+        if len(grids[0]) == 1:  # a scan or a small tile: no copies, no accumulation
             probs = self._run(xyz, extras, None)
         else:
             probs = np.zeros((n, NUM_CLASSES), np.float32)
-            run = blocks.sizes >= MIN_BLOCK_POINTS
-            seen = np.bincount(blocks.gather(np.flatnonzero(run)), minlength=n).astype(np.float32)
-            packed = self._packable(xyz, blocks) & run
-            for b in np.flatnonzero(~packed & run):
-                idx = blocks[b]
-                probs[idx] += self._run(xyz, extras, idx)
-            for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
-                np.add.at(probs, idx, self._run(xyz, extras, idx, sizes))
+            seen = np.zeros(n, np.float32)
+            for blocks in grids:
+                self._add_blocks(xyz, extras, blocks, probs, seen)
             alone = seen == 0  # only in blocks too sparse to show a railway
             self.skipped = int(alone.sum())
             probs[alone, 0], seen[alone] = 1.0, 1.0
@@ -196,6 +194,20 @@ class OnnxSegmenter:
                 source, f"model {self.path} gives non-finite scores (NaN or infinity) here"
             )
         return probs.argmax(axis=1).astype(np.uint8), probs
+
+    def _add_blocks(
+        self, xyz: np.ndarray, extras: list, blocks: Blocks, probs: np.ndarray, seen: np.ndarray
+    ) -> None:
+        """Add the probabilities of every block big enough to run to ``probs``, and the
+        number of such blocks holding each point to ``seen``."""
+        run = blocks.sizes >= MIN_BLOCK_POINTS
+        seen += np.bincount(blocks.gather(np.flatnonzero(run)), minlength=len(seen))
+        packed = self._packable(xyz, blocks) & run
+        for b in np.flatnonzero(~packed & run):
+            idx = blocks[b]
+            probs[idx] += self._run(xyz, extras, idx)
+        for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
+            np.add.at(probs, idx, self._run(xyz, extras, idx, sizes))
 
     def _run(
         self, xyz: np.ndarray, extras: list, idx: np.ndarray | None, sizes: np.ndarray | None = None

@@ -57,6 +57,21 @@ def test_blocked_prediction_is_deterministic_across_threads():
         assert np.array_equal(four.predict(x)[1], ref)
 
 
+def test_two_grids_average_shifted_blocks_and_leave_one_block_alone():
+    path = tiny_onnx()[0]
+    x = cloud(3000, seed=5, extent=40.0)
+    seg = OnnxSegmenter(path, threads=1)
+    seg.cfg = seg.cfg.model_copy(update={"block_m": 15.0, "overlap_m": 2.0})
+    one = seg.predict(x)[1]
+    seg.cfg = seg.cfg.model_copy(update={"grids": 2})
+    idx, two = seg.predict(x)
+    np.testing.assert_allclose(two.sum(1), 1.0, atol=1e-5)
+    assert (idx == two.argmax(1)).all() and not np.allclose(one, two)
+    assert np.array_equal(seg.predict(x)[1], two)  # deterministic
+    small = cloud(500, seed=6, extent=10.0)  # within one block: one run, as with one grid
+    assert np.array_equal(seg.predict(small)[1], OnnxSegmenter(path, threads=1).predict(small)[1])
+
+
 def test_not_onnx_is_one_line(tmp_path):
     bad = tmp_path / "model.onnx"
     bad.write_bytes(b"this is not a protobuf at all\n" * 10)
