@@ -18,7 +18,7 @@ from synthetic.cli_options import (
     SEED,
     ranged,
 )
-from synthetic.limits import check
+from synthetic.limits import SettingError, check
 
 
 class Survey(StrEnum):
@@ -131,6 +131,17 @@ def als(
         ),
     ] = None,
     gauge: Annotated[float | None, GAUGE] = None,
+    mast_designs: Annotated[
+        str | None,
+        typer.Option(
+            "--mast-designs",
+            help="Draw each mast's design from these, comma-separated, equally weighted: "
+            "h_beam, lattice, concrete, portal, head_span (unset: one mast type per tile). "
+            "Example: --mast-designs concrete,lattice",
+            rich_help_panel=PANEL_SCENE,
+            show_default=False,
+        ),
+    ] = None,
     ground_preclassified: Annotated[
         bool,
         typer.Option(
@@ -164,6 +175,13 @@ def als(
         ("look-tilt", look_tilt),
     ):
         check(name, value)
+    if mast_designs is not None:
+        from synthetic import mast_designs as md
+
+        try:
+            md.parse(mast_designs)
+        except ValueError as exc:
+            raise SettingError(f"--mast-designs: {exc}") from None
     from synthetic.tiles import generate_tiles
 
     paths = generate_tiles(
@@ -183,5 +201,6 @@ def als(
         ideal=ideal,
         randomise=randomise,
         als_overrides=als_overrides(look_tilt, returns),
+        mast_designs=mast_designs,
     )
     print(f"wrote {len(paths)} files to {outdir}")

@@ -56,6 +56,7 @@ def make_tile(
     survey: str | None = None,
     randomise: bool = False,
     ideal: bool = False,
+    mast_designs: str | None = None,
 ) -> tuple[dict, Scene, dict]:
     """Draw and scan one tile. Returns (points in world coordinates, scene, metadata).
 
@@ -67,6 +68,9 @@ def make_tile(
     ``survey``: ``helicopter`` (default), ``uav`` or ``fixed-wing`` (:mod:`synthetic.survey`);
     ``randomise``: every survey and error parameter (and, where the scene supports it, every
     scene parameter) from its full documented range; ``ideal``: the ALS error model off.
+    ``mast_designs`` (``"concrete,lattice"``): each mast's design drawn from these, equally
+    weighted (:mod:`synthetic.mast_designs`, its own generator: the rest of the tile is
+    unchanged); None keeps the scene's one mast type.
     """
     check("seed", seed, "seed")
     check("size", size, "size")
@@ -93,6 +97,10 @@ def make_tile(
     if randomise and "randomise" in inspect.signature(SceneParams.draw).parameters:
         scene_ov["randomise"] = True
     params = SceneParams.draw(r_scene, **scene_ov)
+    if mast_designs is not None:
+        from synthetic import mast_designs as md
+
+        md.attach(params, md.draw(int(seed) * 100_000 + int(index), designs=mast_designs))
     ext = (-MARGIN, -MARGIN, size + MARGIN, size + MARGIN)
     scene = build_scene(cor.axes, params, r_scene, extent=ext)
     ov = dict(als_overrides or {})
@@ -222,6 +230,7 @@ def generate_tiles(
     survey: str | None = None,
     randomise: bool = False,
     ideal: bool = False,
+    mast_designs: str | None = None,
 ) -> list[Path]:
     """Write tiles ``start .. start + tiles - 1``; each depends only on (seed, index).
 
@@ -260,6 +269,7 @@ def generate_tiles(
         survey=survey,
         randomise=randomise,
         ideal=ideal,
+        mast_designs=mast_designs,
     )
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("ALS tiles", total=tiles)

@@ -38,7 +38,8 @@ class Augment:
     Survey conventions that one generator holds fixed (``docs/network.md``, "Zero-shot"):
     ``class_intensity``: the intensities of each class's points times exp(u), u uniform in
     +- this, drawn per crop and class (rails return brighter or darker than their ballast with
-    the sensor's wavelength and the rails' polish; wires and masts likewise);
+    the sensor's wavelength and the rails' polish; wires and masts likewise), of the classes
+    ``class_intensity_classes`` (training indices; empty: every class);
     ``returns_single``: the probability that every point of a crop reads return 1 of 1 (a
     survey that numbers no returns, or a first-return file); ``returns_drop``: the
     probability that a crop has no return numbers at all (zeros, as a format without them).
@@ -66,6 +67,7 @@ class Augment:
     intensity_drop: float = 0.0
     intensity_noise: float = 0.0
     class_intensity: float = 0.0
+    class_intensity_classes: tuple[int, ...] = ()
     returns_single: float = 0.0
     returns_drop: float = 0.0
     max_points: int = 40_000
@@ -168,6 +170,10 @@ def augment(cloud: Cloud, rng: np.random.Generator, aug: Augment) -> tuple[Cloud
         )
     if aug.class_intensity > 0:
         gains = np.exp(rng.uniform(-aug.class_intensity, aug.class_intensity, 256))
+        if aug.class_intensity_classes:
+            keep = np.ones(256, bool)
+            keep[list(aug.class_intensity_classes)] = False
+            gains[keep] = 1.0
         out.intensity = (out.intensity * gains[out.labels]).astype(np.float32)
     if aug.intensity_range > 0 and rng.random() < 0.5:
         k = rng.uniform(0.0, aug.intensity_range)

@@ -216,3 +216,23 @@ def test_survey_conventions_change_per_crop_and_class():
     assert seen == {"none", "single"}
     plain, idx = augment(cloud, np.random.default_rng(0), Augment(crop="none"))
     assert np.array_equal(plain.return_number, cloud.return_number[idx])  # off by default
+
+
+def test_class_intensity_can_be_kept_to_some_classes():
+    """With class_intensity_classes only those classes' intensities change; the others keep
+    theirs, and the draw is the same as for every class (seeded runs stay comparable)."""
+    cloud = _cloud()
+    cloud.intensity = np.full(len(cloud), 0.2, np.float32)
+    kw = dict(crop="none", jitter=0.0, intensity_gain=0.0, dropout=0.0, density_min=1.0,
+              rotate_deg=0.0, flip=False, scale_min=1.0, scale_max=1.0, max_points=0,
+              class_intensity=0.7)  # fmt: skip
+    mast = int(np.unique(cloud.labels).max())
+    for seed in range(5):
+        every, _ = augment(cloud, np.random.default_rng(seed), Augment(**kw))
+        some, _ = augment(
+            cloud, np.random.default_rng(seed), Augment(**kw, class_intensity_classes=(mast,))
+        )
+        on = some.labels == mast
+        assert np.array_equal(some.intensity[on], every.intensity[on])
+        assert np.all(some.intensity[~on] == np.float32(0.2))
+        assert not np.allclose(some.intensity[on], 0.2)

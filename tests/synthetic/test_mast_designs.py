@@ -133,3 +133,18 @@ def test_parse_checks_names():
     assert md.parse("h_beam, lattice,h_beam") == ("h_beam", "lattice")
     with pytest.raises(ValueError, match="mast designs"):
         md.parse("wooden")
+
+
+def test_als_tiles_draw_each_masts_design_where_asked():
+    """``make_tile(..., mast_designs=...)``: every side mast of the tile has a design from the
+    list, at the positions the tile has without it; without it the tile keeps one mast type."""
+    from synthetic.tiles import make_tile
+
+    small = dict(size=60.0, density=6.0, n_tracks=1, scene_overrides=QUIET)
+    _, plain, _ = make_tile(21, 0, **small)
+    _, mixed, meta = make_tile(21, 0, **small, mast_designs="concrete")
+    masts = mixed.truth["masts"]
+    assert masts and {m["design"] for m in masts} == {"concrete"}
+    assert all("design" not in m for m in plain.truth["masts"])
+    assert [m["xy"] for m in masts] == [m["xy"] for m in plain.truth["masts"]]
+    assert meta["scene"]["mast_designs"]["counts"]["concrete"] == len(masts)

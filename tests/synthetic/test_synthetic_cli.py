@@ -36,6 +36,7 @@ def _one_error_line(capsys, *names: str) -> str:
         (["als", "{tmp}/out", "--size", "nan"], ["--size", "nan"]),
         (["als", "{tmp}/out", "--tracks", "5"], ["--tracks"]),
         (["als", "{tmp}/out", "--gauge", "0.3"], ["--gauge", "between 0.6 and 2 m"]),
+        (["als", "{tmp}/out", "--mast-designs", "wood"], ["--mast-designs", "concrete"]),
         (["als", "{tmp}/out", "--tiles", "2.5"], ["--tiles"]),
         (["als", "{file}", "--tiles", "1", "--size", "20"], ["not a folder"]),
         (["trip", "{tmp}/trip", "--duration", "-5"], ["--duration"]),
