@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.paths import DATA, RESULTS, ROOT
+from bench.paths import DATA, ROOT, write_report
 from bench.quality.net import pooled
 from railseg.classes import NAMES, RAILWAY_INDICES
 from railseg.config import Settings
@@ -44,6 +44,8 @@ FAMILIES: dict[str, list[str]] = {
     "helicopter-single": ["--seed", "7700", "--survey", "helicopter", "--returns", "single"],
     # a scanner looking 20 degrees ahead and back (the top of the --randomise range)
     "oblique-20": ["--seed", "7705", "--survey", "helicopter", "--look-tilt", "20"],
+    # every mast a round concrete column (one mast type a tile in the other families)
+    "columns": ["--seed", "7706", "--mast-designs", "concrete"],
 }
 EXTERNAL = ROOT.parent / "shared" / "external" / "als"
 
@@ -175,9 +177,7 @@ def main() -> None:
         ]
         for fam in fams:
             lines.append(f"| {fam} | " + " | ".join(f"{matrix[fam][f]:.3f}" for f in fams) + " |")
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(a.name, lines)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.paths import DATA, RESULTS, ROOT
+from bench.paths import DATA, ROOT, write_report
 from bench.quality.scan_poles import Score
 from railseg.api.poles import labeller
 from railseg.scans.labels import read_bin
@@ -131,9 +131,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     for fam, got in rows.items():
         lines.append(f"| {fam} | " + " | ".join(cell(got[k]) for k in methods) + " |")
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(a.name, lines)
 
 
 if __name__ == "__main__":

@@ -10,3 +10,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "bench" / "data"
 #: the result files that README.md and docs/ cite
 RESULTS = ROOT / "bench" / "results"
+
+
+def write_report(name: str, lines: list[str]) -> None:
+    """Write ``lines`` to ``bench/results/NAME.md`` (one per line, a newline at the end) and
+    print them."""
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))

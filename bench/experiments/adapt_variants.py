@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from bench.generalization import cell, family_folder, inputs, scores
-from bench.paths import RESULTS, ROOT
+from bench.paths import ROOT, write_report
 from railseg.classes import RAILWAY_INDICES
 from railseg.config import Settings
 from railseg.net.adapt import AdaptOptions, adapt
@@ -64,9 +64,7 @@ def main() -> None:
                     f"| {fam} | {name}, steps {card.steps} | {cell(got)} | {got[rw].mean():.3f} |"
                 )
                 print(lines[-1], flush=True)
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(a.name, lines)
 
 
 if __name__ == "__main__":

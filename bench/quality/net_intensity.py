@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from bench.paths import RESULTS
+from bench.paths import write_report
 from railseg.classes import NAMES, RAILWAY_INDICES
 from railseg.io.las import read_tile
 from railseg.metrics import new_metric
@@ -82,9 +82,7 @@ def main() -> None:
             iou = metrics[m, g].compute().numpy()
             cells.append(" / ".join(f"{iou[i]:.2f}" for i in rw) + f" — **{iou[rw].mean():.3f}**")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{a.name}.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_report(a.name, lines)
 
 
 if __name__ == "__main__":
