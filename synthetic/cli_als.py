@@ -18,7 +18,7 @@ from synthetic.cli_options import (
     SEED,
     ranged,
 )
-from synthetic.limits import SettingError, check
+from synthetic.limits import check
 
 
 class Survey(StrEnum):
@@ -175,13 +175,9 @@ def als(
         ("look-tilt", look_tilt),
     ):
         check(name, value)
-    if mast_designs is not None:
-        from synthetic import mast_designs as md
+    from synthetic import mast_designs as md
 
-        try:
-            md.parse(mast_designs)
-        except ValueError as exc:
-            raise SettingError(f"--mast-designs: {exc}") from None
+    md.check_option(mast_designs)
     from synthetic.tiles import generate_tiles
 
     paths = generate_tiles(

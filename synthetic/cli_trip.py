@@ -249,13 +249,9 @@ def trip(
 
     check_mount("sensor-height-m", sensor_height_m)
     check_mount("sensor-pitch-deg", sensor_pitch_deg)
-    if mast_designs is not None:
-        from synthetic import mast_designs as md
+    from synthetic import mast_designs as md
 
-        try:
-            md.parse(mast_designs)
-        except ValueError as exc:
-            raise SettingError(f"--mast-designs: {exc}") from None
+    md.check_option(mast_designs)
 
     name = sensor.value if sensor else (None if randomise else "os1-128")
     check_duration(duration, rate_hz or PRESETS[name or "os1-128"].rates_hz[0])

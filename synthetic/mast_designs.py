@@ -41,6 +41,18 @@ def parse(designs) -> tuple[str, ...]:
     return out
 
 
+def check_option(designs: str | None) -> None:
+    """Refuse a ``--mast-designs`` value that :func:`parse` cannot read (one line)."""
+    from synthetic.limits import SettingError
+
+    if designs is None:
+        return
+    try:
+        parse(designs)
+    except ValueError as exc:
+        raise SettingError(f"--mast-designs: {exc}") from None
+
+
 @dataclass
 class MastDesigns:
     """Which designs a scene's masts are drawn from, their weights and the cross chance."""
