@@ -11,6 +11,8 @@
 # design drawn from H-beam, lattice and round concrete:
 #   python -m synthetic als bench/data/gen/s7110m --tiles 16 --seed 7110 --size 100 \
 #     --mast-designs h_beam,lattice,concrete
+# Run J2: the same without s7110m (--data.train_truth of the nine folders above it) and with
+# --model.lr 0.001 --trainer.logger.init_args.name runJ2.
 model:
   init_from: railseg/models/als.onnx
 data:
