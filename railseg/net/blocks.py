@@ -8,6 +8,7 @@ of each block are sorted.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,20 @@ class Blocks:
         lo, sizes = self.starts[chosen], self.sizes[chosen]
         pos = np.repeat(lo - np.cumsum(sizes) + sizes, sizes) + np.arange(int(sizes.sum()))
         return self.index[pos]
+
+
+def packs(
+    blocks: Blocks, chosen: np.ndarray, points: int
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Point indices and block sizes of each pack of the blocks ``chosen`` (in order), about
+    ``points`` points a pack."""
+    if not len(chosen):
+        return
+    sizes = blocks.sizes[chosen]
+    pack = (np.cumsum(sizes) - 1) // points
+    cuts = np.flatnonzero(np.diff(pack)) + 1
+    for part in np.split(np.arange(len(chosen)), cuts):
+        yield blocks.gather(chosen[part]), sizes[part]
 
 
 #: Points handled at a time while the blocks are found (bounds the temporary arrays).

@@ -26,7 +26,6 @@ from __future__ import annotations
 import functools
 import json
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +34,7 @@ import onnxruntime as ort
 from railseg.classes import CLASSES, NUM_CLASSES
 from railseg.errors import InputError
 from railseg.io.las import Tile
-from railseg.net.blocks import Blocks, block_index
+from railseg.net.blocks import Blocks, block_index, packs
 from railseg.net.config import NetConfig, conv_scales
 from railseg.net.inputs import FEATURES, crop_offset, crop_offsets, model_frame, point_features
 from railseg.net.metadata import FORMAT_VERSION, META_KEYS, graph_inputs
@@ -206,7 +205,7 @@ class OnnxSegmenter:
         for b in np.flatnonzero(~packed & run):
             idx = blocks[b]
             probs[idx] += self._run(xyz, extras, idx)
-        for idx, sizes in _packs(blocks, np.flatnonzero(packed)):
+        for idx, sizes in packs(blocks, np.flatnonzero(packed), PACK_POINTS):
             np.add.at(probs, idx, self._run(xyz, extras, idx, sizes))
 
     def _run(
@@ -239,18 +238,6 @@ class OnnxSegmenter:
         local coordinates, intensity and return numbers where the file has them."""
         attrs = tile_attributes(tile)
         return self.predict(tile.local_xyz(), **attrs, source=str(tile.path))
-
-
-def _packs(blocks: Blocks, chosen: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Point indices and block sizes of each pack of the blocks ``chosen`` (in order), about
-    :data:`PACK_POINTS` points a pack."""
-    if not len(chosen):
-        return
-    sizes = blocks.sizes[chosen]
-    pack = (np.cumsum(sizes) - 1) // PACK_POINTS
-    cuts = np.flatnonzero(np.diff(pack)) + 1
-    for part in np.split(np.arange(len(chosen)), cuts):
-        yield blocks.gather(chosen[part]), sizes[part]
 
 
 @functools.lru_cache(maxsize=4)
