@@ -10,10 +10,11 @@ block (:mod:`railseg.net.probe`) are not finite or not one per class, is an
 ``predict(xyz_local, intensity=None, return_number=None, number_of_returns=None)`` computes
 the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
 Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
-by ``overlap_m`` on every side, on ``grids`` grids each shifted by ``block_m / grids``;
-probabilities of points seen by several blocks are averaged. Blocks of fewer than
-:data:`MIN_BLOCK_POINTS` points cannot show a railway and are not run (their points, where
-no other block holds them, are labelled other; :attr:`skipped` counts them). Blocks of fewer
+by ``overlap_m`` on every side, on ``grids`` grids each shifted by ``block_m / grids`` (the
+later grids only where the first saw a railway point); probabilities of points seen by
+several blocks are averaged. Blocks of fewer than :data:`MIN_BLOCK_POINTS` points cannot
+show a railway and are not run (their points, where no other block holds them, are labelled
+other; :attr:`skipped` counts them). Blocks of fewer
 than :data:`PACK_BELOW` points run packed, many to one onnxruntime call, each in its own crop
 frame with its own cells and voxels (:mod:`railseg.net.segments`): a sparse cloud costs time
 by its points, not by the area it spans. Blocks run in a fixed order, so outputs do not
@@ -46,6 +47,7 @@ from railseg.net.voxels import build_tables
 PACK_BELOW = 4096
 #: points per packed onnxruntime call (about one dense block)
 PACK_POINTS = 65536
+RAILWAY_SEEN = 0.05  # a railway class's probability in the first grid that the later ones run on
 #: blocks taller than this (m) run alone (the voxel keys of a pack stay small)
 PACK_Z_SPAN = 1000.0
 #: blocks (45 m squares grown by their overlap) with fewer points cannot show a railway (a
@@ -182,8 +184,12 @@ class OnnxSegmenter:
         else:
             probs = np.zeros((n, NUM_CLASSES), np.float32)
             seen = np.zeros(n, np.float32)
-            for blocks in grids:
-                self._add_blocks(xyz, extras, blocks, probs, seen)
+            self._add_blocks(xyz, extras, grids[0], probs, seen)
+            # later grids run only blocks where the first saw a railway point: a field or a
+            # wood far from the track costs one run
+            railway = probs[:, 1:].max(axis=1) >= RAILWAY_SEEN * seen
+            for blocks in grids[1:]:
+                self._add_blocks(xyz, extras, blocks, probs, seen, railway)
             alone = seen == 0  # only in blocks too sparse to show a railway
             self.skipped = int(alone.sum())
             probs[alone, 0], seen[alone] = 1.0, 1.0
@@ -195,11 +201,20 @@ class OnnxSegmenter:
         return probs.argmax(axis=1).astype(np.uint8), probs
 
     def _add_blocks(
-        self, xyz: np.ndarray, extras: list, blocks: Blocks, probs: np.ndarray, seen: np.ndarray
+        self,
+        xyz: np.ndarray,
+        extras: list,
+        blocks: Blocks,
+        probs: np.ndarray,
+        seen: np.ndarray,
+        only: np.ndarray | None = None,
     ) -> None:
-        """Add the probabilities of every block big enough to run to ``probs``, and the
-        number of such blocks holding each point to ``seen``."""
+        """Add the probabilities of every block big enough to run (and, with ``only``,
+        holding a point it marks) to ``probs``, and the number of such blocks holding each
+        point to ``seen``."""
         run = blocks.sizes >= MIN_BLOCK_POINTS
+        if only is not None:
+            run &= np.maximum.reduceat(only[blocks.index], blocks.starts[:-1])
         seen += np.bincount(blocks.gather(np.flatnonzero(run)), minlength=len(seen))
         packed = self._packable(xyz, blocks) & run
         for b in np.flatnonzero(~packed & run):

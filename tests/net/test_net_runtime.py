@@ -72,6 +72,20 @@ def test_two_grids_average_shifted_blocks_and_leave_one_block_alone():
     assert np.array_equal(seg.predict(small)[1], OnnxSegmenter(path, threads=1).predict(small)[1])
 
 
+def test_later_grids_run_only_where_the_first_saw_a_railway(monkeypatch):
+    from railseg.net import runtime
+
+    seg = OnnxSegmenter(tiny_onnx()[0], threads=1)
+    seg.cfg = seg.cfg.model_copy(update={"block_m": 15.0, "overlap_m": 2.0})
+    x = cloud(3000, seed=5, extent=40.0)
+    one = seg.predict(x)[1]
+    seg.cfg = seg.cfg.model_copy(update={"grids": 2})
+    monkeypatch.setattr(runtime, "RAILWAY_SEEN", 2.0)  # no point is railway: one grid's run
+    assert np.array_equal(seg.predict(x)[1], one)
+    monkeypatch.setattr(runtime, "RAILWAY_SEEN", -1.0)  # every point is: both grids in full
+    assert not np.allclose(seg.predict(x)[1], one)
+
+
 def test_not_onnx_is_one_line(tmp_path):
     bad = tmp_path / "model.onnx"
     bad.write_bytes(b"this is not a protobuf at all\n" * 10)
