@@ -11,15 +11,15 @@ block (:mod:`railseg.net.probe`) are not finite or not one per class, is an
 the features and voxel tables itself and returns (indices uint8 (N,), probs float32 (N, K)).
 Inputs wider than one block are cut into ``block_m`` squares (occupied ones only), each grown
 by ``overlap_m`` on every side, on ``grids`` grids each shifted by ``block_m / grids`` (the
-later grids only where the first saw a railway point); probabilities of points seen by
-several blocks are averaged. Blocks of fewer than :data:`MIN_BLOCK_POINTS` points cannot
-show a railway and are not run (their points, where no other block holds them, are labelled
-other; :attr:`skipped` counts them). Blocks of fewer
-than :data:`PACK_BELOW` points run packed, many to one onnxruntime call, each in its own crop
-frame with its own cells and voxels (:mod:`railseg.net.segments`): a sparse cloud costs time
-by its points, not by the area it spans. Blocks run in a fixed order, so outputs do not
-depend on the thread count or the run. Zero points, non-finite coordinates, or non-finite
-scores of the model on the input are an :class:`~railseg.errors.InputError`.
+later grids only where the first saw a railway point: :data:`RAILWAY_SEEN`); probabilities
+of points seen by several blocks are averaged. Blocks of fewer than :data:`MIN_BLOCK_POINTS`
+points cannot show a railway and are not run (their points, where no other block holds them,
+are labelled other; :attr:`skipped` counts them). Blocks of fewer than :data:`PACK_BELOW`
+points run packed, many to one onnxruntime call, each in its own crop frame with its own
+cells and voxels (:mod:`railseg.net.segments`): a sparse cloud costs time by its points, not
+by the area it spans. Blocks run in a fixed order, so outputs do not depend on the thread
+count or the run. Zero points, non-finite coordinates, or non-finite scores of the model on
+the input are an :class:`~railseg.errors.InputError`.
 """
 
 from __future__ import annotations
@@ -47,7 +47,8 @@ from railseg.net.voxels import build_tables
 PACK_BELOW = 4096
 #: points per packed onnxruntime call (about one dense block)
 PACK_POINTS = 65536
-RAILWAY_SEEN = 0.05  # a railway class's probability in the first grid that the later ones run on
+#: a railway class's probability in the first block grid from which the later grids run
+RAILWAY_SEEN = 0.05
 #: blocks taller than this (m) run alone (the voxel keys of a pack stay small)
 PACK_Z_SPAN = 1000.0
 #: blocks (45 m squares grown by their overlap) with fewer points cannot show a railway (a
@@ -185,9 +186,8 @@ class OnnxSegmenter:
             probs = np.zeros((n, NUM_CLASSES), np.float32)
             seen = np.zeros(n, np.float32)
             self._add_blocks(xyz, extras, grids[0], probs, seen)
-            # later grids run only blocks where the first saw a railway point: a field or a
-            # wood far from the track costs one run
-            railway = probs[:, 1:].max(axis=1) >= RAILWAY_SEEN * seen
+            # later grids only where the first saw a railway: a field far off costs one run
+            railway = probs[:, 1:].max(axis=1) >= RAILWAY_SEEN * seen if cfg.grids > 1 else None
             for blocks in grids[1:]:
                 self._add_blocks(xyz, extras, blocks, probs, seen, railway)
             alone = seen == 0  # only in blocks too sparse to show a railway
