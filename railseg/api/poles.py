@@ -22,7 +22,7 @@ from railseg.config import Settings, as_settings
 from railseg.errors import InputError
 from railseg.localization.landmarks import check_instances
 from railseg.scans.labels import label_scan
-from railseg.scans.pole_verify import Verifier, load_verifier, verifier_for
+from railseg.scans.pole_verify import MIN_VISIBLE_WIDTH_M, Verifier, load_verifier, verifier_for
 
 #: where the shipped scan model is (its card: railseg/models/scan.json)
 SCAN_MODEL = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
@@ -31,7 +31,8 @@ SCAN_MODEL = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
 @dataclass(frozen=True)
 class PoleLabeller:
     """How scans are labelled (:func:`labeller`): the method and, for ``net``, the loaded
-    scan network, the verifier, the confidence floor and the portal merge.
+    scan network, the verifier, the confidence floor, the least visible width of a pole
+    (``scans.min_visible_width_m``) and the portal merge.
 
     Example::
 
@@ -44,6 +45,7 @@ class PoleLabeller:
     min_confidence: float = 0.0
     verifier: Verifier | None = None
     portals: bool = False
+    min_width: float = MIN_VISIBLE_WIDTH_M
 
     def label(self, points: np.ndarray) -> np.ndarray:
         """uint32 SemanticKITTI labels (LAS code | instance << 16) of one scan (N, 4).
@@ -53,7 +55,13 @@ class PoleLabeller:
             lab.label(np.fromfile("000000.bin", np.float32).reshape(-1, 4))
         """
         return label_scan(
-            points, self.method, self.segmenter, self.min_confidence, self.verifier, self.portals
+            points,
+            self.method,
+            self.segmenter,
+            self.min_confidence,
+            self.verifier,
+            self.portals,
+            self.min_width,
         )
 
 
@@ -92,7 +100,7 @@ def labeller(
     net = loaded(path, onnx_threads(threads or settings.net.threads, 0), "scan")
     use = cfg.verify_poles if verify is None else verify
     verifier = load_verifier(verifier_for(path, cfg.verifier)) if use else None
-    return PoleLabeller("net", net, min_confidence, verifier, portals)
+    return PoleLabeller("net", net, min_confidence, verifier, portals, cfg.min_visible_width_m)
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,8 @@ points and its mast points are grouped into instances by connected 0.5 m cells. 
 mean mast probability is below it is taken back (:func:`drop_unsure_poles`: lamp, lighting
 and telegraph posts are the network's usual false masts, and it is less sure of them). With a
 verifier (``segment-scans`` default, :mod:`railseg.scans.pole_verify`), each instance is judged
-by its geometry and wires instead, and portal legs are joined
+by its geometry and wires instead (and by its width: :mod:`railseg.scans.pole_width`), and
+portal legs are joined
 (:mod:`railseg.scans.pole_portals`).
 """
 
@@ -26,6 +27,7 @@ from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.scans.pole_portals import merge_portals
 from railseg.scans.pole_verify import (
     MAST_FLOOR,
+    MIN_VISIBLE_WIDTH_M,
     Verifier,
     give_back,
     verify_poles,
@@ -95,6 +97,7 @@ def net_instances(
     verifier: Verifier | None = None,
     portals: bool = False,
     floor: float = MAST_FLOOR,
+    min_width: float = MIN_VISIBLE_WIDTH_M,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
@@ -114,7 +117,7 @@ def net_instances(
     if min_confidence > 0:
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence, counted=own)
     if verifier is not None:
-        idx, inst = verify_poles(xyz, idx, probs, inst, verifier)
+        idx, inst = verify_poles(xyz, idx, probs, inst, verifier, min_width)
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst
@@ -127,13 +130,17 @@ def label_scan(
     min_confidence: float = 0.0,
     verifier: Verifier | None = None,
     portals: bool = False,
+    min_width: float = MIN_VISIBLE_WIDTH_M,
 ) -> np.ndarray:
     """uint32 SemanticKITTI labels of one scan (N, 4) (the options: :func:`net_instances`)."""
     if len(points) == 0:
         return np.zeros(0, np.uint32)
     if method == "net":
         idx, probs = segmenter.predict(points[:, :3], points[:, 3])
-        idx, inst = net_instances(points[:, :3], idx, probs, min_confidence, verifier, portals)
+        xyz = points[:, :3]
+        idx, inst = net_instances(
+            xyz, idx, probs, min_confidence, verifier, portals, MAST_FLOOR, min_width
+        )
     else:
         from railseg.classical.poles import detect_poles
 

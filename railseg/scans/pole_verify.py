@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE, MAST, OTHER, RAIL
 from railseg.errors import InputError
+from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M, too_thin
 from railseg.section import Section
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "pole_verify.json"
@@ -61,6 +62,12 @@ class ScanPolesConfig(Section):
         True, description="drop pole instances the verifier says are not catenary masts"
     )
     merge_portals: bool = Field(True, description="join the legs of a portal into one instance")
+    min_visible_width_m: float = Field(
+        MIN_VISIBLE_WIDTH_M,
+        ge=0,
+        description="with verify_poles: drop pole instances seen narrower than this (m) across "
+        "the line of sight, thin posts (railseg/scans/pole_width.py; 0: off)",
+    )
     verifier: Path | None = Field(
         None, description="verifier JSON (default: the shipped railseg/models/pole_verify.json)"
     )
@@ -257,10 +264,16 @@ def verify_poles(
     probs: np.ndarray,
     inst: np.ndarray,
     verifier: Verifier,
+    min_width: float = MIN_VISIBLE_WIDTH_M,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the instances the verifier rejects given back (module docstring),
-    and those of fewer than MIN_POINTS points too: too few to judge, so no pole."""
+    those narrower across the line of sight than ``min_width`` m (thin posts:
+    :mod:`railseg.scans.pole_width`; 0: not judged) and those of fewer than MIN_POINTS points:
+    too few to judge, so no pole."""
     ids, feats = instance_features(xyz, idx, probs, inst)
-    bad = ids[verifier.probability(feats) < verifier.threshold] if len(ids) else ids
+    bad = ids
+    if len(ids):
+        thin = too_thin(xyz, instance_groups(inst, MIN_POINTS)[1], min_width)
+        bad = ids[(verifier.probability(feats) < verifier.threshold) | thin]
     small = np.bincount(inst, minlength=1) < MIN_POINTS
     return give_back(idx, probs, inst, (inst > 0) & (np.isin(inst, bad) | small[inst]))
