@@ -9,7 +9,13 @@ development trips 7720-7729 and 9310-9315r of ``bench.fit_pole_verify``. The rul
 largest bound that costs no development set more than one pole of recall. The external scans
 (``shared/external/scans``) are printed beside them, never used to choose.
 
+``--teacher`` instead counts the candidates of ``railseg adapt-scans``'s teacher
+(``railseg/scans/adapt_teacher.py``: the classical detector's and the network's instances,
+every second scan, within 60 m) that the bound makes implausible, by truth: masts (at least
+half of the points on one) and others.
+
     python -m bench.experiments.pole_width
+    python -m bench.experiments.pole_width --teacher
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ from bench.fit_pole_verify import network_outputs, trip_dir
 from bench.generalization_scans import FAMILIES, SHIPPED, family_trip
 from bench.paths import DATA, write_report
 from bench.quality.scan_poles import Score
+from railseg.classical.poles import detect_poles
+from railseg.scans.adapt_teacher import TeacherConfig, candidates
 from railseg.scans.labels import encode, net_instances
 from railseg.scans.pole_verify import load_verifier
 
@@ -42,13 +50,56 @@ def score(d: np.lib.npyio.NpzFile, bound: float) -> Score:
     return out
 
 
+def thin_candidates(d: np.lib.npyio.NpzFile) -> tuple[int, int, int, int]:
+    """Teacher candidates within 60 m: masts, others, and of each those made implausible by
+    the width (every second cached scan)."""
+    masts = others = thin_masts = thin_others = 0
+    for k in range(0, int(d["n"]), 2):
+        pts, code = d[f"pts{k}"], d[f"truth{k}"] & 0xFFFF
+        probs = d[f"probs{k}"].astype(np.float32)
+        idx = probs.argmax(axis=1).astype(np.uint8)
+        sc = candidates(pts[:, :3], idx, probs, detect_poles(pts).instance, TeacherConfig())
+        for c in sc.candidates:
+            if np.hypot(*c.foot) > 60:
+                continue
+            mast, thin = bool((code[c.points] == 15).mean() >= 0.5), c.mast_p == 0.0
+            masts, others = masts + mast, others + (not mast)
+            thin_masts, thin_others = (
+                thin_masts + (thin and mast),
+                thin_others + (thin and not mast),
+            )
+    return masts, others, thin_masts, thin_others
+
+
+def teacher_report(sets: dict[str, Path], cache: Path) -> None:
+    lines = [
+        "# pole_width_teacher",
+        "",
+        "`python -m bench.experiments.pole_width --teacher`: candidates of the adapt-scans "
+        "teacher within 60 m (every second scan; the classical detector's and the shipped "
+        "network's instances) and those the width bound (0.20 m) makes implausible, by truth.",
+        "",
+        "| set | masts | others | implausible masts | implausible others |",
+        "|---|---|---|---|---|",
+    ]
+    for name, trip in sets.items():
+        got = thin_candidates(network_outputs(trip, cache, SHIPPED))
+        lines.append(f"| {name} | " + " | ".join(str(v) for v in got) + " |")
+        print(lines[-1], flush=True)
+    write_report("pole_width_teacher", lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cache", type=Path, default=DATA / "pole_verify" / "net_cache_scan")
+    ap.add_argument("--teacher", action="store_true", help="the adapt-scans teacher's candidates")
     a = ap.parse_args()
     sets = {f: family_trip(f, 4.0) for f in FAMILIES}
     sets |= {f"trip {k}": trip_dir(DATA / "pole_verify", k, 3.0) for k in DEV_TRIPS}
     sets["external (not used to choose)"] = family_trip("external", 4.0)
+    if a.teacher:
+        teacher_report(sets, a.cache)
+        return
     lines = [
         "# pole_width",
         "",

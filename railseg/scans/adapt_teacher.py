@@ -8,8 +8,10 @@ grouped by :func:`railseg.scans.labels.group_instances`). A candidate of either 
 
 Each candidate is *plausible* when the base pole verifier gives it at least
 ``verifier_min`` (:mod:`railseg.scans.pole_verify`: wires near its top, by a track, tall and
-narrow) and its trunk stands no farther from the map's nearest rail than the mapped masts
-do (their 95th percentile, plus ``lateral_margin_m``: lamp posts stand farther out). Its
+narrow), the scan does not see it narrower than ``min_width_m`` across the line of sight
+(:mod:`railseg.scans.pole_width`: a thin post, as ``segment-scans`` judges it), and its trunk
+stands no farther from the map's nearest rail than the mapped masts do (their 95th
+percentile, plus ``lateral_margin_m``: lamp posts stand farther out). Its
 trunk (:func:`railseg.scans.pole_verify.trunk_axis`) is placed in the map frame by the
 scan's pose (x, y, heading; the sensor frame is x forward, y left) and judged by the mapped
 masts (``power=catenary_mast``, incomplete and a few metres off):
@@ -50,6 +52,7 @@ from railseg.scans.pole_verify import (
     trunk_axis,
     widen,
 )
+from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M, too_thin
 
 POSITIVE, NEGATIVE, UNSURE = 1, 0, -1
 
@@ -67,6 +70,7 @@ class TeacherConfig:
     min_points: int = MIN_POINTS
     verifier_min: float = 0.5
     lateral_margin_m: float = 0.5
+    min_width_m: float = MIN_VISIBLE_WIDTH_M  # thinner candidates are not plausible
 
 
 @dataclass
@@ -119,6 +123,7 @@ def _groups(
     wide: np.ndarray,
     probs: np.ndarray,
     verifier: Verifier | None,
+    min_width: float,
 ) -> list[Candidate]:
     inst = np.asarray(inst, np.int64)
     ids, members = instance_groups(inst, least)
@@ -126,6 +131,7 @@ def _groups(
     if verifier is not None and len(ids):
         got, feats = instance_features(xyz, wide, probs, inst, least)
         p = verifier.probability(feats[np.searchsorted(got, ids)])
+    p = np.where(too_thin(xyz, members, min_width), 0.0, p)  # a thin post: no mast
     return [
         Candidate(m, trunk_axis(xyz[m]), source, False, float(q))
         for m, q in zip(members, p, strict=True)
@@ -146,8 +152,9 @@ def candidates(
     wide = widen(net_idx, net_probs, MAST_FLOOR)
     net_inst = group_instances(xyz, wide == MAST).astype(np.int64)
     cls_inst = np.asarray(classical_inst, np.int64)
-    out = _groups(cls_inst, xyz, "classical", cfg.min_points, wide, net_probs, verifier)
-    out += _groups(net_inst, xyz, "net", cfg.min_points, wide, net_probs, verifier)
+    least, w = cfg.min_points, cfg.min_width_m
+    out = _groups(cls_inst, xyz, "classical", least, wide, net_probs, verifier, w)
+    out += _groups(net_inst, xyz, "net", least, wide, net_probs, verifier, w)
     for c in out:
         other = net_inst if c.source == "classical" else cls_inst
         c.agree = bool((other[c.points] > 0).mean() >= cfg.agree_share)

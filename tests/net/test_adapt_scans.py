@@ -27,6 +27,7 @@ from railseg.scans.adapt_teacher import (
     Candidate,
     ScanCandidates,
     TeacherConfig,
+    candidates,
     scan_labels,
     verdicts,
 )
@@ -185,3 +186,31 @@ def test_teacher_rules_on_placed_candidates():
     assert (weights[20:40] == 0).all() and (weights[:20] == 1).all()
     assert (counts.positive, counts.negative, counts.unsure) == (3, 3, 3)
     assert verdicts(sc, pose, None, cfg).tolist()[:3] == [UNSURE, UNSURE, POSITIVE]
+
+
+def _seen_post(x: float, y: float, radius: float, step: float = np.radians(0.18)) -> np.ndarray:
+    """The near side of an upright round post (axis x, y; 0 to 7 m up), ray by ray."""
+    d, centre = np.hypot(x, y), np.arctan2(y, x)
+    half = np.arcsin(radius / d)
+    az = np.arange(np.ceil((centre - half) / step), np.floor((centre + half) / step) + 1) * step
+    b = np.cos(az) * x + np.sin(az) * y
+    t = b - np.sqrt(np.maximum(b**2 - (d**2 - radius**2), 0.0))
+    z = np.arange(0.0, 7.0, 0.2)
+    xy = np.repeat(np.column_stack([np.cos(az) * t, np.sin(az) * t]), len(z), axis=0)
+    return np.column_stack([xy, np.tile(z, len(az))])
+
+
+def test_a_thin_candidate_is_not_plausible():
+    """A thin post (0.1 m) that both sources call a pole is no plausible mast; a 0.4 m mast is."""
+    mast, post = _seen_post(12.0, 3.2, 0.2), _seen_post(14.0, -3.2, 0.05)
+    xyz = np.vstack([mast, post])
+    idx = np.full(len(xyz), 4, np.uint8)
+    probs = np.full((len(xyz), 5), 0.01, np.float32)
+    probs[:, 4] = 0.96
+    cls = np.concatenate([np.full(len(mast), 1), np.full(len(post), 2)]).astype(np.uint32)
+    sc = candidates(xyz, idx, probs, cls, TeacherConfig())
+    by_source = {(c.source, round(float(c.foot[1]))): c.mast_p for c in sc.candidates}
+    assert by_source == {("classical", 3): 1.0, ("classical", -3): 0.0,
+                         ("net", 3): 1.0, ("net", -3): 0.0}  # fmt: skip
+    off = candidates(xyz, idx, probs, cls, TeacherConfig(min_width_m=0.0))
+    assert [c.mast_p for c in off.candidates] == [1.0] * 4
