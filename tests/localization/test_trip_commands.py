@@ -149,7 +149,10 @@ def test_an_interrupted_replay_writes_every_output_or_none(longer_trip, cfg, tmp
         assert names == full
     else:
         assert rc == 128 + sig and names == [], text
-        assert "nothing was written" in text or "nothing was read or written" in text
+        # the replay's own account, or (a signal before the replay set up its own, as on a
+        # loaded machine) the command line's: every output renamed into place whole or absent
+        said = ("nothing was written", "nothing was read or written", "complete or absent")
+        assert any(s in text for s in said), text
         assert list(tmp_path.iterdir()) == []
 
 
