@@ -11,7 +11,12 @@ from hypothesis import strategies as st
 from railseg import classes
 from railseg.scans.labels import net_instances
 from railseg.scans.pole_verify import load_verifier
-from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M, too_thin, visible_width_bound
+from railseg.scans.pole_width import (
+    MIN_VISIBLE_WIDTH_M,
+    WidthBounds,
+    too_thin,
+    visible_width_bound,
+)
 
 STEP = np.radians(0.18)  # a 2048-column unit
 
@@ -98,9 +103,36 @@ def test_the_verifier_gives_a_thin_post_back_that_it_would_keep() -> None:
     is_mast, is_post = np.zeros(len(xyz), bool), np.zeros(len(xyz), bool)
     is_mast[-len(mast) - len(post) : -len(post)], is_post[-len(post) :] = True, True
     v = load_verifier()
-    keep_idx, keep_inst = net_instances(xyz, idx, probs, verifier=v, min_width=0.0)
+    keep_idx, keep_inst = net_instances(
+        xyz, idx, probs, verifier=v, widths=WidthBounds(least_m=0.0)
+    )
     out_idx, out_inst = net_instances(xyz, idx, probs, verifier=v)
     assert (keep_idx[is_post] == classes.MAST).all() and (keep_inst[is_post] > 0).all()
     assert (out_idx[is_post] != classes.MAST).all() and (out_inst[is_post] == 0).all()
     assert (out_idx[is_mast] == classes.MAST).all() and (out_inst[is_mast] > 0).all()
     assert (idx[is_post] == classes.MAST).all()  # the inputs are left as they were
+
+
+def test_an_instance_reaching_past_the_bound_is_no_pole_and_a_portal_is() -> None:
+    """With the verifier accepting everything, only the bounds act: an 80 m station roof on a
+    column (reaching 20 m and more from its trunk) is given back; a column with a 12 m beam
+    (a portal's leg and beam before the merge) and the mast stay."""
+    from dataclasses import replace
+
+    mast = seen_column(12.0, 3.2, 0.2)
+    x = np.arange(0.0, 80.0, 0.25)
+    roof = np.column_stack([np.repeat(x, 4), np.tile([-8.0, -7.8, -7.6, -7.4], len(x)),
+                            np.full(4 * len(x), 2.5)])  # fmt: skip
+    station = np.vstack([seen_column(40.0, -7.5, 0.2), roof])
+    beam = np.column_stack([np.full(49, 30.0), np.linspace(3.2, 15.2, 49), np.full(49, 2.9)])
+    portal = np.vstack([seen_column(30.0, 3.2, 0.2), beam])
+    xyz, idx, probs = _track_scene([mast, station, portal])
+    v = replace(load_verifier(), threshold=0.0)
+    out_idx, _ = net_instances(xyz, idx, probs, verifier=v)
+    n_m, n_s, n_p = len(mast), len(station), len(portal)
+    at = np.cumsum([len(xyz) - n_m - n_s - n_p, n_m, n_s, n_p])
+    assert (out_idx[at[0] : at[1]] == classes.MAST).all()
+    assert (out_idx[at[1] : at[2]] != classes.MAST).all()
+    assert (out_idx[at[2] : at[3]] == classes.MAST).all()
+    kept, _ = net_instances(xyz, idx, probs, verifier=v, widths=WidthBounds(reach_m=np.inf))
+    assert (kept[at[1] : at[2]] == classes.MAST).all()

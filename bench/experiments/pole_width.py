@@ -33,6 +33,7 @@ from railseg.classical.poles import detect_poles
 from railseg.scans.adapt_teacher import TeacherConfig, candidates
 from railseg.scans.labels import encode, net_instances
 from railseg.scans.pole_verify import load_verifier
+from railseg.scans.pole_width import WidthBounds
 
 BOUNDS = (0.0, 0.18, 0.2, 0.22, 0.24, 0.26)
 DEV_TRIPS = [f"{k}" for k in range(7720, 7730)] + [f"{k}r" for k in range(9310, 9316)]
@@ -45,7 +46,7 @@ def score(d: np.lib.npyio.NpzFile, bound: float) -> Score:
         xyz, truth = d[f"pts{k}"][:, :3], d[f"truth{k}"]
         probs = d[f"probs{k}"].astype(np.float32)
         idx = probs.argmax(axis=1).astype(np.uint8)
-        lab = net_instances(xyz, idx, probs, 0.0, v, True, min_width=bound)
+        lab = net_instances(xyz, idx, probs, 0.0, v, True, widths=WidthBounds(least_m=bound))
         out.add(xyz, truth, encode(*lab), 0.0)
     return out
 

@@ -22,7 +22,8 @@ from railseg.config import Settings, as_settings
 from railseg.errors import InputError
 from railseg.localization.landmarks import check_instances
 from railseg.scans.labels import label_scan
-from railseg.scans.pole_verify import MIN_VISIBLE_WIDTH_M, Verifier, load_verifier, verifier_for
+from railseg.scans.pole_verify import Verifier, load_verifier, verifier_for
+from railseg.scans.pole_width import WidthBounds
 
 #: where the shipped scan model is (its card: railseg/models/scan.json)
 SCAN_MODEL = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
@@ -31,8 +32,8 @@ SCAN_MODEL = Path(__file__).resolve().parents[1] / "models" / "scan.onnx"
 @dataclass(frozen=True)
 class PoleLabeller:
     """How scans are labelled (:func:`labeller`): the method and, for ``net``, the loaded
-    scan network, the verifier, the confidence floor, the least visible width of a pole
-    (``scans.min_visible_width_m``) and the portal merge.
+    scan network, the verifier, the confidence floor, the bounds on a pole's width
+    (``scans.min_visible_width_m``, ``scans.max_reach_m``) and the portal merge.
 
     Example::
 
@@ -45,7 +46,7 @@ class PoleLabeller:
     min_confidence: float = 0.0
     verifier: Verifier | None = None
     portals: bool = False
-    min_width: float = MIN_VISIBLE_WIDTH_M
+    widths: WidthBounds = WidthBounds()
 
     def label(self, points: np.ndarray) -> np.ndarray:
         """uint32 SemanticKITTI labels (LAS code | instance << 16) of one scan (N, 4).
@@ -61,7 +62,7 @@ class PoleLabeller:
             self.min_confidence,
             self.verifier,
             self.portals,
-            self.min_width,
+            self.widths,
         )
 
 
@@ -100,7 +101,8 @@ def labeller(
     net = loaded(path, onnx_threads(threads or settings.net.threads, 0), "scan")
     use = cfg.verify_poles if verify is None else verify
     verifier = load_verifier(verifier_for(path, cfg.verifier)) if use else None
-    return PoleLabeller("net", net, min_confidence, verifier, portals, cfg.min_visible_width_m)
+    widths = WidthBounds(cfg.min_visible_width_m, cfg.max_reach_m)
+    return PoleLabeller("net", net, min_confidence, verifier, portals, widths)
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ grouped by :func:`railseg.scans.labels.group_instances`). A candidate of either 
 
 Each candidate is *plausible* when the base pole verifier gives it at least
 ``verifier_min`` (:mod:`railseg.scans.pole_verify`: wires near its top, by a track, tall and
-narrow), the scan does not see it narrower than ``min_width_m`` across the line of sight
-(:mod:`railseg.scans.pole_width`: a thin post, as ``segment-scans`` judges it), and its trunk
+narrow), it lies within the ``widths`` (:mod:`railseg.scans.pole_width`: no thin post and
+no building, as ``segment-scans`` judges it), and its trunk
 stands no farther from the map's nearest rail than the mapped masts do (their 95th
 percentile, plus ``lateral_margin_m``: lamp posts stand farther out). Its
 trunk (:func:`railseg.scans.pole_verify.trunk_axis`) is placed in the map frame by the
@@ -49,10 +49,11 @@ from railseg.scans.pole_verify import (
     Verifier,
     instance_features,
     instance_groups,
+    reach,
     trunk_axis,
     widen,
 )
-from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M, too_thin
+from railseg.scans.pole_width import WidthBounds
 
 POSITIVE, NEGATIVE, UNSURE = 1, 0, -1
 
@@ -70,7 +71,7 @@ class TeacherConfig:
     min_points: int = MIN_POINTS
     verifier_min: float = 0.5
     lateral_margin_m: float = 0.5
-    min_width_m: float = MIN_VISIBLE_WIDTH_M  # thinner candidates are not plausible
+    widths: WidthBounds = WidthBounds()  # candidates outside are not plausible
 
 
 @dataclass
@@ -123,7 +124,7 @@ def _groups(
     wide: np.ndarray,
     probs: np.ndarray,
     verifier: Verifier | None,
-    min_width: float,
+    widths: WidthBounds,
 ) -> list[Candidate]:
     inst = np.asarray(inst, np.int64)
     ids, members = instance_groups(inst, least)
@@ -131,7 +132,9 @@ def _groups(
     if verifier is not None and len(ids):
         got, feats = instance_features(xyz, wide, probs, inst, least)
         p = verifier.probability(feats[np.searchsorted(got, ids)])
-    p = np.where(too_thin(xyz, members, min_width), 0.0, p)  # a thin post: no mast
+    if len(ids):  # a thin post or a building: no mast
+        far = np.array([reach(xyz[m]) for m in members])
+        p = np.where(widths.outside(xyz, members, far), 0.0, p)
     return [
         Candidate(m, trunk_axis(xyz[m]), source, False, float(q))
         for m, q in zip(members, p, strict=True)
@@ -152,7 +155,7 @@ def candidates(
     wide = widen(net_idx, net_probs, MAST_FLOOR)
     net_inst = group_instances(xyz, wide == MAST).astype(np.int64)
     cls_inst = np.asarray(classical_inst, np.int64)
-    least, w = cfg.min_points, cfg.min_width_m
+    least, w = cfg.min_points, cfg.widths
     out = _groups(cls_inst, xyz, "classical", least, wide, net_probs, verifier, w)
     out += _groups(net_inst, xyz, "net", least, wide, net_probs, verifier, w)
     for c in out:

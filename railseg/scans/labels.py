@@ -27,12 +27,12 @@ from railseg.io.atomic_dir import atomic_folder, check_outside
 from railseg.scans.pole_portals import merge_portals
 from railseg.scans.pole_verify import (
     MAST_FLOOR,
-    MIN_VISIBLE_WIDTH_M,
     Verifier,
     give_back,
     verify_poles,
     widen,
 )
+from railseg.scans.pole_width import WidthBounds
 
 CELL = 0.5  # m, grid of the instance grouping of network mast points
 
@@ -97,7 +97,7 @@ def net_instances(
     verifier: Verifier | None = None,
     portals: bool = False,
     floor: float = MAST_FLOOR,
-    min_width: float = MIN_VISIBLE_WIDTH_M,
+    widths: WidthBounds = WidthBounds(),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels and pole instance ids from the network's ``idx`` and ``probs`` of one scan: its mast
     points grouped (with a verifier, those of a mast probability >= ``floor`` too:
@@ -117,7 +117,7 @@ def net_instances(
     if min_confidence > 0:
         idx, inst = drop_unsure_poles(idx, probs, inst, min_confidence, counted=own)
     if verifier is not None:
-        idx, inst = verify_poles(xyz, idx, probs, inst, verifier, min_width)
+        idx, inst = verify_poles(xyz, idx, probs, inst, verifier, widths)
     if portals:
         idx, inst = merge_portals(xyz, idx, inst)
     return idx, inst
@@ -130,7 +130,7 @@ def label_scan(
     min_confidence: float = 0.0,
     verifier: Verifier | None = None,
     portals: bool = False,
-    min_width: float = MIN_VISIBLE_WIDTH_M,
+    widths: WidthBounds = WidthBounds(),
 ) -> np.ndarray:
     """uint32 SemanticKITTI labels of one scan (N, 4) (the options: :func:`net_instances`)."""
     if len(points) == 0:
@@ -139,7 +139,7 @@ def label_scan(
         idx, probs = segmenter.predict(points[:, :3], points[:, 3])
         xyz = points[:, :3]
         idx, inst = net_instances(
-            xyz, idx, probs, min_confidence, verifier, portals, MAST_FLOOR, min_width
+            xyz, idx, probs, min_confidence, verifier, portals, MAST_FLOOR, widths
         )
     else:
         from railseg.classical.poles import detect_poles

@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE, MAST, OTHER, RAIL
 from railseg.errors import InputError
-from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M, too_thin
+from railseg.scans.pole_width import MAX_REACH_M, MIN_VISIBLE_WIDTH_M, WidthBounds
 from railseg.section import Section
 
 MODEL = Path(__file__).resolve().parents[1] / "models" / "pole_verify.json"
@@ -67,6 +67,12 @@ class ScanPolesConfig(Section):
         ge=0,
         description="with verify_poles: drop pole instances seen narrower than this (m) across "
         "the line of sight, thin posts (railseg/scans/pole_width.py; 0: off)",
+    )
+    max_reach_m: float = Field(
+        MAX_REACH_M,
+        gt=0,
+        description="with verify_poles: drop pole instances whose points reach farther than "
+        "this (m) from their trunk, buildings and canopies (railseg/scans/pole_width.py)",
     )
     verifier: Path | None = Field(
         None, description="verifier JSON (default: the shipped railseg/models/pole_verify.json)"
@@ -173,6 +179,13 @@ def trunk_axis(p: np.ndarray) -> np.ndarray:
     return np.median(p[low, :2], axis=0)
 
 
+def reach(p: np.ndarray, axis: np.ndarray | None = None) -> float:
+    """How far an instance's points ``p`` reach from its trunk ``axis`` (default
+    :func:`trunk_axis`): the 90th percentile of their horizontal distances (m, ``width_m``)."""
+    c = trunk_axis(p) if axis is None else axis
+    return float(np.quantile(np.hypot(p[:, 0] - c[0], p[:, 1] - c[1]), 0.9))
+
+
 class LocalGround:
     """The ground under an instance: the 5 % height quantile of the scan's points within
     GROUND_NEAR of its axis, or its own lowest point where that is lower or none is near."""
@@ -212,7 +225,6 @@ def instance_features(
         c = trunk_axis(p)
         ground = ground_of(c, p)
         top = float(p[:, 2].max())
-        rad = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1])
         rail_m = min(float(rails.query(c)[0]), CAP) if rails is not None else CAP
         wire_m, n_wire, over = CAP, 0, -3.0
         if wires is not None:
@@ -229,7 +241,7 @@ def instance_features(
             r,
             top - ground,
             top - float(p[:, 2].min()),
-            float(np.quantile(rad, 0.9)),
+            reach(p, c),
             rail_m,
             wire_m,
             np.log10(1 + n_wire),
@@ -264,16 +276,16 @@ def verify_poles(
     probs: np.ndarray,
     inst: np.ndarray,
     verifier: Verifier,
-    min_width: float = MIN_VISIBLE_WIDTH_M,
+    widths: WidthBounds = WidthBounds(),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Labels and ids with the instances the verifier rejects given back (module docstring),
-    those narrower across the line of sight than ``min_width`` m (thin posts:
-    :mod:`railseg.scans.pole_width`; 0: not judged) and those of fewer than MIN_POINTS points:
-    too few to judge, so no pole."""
+    those outside the ``widths`` (thin posts, buildings: :mod:`railseg.scans.pole_width`) and
+    those of fewer than MIN_POINTS points: too few to judge, so no pole."""
     ids, feats = instance_features(xyz, idx, probs, inst)
     bad = ids
     if len(ids):
-        thin = too_thin(xyz, instance_groups(inst, MIN_POINTS)[1], min_width)
-        bad = ids[(verifier.probability(feats) < verifier.threshold) | thin]
+        members = instance_groups(inst, MIN_POINTS)[1]
+        out = widths.outside(xyz, members, feats[:, FEATURES.index("width_m")])
+        bad = ids[(verifier.probability(feats) < verifier.threshold) | out]
     small = np.bincount(inst, minlength=1) < MIN_POINTS
     return give_back(idx, probs, inst, (inst > 0) & (np.isin(inst, bad) | small[inst]))

@@ -23,14 +23,26 @@ no development set more than one pole (at 0.22 m the rosette unit lost two of it
 It is an estimate, not a bound: a mast of HEB 160 (0.16 m) far off, where the rays are 0.08 m
 apart or more, can fall below it; the development sets (H-beams of HEB 160-340 among them)
 lost at most one pole each.
+
+The other bound is on the far side: an instance whose points reach farther than
+:data:`MAX_REACH_M` (20 m; ``scans.max_reach_m``) from its trunk is a building, a canopy or a
+bridge, not a pole. The widest masts are portals and head-spans across the tracks; on every
+development set no mast instance reached 12 m (its legs and beam; their portal merge comes
+later), so 20 m keeps a portal across about eight tracks. On another generator's scans the
+network called station structures of 25-50 m masts: 6 of them held 26,000 of its 39,000 false
+mast points.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 #: instances whose visible width is estimated below this are no catenary mast (0: off)
 MIN_VISIBLE_WIDTH_M = 0.20
+#: ... nor those whose points reach farther than this (m) from their trunk (inf: off)
+MAX_REACH_M = 20.0
 TRUNK_SHARE = 0.6  # the lower share of an instance's height that is its trunk
 AZIMUTH_DECIMALS = 5  # radians; azimuths equal to this are one column
 
@@ -55,6 +67,20 @@ def visible_width_bound(xyz: np.ndarray, members: list[np.ndarray]) -> np.ndarra
         lo, hi = rng * np.quantile(az - np.median(az), [0.05, 0.95])
         out[k] = hi - lo + rng * float(np.median(np.diff(columns)))
     return out
+
+
+@dataclass(frozen=True)
+class WidthBounds:
+    """How wide a pole instance may be: seen at least ``least_m`` across the line of sight
+    (:func:`too_thin`; 0: not judged) and reaching at most ``reach_m`` from its trunk (the
+    90th percentile of its points' horizontal distances from it; inf: not judged)."""
+
+    least_m: float = MIN_VISIBLE_WIDTH_M
+    reach_m: float = MAX_REACH_M
+
+    def outside(self, xyz: np.ndarray, members: list[np.ndarray], reach: np.ndarray) -> np.ndarray:
+        """(K,) bool: the instances (points ``members[k]``, reach ``reach[k]``) outside."""
+        return too_thin(xyz, members, self.least_m) | (np.asarray(reach) > self.reach_m)
 
 
 def too_thin(xyz: np.ndarray, members: list[np.ndarray], least: float) -> np.ndarray:

@@ -31,6 +31,7 @@ from railseg.scans.adapt_teacher import (
     scan_labels,
     verdicts,
 )
+from railseg.scans.pole_width import WidthBounds
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -212,5 +213,5 @@ def test_a_thin_candidate_is_not_plausible():
     by_source = {(c.source, round(float(c.foot[1]))): c.mast_p for c in sc.candidates}
     assert by_source == {("classical", 3): 1.0, ("classical", -3): 0.0,
                          ("net", 3): 1.0, ("net", -3): 0.0}  # fmt: skip
-    off = candidates(xyz, idx, probs, cls, TeacherConfig(min_width_m=0.0))
+    off = candidates(xyz, idx, probs, cls, TeacherConfig(widths=WidthBounds(least_m=0.0)))
     assert [c.mast_p for c in off.candidates] == [1.0] * 4
