@@ -41,6 +41,7 @@ from railseg.localization.measure import (
     GnssMemory,
     GnssScatter,
     MeasureConfig,
+    dead_end_loglik,
     gnss_loglik,
     landmark_loglik,
     motion_loglik,
@@ -143,13 +144,18 @@ class RailMcl(Recovery):
         self.memory = GnssMemory(self.mcfg, self.cfg.particles)
 
     # -- one scan ----------------------------------------------------------------------
+    def noise(self, dx: float, degenerate: bool) -> float:
+        """The std of the along-track motion noise of a step of ``dx`` m (m)."""
+        c = self.cfg
+        a0, a1 = (c.degenerate_a0_m, c.degenerate_a1) if degenerate else (c.a0_m, c.a1)
+        return a0 + a1 * abs(dx)
+
     def predict(self, dx: float, dyaw: float, degenerate: bool) -> tuple[np.ndarray, ...]:
         """Move every particle by the odometry; returns what the motion term needs."""
         c = self.cfg
-        a0, a1 = (c.degenerate_a0_m, c.degenerate_a1) if degenerate else (c.a0_m, c.a1)
         n = len(self.edge)
         old_xy, old_h = self.poses()
-        dist = dx + self.rng.normal(0.0, 1.0, n) * (a0 + a1 * abs(dx))
+        dist = dx + self.rng.normal(0.0, 1.0, n) * self.noise(dx, degenerate)
         self.edge, self.frac, self.dirn = self.map.move(
             self.edge, self.frac, self.dirn, dist, self.rng
         )
@@ -180,6 +186,9 @@ class RailMcl(Recovery):
         self.scatter.tick()
         xy, h = self.poses()
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
+        if self.mcfg.dead_end_term:
+            stopped = self.map.at_dead_end(self.edge, self.frac, self.dirn * (1 if dx >= 0 else -1))
+            ll += dead_end_loglik(old_xy, old_h, xy, stopped, dx, dy, self.noise(dx, degenerate))
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         if seen is not None:
             ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)

@@ -51,6 +51,11 @@ class MeasureConfig(Section):
     start_std_m: float = Field(
         10.0, gt=0, description="std of a start given by hand (replay --start LAT,LON, m)"
     )
+    dead_end_term: bool = Field(
+        True,
+        description="weigh the distance a particle stopped at a dead end falls short of the "
+        "odometry's motion, with the motion noise",
+    )
 
 
 def _cauchy(r: np.ndarray, scale: float) -> np.ndarray:
@@ -75,6 +80,34 @@ def motion_loglik(
     cross = -s * diff[:, 0] + c * diff[:, 1]
     dh = np.angle(np.exp(1j * (h - old_h - dyaw)))
     return _cauchy(cross, cfg.motion_scale_m) + _cauchy(dh, cfg.heading_scale_rad)
+
+
+def dead_end_loglik(
+    old_xy: np.ndarray,
+    old_h: np.ndarray,
+    xy: np.ndarray,
+    stopped: np.ndarray,
+    dx: float,
+    dy: float,
+    sigma: float,
+) -> np.ndarray:
+    """(a') per particle: where it ``stopped`` at a dead end, -s^2 / (2 sigma^2) for the
+    distance s (m) by which it falls short of the odometry's motion along its old heading
+    (``sigma``: the motion noise of the scan); 0 elsewhere. The along-track part of the motion
+    term is the motion noise itself, but a particle held at the end of the mapped rails
+    while the train moves on is not where the train is: without this term the particles
+    behind a trip's start pile up at the map's end and outweigh those that follow the train."""
+    out = np.zeros(len(xy))
+    if not stopped.any():
+        return out
+    c, s = np.cos(old_h[stopped]), np.sin(old_h[stopped])
+    free = old_xy[stopped] + np.column_stack([c * dx - s * dy, s * dx + c * dy])
+    step = xy[stopped] - old_xy[stopped]
+    moved = c * step[:, 0] + s * step[:, 1]
+    want = c * (free[:, 0] - old_xy[stopped, 0]) + s * (free[:, 1] - old_xy[stopped, 1])
+    short = np.abs(want) - np.abs(moved)
+    out[stopped] = -(np.maximum(short, 0.0) ** 2) / (2.0 * sigma**2)
+    return out
 
 
 def landmark_loglik(

@@ -74,3 +74,26 @@ def test_landmark_term_is_capped_at_tau() -> None:
     xy = np.array([[0.0, 0.0], [100.0, 0.0], [300.0, 0.0]])
     ll = landmark_loglik(xy, np.zeros(3), np.array([[10.0, 3.0]]), np.array([0.3]), poles, cfg)
     assert ll[0] == 0.0 and ll[1] == ll[2] < 0
+
+
+def _from_near_a_dead_end(dead_end_term: bool, steps: int = 40) -> tuple[np.ndarray, list]:
+    """The first fix only, 20 m from where the mapped rails end behind the train, no poles:
+    the train runs away from the end at 3 m a scan."""
+    rmap = RailMap(two_track_edges(-20, 1200), np.zeros((0, 2)), np.zeros((0, 2)))
+    f = RailMcl(rmap, FilterConfig(particles=400), MeasureConfig(dead_end_term=dead_end_term), 0)
+    f.start(np.array([0.0, 0.0]), 0.5)
+    ests = [f.step(3.0, 0.0, 0.0, False, np.zeros((0, 2)), np.zeros(0)) for _ in range(steps)]
+    return 3.0 * (np.arange(steps) + 1), ests
+
+
+def test_particles_held_at_a_dead_end_do_not_outweigh_those_that_follow_the_train() -> None:
+    """Half the particles start heading backwards; they reach the end of the map and stop
+    there while the odometry says the train moves on: the distance they fall short is weighed
+    with the motion noise, so the estimate follows the train, and not the pile at the end."""
+    xs, ests = _from_near_a_dead_end(True)
+    err = np.array([e.xy[0] for e in ests]) - xs
+    assert np.abs(err[10:]).max() < 3.0  # (without the term: 50-140 m behind, at the end)
+    assert all(np.cos(e.heading) > 0 for e in ests[10:])  # heading forwards, the train's way
+    _, old = _from_near_a_dead_end(False)
+    stuck = np.array([e.xy[0] for e in old[10:]])
+    assert (np.abs(stuck + 20.0) < 1.0).any()  # without it the estimate sat at the map's end
