@@ -15,7 +15,7 @@ from railseg.scans.pole_width import (
     MIN_VISIBLE_WIDTH_M,
     WidthBounds,
     too_thin,
-    visible_width_bound,
+    visible_width,
 )
 
 STEP = np.radians(0.18)  # a 2048-column unit
@@ -39,7 +39,7 @@ def seen_column(x: float, y: float, radius: float, step: float = STEP) -> np.nda
 @pytest.mark.parametrize("rng", [6.0, 10.0, 14.0])  # two or more rays on the post
 def test_a_thin_post_is_estimated_below_the_least_width_and_a_mast_above(rng: float) -> None:
     post, mast = seen_column(rng, 3.0, 0.05), seen_column(rng, -3.0, 0.18)
-    bound = visible_width_bound(np.vstack([post, mast]), [np.arange(len(post)),
+    bound = visible_width(np.vstack([post, mast]), [np.arange(len(post)),
                                 len(post) + np.arange(len(mast))])  # fmt: skip
     assert bound[0] < MIN_VISIBLE_WIDTH_M < bound[1]
     assert bound[1] >= 0.9 * 0.36 - STEP * rng  # the 5-95 % extent of the hits plus a gap
@@ -48,7 +48,7 @@ def test_a_thin_post_is_estimated_below_the_least_width_and_a_mast_above(rng: fl
 def test_one_azimuth_column_is_not_judged() -> None:
     post = seen_column(60.0, 0.0, 0.04)
     assert len(np.unique(np.round(np.arctan2(post[:, 1], post[:, 0]), 5))) == 1
-    assert visible_width_bound(post, [np.arange(len(post))])[0] == np.inf
+    assert visible_width(post, [np.arange(len(post))])[0] == np.inf
     assert not too_thin(post, [np.arange(len(post))], MIN_VISIBLE_WIDTH_M)[0]
 
 
@@ -71,7 +71,7 @@ def test_the_estimate_is_the_same_behind_the_sensor_and_within_a_ray_gap_of_the_
     diameter: its edges lie up to a gap beyond its outermost hits."""
     pts = seen_column(rng * np.cos(azimuth), rng * np.sin(azimuth), radius)
     back = seen_column(-rng * np.cos(azimuth), -rng * np.sin(azimuth), radius)  # 1000 rays on
-    est, est_back = (visible_width_bound(p, [np.arange(len(p))])[0] for p in (pts, back))
+    est, est_back = (visible_width(p, [np.arange(len(p))])[0] for p in (pts, back))
     assert est == pytest.approx(est_back, abs=1e-6)
     if np.isfinite(est):
         gap = rng * STEP

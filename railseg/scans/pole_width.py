@@ -1,4 +1,4 @@
-"""How wide a pole instance can be, as the sensor saw it: thin posts are not catenary masts.
+"""How wide a pole instance can be, as the sensor saw it: thin posts and buildings are no masts.
 
 A catenary mast is at least 0.16 m wide whichever way it is seen: rolled H-beams of HEB 160 to
 340 (flanges 0.16-0.30 m), spun concrete columns of 0.26-0.45 m, lattice masts of 0.25-0.70 m
@@ -9,7 +9,7 @@ generator's scans).
 
 A scan measures an object's width across the line of sight well: each point's azimuth about
 the sensor is exact to the beam's angle, where its range carries the noise. So for each
-instance, :func:`visible_width_bound` takes the points of its trunk (the lower 60 % of its
+instance, :func:`visible_width` takes the points of its trunk (the lower 60 % of its
 height: no cantilever or head), their tangential offsets ``range x (azimuth - median)``, and
 estimates the width by their 5-95 % extent plus one azimuth step (the median gap between its
 distinct azimuths): an object's edges lie up to a step beyond its outermost hits, half a step
@@ -47,7 +47,7 @@ TRUNK_SHARE = 0.6  # the lower share of an instance's height that is its trunk
 AZIMUTH_DECIMALS = 5  # radians; azimuths equal to this are one column
 
 
-def visible_width_bound(xyz: np.ndarray, members: list[np.ndarray]) -> np.ndarray:
+def visible_width(xyz: np.ndarray, members: list[np.ndarray]) -> np.ndarray:
     """(K,) float64: an estimate (m) of the width across the line of sight of each
     instance's trunk (module docstring), its points ``members[k]`` of ``xyz`` (sensor frame);
     inf where all its trunk points share one azimuth."""
@@ -87,4 +87,4 @@ def too_thin(xyz: np.ndarray, members: list[np.ndarray], least: float) -> np.nda
     """(K,) bool: instances whose visible width is estimated below ``least`` m (none at 0)."""
     if least <= 0:
         return np.zeros(len(members), bool)
-    return visible_width_bound(xyz, members) < least
+    return visible_width(xyz, members) < least
