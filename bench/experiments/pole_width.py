@@ -39,13 +39,28 @@ BOUNDS = (0.0, 0.18, 0.2, 0.22, 0.24, 0.26)
 DEV_TRIPS = [f"{k}" for k in range(7720, 7730)] + [f"{k}r" for k in range(9310, 9316)]
 
 
+EXTERNAL = "external (not used to choose)"
+
+
+def scan_sets() -> dict[str, Path]:
+    """The development sets (families, then trips) and the external scans last, by name."""
+    sets = {f: family_trip(f, 4.0) for f in FAMILIES}
+    sets |= {f"trip {k}": trip_dir(DATA / "pole_verify", k, 3.0) for k in DEV_TRIPS}
+    sets[EXTERNAL] = family_trip("external", 4.0)
+    return sets
+
+
+def cached_scans(d: np.lib.npyio.NpzFile):
+    """Per cached scan of a set: points (N, 3), truth labels, probabilities, network labels."""
+    for k in range(int(d["n"])):
+        probs = d[f"probs{k}"].astype(np.float32)
+        yield d[f"pts{k}"][:, :3], d[f"truth{k}"], probs, probs.argmax(axis=1).astype(np.uint8)
+
+
 def score(d: np.lib.npyio.NpzFile, bound: float) -> Score:
     """The default steps with ``bound`` on every cached scan of one set."""
     v, out = load_verifier(), Score()
-    for k in range(int(d["n"])):
-        xyz, truth = d[f"pts{k}"][:, :3], d[f"truth{k}"]
-        probs = d[f"probs{k}"].astype(np.float32)
-        idx = probs.argmax(axis=1).astype(np.uint8)
+    for xyz, truth, probs, idx in cached_scans(d):
         lab = net_instances(xyz, idx, probs, 0.0, v, True, widths=WidthBounds(least_m=bound))
         out.add(xyz, truth, encode(*lab), 0.0)
     return out
@@ -95,9 +110,7 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=DATA / "pole_verify" / "net_cache_scan")
     ap.add_argument("--teacher", action="store_true", help="the adapt-scans teacher's candidates")
     a = ap.parse_args()
-    sets = {f: family_trip(f, 4.0) for f in FAMILIES}
-    sets |= {f"trip {k}": trip_dir(DATA / "pole_verify", k, 3.0) for k in DEV_TRIPS}
-    sets["external (not used to choose)"] = family_trip("external", 4.0)
+    sets = scan_sets()
     if a.teacher:
         teacher_report(sets, a.cache)
         return

@@ -23,25 +23,21 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.experiments.pole_width import DEV_TRIPS
-from bench.fit_pole_verify import network_outputs, trip_dir
-from bench.generalization_scans import FAMILIES, SHIPPED, family_trip
+from bench.experiments.pole_width import EXTERNAL, cached_scans, scan_sets
+from bench.fit_pole_verify import network_outputs
+from bench.generalization_scans import SHIPPED
 from bench.paths import DATA, write_report
 from railseg.scans.labels import encode, net_instances
 from railseg.scans.pole_scores import PoleCounts, score_poles
 from railseg.scans.pole_verify import MODEL, Verifier, load_verifier
 
 THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6)
-EXTERNAL = "external (not used to choose)"
 
 
 def counts(d: np.lib.npyio.NpzFile, v: Verifier) -> PoleCounts:
     """Pole counts of the default steps with verifier ``v`` on every cached scan of a set."""
     out = PoleCounts()
-    for k in range(int(d["n"])):
-        xyz, truth = d[f"pts{k}"][:, :3], d[f"truth{k}"]
-        probs = d[f"probs{k}"].astype(np.float32)
-        idx = probs.argmax(axis=1).astype(np.uint8)
+    for xyz, truth, probs, idx in cached_scans(d):
         out += score_poles(xyz, truth, encode(*net_instances(xyz, idx, probs, 0.0, v, True)))
     return out
 
@@ -55,9 +51,7 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=DATA / "pole_verify" / "net_cache_scan")
     ap.add_argument("--write", action="store_true", help="set it in the shipped verifier JSON")
     a = ap.parse_args()
-    sets = {f: family_trip(f, 4.0) for f in FAMILIES}
-    sets |= {f"trip {k}": trip_dir(DATA / "pole_verify", k, 3.0) for k in DEV_TRIPS}
-    sets[EXTERNAL] = family_trip("external", 4.0)
+    sets = scan_sets()
     base = load_verifier()
     got: dict[str, dict[float, PoleCounts]] = {}
     for name, trip in sets.items():
@@ -71,6 +65,8 @@ def main() -> None:
             if name != EXTERNAL:
                 pooled[t] += got[name][t]
     best = max(THRESHOLDS, key=lambda t: (min(pooled[t].precision, pooled[t].recall), t))
+    fitted = json.loads(MODEL.read_text(encoding="utf-8"))["fit"]
+    fitted = fitted.get("threshold_on_fit_trips", base.threshold)
     lines = [
         "# verify_threshold",
         "",
@@ -86,7 +82,7 @@ def main() -> None:
         + " |",
         "",
         f"Chosen (the largest pooled min(precision, recall)): **{best:g}** "
-        f"(fitted on the training sensor's trips: {base.threshold:g}).",
+        f"(fitted on the training sensor's trips: {fitted:g}).",
     ]
     write_report("verify_threshold", lines)
     if a.write:
