@@ -32,7 +32,7 @@ from bench.quality.scan_poles import Score
 from railseg.classical.poles import detect_poles
 from railseg.scans.adapt_teacher import TeacherConfig, candidates
 from railseg.scans.labels import encode, net_instances
-from railseg.scans.pole_verify import load_verifier
+from railseg.scans.pole_verify import Verifier, load_verifier
 from railseg.scans.pole_width import WidthBounds
 
 BOUNDS = (0.0, 0.18, 0.2, 0.22, 0.24, 0.26)
@@ -57,9 +57,9 @@ def cached_scans(d: np.lib.npyio.NpzFile):
         yield d[f"pts{k}"][:, :3], d[f"truth{k}"], probs, probs.argmax(axis=1).astype(np.uint8)
 
 
-def score(d: np.lib.npyio.NpzFile, bound: float) -> Score:
-    """The default steps with ``bound`` on every cached scan of one set."""
-    v, out = load_verifier(), Score()
+def score(d: np.lib.npyio.NpzFile, bound: float, v: Verifier) -> Score:
+    """The default steps with verifier ``v`` and ``bound`` on every cached scan of one set."""
+    out = Score()
     for xyz, truth, probs, idx in cached_scans(d):
         lab = net_instances(xyz, idx, probs, 0.0, v, True, widths=WidthBounds(least_m=bound))
         out.add(xyz, truth, encode(*lab), 0.0)
@@ -125,10 +125,10 @@ def main() -> None:
         "| set | " + " | ".join(f"{b:g}" for b in BOUNDS) + " |",
         "|---|" + "---|" * len(BOUNDS),
     ]
-    worst = dict.fromkeys(BOUNDS, 0)
+    worst, v = dict.fromkeys(BOUNDS, 0), load_verifier()
     for name, trip in sets.items():
         d = network_outputs(trip, a.cache, SHIPPED)
-        got = {b: score(d, b) for b in BOUNDS}
+        got = {b: score(d, b, v) for b in BOUNDS}
         base = got[0.0].poles.true_pos
         cells = []
         for b, s in got.items():

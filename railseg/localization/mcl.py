@@ -188,7 +188,7 @@ class RailMcl(Recovery):
         ll = motion_loglik(old_xy, old_h, xy, h, dx, dy, dyaw, self.mcfg)
         if self.mcfg.dead_end_term:
             stopped = self.map.at_dead_end(self.edge, self.frac, self.dirn * (1 if dx >= 0 else -1))
-            ll += dead_end_loglik(old_xy, old_h, xy, stopped, dx, dy, self.noise(dx, degenerate))
+            ll += dead_end_loglik(old_xy, old_h, xy, stopped, dx, self.noise(dx, degenerate))
         ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
         if seen is not None:
             ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)

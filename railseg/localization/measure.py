@@ -88,24 +88,20 @@ def dead_end_loglik(
     xy: np.ndarray,
     stopped: np.ndarray,
     dx: float,
-    dy: float,
     sigma: float,
 ) -> np.ndarray:
     """(a') per particle: where it ``stopped`` at a dead end, -s^2 / (2 sigma^2) for the
-    distance s (m) by which it falls short of the odometry's motion along its old heading
-    (``sigma``: the motion noise of the scan); 0 elsewhere. The along-track part of the motion
-    term is the motion noise itself, but a particle held at the end of the mapped rails
+    distance s (m) by which its move along its old heading falls short of the odometry's
+    ``dx`` (``sigma``: the motion noise of the scan); 0 elsewhere. The along-track part of the
+    motion term is the motion noise itself, but a particle held at the end of the mapped rails
     while the train moves on is not where the train is: without this term the particles
     behind a trip's start pile up at the map's end and outweigh those that follow the train."""
     out = np.zeros(len(xy))
     if not stopped.any():
         return out
-    c, s = np.cos(old_h[stopped]), np.sin(old_h[stopped])
-    free = old_xy[stopped] + np.column_stack([c * dx - s * dy, s * dx + c * dy])
     step = xy[stopped] - old_xy[stopped]
-    moved = c * step[:, 0] + s * step[:, 1]
-    want = c * (free[:, 0] - old_xy[stopped, 0]) + s * (free[:, 1] - old_xy[stopped, 1])
-    short = np.abs(want) - np.abs(moved)
+    moved = np.cos(old_h[stopped]) * step[:, 0] + np.sin(old_h[stopped]) * step[:, 1]
+    short = abs(dx) - np.abs(moved)
     out[stopped] = -(np.maximum(short, 0.0) ** 2) / (2.0 * sigma**2)
     return out
 

@@ -138,9 +138,7 @@ def label_scan(
     if method == "net":
         idx, probs = segmenter.predict(points[:, :3], points[:, 3])
         xyz = points[:, :3]
-        idx, inst = net_instances(
-            xyz, idx, probs, min_confidence, verifier, portals, MAST_FLOOR, widths
-        )
+        idx, inst = net_instances(xyz, idx, probs, min_confidence, verifier, portals, widths=widths)
     else:
         from railseg.classical.poles import detect_poles
 
