@@ -27,7 +27,6 @@ from scipy.spatial import cKDTree
 
 from railseg.classes import CATENARY_WIRE, CONTACT_WIRE, MAST, OTHER, RAIL
 from railseg.errors import InputError
-from railseg.scans.pole_cut import trusted
 from railseg.scans.pole_width import MAX_REACH_M, MIN_VISIBLE_WIDTH_M, WidthBounds
 from railseg.section import Section
 
@@ -279,18 +278,14 @@ def verify_poles(
     verifier: Verifier,
     widths: WidthBounds = WidthBounds(),
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Labels and ids with the instances the verifier rejects given back (module docstring;
-    near ones whose top the field of view cuts off are the network's to judge:
-    :mod:`railseg.scans.pole_cut`), those outside the ``widths`` (thin posts, buildings:
-    :mod:`railseg.scans.pole_width`) and those of fewer than MIN_POINTS points: too few to
-    judge, so no pole."""
+    """Labels and ids with the instances the verifier rejects given back (module docstring),
+    those outside the ``widths`` (thin posts, buildings: :mod:`railseg.scans.pole_width`) and
+    those of fewer than MIN_POINTS points: too few to judge, so no pole."""
     ids, feats = instance_features(xyz, idx, probs, inst)
     bad = ids
     if len(ids):
         members = instance_groups(inst, MIN_POINTS)[1]
         out = widths.outside(xyz, members, feats[:, FEATURES.index("width_m")])
-        mast_prob, range_m = (feats[:, FEATURES.index(f)] for f in ("mast_prob", "range_m"))
-        sure = trusted(xyz, members, mast_prob, range_m)
-        bad = ids[((verifier.probability(feats) < verifier.threshold) & ~sure) | out]
+        bad = ids[(verifier.probability(feats) < verifier.threshold) | out]
     small = np.bincount(inst, minlength=1) < MIN_POINTS
     return give_back(idx, probs, inst, (inst > 0) & (np.isin(inst, bad) | small[inst]))
