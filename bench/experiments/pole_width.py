@@ -40,6 +40,8 @@ DEV_TRIPS = [f"{k}" for k in range(7720, 7730)] + [f"{k}r" for k in range(9310, 
 
 
 EXTERNAL = "external (not used to choose)"
+#: the shipped network's cached outputs of every set (``bench.fit_pole_verify.network_outputs``)
+CACHE = DATA / "pole_verify" / "net_cache_scan"
 
 
 def scan_sets() -> dict[str, Path]:
@@ -107,7 +109,7 @@ def teacher_report(sets: dict[str, Path], cache: Path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cache", type=Path, default=DATA / "pole_verify" / "net_cache_scan")
+    ap.add_argument("--cache", type=Path, default=CACHE)
     ap.add_argument("--teacher", action="store_true", help="the adapt-scans teacher's candidates")
     a = ap.parse_args()
     sets = scan_sets()

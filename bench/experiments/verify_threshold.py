@@ -23,23 +23,20 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.experiments.pole_width import EXTERNAL, cached_scans, scan_sets
+from bench.experiments.pole_width import CACHE, EXTERNAL, scan_sets, score
 from bench.fit_pole_verify import network_outputs
 from bench.generalization_scans import SHIPPED
-from bench.paths import DATA, write_report
-from railseg.scans.labels import encode, net_instances
-from railseg.scans.pole_scores import PoleCounts, score_poles
+from bench.paths import write_report
+from railseg.scans.pole_scores import PoleCounts
 from railseg.scans.pole_verify import MODEL, Verifier, load_verifier
+from railseg.scans.pole_width import MIN_VISIBLE_WIDTH_M
 
 THRESHOLDS = (0.2, 0.3, 0.4, 0.5, 0.6)
 
 
 def counts(d: np.lib.npyio.NpzFile, v: Verifier) -> PoleCounts:
     """Pole counts of the default steps with verifier ``v`` on every cached scan of a set."""
-    out = PoleCounts()
-    for xyz, truth, probs, idx in cached_scans(d):
-        out += score_poles(xyz, truth, encode(*net_instances(xyz, idx, probs, 0.0, v, True)))
-    return out
+    return score(d, MIN_VISIBLE_WIDTH_M, v).poles
 
 
 def pr(c: PoleCounts) -> str:
@@ -48,7 +45,7 @@ def pr(c: PoleCounts) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cache", type=Path, default=DATA / "pole_verify" / "net_cache_scan")
+    ap.add_argument("--cache", type=Path, default=CACHE)
     ap.add_argument("--write", action="store_true", help="set it in the shipped verifier JSON")
     a = ap.parse_args()
     sets = scan_sets()
@@ -65,8 +62,8 @@ def main() -> None:
             if name != EXTERNAL:
                 pooled[t] += got[name][t]
     best = max(THRESHOLDS, key=lambda t: (min(pooled[t].precision, pooled[t].recall), t))
-    fitted = json.loads(MODEL.read_text(encoding="utf-8"))["fit"]
-    fitted = fitted.get("threshold_on_fit_trips", base.threshold)
+    shipped = json.loads(MODEL.read_text(encoding="utf-8"))
+    fitted = shipped["fit"].get("threshold_on_fit_trips", shipped["threshold"])
     lines = [
         "# verify_threshold",
         "",
@@ -86,11 +83,12 @@ def main() -> None:
     ]
     write_report("verify_threshold", lines)
     if a.write:
-        d = json.loads(MODEL.read_text(encoding="utf-8"))
-        d["fit"]["threshold_on_fit_trips"] = d["fit"].get("threshold_on_fit_trips", d["threshold"])
-        d["fit"]["threshold_chosen_by"] = "python -m bench.experiments.verify_threshold --write"
-        d["threshold"] = best
-        MODEL.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+        shipped["fit"]["threshold_on_fit_trips"] = fitted
+        shipped["fit"]["threshold_chosen_by"] = (
+            "python -m bench.experiments.verify_threshold --write"
+        )
+        shipped["threshold"] = best
+        MODEL.write_text(json.dumps(shipped, indent=1) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":
