@@ -156,6 +156,7 @@ def _with_network(
     probabilities and tracks; ``auto``: blended)."""
     from railseg import agreement as ag
     from railseg import crosscheck as cc
+    from railseg.net.columns import complete_masts
     from railseg.net.runtime import MIN_BLOCK_POINTS, tile_attributes
 
     teacher, teacher_probs, teacher_tracks = teacher_run
@@ -171,6 +172,8 @@ def _with_network(
     net = segmenter(settings)
     xyz = tile.local_xyz()
     indices, probs = net.predict(xyz, **attrs, source=str(src))
+    if method is not Method.auto:  # auto's checks count the masts the network misses
+        indices = complete_masts(xyz, probs, indices, settings.net.columns)
     if net.skipped:
         notes.append(
             f"{src}: {net.skipped:,} of {len(tile):,} points lie in "

@@ -84,6 +84,7 @@ MAY_IMPORT = {
         "railseg.io",
         "railseg.classical",
         "railseg.net.runtime",
+        "railseg.net.columns",
         "railseg.config",
         "railseg.threads",
         "railseg.agreement",

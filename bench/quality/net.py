@@ -2,7 +2,8 @@
 
 Each checkpoint is exported to ONNX (``railseg.net.export``) and run by onnxruntime on the
 ``*_input`` copy of every tile of each ``--tiles`` folder (the file a user would hold), the
-way ``railseg segment --method net`` runs it: blocks with overlap, probabilities averaged.
+way ``railseg segment --method net`` runs it: blocks with overlap, probabilities averaged,
+masts completed up their column (``railseg.net.columns``).
 The classical robust pipeline labels the same input files. Both are scored, every point once,
 against the truth tile; IoU is pooled per folder.
 
@@ -24,6 +25,7 @@ from railseg.classes import NAMES, RAILWAY_INDICES
 from railseg.config import Settings
 from railseg.io.las import read_tile
 from railseg.metrics import new_metric
+from railseg.net.columns import complete_masts
 from railseg.net.runtime import OnnxSegmenter
 from railseg.net.sources import list_tiles, read_als_truth
 from railseg.segment_tile import classify_tile
@@ -60,6 +62,12 @@ def classical_label(tile: object) -> np.ndarray:
     return classify_tile(tile, Settings())[0]
 
 
+def network_label(seg: OnnxSegmenter, tile) -> np.ndarray:
+    """``--method net``'s labels of ``tile``: the model's, masts completed up their column."""
+    indices, probs = seg.predict_tile(tile)
+    return complete_masts(tile.local_xyz(), probs, indices, Settings().net.columns)
+
+
 def row(name: str, iou: np.ndarray) -> str:
     rw = list(RAILWAY_INDICES)
     return f"| {name} | " + " | ".join(f"{v:.3f}" for v in iou) + f" | {iou[rw].mean():.3f} |"
@@ -89,7 +97,7 @@ def main() -> None:
                 row("classical robust", pooled(folder, classical_label)),
             ]
             for name, seg in models.items():
-                lines.append(row(name, pooled(folder, lambda t, s=seg: s.predict_tile(t)[0])))
+                lines.append(row(name, pooled(folder, lambda t, s=seg: network_label(s, t))))
             lines.append("")
             print("\n".join(lines[-len(models) - 4 :]), flush=True)
     RESULTS.mkdir(exist_ok=True)

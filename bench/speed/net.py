@@ -10,8 +10,10 @@
 4. ``--memory``: peak RSS (VmHWM) of a child process predicting a >= 10M-point tile
    (shifted copies of the bench tile).
 
-Without ``--als``/``--scan`` an untrained model of the preset is exported (speed and memory do
-not depend on the weights). Writes ``bench/results/net.md``.
+Without ``--als``/``--scan`` an untrained model of the preset is exported. The ALS time depends
+on the weights (the second block grid runs where the first saw a railway, and the masts found
+are completed up their column), so the README's figures are with the shipped models. Writes
+``bench/results/net.md``.
 """
 
 from __future__ import annotations
@@ -106,12 +108,14 @@ def torch_vs_ort(model: Path, tile: Path, threads: int) -> dict:
 
 
 def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
-    """Interleaved runs: classical read -> classify -> write, net read -> predict -> write, and
-    ``--method auto``'s read -> teacher + network + agreement -> write."""
+    """Interleaved runs: classical read -> classify -> write, net read -> predict -> masts
+    completed up their column -> write, and ``--method auto``'s read -> teacher + network +
+    agreement -> write."""
     from railseg.classical import classify
     from railseg.classical.config import ClassicalConfig
     from railseg.config import Settings
     from railseg.io.las import read_tile, write_prediction
+    from railseg.net.columns import complete_masts
     from railseg.net.runtime import OnnxSegmenter
     from railseg.segment_tile import classify_tile
 
@@ -134,6 +138,7 @@ def als_end_to_end(model: Path, tile: Path, threads: int, out: Path) -> dict:
         t1 = time.perf_counter()
         idx, probs = seg.predict_tile(t)
         res["net_predict"].append(time.perf_counter() - t1)
+        idx = complete_masts(t.local_xyz(), probs, idx, settings.net.columns)
         write_prediction(t, out / "net.las", idx, probs)
         res["net"].append(time.perf_counter() - t0)
         res["net_cpu"].append(time.process_time() - c0)
@@ -257,7 +262,7 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
     net_rate, cl_rate = n / e2e["net"], n / e2e["classical"]
     st = e2e["stages"]
     lines = [
-        f"# Network speed and memory (`python -m bench.speed.net{' --memory' if mem else ''}`)",
+        f"# Network speed and memory (`python -m bench.speed.net {' '.join(sys.argv[1:])}`)",
         "",
         f"Models: ALS `{als.name}`, scan `{scan_model.name}`; onnxruntime and torch at "
         f"{a.threads} threads; load average {load[0]:.1f} at the start, {load[1]:.1f} at the end "
@@ -305,8 +310,10 @@ def report(a, tv: dict, e2e: dict, sc: dict, mem, load, als: Path, scan_model: P
         "to the classical pipeline (run interleaved on the same tile) and the CPU times are "
         "the stable figures. The classical pipeline reaches 1.46 M points/s end to end on a "
         "quiet machine (README), so the net's quiet figure is about the throughput ratio times "
-        "that. Models are untrained unless `--als`/`--scan` are given (speed and "
-        "memory do not depend on the weights).",
+        "that. Models are untrained unless `--als`/`--scan` are given. The ALS network runs "
+        "its second block grid where the first saw a railway, and completes the masts it "
+        "found, so its time depends on the weights: the figures quoted in the README are "
+        "with the shipped models.",
     ]
     text = "\n".join(lines) + "\n"
     out = paths.RESULTS / "net.md"

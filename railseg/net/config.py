@@ -13,6 +13,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from railseg.classes import NUM_CLASSES
+from railseg.net.columns import MastColumnConfig
 from railseg.net.inputs import FEATURES, ScanFrame
 from railseg.net.readings import IntensityNorm, ReturnsUse
 from railseg.net.voxels import size_ratios
@@ -103,6 +104,10 @@ class NetRunConfig(Section):
         le=1.0,
         description="--method auto: the network's railway labels of a lower probability take "
         "the teacher's labels",
+    )
+    columns: MastColumnConfig = Field(
+        default_factory=MastColumnConfig,
+        description="ALS masts completed up their column (railseg/net/columns.py)",
     )
     threads: int | None = Field(
         None,
