@@ -88,6 +88,7 @@ localization:
     tau_m: 1.0               # landmark rejection threshold tau (m)
     tau_spread: 0.5          # tau grows to this times the particle spread (initialisation)
     tau_max_m: 4.0           # largest tau while the particles spread (m)
+    tau_variance: 0.25       # while tau is widened, this x tau is added as a std to the landmark variance
     map_sigma_m: 0.25        # std of map pole positions (m)
     landmark_temper: 0.4     # power on the landmark likelihood (correlated detections)
     gnss_bias_m: 2.0         # added to a fix's std (m)

@@ -27,6 +27,12 @@ class MeasureConfig(Section):
         0.5, ge=0, description="tau grows to this times the particle spread (initialisation)"
     )
     tau_max_m: float = Field(4.0, gt=0, description="largest tau while the particles spread (m)")
+    tau_variance: float = Field(
+        0.25,
+        ge=0,
+        description="while tau is widened, this times it is added as a std to the landmark "
+        "variance (the particles' own uncertainty; 0: off)",
+    )
     map_sigma_m: float = Field(0.25, ge=0, description="std of map pole positions (m)")
     landmark_temper: float = Field(
         0.4, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
@@ -117,8 +123,11 @@ def landmark_loglik(
     tree: cKDTree | None = None,
 ) -> np.ndarray:
     """(b) per particle: sum over detections of -d^2 / (2 s^2), d = min(nearest pole, tau);
-    tau is ``tau_m``, or up to ``tau_max_m`` while the particles spread (``spread``, m)."""
+    tau is ``tau_m``, or up to ``tau_max_m`` while the particles spread (``spread``, m), and
+    then ``s^2`` also holds ``(tau_variance x tau)^2``: a pole seen while the particles spread
+    over metres pulls them as far as their spread, not to within the map's 0.25 m."""
     tau = float(np.clip(cfg.tau_spread * spread, cfg.tau_m, max(cfg.tau_m, cfg.tau_max_m)))
+    widened = (cfg.tau_variance * tau) ** 2 if tau > cfg.tau_m else 0.0
     n, p = len(xy), len(feet)
     if p == 0 or len(poles) == 0:
         return np.zeros(n)
@@ -128,7 +137,7 @@ def landmark_loglik(
     wy = xy[:, 1, None] + s * feet[None, :, 0] + c * feet[None, :, 1]
     d, _ = tree.query(np.column_stack([wx.ravel(), wy.ravel()]), k=1, distance_upper_bound=tau)
     d = np.minimum(d, tau).reshape(n, p)
-    var = sigma[None, :] ** 2 + cfg.map_sigma_m**2
+    var = sigma[None, :] ** 2 + cfg.map_sigma_m**2 + widened
     return -cfg.landmark_temper * (d**2 / (2.0 * var)).sum(1)
 
 

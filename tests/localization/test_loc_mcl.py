@@ -76,6 +76,24 @@ def test_landmark_term_is_capped_at_tau() -> None:
     assert ll[0] == 0.0 and ll[1] == ll[2] < 0
 
 
+def test_a_pole_seen_while_the_particles_spread_weighs_with_their_spread() -> None:
+    """With tau widened by the spread, the landmark variance grows by (tau_variance x tau)^2:
+    a particle 2 m from where a pole would put it pays less than at a tight spread."""
+    poles = np.array([[10.0, 3.0]])
+    xy = np.array([[0.0, 0.0], [2.0, 0.0]])  # the second particle's detection lands 2 m off
+    feet, sigma = np.array([[10.0, 3.0]]), np.array([0.3])
+    on, off = MeasureConfig(), MeasureConfig(tau_variance=0.0)
+    wide = landmark_loglik(xy, np.zeros(2), feet, sigma, poles, on, spread=8.0)
+    plain = landmark_loglik(xy, np.zeros(2), feet, sigma, poles, off, spread=8.0)
+    assert wide[0] == plain[0] == 0.0
+    tau = on.tau_max_m  # 0.5 x 8 m = 4 m
+    var = 0.3**2 + on.map_sigma_m**2
+    assert np.isclose(plain[1], -on.landmark_temper * 4.0 / (2 * var))
+    assert np.isclose(wide[1], -on.landmark_temper * 4.0 / (2 * (var + (0.25 * tau) ** 2)))
+    tight = [landmark_loglik(xy, np.zeros(2), feet, sigma, poles, c, 0.5) for c in (on, off)]
+    assert np.array_equal(tight[0], tight[1])  # tau not widened: the term as before
+
+
 def _from_near_a_dead_end(dead_end_term: bool, steps: int = 40) -> tuple[np.ndarray, list]:
     """The first fix only, 20 m from where the mapped rails end behind the train, no poles:
     the train runs away from the end at 3 m a scan."""
