@@ -3,7 +3,8 @@
 A mast is one rigid vertical object, but the network labels its points one by one, and on
 surveys unlike its training data it may call a mast's upper half mast and its lower half
 other (docs/network.md, "Masts found in part"). This pass groups the points the network
-gives some mast probability (``seed_probability``) into columns in plan, takes each column's
+gives some mast probability (``seed_probability``) into columns in plan (touching cells of
+``seed_gap``, :func:`railseg.features.cell_components`), takes each column's
 points between its foot (the ``foot_quantile`` of a ring around it, plus ``foot_margin``) and
 ``below_top`` m under its highest seed, and where their mean mast probability reaches
 ``vote`` labels the column's "other" points of at least ``min_probability`` mast. Only
@@ -16,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 from scipy.spatial import cKDTree
-from sklearn.cluster import DBSCAN
 
 from railseg.classes import MAST, OTHER
+from railseg.features import cell_components
 from railseg.section import Section
 
 #: Cell keys (i * KEY + j) and the 3 x 3 cell steps around a seed's cell.
@@ -32,7 +33,7 @@ class MastColumnConfig(Section):
         0.5, ge=0, le=1, description="points of this mast probability start a column"
     )
     min_seeds: int = Field(5, ge=1, description="seed points a column needs")
-    seed_gap: float = Field(0.6, gt=0, description="seeds this close in plan join (m)")
+    seed_gap: float = Field(0.6, gt=0, description="seeds in touching cells of this join (m)")
     max_radius: float = Field(0.8, gt=0, description="largest column radius in plan (m)")
     min_radius: float = Field(0.25, gt=0, description="smallest column radius in plan (m)")
     pad: float = Field(0.3, ge=0, description="added to the seeds' radius (m)")
@@ -57,7 +58,9 @@ def complete_masts(
     seeds = np.flatnonzero(free & (probs[:, MAST] >= cfg.seed_probability))
     if len(seeds) < cfg.min_seeds:
         return out
-    group = DBSCAN(eps=cfg.seed_gap, min_samples=3).fit_predict(xyz[seeds, :2])
+    # seeds in touching seed_gap cells form one column (linear in the seeds)
+    ij = np.floor((xyz[seeds, :2] - xyz[seeds, :2].min(axis=0)) / cfg.seed_gap).astype(np.int64)
+    group = cell_components(ij[:, 0], ij[:, 1])
     # the points within reach of a seed (cells of the reach, a seed's and the eight around)
     reach = cfg.max_radius + cfg.pad + cfg.ring
     cell = np.floor(xyz[:, :2] / reach).astype(np.int64)
