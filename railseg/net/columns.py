@@ -68,8 +68,8 @@ def complete_masts(
     around = (cell[seeds, None, :] + STEPS[None]).reshape(-1, 2)
     near_seed = np.flatnonzero(np.isin(key, np.unique(around[:, 0] * KEY + around[:, 1])))
     tree = cKDTree(xyz[near_seed, :2])
-    for g in range(group.max() + 1):
-        s = seeds[group == g]
+    order = np.argsort(group, kind="stable")
+    for s in np.split(seeds[order], np.cumsum(np.bincount(group))[:-1]):
         if len(s) < cfg.min_seeds:
             continue
         centre = np.median(xyz[s, :2], axis=0)
