@@ -24,12 +24,13 @@ from railseg.classical.tracks import Track
 from railseg.ohl.config import MeasureConfig
 
 #: rail points this near a rail line (m, in plan) are on its head
-HEAD_M = 0.04
-#: the head's top: this quantile of its points' heights
+HEAD_M = 0.05
+#: the head's top: this quantile of its points' heights about their line along the track
 TOP_QUANTILE = 0.9
-#: rail points this far along the track (m, either way) count for a station's top of rail: at
-#: 10 points/m2 a metre holds too few for a quantile
-POOL_M = 2.0
+#: rail points this far along the track (m, either way) count for a station's top of rail. At
+#: 10 points/m2 the heads hold a few points a metre, most of them mixed with the foot and the
+#: ballast below (a footprint of decimetres over a head of 7 cm): the top needs tens of them
+POOL_M = 12.0
 #: stations of the running median that smooths the top of rail
 TOP_SMOOTH = 9
 
@@ -75,26 +76,50 @@ def frame_of(track: Track) -> TrackFrame:
     return TrackFrame(s, a, t, c, u, float(track.gauge))
 
 
-def rail_top(track: Track, rail_xyz: np.ndarray, tree: cKDTree) -> np.ndarray:
-    """(M,) top of rail at each station: the mean over both rails of the ``TOP_QUANTILE`` of
-    the heights of their points within ``HEAD_M`` (in plan) of the rail line and ``POOL_M``
-    along it, then a running median over ``TOP_SMOOTH`` stations. The tracker's own rail heights
-    follow any rail point near the line (a frog's, a check rail's, a web's), which drags them
-    down by centimetres where the track splits; the head's top is the highest surface."""
+def _stations(line: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1))])
+
+
+def _head(line: np.ndarray, tangent: np.ndarray, rail_xyz: np.ndarray) -> np.ndarray:
+    """(K, 2) along and z of the rail points within ``HEAD_M`` of one rail line (in plan),
+    sorted along it; along: the station of the nearest line vertex plus the offset along it."""
+    s = _stations(line)
+    step = float(np.max(np.diff(s))) if len(s) > 1 else 1.0
+    d, k = cKDTree(line[:, :2]).query(rail_xyz[:, :2], distance_upper_bound=step + HEAD_M)
+    ok = np.isfinite(d)
+    k, p = k[ok], rail_xyz[ok]
+    off = p[:, :2] - line[k, :2]
+    lat = np.abs(off[:, 0] * tangent[k, 1] - off[:, 1] * tangent[k, 0])
+    along = s[k] + off[:, 0] * tangent[k, 0] + off[:, 1] * tangent[k, 1]
+    keep = lat <= HEAD_M
+    order = np.argsort(along[keep], kind="stable")
+    return np.column_stack([along[keep][order], p[keep, 2][order]])
+
+
+def _top(head: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(M,) the head's top at stations ``s``: a line fitted to the head points within
+    ``POOL_M`` (the grade), raised by the ``TOP_QUANTILE`` of their residuals; NaN with fewer
+    than three."""
+    z = np.full(len(s), np.nan)
+    lo = np.searchsorted(head[:, 0], s - POOL_M)
+    hi = np.searchsorted(head[:, 0], s + POOL_M)
+    for k in np.flatnonzero(hi - lo >= 3):
+        x, y = head[lo[k] : hi[k], 0] - s[k], head[lo[k] : hi[k], 1]
+        a = np.column_stack([np.ones_like(x), x])
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        z[k] = coef[0] + np.quantile(y - a @ coef, TOP_QUANTILE)
+    return z
+
+
+def rail_top(track: Track, rail_xyz: np.ndarray) -> np.ndarray:
+    """(M,) top of rail at each station: the mean over both rails of :func:`_top` of their
+    head points (within ``HEAD_M`` of the rail line in plan), then a running median over
+    ``TOP_SMOOTH`` stations. The tracker's own rail heights follow any rail point near the
+    line (a frog's, a check rail's, a web's), which drags them down by centimetres where the
+    track splits; the head's top is the highest surface."""
     tops = []
     for line in (track.left, track.right):
-        z = np.full(len(line), np.nan)
-        for k, idx in enumerate(tree.query_ball_point(line[:, :2], POOL_M)):
-            if not idx:
-                continue
-            p = rail_xyz[idx]
-            t2 = track.tangent[k]
-            d = p[:, :2] - line[k, :2]
-            lat = np.abs(d[:, 0] * t2[1] - d[:, 1] * t2[0])
-            head = p[lat <= HEAD_M, 2]
-            if len(head) >= 2:
-                z[k] = np.quantile(head, TOP_QUANTILE)
-        tops.append(z)
+        tops.append(_top(_head(line, track.tangent, rail_xyz), _stations(line)))
     both = np.column_stack(tops)
     n = np.isfinite(both).sum(axis=1)
     z = np.where(n > 0, np.nansum(both, axis=1) / np.maximum(n, 1), np.nan)
@@ -112,13 +137,12 @@ def find_tracks(rail_xyz: np.ndarray, measure: MeasureConfig) -> list[TrackFrame
         return []
     cfg = RailsConfig()
     tracks = detect_tracks(rail_xyz, cfg, candidates=np.arange(len(rail_xyz)))
-    tree = cKDTree(rail_xyz[:, :2])
     out = []
     for t in tracks:
         if len(t.axis) < 2:
             continue
         t.axis = t.axis.copy()
-        t.axis[:, 2] = rail_top(t, rail_xyz, tree)
+        t.axis[:, 2] = rail_top(t, rail_xyz)
         out.append(frame_of(t))
     return out
 
