@@ -33,6 +33,14 @@ TOP_QUANTILE = 0.9
 POOL_M = 12.0
 #: stations of the running median that smooths the top of rail
 TOP_SMOOTH = 9
+#: rail points this near the track centre (m, in plan), within a metre along, put a station
+#: in switches and crossings: a blade, a frog or another track's rail between its own rails
+SWITCH_INNER_M = 0.5
+#: and this many of them (a stray point or two is noise)
+SWITCH_POINTS = 3
+#: the zone reaches this far beyond them (m, either way): the wires over a turnout cross and
+#: change tracks some metres from its rails' crossing
+SWITCH_PAD_M = 10.0
 
 
 @dataclass
@@ -45,6 +53,12 @@ class TrackFrame:
     c: np.ndarray  # (M, 3) horizontal unit normal, to the left
     u: np.ndarray  # (M, 3) the vertical
     gauge: float = float("nan")
+    #: (M,) stations in switches and crossings (:func:`switch_zone`); none unless set
+    switch: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.switch is None:
+            self.switch = np.zeros(len(self.s), bool)
 
     def __len__(self) -> int:
         return len(self.s)
@@ -130,6 +144,22 @@ def rail_top(track: Track, rail_xyz: np.ndarray) -> np.ndarray:
     return median_filter(z, TOP_SMOOTH, mode="nearest")
 
 
+def switch_zone(frame: TrackFrame, rail_xyz: np.ndarray) -> np.ndarray:
+    """(M,) the stations in switches and crossings: ``SWITCH_POINTS`` or more rail points lie
+    within ``SWITCH_INNER_M`` of the centre and a metre along (another rail between the
+    track's own), padded by ``SWITCH_PAD_M``. There the track centre the tracker gives may
+    follow either branch, and the wires of both tracks hang over it."""
+    tree = cKDTree(frame.a[:, :2])
+    d, k = tree.query(rail_xyz[:, :2], distance_upper_bound=SWITCH_INNER_M + 1.0)
+    ok = np.isfinite(d)
+    loc = frame.local(rail_xyz[ok], k[ok])
+    inner = (np.abs(loc[:, 1]) <= SWITCH_INNER_M) & (np.abs(loc[:, 0]) <= 1.0)
+    hit = np.bincount(k[ok][inner], minlength=len(frame)) >= SWITCH_POINTS
+    pad = int(round(SWITCH_PAD_M))
+    near = np.convolve(hit.astype(int), np.ones(2 * pad + 1, int), mode="same")
+    return near > 0
+
+
 def find_tracks(rail_xyz: np.ndarray, measure: MeasureConfig) -> list[TrackFrame]:
     """Frames of the tracks that the rail points form (gauge-paired lines), at the top of rail
     of :func:`rail_top`."""
@@ -143,7 +173,9 @@ def find_tracks(rail_xyz: np.ndarray, measure: MeasureConfig) -> list[TrackFrame
             continue
         t.axis = t.axis.copy()
         t.axis[:, 2] = rail_top(t, rail_xyz)
-        out.append(frame_of(t))
+        f = frame_of(t)
+        f.switch = switch_zone(f, rail_xyz)
+        out.append(f)
     return out
 
 

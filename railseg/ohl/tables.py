@@ -110,7 +110,7 @@ def profile(r: OhlResult) -> Table:
         k: []
         for k in (
             "track", "station_m", "x", "y", "z_rail", "contact_height_m", "stagger_m",
-            "messenger_height_m", "design_height_m",
+            "messenger_height_m", "design_height_m", "in_switch",
         )
     }  # fmt: skip
     for i, f in enumerate(r.frames):
@@ -123,6 +123,7 @@ def profile(r: OhlResult) -> Table:
         rows["stagger_m"].append(r.contact[i].stagger)
         rows["messenger_height_m"].append(r.messenger[i].height)
         rows["design_height_m"].append(np.full(n, r.design_heights[i]))
+        rows["in_switch"].append(f.switch.astype(np.int64))
     return {k: np.concatenate(v) if v else np.zeros(0) for k, v in rows.items()}
 
 

@@ -1,0 +1,55 @@
+"""Switches and crossings: the stations another rail runs between a track's own rails, and no
+stagger exceedance there."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from railseg.ohl.config import OhlConfig
+from railseg.ohl.frames import SWITCH_PAD_M, TrackFrame, switch_zone
+from railseg.ohl.limits import exceedances
+from railseg.ohl.wires import WireProfile
+
+
+def _frame(n: int = 200) -> TrackFrame:
+    s = np.arange(n, dtype=float)
+    a = np.column_stack([s, np.zeros(n), np.zeros(n)])
+    t = np.tile([1.0, 0.0, 0.0], (n, 1))
+    c = np.tile([0.0, 1.0, 0.0], (n, 1))
+    u = np.tile([0.0, 0.0, 1.0], (n, 1))
+    return TrackFrame(s, a, t, c, u, 1.435)
+
+
+def _rails(x0: float, x1: float, y: float, step: float = 0.1) -> np.ndarray:
+    x = np.arange(x0, x1, step)
+    return np.column_stack([x, np.full(len(x), y), np.zeros(len(x))])
+
+
+def test_a_rail_between_the_rails_makes_a_switch_zone():
+    f = _frame()
+    plain = np.vstack([_rails(0, 200, 0.7175), _rails(0, 200, -0.7175)])
+    assert not switch_zone(f, plain).any()
+    # a diverging rail crosses the track centre between x = 80 and 100
+    x = np.arange(80, 100, 0.1)
+    blade = np.column_stack([x, np.linspace(-0.45, 0.45, len(x)), np.zeros(len(x))])
+    zone = switch_zone(f, np.vstack([plain, blade]))
+    assert zone[80:100].all()
+    pad = int(SWITCH_PAD_M)
+    assert zone[80 - pad] and not zone[80 - pad - 2]
+    assert zone[99 + pad] and not zone[99 + pad + 2]
+    # a stray point or two between the rails is no switch
+    assert not switch_zone(f, np.vstack([plain, [[50.0, 0.0, 0.0], [50.2, 0.1, 0.0]]])).any()
+
+
+def test_no_stagger_exceedance_in_a_switch_zone():
+    f = _frame()
+    n = len(f)
+    height = np.full(n, 5.5)
+    stagger = np.zeros(n)
+    stagger[30:40] = 0.6  # beyond the 0.40 m limit on plain track
+    stagger[120:130] = 0.6  # and in the switch zone
+    f.switch[110:140] = True
+    w = WireProfile(height, stagger, np.full(n, 10))
+    found, _ = exceedances([f], [w], [], [], [], OhlConfig())
+    st = [e for e in found if e.kind == "stagger"]
+    assert len(st) == 1 and 30 <= st[0].station < 40
