@@ -137,20 +137,29 @@ def _ground(xy: np.ndarray, ground: np.ndarray, tree: cKDTree | None) -> float:
     return float(np.quantile(z, 0.1)) if len(z) >= 3 else float("nan")
 
 
-def _seeds(xyz: np.ndarray, got: object, cfg: MeasureConfig) -> list[np.ndarray]:
-    """The seed points of each leg: a compact group of mast points (at most ``COMPACT_M``
-    across in plan) is one leg whatever its height; a wider one (a portal with its beam) is
-    split into its legs by the points ``measure.leg_band_m`` above the rail alone."""
+def _seeds(xyz: np.ndarray, got: object, cfg: MeasureConfig) -> list[tuple[np.ndarray, float]]:
+    """The seed points of each leg, and the height below which its points are its own: a
+    compact group of mast points (at most ``COMPACT_M`` across in plan) is one leg whatever its
+    height (all its points); a wider one (a portal with its beam) is split into its legs by the
+    points ``measure.leg_band_m`` above the rail alone, each leg's own below the lowest point
+    of the beam (a point of the group farther than ``COMPACT_M`` from every leg)."""
     near = np.flatnonzero(got.track >= 0)
     up = got.local[:, 2]
     out = []
     for g in (near[k] for k in cell_groups(xyz[near], CELL_M)):
         if np.ptp(xyz[g, :2], axis=0).max() <= COMPACT_M:
             if len(g) >= MIN_SEED:
-                out.append(g)
+                out.append((g, np.inf))
             continue
         low = g[(up[g] >= cfg.leg_band_m[0]) & (up[g] <= cfg.leg_band_m[1])]
-        out += [low[k] for k in cell_groups(xyz[low], CELL_M) if len(k) >= MIN_SEED]
+        legs = [low[k] for k in cell_groups(xyz[low], CELL_M) if len(k) >= MIN_SEED]
+        if not legs:
+            continue
+        centres = np.array([xyz[k, :2].mean(axis=0) for k in legs])
+        d, _ = cKDTree(centres).query(xyz[g, :2])
+        beam = g[d > COMPACT_M]
+        below = float(xyz[beam, 2].min()) if len(beam) else np.inf
+        out += [(k, below) for k in legs]
     return out
 
 
@@ -162,16 +171,22 @@ def find_masts(
     gtree = cKDTree(ground[:, :2]) if len(ground) else None
     mtree = cKDTree(mast_xyz[:, :2])
     masts = []
-    for idx in _seeds(mast_xyz, got, cfg):
+    for idx, below in _seeds(mast_xyz, got, cfg):
         leg = _leg(mast_xyz, mtree, idx)
         if leg is None:
             continue
         pts, at0, slope, sigma = leg
+        top = float(pts[:, 2].max())
+        if (pts[:, 2] < below).sum() >= MIN_POINTS:
+            pts = pts[pts[:, 2] < below]
+        else:
+            below = np.inf
         zg = _ground(at0 + slope * float(pts[:, 2].min()), ground, gtree)
         if not np.isfinite(zg):
             zg = float(pts[:, 2].min())
-        top = float(pts[:, 2].max())
         cap, sides = pts[pts[:, 2] >= top - CAP_M], pts[pts[:, 2] < top - CAP_M]
+        if np.isfinite(below):  # a portal's leg: the beam on it is no cap
+            cap, sides = pts[:0], pts
         fit = _axis(sides) if len(sides) >= MIN_LEAN_POINTS else None
         if fit is not None:
             at0, slope, sigma = fit
