@@ -97,7 +97,10 @@ def _axis(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
     m = len(c)
     jack = np.array([_line(np.delete(c, i, 0), np.delete(w, i))[1] for i in range(m)])
     var = (m - 1) / m * np.sum((jack - jack.mean(axis=0)) ** 2, axis=0)
-    return at0, slope, float(np.sqrt(var.mean()))
+    r = p[:, :2] - (at0 + np.outer(p[:, 2], slope))
+    szz = float(np.sum((p[:, 2] - p[:, 2].mean()) ** 2))
+    model = float(np.sum(r * r)) / 2 / max(len(p) - 2, 1) / max(szz, 1e-9)
+    return at0, slope, float(np.sqrt(max(var.mean(), model)))
 
 
 def _leg(
