@@ -9,7 +9,9 @@ there. A metre is measured only where a wire point lies within a metre of it and
 holds ``measure.min_points`` points, on both sides: elsewhere the wire was not found (NaN).
 Where two wires hang in the window one above the other (an overlap, :func:`_lowest`), the
 lowest is measured: it is the one the pantograph touches; where two hang side by side (a
-crossover's wire crossing the track's, :func:`_side_by_side`), the metre is not measured.
+crossover's wire crossing the track's, :func:`_side_by_side`), the metre is not measured, nor
+is a short stretch whose stagger jumps away from the wire's on both sides (another track's
+wire, where this track's was not seen: :func:`_foreign`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,12 @@ MIN_SCALE = 0.015
 GAP_M = 0.08
 #: two wires this far apart in plan are told apart (m): a zig-zag moves the wire 1-2 cm a metre
 SIDE_GAP_M = 0.12
+#: a wire's stagger moves at most this much from one measured metre to the next (m), plus
+#: ``JUMP_SLOPE`` a metre of gap between them: a greater jump is another wire
+JUMP_M, JUMP_SLOPE = 0.1, 0.03
+#: a stretch this short (m) with such a jump at either end is another track's wire crossing
+#: this one's track (a crossover's, over the switch): not this track's wire
+FOREIGN_M = 15.0
 
 
 @dataclass
@@ -89,6 +97,24 @@ def _lowest(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return keep
 
 
+def _foreign(s: np.ndarray, stagger: np.ndarray) -> np.ndarray:
+    """(M,) the measured metres on a stretch of under ``FOREIGN_M`` whose stagger jumps (by
+    more than ``JUMP_M``) from the metres measured before it and after it."""
+    k = np.flatnonzero(np.isfinite(stagger))
+    out = np.zeros(len(s), bool)
+    if len(k) < 3:
+        return out
+    gap = np.diff(s[k])
+    jump = np.abs(np.diff(stagger[k])) > JUMP_M + JUMP_SLOPE * (gap - 1.0)
+    cuts = np.flatnonzero(jump) + 1
+    runs = np.split(np.arange(len(k)), cuts)
+    for i in range(1, len(runs) - 1):
+        r = k[runs[i]]
+        if s[r[-1]] - s[r[0]] < FOREIGN_M:
+            out[r] = True
+    return out
+
+
 def profile(
     frame: TrackFrame, along: np.ndarray, left: np.ndarray, up: np.ndarray, cfg: MeasureConfig
 ) -> WireProfile:
@@ -114,6 +140,8 @@ def profile(
         height[k] = _fit(x[low], hz[lo[k] : hi[k]][low])
         stagger[k] = _fit(x[low], lf[lo[k] : hi[k]][low])
         count[k] = hi[k] - lo[k]
+    other = _foreign(frame.s, stagger)
+    height[other], stagger[other], count[other] = np.nan, np.nan, 0
     return WireProfile(height, stagger, count)
 
 

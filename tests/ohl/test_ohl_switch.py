@@ -53,3 +53,22 @@ def test_no_stagger_exceedance_in_a_switch_zone():
     found, _ = exceedances([f], [w], [], [], [], OhlConfig())
     st = [e for e in found if e.kind == "stagger"]
     assert len(st) == 1 and 30 <= st[0].station < 40
+
+
+def test_a_short_stretch_of_another_wire_is_not_measured():
+    from railseg.ohl.config import MeasureConfig
+    from railseg.ohl.wires import profile
+
+    f = _frame()
+    x = np.arange(0.0, 200.0, 0.25)
+    left = 0.2 * np.sin(2 * np.pi * x / 120.0)  # the track's zig-zag
+    foreign = (x > 100) & (x < 110)  # here only a crossing wire 0.7 m off was seen
+    left[foreign] = -0.7 - 0.01 * (x[foreign] - 100)
+    up = np.full(len(x), 5.5)
+    w = profile(f, x, left, up, MeasureConfig())
+    s = f.s
+    assert not w.found[(s > 101) & (s < 109)].any()
+    ok = w.found & ((s < 95) | (s > 115)) & (s > 5) & (s < 195)
+    assert ok.sum() >= 160
+    truth = 0.2 * np.sin(2 * np.pi * s / 120.0)
+    assert np.abs(w.stagger[ok] - truth[ok]).max() < 0.02
