@@ -41,5 +41,5 @@ measure:
   min_points: 3
   max_lateral_m: 1.2
   contact_band_m: [3.5, 8.0]
-  mast_reach_m: [1.5, 8.0]
+  mast_reach_m: [1.5, 5.0]
   leg_band_m: [-3.0, 4.5]

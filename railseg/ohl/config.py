@@ -87,7 +87,11 @@ class MeasureConfig(Section):
         (3.5, 8.0), description="heights above the rail where a track's contact wire may hang (m)"
     )
     mast_reach_m: tuple[float, float] = Field(
-        (1.5, 8.0), description="distances from the track centre at which its masts stand (m)"
+        (1.5, 5.0),
+        description="a mast stands this far from the nearest track centre at least, and "
+        "within this of a contact or catenary wire (m, in plan): its cantilever reaches the "
+        "wire (masts stand 2.5-3.5 m from the track in common practice); a pole farther out "
+        "is a lamp post or a signal",
     )
     leg_band_m: tuple[float, float] = Field(
         (-3.0, 4.5),

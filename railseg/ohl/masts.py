@@ -51,6 +51,10 @@ RING_M = (0.8, 3.0)
 LEG_RADIUS_M = 0.45
 #: a lean this many standard errors from the vertical is trusted in full for the foot position
 SHRINK_SIGMAS = 2.0
+#: mast points this far from every track centre (m, in plan) seed no leg
+MAX_TRACK_M = 12.0
+#: a pole with no wire within this (m, in plan) stands where no wire was classified
+WIRES_NEAR_M = 20.0
 
 
 @dataclass
@@ -166,11 +170,32 @@ def _seeds(xyz: np.ndarray, got: object, cfg: MeasureConfig) -> list[tuple[np.nd
     return out
 
 
+def _holds_wire(base: np.ndarray, wire_tree: cKDTree | None, reach: float) -> bool:
+    """Whether a mast at ``base`` may hold a wire: a contact or catenary wire passes within
+    ``reach`` of it in plan, or none passes within ``WIRES_NEAR_M`` (where no wire was
+    classified the points cannot tell a mast from a post: it is kept)."""
+    if wire_tree is None:
+        return True
+    d, _ = wire_tree.query(base, distance_upper_bound=WIRES_NEAR_M)
+    return bool(d <= reach or not np.isfinite(d))
+
+
 def find_masts(
-    mast_xyz: np.ndarray, ground: np.ndarray, frames: list[TrackFrame], cfg: MeasureConfig
+    mast_xyz: np.ndarray,
+    ground: np.ndarray,
+    frames: list[TrackFrame],
+    cfg: MeasureConfig,
+    wires: np.ndarray | None = None,
 ) -> list[Mast]:
-    """Every mast leg beside the tracks (module docstring)."""
-    got = assign(mast_xyz, frames, cfg.mast_reach_m[1])
+    """Every mast leg beside the tracks (module docstring): at least ``measure.mast_reach_m[0]``
+    from the nearest track's centre, and (when ``wires``, the contact and catenary wire points,
+    are given) a portal's leg or within ``measure.mast_reach_m[1]`` of a wire in plan
+    (:func:`_holds_wire`): a mast holds its wire within the reach of its cantilever, a lamp
+    post or a signal farther out holds none. A mast of a track the rails did not show still
+    holds its wire."""
+    lo, hi = cfg.mast_reach_m
+    got = assign(mast_xyz, frames, MAX_TRACK_M)
+    wire_tree = cKDTree(wires[:, :2]) if wires is not None and len(wires) else None
     gtree = cKDTree(ground[:, :2]) if len(ground) else None
     mtree = cKDTree(mast_xyz[:, :2])
     masts = []
@@ -215,6 +240,11 @@ def find_masts(
         rel = np.array([*base, zg]) - f.a[k]
         t2 = f.t[k, :2] / max(np.linalg.norm(f.t[k, :2]), 1e-12)
         n2 = np.array([-t2[1], t2[0]])
+        offset = float(rel[:2] @ n2)
+        if abs(offset) < lo:
+            continue  # inside the track's structure gauge: no mast stands there
+        if wires is not None and not np.isfinite(below) and not _holds_wire(base, wire_tree, hi):
+            continue  # holds no wire: a lamp post, a signal, a tree
         masts.append(
             Mast(
                 np.array([*base, zg]),
@@ -223,7 +253,7 @@ def find_masts(
                 float(np.degrees(np.arctan(slope @ n2))) if known else NAN,
                 i,
                 float(f.s[k] + rel[:2] @ t2),
-                float(rel[:2] @ n2),
+                offset,
                 len(pts),
                 float(np.degrees(np.arctan(sigma))) if known else NAN,
                 pos_sigma,

@@ -56,7 +56,9 @@ def _count_objects(spans: list[Span], objects: list[EnvelopeObject]) -> None:
 def survey_masts(survey: Survey, frames: list[TrackFrame], cfg: MeasureConfig) -> list[Mast]:
     """The masts of the survey's mast points beside its ``frames``, on the ground near them."""
     mast_xyz = survey.of(classes.MAST)
-    return find_masts(mast_xyz, survey.ground_near(mast_xyz, RING_M[1] + 1.0), frames, cfg)
+    wires = np.concatenate([survey.of(classes.CONTACT_WIRE), survey.of(classes.CATENARY_WIRE)])
+    ground = survey.ground_near(mast_xyz, RING_M[1] + 1.0)
+    return find_masts(mast_xyz, ground, frames, cfg, wires)
 
 
 def measure(survey: Survey, cfg: OhlConfig) -> OhlResult:
