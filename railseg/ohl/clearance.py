@@ -107,11 +107,15 @@ def _excluded(
 
 
 def _contact_at(got: object, contact: list[WireProfile]) -> np.ndarray:
-    """The contact wire's height at each point's station (NaN off the tracks)."""
+    """The contact wire's height at each point's station, interpolated between the metres
+    where it was measured (under a bridge the aircraft does not see it); NaN off the tracks
+    and on a track where it was measured nowhere."""
     out = np.full(len(got.track), np.nan)
     for i, w in enumerate(contact):
         sel = got.track == i
-        out[sel] = w.height[got.station[sel]]
+        ok = np.flatnonzero(w.found)
+        if len(ok):
+            out[sel] = np.interp(got.station[sel], ok, w.height[ok])
     return out
 
 
