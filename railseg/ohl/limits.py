@@ -2,8 +2,9 @@
 
 Height and stagger are checked every metre; a run of metres beyond a limit is one exceedance
 when it lasts ``contact_wire.min_run_m`` or more (a lone metre is noise), reported at its worst
-metre; the stagger not in switches and crossings (:func:`railseg.ohl.frames.switch_zone`),
-where the track centre may follow either branch and the wires of both tracks cross. The
+metre (unmeasured gaps of up to ``GAP_M`` metres inside a run bridged); the stagger not in
+switches and crossings (:func:`railseg.ohl.frames.switch_zone`), where the track centre may
+follow either branch and the wires of both tracks cross. The
 design height is ``contact_wire.design_height_m``, or else each track's median measured
 height. A mast leans too far when its lean exceeds ``mast.max_lean_deg`` by twice its
 standard error; a span is too long beyond ``span.max_length_m``; every object inside the
@@ -26,6 +27,8 @@ from railseg.ohl.wires import WireProfile
 
 #: a mast leans too far when its lean less this many standard errors exceeds the limit
 LEAN_SIGMAS = 2.0
+#: unmeasured metres (at most this many) between two beyond a limit join them into one run
+GAP_M = 2
 
 
 @dataclass
@@ -42,9 +45,19 @@ class Exceedance:
     detail: str = ""
 
 
-def _runs(bad: np.ndarray, min_run: float) -> list[tuple[int, int]]:
-    edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
-    return [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= min_run]
+def _runs(bad: np.ndarray, found: np.ndarray, min_run: float) -> list[tuple[int, int]]:
+    """(first, end) of each run of measured metres beyond a limit lasting ``min_run`` or more,
+    unmeasured gaps of up to ``GAP_M`` metres inside it bridged."""
+    bad = bad & found
+    fill = ~found & np.convolve(bad, np.ones(2 * GAP_M + 1), "same").astype(bool)
+    joined = bad | fill
+    edges = np.flatnonzero(np.diff(np.r_[0, joined.astype(np.int8), 0]))
+    out = []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        k = a + np.flatnonzero(bad[a:b])
+        if len(k) and k[-1] - k[0] + 1 >= min_run:
+            out.append((int(k[0]), int(k[-1]) + 1))
+    return out
 
 
 def _wire_checks(
@@ -76,8 +89,8 @@ def _wire_checks(
     out = []
     with np.errstate(invalid="ignore"):
         for kind, bad, value, limit, text in checks:
-            for a, b in _runs(np.nan_to_num(bad, nan=0).astype(bool) & w.found, lim.min_run_m):
-                k = a + int(np.argmax(np.abs(value[a:b])))
+            for a, b in _runs(np.nan_to_num(bad, nan=0).astype(bool), w.found, lim.min_run_m):
+                k = a + int(np.nanargmax(np.abs(value[a:b])))
                 xyz = f.a[k] + st[k] * f.c[k] + h[k] * f.u[k]
                 ext = float(f.s[b - 1] - f.s[a]) + 1.0
                 out.append(

@@ -72,3 +72,16 @@ def test_a_short_stretch_of_another_wire_is_not_measured():
     assert ok.sum() >= 160
     truth = 0.2 * np.sin(2 * np.pi * s / 120.0)
     assert np.abs(w.stagger[ok] - truth[ok]).max() < 0.02
+
+
+def test_a_run_beyond_a_limit_bridges_a_short_gap():
+    f = _frame()
+    n = len(f)
+    stagger = np.zeros(n)
+    stagger[50:60] = 0.6
+    stagger[54:56] = np.nan  # two metres the wire was not seen, inside the run
+    stagger[80] = 0.6  # a lone metre is noise
+    w = WireProfile(np.where(np.isfinite(stagger), 5.5, np.nan), stagger, np.full(n, 10))
+    found, _ = exceedances([f], [w], [], [], [], OhlConfig())
+    st = [e for e in found if e.kind == "stagger"]
+    assert len(st) == 1 and st[0].extent_m == 10.0
