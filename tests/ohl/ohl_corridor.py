@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railseg.ohl.frames import TrackFrame
+
 RAIL_Z, HEIGHT, SYSTEM, STAGGER, SPAN, SAG = 10.0, 5.5, 1.4, 0.3, 50.0, 0.25
 LOW, WIDE, LEAN_DEG, TREE_GAP = 0.25, 0.55, 4.0, 0.6
 LENGTH = 300.0
@@ -81,3 +83,13 @@ def build(faults: bool = False, wires: bool = True, seed: int = 0) -> Corridor:
     xyz = np.concatenate([p for p, _ in parts])
     code = np.concatenate([np.full(len(p), c, np.uint8) for p, c in parts])
     return Corridor(xyz, code, heights, staggers)
+
+
+def straight_frame(n: int) -> TrackFrame:
+    """The frame of a straight track of ``n`` metres along +x at y = 0, z = 0."""
+    s = np.arange(n, dtype=float)
+    a = np.column_stack([s, np.zeros(n), np.zeros(n)])
+    t = np.tile([1.0, 0.0, 0.0], (n, 1))
+    c = np.tile([0.0, 1.0, 0.0], (n, 1))
+    u = np.tile([0.0, 0.0, 1.0], (n, 1))
+    return TrackFrame(s, a, t, c, u, 1.435)

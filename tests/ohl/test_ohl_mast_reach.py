@@ -3,19 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from ohl_corridor import straight_frame
 
 from railseg.ohl.config import MeasureConfig
-from railseg.ohl.frames import TrackFrame
 from railseg.ohl.masts import find_masts
-
-
-def _frame(n: int = 120) -> TrackFrame:
-    s = np.arange(n, dtype=float)
-    a = np.column_stack([s, np.zeros(n), np.zeros(n)])
-    t = np.tile([1.0, 0.0, 0.0], (n, 1))
-    c = np.tile([0.0, 1.0, 0.0], (n, 1))
-    u = np.tile([0.0, 0.0, 1.0], (n, 1))
-    return TrackFrame(s, a, t, c, u, 1.435)
 
 
 def _pole(x: float, y: float, height: float, rng: np.random.Generator) -> np.ndarray:
@@ -26,7 +17,7 @@ def _pole(x: float, y: float, height: float, rng: np.random.Generator) -> np.nda
 
 def test_a_pole_out_of_reach_of_every_wire_is_no_mast():
     rng = np.random.default_rng(0)
-    f = _frame()
+    f = straight_frame(120)
     mast, lamp, other = (
         _pole(30, 3.0, 8.0, rng),
         _pole(60, -6.5, 8.0, rng),

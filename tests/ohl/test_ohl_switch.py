@@ -4,20 +4,12 @@ stagger exceedance there."""
 from __future__ import annotations
 
 import numpy as np
+from ohl_corridor import straight_frame
 
 from railseg.ohl.config import OhlConfig
-from railseg.ohl.frames import SWITCH_PAD_M, TrackFrame, switch_zone
+from railseg.ohl.frames import SWITCH_PAD_M, switch_zone
 from railseg.ohl.limits import exceedances
 from railseg.ohl.wires import WireProfile
-
-
-def _frame(n: int = 200) -> TrackFrame:
-    s = np.arange(n, dtype=float)
-    a = np.column_stack([s, np.zeros(n), np.zeros(n)])
-    t = np.tile([1.0, 0.0, 0.0], (n, 1))
-    c = np.tile([0.0, 1.0, 0.0], (n, 1))
-    u = np.tile([0.0, 0.0, 1.0], (n, 1))
-    return TrackFrame(s, a, t, c, u, 1.435)
 
 
 def _rails(x0: float, x1: float, y: float, step: float = 0.1) -> np.ndarray:
@@ -26,7 +18,7 @@ def _rails(x0: float, x1: float, y: float, step: float = 0.1) -> np.ndarray:
 
 
 def test_a_rail_between_the_rails_makes_a_switch_zone():
-    f = _frame()
+    f = straight_frame(200)
     plain = np.vstack([_rails(0, 200, 0.7175), _rails(0, 200, -0.7175)])
     assert not switch_zone(f, plain).any()
     # a diverging rail crosses the track centre between x = 80 and 100
@@ -42,7 +34,7 @@ def test_a_rail_between_the_rails_makes_a_switch_zone():
 
 
 def test_no_stagger_exceedance_in_a_switch_zone():
-    f = _frame()
+    f = straight_frame(200)
     n = len(f)
     height = np.full(n, 5.5)
     stagger = np.zeros(n)
@@ -59,7 +51,7 @@ def test_a_short_stretch_of_another_wire_is_not_measured():
     from railseg.ohl.config import MeasureConfig
     from railseg.ohl.wires import profile
 
-    f = _frame()
+    f = straight_frame(200)
     x = np.arange(0.0, 200.0, 0.25)
     left = 0.2 * np.sin(2 * np.pi * x / 120.0)  # the track's zig-zag
     foreign = (x > 100) & (x < 110)  # here only a crossing wire 0.7 m off was seen
@@ -75,7 +67,7 @@ def test_a_short_stretch_of_another_wire_is_not_measured():
 
 
 def test_a_run_beyond_a_limit_bridges_a_short_gap():
-    f = _frame()
+    f = straight_frame(200)
     n = len(f)
     stagger = np.zeros(n)
     stagger[50:60] = 0.6
