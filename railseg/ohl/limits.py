@@ -4,12 +4,12 @@ Height and stagger are checked every metre; a run of metres beyond a limit is on
 when it lasts ``contact_wire.min_run_m`` or more (a lone metre is noise), reported at its worst
 metre (unmeasured gaps of up to ``GAP_M`` metres inside a run bridged); the stagger not in
 switches and crossings (:func:`railseg.ohl.frames.switch_zone`), where the track centre may
-follow either branch and the wires of both tracks cross. The
-design height is ``contact_wire.design_height_m``, or else each track's median measured
-height. A mast leans too far when its lean exceeds ``mast.max_lean_deg`` by twice its
-standard error; a span is too long beyond ``span.max_length_m``; every object inside the
-clearance envelope is listed, but a structure over the line only within the electrical
-clearance ``clearance.min_distance_m`` (:mod:`railseg.ohl.clearance`).
+follow either branch and the wires of both tracks cross. The design height is
+``contact_wire.design_height_m``, or else each track's median measured height. A mast leans
+too far when its lean exceeds ``mast.max_lean_deg`` by twice its standard error; a span is
+too long beyond ``span.max_length_m``; every object inside the clearance envelope is listed,
+but a structure over the line only within the electrical clearance
+``clearance.min_distance_m`` (:mod:`railseg.ohl.clearance`).
 """
 
 from __future__ import annotations
