@@ -3,22 +3,21 @@
 A leg is seeded by a group of touching ``CELL_M`` cells (in plan) of mast points beside a track,
 at most ``COMPACT_M`` across; a wider group (a portal, its legs joined by the beam) by the
 groups its points ``measure.leg_band_m`` above the top of rail form: below the cantilevers and
-the beam, so that each leg of a portal is a mast of its own. Its points are then those
-within ``LEG_RADIUS_M`` of its axis from foot to top (a portal's leg: below its beam), and it
-is a mast where it holds a wire (:func:`find_masts`). ALS sees a mast mostly from above: the
-top's points fix the axis far better than the few on its sides. The centroid of its top cap
-(``CAP_M``; a portal's leg has none) fixes the axis at the top; a line fitted to the
-centroids of ``SLICE_M`` slices of the points below the cap, each weighted by its points,
-gives its direction. The lean is that
-line's inclination, split along and across the track (degrees; along: towards increasing
-station, across: to the left), with its standard error, the larger of the jackknife's over
-the slices and the residuals' about the line: the
-few points on a mast's faces fix its inclination to a degree or so at 30 points/m², and an
-exceedance is listed only when the lean exceeds the limit by twice that. The position is where
-the axis meets the ground (a low quantile of the ground points, class 2 or else any point
-that is neither railway nor mast, in a ring around the leg), the lean below the cap shrunk
-towards the vertical by its significance; the height, the leg's top above it. A leg with
-fewer than ``MIN_LEAN_POINTS`` points below its cap has no lean (NaN): it stands upright.
+the beam, so that each leg of a portal is a mast of its own. Its points are then those within
+``LEG_RADIUS_M`` of its axis from foot to top (a portal's leg: below its beam), and it is a mast
+where it holds a wire (:func:`find_masts`). ALS sees a mast mostly from above: the top's points
+fix the axis far better than the few on its sides. The centroid of its top cap (``CAP_M``; a
+portal's leg has none) fixes the axis at the top; a line fitted to the centroids of ``SLICE_M``
+slices of the points below the cap, each weighted by its points, gives its direction. The lean
+is that line's inclination, split along and across the track (degrees; along: towards increasing
+station, across: to the left), with its standard error, the larger of the jackknife's over the
+slices and the residuals' about the line: the few points on a mast's faces fix its inclination
+to a degree or so at 30 points/m², and an exceedance is listed only when the lean exceeds the
+limit by twice that. The position is where the axis meets the ground (a low quantile of the
+ground points, class 2 or else any point that is neither railway nor mast, in a ring around the
+leg), the lean below the cap shrunk towards the vertical by its significance; the height, the
+leg's top above it. A leg with fewer than ``MIN_LEAN_POINTS`` points below its cap has no lean
+(NaN): it stands upright.
 """
 
 from __future__ import annotations
