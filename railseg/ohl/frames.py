@@ -79,10 +79,15 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
 
 
+def _stations(line: np.ndarray) -> np.ndarray:
+    """(M,) the distance in plan along a polyline to each of its vertices (m)."""
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1))])
+
+
 def frame_of(track: Track) -> TrackFrame:
     """The frame of a fitted track (module docstring)."""
     a = track.axis
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(a[:, :2], axis=0), axis=1))])
+    s = _stations(a)
     t = _unit(np.gradient(a, axis=0))
     h = _unit(t[:, :2])
     c = np.column_stack([-h[:, 1], h[:, 0], np.zeros(len(a))])
@@ -90,14 +95,10 @@ def frame_of(track: Track) -> TrackFrame:
     return TrackFrame(s, a, t, c, u, float(track.gauge))
 
 
-def _stations(line: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line[:, :2], axis=0), axis=1))])
-
-
-def _head(line: np.ndarray, tangent: np.ndarray, rail_xyz: np.ndarray) -> np.ndarray:
+def _head(line: np.ndarray, s: np.ndarray, tangent: np.ndarray, rail_xyz: np.ndarray) -> np.ndarray:
     """(K, 2) along and z of the rail points within ``HEAD_M`` of one rail line (in plan),
-    sorted along it; along: the station of the nearest line vertex plus the offset along it."""
-    s = _stations(line)
+    sorted along it; along: the station ``s`` of the nearest line vertex plus the offset
+    along it."""
     step = float(np.max(np.diff(s))) if len(s) > 1 else 1.0
     d, k = cKDTree(line[:, :2]).query(rail_xyz[:, :2], distance_upper_bound=step + HEAD_M)
     ok = np.isfinite(d)
@@ -133,7 +134,8 @@ def rail_top(track: Track, rail_xyz: np.ndarray) -> np.ndarray:
     track splits; the head's top is the highest surface."""
     tops = []
     for line in (track.left, track.right):
-        tops.append(_top(_head(line, track.tangent, rail_xyz), _stations(line)))
+        s = _stations(line)
+        tops.append(_top(_head(line, s, track.tangent, rail_xyz), s))
     both = np.column_stack(tops)
     n = np.isfinite(both).sum(axis=1)
     z = np.where(n > 0, np.nansum(both, axis=1) / np.maximum(n, 1), np.nan)

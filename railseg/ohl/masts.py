@@ -245,7 +245,7 @@ def find_masts(
         offset = float(rel[:2] @ n2)
         if abs(offset) < lo:
             continue  # inside the track's structure gauge: no mast stands there
-        if wires is not None and not np.isfinite(below) and not _holds_wire(base, wire_tree, hi):
+        if np.isinf(below) and not _holds_wire(base, wire_tree, hi):
             continue  # holds no wire: a lamp post, a signal, a tree
         masts.append(
             Mast(
