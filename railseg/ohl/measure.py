@@ -26,6 +26,9 @@ from railseg.ohl.wires import WireProfile, track_wires
 
 #: the messenger hangs this far above the contact wire at most (m)
 MAX_SYSTEM_HEIGHT_M = 3.0
+#: the messenger bends at its supports (its sag): its lowest wire is told about a quadratic
+#: (:func:`railseg.ohl.wires.profile`; the contact wire's about a line)
+MESSENGER_FIT_DEG = 2
 
 
 @dataclass
@@ -74,6 +77,7 @@ def measure(survey: Survey, cfg: OhlConfig) -> OhlResult:
         assign(survey.of(classes.CATENARY_WIRE), frames, m.max_lateral_m + 0.5),
         (lo, hi + MAX_SYSTEM_HEIGHT_M),
         m,
+        deg=MESSENGER_FIT_DEG,
     )
     masts = survey_masts(survey, frames, m)
     longest = cfg.span.max_length_m

@@ -7,8 +7,9 @@ fitted to the points within ``measure.window_m`` (twice, dropping points more th
 deviations off the first fit); the fit's value at the metre is the wire's height and stagger
 there. A metre is measured only where a wire point lies within a metre of it and the window
 holds ``measure.min_points`` points, on both sides: elsewhere the wire was not found (NaN).
-Where two wires hang in the window one above the other (an overlap, :func:`_lowest`), the
-lowest is measured: it is the one the pantograph touches; where two hang side by side (a
+Where two wires hang in the window one above the other (an overlap, :func:`_lowest`), or
+hardware labelled as wire hangs over it at a support, the lowest is measured: it is the one
+the pantograph touches; where two hang side by side (a
 crossover's wire crossing the track's, :func:`_side_by_side`), the metre is not measured, nor
 is a short stretch whose stagger jumps away from the wire's on both sides (another track's
 wire, where this track's was not seen: :func:`_foreign`).
@@ -86,14 +87,27 @@ def _side_by_side(x: np.ndarray, y: np.ndarray) -> bool:
     return split is not None and 3 <= split[1] <= len(x) - 3
 
 
-def _lowest(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def _lowest(x: np.ndarray, y: np.ndarray, deg: int) -> np.ndarray:
     """The points of the lowest wire in the window: where two wires hang one above the other
-    (an overlap, where the wire leaving the running rises to its anchor), the points below the
-    widest gap of ``GAP_M`` or more in the heights about a first fit."""
+    (an overlap, where the wire leaving the running rises to its anchor) or hardware labelled
+    as wire hangs over it (a registration arm at a support), the points below the lowest gap of
+    ``GAP_M`` or more, with three points or more under it, in the heights about a first fit
+    of degree ``deg``, refitted twice to the points at or below its median residual: a fit
+    to all points bends and tilts towards a cluster of hardware points and leaves no gap."""
+    a = np.column_stack([np.ones_like(x), x, x * x][: deg + 1])
+    low = np.ones(len(x), bool)
+    for _ in range(3):
+        coef, *_ = np.linalg.lstsq(a[low], y[low], rcond=None)
+        r = y - a @ coef
+        low = r <= np.median(r)
+        if low.sum() < deg + 2:
+            break
+    order = np.argsort(r)
+    gaps = np.flatnonzero(np.diff(r[order]) >= GAP_M) + 1
+    gaps = gaps[gaps >= 3]
     keep = np.ones(len(x), bool)
-    split = _gap(x, y, GAP_M)
-    if split is not None and split[1] >= 3:
-        keep[split[0][split[1] :]] = False
+    if len(gaps):
+        keep[order[gaps[0] :]] = False
     return keep
 
 
@@ -116,9 +130,15 @@ def _foreign(s: np.ndarray, stagger: np.ndarray) -> np.ndarray:
 
 
 def profile(
-    frame: TrackFrame, along: np.ndarray, left: np.ndarray, up: np.ndarray, cfg: MeasureConfig
+    frame: TrackFrame,
+    along: np.ndarray,
+    left: np.ndarray,
+    up: np.ndarray,
+    cfg: MeasureConfig,
+    deg: int = 1,
 ) -> WireProfile:
-    """The wire's height and stagger at every station of ``frame`` (module docstring)."""
+    """The wire's height and stagger at every station of ``frame`` (module docstring;
+    ``deg``: of the first fit that tells the lowest wire, :func:`_lowest`)."""
     m = len(frame)
     height, stagger = np.full(m, np.nan), np.full(m, np.nan)
     count = np.zeros(m, int)
@@ -134,7 +154,7 @@ def profile(
         if mid[k] - lo[k] < 1 or hi[k] - mid[k] < 1:
             continue  # the wire ends here: no fit beyond its last point
         x = s[lo[k] : hi[k]] - frame.s[k]
-        low = _lowest(x, hz[lo[k] : hi[k]])
+        low = _lowest(x, hz[lo[k] : hi[k]], deg)
         if _side_by_side(x[low], lf[lo[k] : hi[k]][low]):
             continue
         height[k] = _fit(x[low], hz[lo[k] : hi[k]][low])
@@ -146,12 +166,17 @@ def profile(
 
 
 def track_wires(
-    frames: list[TrackFrame], got: Assignment, band: tuple[float, float], cfg: MeasureConfig
+    frames: list[TrackFrame],
+    got: Assignment,
+    band: tuple[float, float],
+    cfg: MeasureConfig,
+    deg: int = 1,
 ) -> list[WireProfile]:
-    """One :class:`WireProfile` per track from the assigned points whose height is in ``band``."""
+    """One :class:`WireProfile` per track from the assigned points whose height is in ``band``
+    (``deg``: as for :func:`profile`)."""
     out = []
     for i, f in enumerate(frames):
         sel = (got.track == i) & (got.local[:, 2] >= band[0]) & (got.local[:, 2] <= band[1])
         loc, k = got.local[sel], got.station[sel]
-        out.append(profile(f, f.s[k] + loc[:, 0], loc[:, 1], loc[:, 2], cfg))
+        out.append(profile(f, f.s[k] + loc[:, 0], loc[:, 1], loc[:, 2], cfg, deg))
     return out

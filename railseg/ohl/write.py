@@ -39,6 +39,8 @@ def write_gpkg(r: OhlResult, path: Path) -> None:
         wkb = np.array([shapely.to_wkb(g) for g in geom], dtype=object)
         with warnings.catch_warnings():  # GDAL notes the Z it finds in the 2D-declared type
             warnings.simplefilter("ignore", RuntimeWarning)
+            # tiles without a CRS: the run summary says so once, pyogrio would on every layer
+            warnings.filterwarnings("ignore", "'crs' was not provided", UserWarning)
             write(
                 str(path),
                 wkb,

@@ -77,3 +77,22 @@ def test_a_run_beyond_a_limit_bridges_a_short_gap():
     found, _ = exceedances([f], [w], [], [], [], OhlConfig())
     st = [e for e in found if e.kind == "stagger"]
     assert len(st) == 1 and st[0].extent_m == 10.0
+
+
+def test_hardware_over_the_wire_at_a_support_is_not_the_wire():
+    """A registration arm labelled as contact wire hangs 0.2-0.3 m over the wire within a metre
+    of its support: the height there is the wire's, not lifted towards the arm's."""
+    from railseg.ohl.config import MeasureConfig
+    from railseg.ohl.wires import profile
+
+    rng = np.random.default_rng(4)
+    f = straight_frame(200)
+    x = np.sort(rng.uniform(0.0, 200.0, 500))  # about 2.5 wire points a metre
+    up = 5.5 + 0.01 * rng.standard_normal(len(x))
+    arm_x = 100.0 + rng.uniform(-0.7, 0.7, 12)
+    arm_up = 5.5 + rng.uniform(0.2, 0.3, 12)
+    order = np.argsort(np.r_[x, arm_x], kind="stable")
+    along, height = np.r_[x, arm_x][order], np.r_[up, arm_up][order]
+    w = profile(f, along, np.zeros(len(along)), height, MeasureConfig())
+    assert np.isfinite(w.height[96:105]).all()
+    assert np.abs(w.height[96:105] - 5.5).max() < 0.01
