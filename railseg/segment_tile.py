@@ -38,6 +38,9 @@ class Method(StrEnum):
 
 #: Where the trained default models ship (``railseg/models/<preset>.onnx``).
 MODELS = Path(__file__).resolve().parent / "models"
+#: the network's points in blocks too sparse to run are noted when they are this share of the
+#: tile or more (a few stray points at a tile's corner are no news)
+SPARSE_NOTE_SHARE = 0.001
 
 
 class Variant(StrEnum):
@@ -174,7 +177,7 @@ def _with_network(
     indices, probs = net.predict(xyz, **attrs, source=str(src))
     if method is not Method.auto:  # auto's checks count the masts the network misses
         indices = complete_masts(xyz, probs, indices, settings.net.columns)
-    if net.skipped:
+    if net.skipped and net.skipped >= SPARSE_NOTE_SHARE * len(tile):  # a few strays: no news
         notes.append(
             f"{src}: {net.skipped:,} of {len(tile):,} points lie in "
             f"{net.cfg.block_m:g} m blocks of under {MIN_BLOCK_POINTS} points, too sparse "
