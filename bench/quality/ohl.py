@@ -1,12 +1,13 @@
 """Overhead-line report benchmark: ``railseg ohl`` on synthetic worlds against their truth.
 
     python -m bench.quality.ohl --work bench/data/ohl --seeds 9101 9102 --densities 10 30 100 \
-        [--duration 15] [--labels truth rules] [--clean] [--name ohl]
+        [--duration 15] [--labels truth rules auto] [--clean] [--name ohl]
 
 Each world is ``python -m synthetic world`` with every fault injected (``--faults all``; with
 ``--clean`` also a fault-free twin), ALS error model on. ``truth`` reads the world's truth
 tiles (exact classes: the geometry alone is measured); ``rules`` first classifies the
-world's input tiles with ``railseg segment --method classical`` (what a user runs). Scores:
+world's input tiles with ``railseg segment --method classical``, ``auto`` with ``--method
+auto`` (the network checked by the rules: ``infer.py``'s default, what a user runs). Scores:
 :mod:`bench.quality.ohl_score`. Targets (issue 27): contact wire height <= 3 cm RMS, stagger
 <= 5 cm, mast lean <= 0.5 deg, mast position <= 0.15 m; >= 0.97 of the masts within 0.3 m,
 <= 2 % spurious; every fault found, no false exceedance.
@@ -50,7 +51,8 @@ def labelled(world: Path, labels: str) -> Path:
             link = inputs / t.name
             if not link.exists():
                 link.symlink_to(t.resolve())
-        cmd = ["railseg", "segment", str(inputs), f"{out}/", "--method", "classical"]
+        method = {"rules": "classical", "auto": "auto"}[labels]
+        cmd = ["railseg", "segment", str(inputs), f"{out}/", "--method", method]
         subprocess.run([*cmd, "--no-progress"], check=True)
     return out
 
@@ -73,6 +75,7 @@ def _row(name: str, s: dict) -> str:
         f"{s.get('lean_rms_deg', float('nan')):.2f}",
         faults,
         f"{len(false)}" + (f" ({kinds})" if kinds else ""),
+        f"{len(s.get('truth_exceedances', []))}",
     ]
     return "| " + " | ".join(cells) + " |"
 
@@ -80,8 +83,8 @@ def _row(name: str, s: dict) -> str:
 HEADER = [
     "| world, labels | metres | height RMS (cm) | height bias (cm) | stagger RMS (cm) | masts "
     "| within 0.3 m | spurious | position RMS (m) | lean RMS (deg) | faults found "
-    "| false exceedances |",
-    "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    "| false exceedances | the truth's own |",
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
 ]
 
 
@@ -91,7 +94,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[9101])
     ap.add_argument("--densities", type=float, nargs="+", default=[10.0, 30.0, 100.0])
     ap.add_argument("--duration", type=float, default=15.0)
-    ap.add_argument("--labels", nargs="+", default=["truth", "rules"], choices=["truth", "rules"])
+    ap.add_argument(
+        "--labels", nargs="+", default=["truth", "rules"], choices=["truth", "rules", "auto"]
+    )
     ap.add_argument("--clean", action="store_true", help="also fault-free twins")
     ap.add_argument("--name", default="ohl")
     a = ap.parse_args(argv)
@@ -116,8 +121,10 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "Worlds of `python -m synthetic world` with every fault (`--faults all`; `_clean`: "
         "none); labels `truth`: the truth tiles, `rules`: `railseg segment --method classical` "
-        "on the input tiles. Heights and staggers every metre where the contact wire was "
-        "found; masts within 1 m of a true one for position and lean.",
+        "on the input tiles, `auto`: the same with `--method auto`. Heights and staggers every "
+        "metre where the contact wire was found; masts within 1 m of a true one for position "
+        "and lean. The truth's own: stagger exceedances where the world's drawn line breaks "
+        "the limit too (not injected, not false).",
         "",
         *HEADER,
         *rows,

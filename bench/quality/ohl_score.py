@@ -7,6 +7,11 @@ polyline (densified to 5 cm) where it crosses the station's normal plane: the sa
 definitions as :mod:`railseg.ohl.frames`. A measured track is matched to the truth track whose
 centre line lies within ``MATCH_M`` of most of its stations; each measured metre to the nearest
 truth station.
+
+Exceedances: one of a kind that finds an injected fault within ``FAULT_M`` of it found that
+fault. Of the rest, a stagger exceedance where the truth's own stagger breaks the limit within
+``TRUTH_NEAR_M`` metres is the world's (``truth_exceedances``: a line drawn beyond the limit,
+as a long span on a curve where the generator left a support out); every other one is false.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from railseg.ohl.measure import OhlResult
 MATCH_M = 0.5  # a measured centre within this of a truth centre is on that track (m)
 MAST_M = 0.3  # a measured mast within this of a true mast found it (m)
 FAULT_M = 30.0  # an exceedance within this of a fault (along the track, m) found it
+TRUTH_NEAR_M = 3  # metres either side where the truth's own stagger is looked at
 
 
 def _dense(poly: np.ndarray, step: float = 0.05) -> np.ndarray:
@@ -147,7 +153,22 @@ FINDS = {
 }
 
 
-def _fault_scores(r: OhlResult, world: Path) -> dict:
+def _truth_beyond(r: OhlResult, truth: list[dict], xy: np.ndarray) -> bool:
+    """Whether the truth's own stagger breaks the limit within ``TRUTH_NEAR_M`` of the wire
+    point ``xy`` (a world's overhead line as drawn, not a measuring error: a long span on a
+    curve where a support was left out)."""
+    limit = r.config.contact_wire.max_stagger_m
+    for tr in truth:
+        d, k = cKDTree(tr["a"][:, :2]).query(xy)
+        if d > MATCH_M + limit + 1.0:
+            continue
+        near = tr["stagger"][max(0, k - TRUTH_NEAR_M) : k + TRUTH_NEAR_M + 1]
+        if np.nanmax(np.abs(near), initial=0.0) > limit:
+            return True
+    return False
+
+
+def _fault_scores(r: OhlResult, world: Path, truth: list[dict]) -> dict:
     faults = json.loads((world / "truth" / "faults.json").read_text())["faults"]
     o = r.survey.origin
     exc = [(e.kind, e.xyz[:2] + o[:2]) for e in r.exceedances]
@@ -162,8 +183,15 @@ def _fault_scores(r: OhlResult, world: Path) -> dict:
         ]
         found[fl["kind"]] = bool(hits)
         used[hits] = True
+    real = [k for k in np.flatnonzero(~used) if exc[k][0] == "stagger"]
+    real = [k for k in real if _truth_beyond(r, truth, exc[k][1])]
+    used[real] = True
     false = [exc[k][0] for k in np.flatnonzero(~used)]
-    return {"faults": found, "false_exceedances": false}
+    return {
+        "faults": found,
+        "false_exceedances": false,
+        "truth_exceedances": [exc[k][0] for k in real],
+    }
 
 
 def score(r: OhlResult, world: Path) -> dict:
@@ -172,5 +200,5 @@ def score(r: OhlResult, world: Path) -> dict:
     return {
         **_wire_errors(r, truth),
         **_mast_scores(r, world, truth),
-        **_fault_scores(r, world),
+        **_fault_scores(r, world, truth),
     }
