@@ -9,10 +9,10 @@ there. A metre is measured only where a wire point lies within a metre of it and
 holds ``measure.min_points`` points, on both sides: elsewhere the wire was not found (NaN).
 Where two wires hang in the window one above the other (an overlap, :func:`_lowest`), or
 hardware labelled as wire hangs over it at a support, the lowest is measured: it is the one
-the pantograph touches; where two hang side by side (a
-crossover's wire crossing the track's, :func:`_side_by_side`), the metre is not measured, nor
-is a short stretch whose stagger jumps away from the wire's on both sides (another track's
-wire, where this track's was not seen: :func:`_foreign`).
+the pantograph touches; where two hang side by side (a crossover's wire crossing the track's,
+:func:`_side_by_side`), the metre is not measured, nor is a short stretch whose stagger jumps
+away from the wire's on both sides (another track's wire, where this track's was not seen:
+:func:`_foreign`).
 """
 
 from __future__ import annotations
