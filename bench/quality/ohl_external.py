@@ -13,7 +13,6 @@ the contact wire heights and staggers of the second run against the first, metre
 from __future__ import annotations
 
 import argparse
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -48,18 +47,17 @@ def true_masts(external: Path) -> np.ndarray:
     return np.array(out).reshape(-1, 2)
 
 
-def _folders(external: Path, work: Path) -> tuple[Path, Path]:
-    """The truth tiles alone, and ``segment --method auto`` of the input tiles (made once)."""
-    truth, inputs, auto = work / "truth", work / "inputs", work / "auto"
-    for folder, pattern in ((truth, "tile??.laz"), (inputs, "tile??_input.laz")):
-        folder.mkdir(parents=True, exist_ok=True)
-        for t in sorted(external.glob(pattern)):
-            if not (folder / t.name).exists():
-                shutil.copyfile(t, folder / t.name)
+def _auto(external: Path, work: Path) -> Path:
+    """``segment --method auto`` of the sample's input tiles (made once, from links to them)."""
+    inputs, auto = work / "inputs", work / "auto"
+    inputs.mkdir(parents=True, exist_ok=True)
+    for t in sorted(external.glob("tile??_input.laz")):
+        if not (inputs / t.name).exists():
+            (inputs / t.name).symlink_to(t.resolve())
     if not auto.is_dir():
         cmd = ["railseg", "segment", str(inputs), f"{auto}/", "--method", "auto", "--no-progress"]
         subprocess.run(cmd, check=True)
-    return truth, auto
+    return auto
 
 
 def _metres(r: OhlResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,10 +75,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--work", type=Path, default=DATA / "ohl_external")
     ap.add_argument("--name", default="ohl_external")
     a = ap.parse_args(argv)
-    runs = {
-        k: measure(read_survey(p), OhlConfig())
-        for k, p in zip(("truth", "auto"), _folders(a.external, a.work), strict=True)
-    }
+    # the sample's _input tiles hold no railway class: ohl sets them aside
+    folders = {"truth": a.external, "auto": _auto(a.external, a.work)}
+    runs = {k: measure(read_survey(p), OhlConfig()) for k, p in folders.items()}
     masts = true_masts(a.external)
     rows = []
     for name, r in runs.items():

@@ -39,7 +39,8 @@ def _dense(poly: np.ndarray, step: float = 0.05) -> np.ndarray:
 
 
 def truth_profiles(world: Path) -> list[dict]:
-    """Per truth track: centre (M, 3), tangent (M, 2), true height and stagger (M,)."""
+    """Per truth track: centre (M, 3), tangent (M, 2), true height and stagger (M,), and the
+    centre's cKDTree in plan (``tree``)."""
     data = json.loads((world / "truth" / "ohl.json").read_text())
     out = []
     for ax in data["axes"]:
@@ -61,13 +62,13 @@ def truth_profiles(world: Path) -> list[dict]:
             for kk, j in best.items():
                 h[kk] = d[j, 2]
                 st[kk] = float(d[j, :2] @ n[kk])
-        out.append({"a": a, "t": t, "height": h, "stagger": st})
+        out.append({"a": a, "t": t, "height": h, "stagger": st, "tree": tree})
     return out
 
 
 def _wire_errors(r: OhlResult, truth: list[dict]) -> dict:
     o = r.survey.origin
-    trees = [cKDTree(tr["a"][:, :2]) for tr in truth]
+    trees = [tr["tree"] for tr in truth]
     dh, ds = [], []
     for i, f in enumerate(r.frames):
         a = f.a + o
@@ -120,7 +121,7 @@ def _mast_scores(r: OhlResult, world: Path, truth: list[dict]) -> dict:
     for ti in np.flatnonzero(d <= 1.0):
         tm, em = true[ti], r.masts[j[ti]]
         ax = truth[int(tm["axis"])]
-        _, k = cKDTree(ax["a"][:, :2]).query(txy[ti])
+        _, k = ax["tree"].query(txy[ti])
         t = ax["t"][k]
         n = np.array([-t[1], t[0]])
         tv = np.tan(np.radians(float(tm["lean_along_deg"]))) * t
@@ -159,7 +160,7 @@ def _truth_beyond(r: OhlResult, truth: list[dict], xy: np.ndarray) -> bool:
     curve where a support was left out)."""
     limit = r.config.contact_wire.max_stagger_m
     for tr in truth:
-        d, k = cKDTree(tr["a"][:, :2]).query(xy)
+        d, k = tr["tree"].query(xy)
         if d > MATCH_M + limit + 1.0:
             continue
         near = tr["stagger"][max(0, k - TRUTH_NEAR_M) : k + TRUTH_NEAR_M + 1]

@@ -38,6 +38,11 @@ JUMP_M, JUMP_SLOPE = 0.1, 0.03
 FOREIGN_M = 15.0
 
 
+def _powers(x: np.ndarray, deg: int = 2) -> np.ndarray:
+    """(N, deg + 1) columns 1, x, x^2 of a polynomial fit in ``x`` (``deg`` at most 2)."""
+    return np.column_stack([np.ones_like(x), x, x * x][: deg + 1])
+
+
 @dataclass
 class WireProfile:
     """One wire over one track: per station height and stagger, NaN where not found."""
@@ -53,7 +58,7 @@ class WireProfile:
 
 def _fit(x: np.ndarray, y: np.ndarray) -> float:
     """Value at 0 of a trimmed quadratic fit."""
-    a = np.column_stack([np.ones_like(x), x, x * x])
+    a = _powers(x)
     keep = np.ones(len(x), bool)
     coef = np.zeros(3)
     for _ in range(2):
@@ -69,7 +74,7 @@ def _fit(x: np.ndarray, y: np.ndarray) -> float:
 def _gap(x: np.ndarray, y: np.ndarray, gap: float) -> tuple[np.ndarray, int] | None:
     """Sorted order of the residuals of ``y`` about a quadratic in ``x``, and where their widest
     gap of ``gap`` or more splits them (None if there is none)."""
-    a = np.column_stack([np.ones_like(x), x, x * x])
+    a = _powers(x)
     coef, *_ = np.linalg.lstsq(a, y, rcond=None)
     r = y - a @ coef
     order = np.argsort(r)
@@ -94,7 +99,7 @@ def _lowest(x: np.ndarray, y: np.ndarray, deg: int) -> np.ndarray:
     ``GAP_M`` or more, with three points or more under it, in the heights about a first fit
     of degree ``deg``, refitted twice to the points at or below its median residual: a fit
     to all points bends and tilts towards a cluster of hardware points and leaves no gap."""
-    a = np.column_stack([np.ones_like(x), x, x * x][: deg + 1])
+    a = _powers(x, deg)
     low = np.ones(len(x), bool)
     for _ in range(3):
         coef, *_ = np.linalg.lstsq(a[low], y[low], rcond=None)
