@@ -51,19 +51,22 @@ localization:
     min_above_ground: 200    # fewer points above the ground: ICP keeps the whole scan
     slow_refine_m: 1.0       # forward motion per scan below which it is measured point to plane (0: off; a fixed beam pattern holds ICP at low speed)
     keyframe_m: 3.0          # the slow refinement's keyframe is renewed after this much motion (m)
+    fine_refine: true        # faster scans: forward motion refined point to plane against the last scan (ICP ran 0.1 % short)
     deskew: true             # undo the sweep's motion (constant velocity)
     sweep_start_deg: null    # azimuth of the first column (deg, +left; 180: behind, as Ouster);
     sweep_deg: null          #   azimuth swept clockwise per period; null: the trip's sensor, else 180 / 360
   filter:
     particles: 800           # number of particles
-    a0_m: 0.05               # along-track noise std per scan (m)
-    a1: 0.05                 # along-track noise per metre moved
+    a0_m: 0.02               # along-track noise std per scan (m)
+    a1: 0.02                 # along-track noise per metre moved
     degenerate_a0_m: 0.15    # a0 while odometry is degenerate (m)
     degenerate_a1: 0.1       # a1 while odometry is degenerate
     lat_std_m: 0.03          # lateral random walk per scan (m)
     lat_max_m: 1.0           # largest lateral offset (m)
     init_radius_m: 15.0      # least radius around the first fix
     init_sigmas: 3.0         # radius in fix std when larger
+    start_weighed: true      # the particles drawn at the start weighed by the fix they start at
+    start_floor: 0.1         # least start weight, the best one's 1 (a fix may be worse than it says)
     resample_ratio: 0.5      # resample when N_eff/N is below
     recover_after: 3         # disagreeing good fixes before re-injecting
     recover_gate_m: 12.0     # a fix this far disagrees (m)

@@ -46,12 +46,13 @@ from railseg.localization.trip_io import read_trip
 HELD_OUT = {"many104", "many107", "few203", "few208"}
 
 
-def record(work: Path, trips: list[Path]) -> None:
+def record(work: Path, trips: list[Path], pairs: list[str] | None = None) -> None:
     work.mkdir(parents=True, exist_ok=True)
     for trip in trips:
         if trip.name in HELD_OUT:
             sys.exit(f"{trip}: a held-out trip of bench.quality.localization; not for development")
-        res = replay(trip, work / f"r_{trip.name}", progress=False, keep_inputs=True)
+        cfg = settings(pairs or [])
+        res = replay(trip, work / f"r_{trip.name}", cfg=cfg, progress=False, keep_inputs=True)
         m = res.metrics
         with open(work / f"{trip.name}.pkl", "wb") as f:
             pickle.dump({"trip": str(trip), "inputs": res.inputs}, f)
@@ -189,6 +190,7 @@ def main() -> None:
     r = sub.add_parser("record")
     r.add_argument("--work", type=Path, required=True)
     r.add_argument("trips", type=Path, nargs="+")
+    r.add_argument("--set", dest="pairs", nargs="*", default=[])
     q = sub.add_parser("rerun")
     q.add_argument("--work", type=Path, required=True)
     q.add_argument("--set", dest="pairs", nargs="*", default=[])
@@ -200,7 +202,7 @@ def main() -> None:
     q.add_argument("--gnss", choices=["all", "first"], default="all")
     a = ap.parse_args()
     if a.cmd == "record":
-        record(a.work, a.trips)
+        record(a.work, a.trips, a.pairs)
     else:
         rerun(a.work, a.pairs, a.seeds, a.flip, a.scans, a.gnss)
 

@@ -11,14 +11,20 @@ from railseg.section import Section
 
 class FilterConfig(Section):
     particles: int = Field(800, ge=10, description="number of particles")
-    a0_m: float = Field(0.05, ge=0, description="along-track noise std per scan (m)")
-    a1: float = Field(0.05, ge=0, description="along-track noise per metre moved")
+    a0_m: float = Field(0.02, ge=0, description="along-track noise std per scan (m)")
+    a1: float = Field(0.02, ge=0, description="along-track noise per metre moved")
     degenerate_a0_m: float = Field(0.15, ge=0, description="a0 while odometry is degenerate (m)")
     degenerate_a1: float = Field(0.1, ge=0, description="a1 while odometry is degenerate")
     lat_std_m: float = Field(0.03, ge=0, description="lateral random walk per scan (m)")
     lat_max_m: float = Field(1.0, ge=0, description="largest lateral offset (m)")
     init_radius_m: float = Field(15.0, gt=0, description="least radius around the first fix")
     init_sigmas: float = Field(3.0, gt=0, description="radius in fix std when larger")
+    start_weighed: bool = Field(
+        True, description="weigh the particles drawn at the start by the fix they start at"
+    )
+    start_floor: float = Field(
+        0.1, gt=0, le=1, description="least start weight, the best one's 1 (a fix may be off)"
+    )
     resample_ratio: float = Field(0.5, gt=0, le=1, description="resample when N_eff/N is below")
     recover_after: int = Field(3, ge=1, description="disagreeing good fixes before re-injecting")
     recover_gate_m: float = Field(12.0, gt=0, description="a fix this far disagrees (m)")

@@ -140,6 +140,9 @@ class RailMcl(Recovery):
         )
         self.logw = np.zeros(self.cfg.particles)
         self._cache = None
+        if self.cfg.start_weighed:  # the start is a fix too, but it may be worse than it says
+            ll = gnss_loglik(self.poses()[0], np.asarray(fix_xy, float), fix_std, self.mcfg)
+            self.logw = np.maximum(ll - ll.max(), np.log(self.cfg.start_floor))
         self.spread = radius
         self.memory = GnssMemory(self.mcfg, self.cfg.particles)
 
@@ -238,14 +241,16 @@ class RailMcl(Recovery):
         return w / w.sum()
 
     def estimate(self) -> Estimate:
-        """The mode: particles near the heaviest particle of the heaviest edge, on its track
-        and heading its way, pooled (weighted mean)."""
+        """The mode: particles near the heaviest particle of the heaviest edge and direction
+        (an edge may hold both at the start), on its track and heading its way, pooled
+        (weighted mean)."""
         w = self.weights()
         xy, h = self.poses()
-        mass_e = np.bincount(self.edge, w, minlength=len(self.map.edges))
-        best = int(np.argmax(mass_e))
-        on = np.flatnonzero(self.edge == best)
-        top = on[np.argmax(w[on])]  # the heaviest particle of that edge: always pooled
+        way = self.edge * 2 + (self.dirn > 0)
+        best_way = int(np.argmax(np.bincount(way, w, minlength=2 * len(self.map.edges))))
+        best = best_way // 2
+        on = np.flatnonzero(way == best_way)
+        top = on[np.argmax(w[on])]  # the heaviest particle of that edge and way: always pooled
         centre, hb = xy[top], h[top]
         rel = xy - centre
         across = np.abs(-np.sin(hb) * rel[:, 0] + np.cos(hb) * rel[:, 1])

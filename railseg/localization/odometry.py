@@ -37,10 +37,13 @@ import numpy as np
 from pydantic import Field
 from scipy.spatial import cKDTree
 
-from railseg.localization.plane_shift import SlowShift, thin
+from railseg.localization.plane_shift import FineShift, SlowShift, thin
 from railseg.localization.sweep import column_fraction, resolve_sweep
 from railseg.net.inputs import ground_height
 from railseg.section import Section
+
+#: thinning of the cloud that :class:`~railseg.localization.plane_shift.FineShift` refines (m)
+FINE_VOXEL_M = 0.5
 
 
 class OdometryConfig(Section):
@@ -63,6 +66,9 @@ class OdometryConfig(Section):
         1.0, ge=0, description="forward motion per scan below which it is measured point to plane"
     )
     keyframe_m: float = Field(3.0, gt=0, description="the slow refinement's keyframe renewal (m)")
+    fine_refine: bool = Field(
+        True, description="refine each faster scan's forward motion point to plane (FineShift)"
+    )
     deskew: bool = Field(True, description="undo the sweep's motion (constant velocity)")
     sweep_start_deg: float | None = Field(
         None, description="azimuth of the first column (deg, +left); null: the trip's sensor"
@@ -160,6 +166,7 @@ class Odometry:
         kc.registration.max_num_threads = self.cfg.threads
         self.icp = KissICP(kc)
         self.slow = SlowShift(self.cfg.keyframe_m)
+        self.forward = FineShift()
         self.started = False
         self._fine: np.ndarray | None = None
         voxelize = self.icp.voxelize
@@ -180,14 +187,23 @@ class Odometry:
         self.icp.register_frame(pts, np.zeros(len(pts)))
         rel = np.linalg.inv(before) @ self.icp.last_pose
         info = forward_information(np.asarray(self._fine))  # what the local map keeps
+        dx, dy, dyaw = float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel)
+        slow = abs(dx) < self.cfg.slow_refine_m
+        fine = None
+        if self.cfg.fine_refine:  # every scan: the next one is refined against this one
+            cloud = thin(pts, FINE_VOXEL_M)
+            if slow:
+                self.forward.keep(cloud)
+            else:
+                fine = self.forward.refine(cloud, rel)
         first = not self.started
         self.started = True
         if first:
             return OdomStep(0.0, 0.0, 0.0, info, True)
         degenerate = info < self.cfg.min_forward_info
-        dx, dy, dyaw = float(rel[0, 3]), float(rel[1, 3]), yaw_of(rel)
-        if abs(dx) < self.cfg.slow_refine_m:  # point-to-point ICP sees too little motion
+        if slow:  # point-to-point ICP sees too little motion
             dx = self.slow.refine(thin(pts), dx, dy, dyaw)
         else:
             self.slow.reset()
+            dx = dx if fine is None else fine
         return OdomStep(dx, dy, dyaw, info, degenerate)

@@ -126,3 +126,63 @@ class SlowShift:
         if np.hypot(pose[0, 2], pose[1, 2]) > self.keyframe_m:
             self.key, self.pose = PlaneCost(cloud), np.eye(3)  # renewed at this scan
         return out
+
+
+class FineShift:
+    """Each scan's forward motion refined point to plane against the scan before it.
+
+    Point-to-point ICP is pulled a little towards no motion at any speed, for the reason of
+    the module docstring: on os1-128 trips it reported 0.1-0.15 % too little forward motion,
+    enough for metres over kilometres where no landmark corrects it. Here the forward shift
+    ``x`` along the scan's own x axis is solved by Gauss-Newton on the point-to-plane distances
+    of (at most ``most``) points of this scan's thinned cloud, moved by ICP's motion, to their
+    nearest neighbours in the last scan's cloud, with this scan's normals (``k`` neighbours);
+    residuals beyond ``gate`` (m) are left out. Surfaces along the track have normals across
+    it and add nothing; what faces the track decides. None (keep ICP's) where the inliers'
+    forward information ``sum (n . x)^2`` is under ``min_info``.
+    """
+
+    def __init__(
+        self, most: int = 1000, k: int = 16, gate: float = 0.1, min_info: float = 5.0
+    ) -> None:
+        self.most, self.k, self.gate, self.min_info = most, k, gate, min_info
+        self.last: tuple[np.ndarray, cKDTree | None] | None = None
+
+    def keep(self, cloud: np.ndarray) -> None:
+        """Keep this scan's thinned cloud as the next one's reference, unrefined (a slow scan:
+        its k-d tree is built only if the next scan is refined against it)."""
+        self.last = (cloud, None) if len(cloud) > self.k else None
+
+    def refine(self, cloud: np.ndarray, rel: np.ndarray, iterations: int = 5) -> float | None:
+        """The forward motion (m) of this scan's thinned above-ground ``cloud`` (N, 3), given
+        ICP's motion ``rel`` (4x4, this scan's pose in the last one's frame), or None."""
+        last = self.last
+        self.keep(cloud)
+        if last is None or self.last is None:
+            return None
+        tree = cKDTree(cloud)
+        self.last = (cloud, tree)
+        ref, ref_tree = last
+        ref_tree = cKDTree(ref) if ref_tree is None else ref_tree
+        pts = cloud[:: max(1, len(cloud) // self.most)]
+        q = cloud[tree.query(pts, k=self.k)[1]]
+        q = q - q.mean(axis=1, keepdims=True)
+        nrm = np.linalg.eigh(np.matmul(q.transpose(0, 2, 1), q))[1][:, :, 0] @ rel[:3, :3].T
+        ex = rel[:3, 0]
+        x = float(rel[:3, 3] @ ex)
+        base = pts @ rel[:3, :3].T + rel[:3, 3] - x * ex
+        jac = nrm @ ex
+        for _ in range(iterations):
+            moved = base + x * ex
+            dist, j = ref_tree.query(moved, distance_upper_bound=4 * self.gate)
+            ok = np.flatnonzero(np.isfinite(dist))
+            r = np.einsum("ij,ij->i", moved[ok] - ref[j[ok]], nrm[ok])
+            inl = np.abs(r) < self.gate
+            info = float((jac[ok][inl] ** 2).sum())
+            if info < self.min_info:
+                return None
+            step = -float((jac[ok][inl] * r[inl]).sum()) / info
+            x += step
+            if abs(step) < 1e-4:
+                break
+        return x

@@ -113,5 +113,47 @@ def test_particles_held_at_a_dead_end_do_not_outweigh_those_that_follow_the_trai
     assert np.abs(err[10:]).max() < 3.0  # (without the term: 50-140 m behind, at the end)
     assert all(np.cos(e.heading) > 0 for e in ests[10:])  # heading forwards, the train's way
     _, old = _from_near_a_dead_end(False)
-    stuck = np.array([e.xy[0] for e in old[10:]])
-    assert (np.abs(stuck + 20.0) < 1.0).any()  # without it the estimate sat at the map's end
+    # without it the pile keeps most of the weight (the estimate sat at the map's end until it
+    # pooled the heaviest edge and direction rather than the heaviest edge's heaviest particle)
+    assert max(e.mass for e in old[10:]) < 0.5 < min(e.mass for e in ests[10:])
+
+
+@pytest.mark.parametrize("weighed", [False, True])
+def test_the_start_is_weighed_by_its_fix(weighed: bool) -> None:
+    """Particles are drawn within 15 m of the first fix whatever its std (a fix may be worse
+    than it says); weighed by it (``start_weighed``, down to ``start_floor``), a fix of 0.1 m
+    holds about half the weight within the GNSS term's 2 m, where the drawn spread alone leaves
+    a seventh there."""
+    rmap, _ = _map()
+    errs = []
+    for seed in range(5):
+        f = RailMcl(rmap, FilterConfig(particles=400, start_weighed=weighed), MeasureConfig(), seed)
+        f.start(np.array([300.0, 0.0]), 0.1)
+        xy, _ = f.poses()
+        w = np.exp(f.logw - f.logw.max())
+        near = np.abs(xy[:, 1]) < 1.0  # track 0
+        errs.append(abs(float(np.average(xy[near, 0], weights=w[near])) - 300.0))
+        close = near & (np.abs(xy[:, 0] - 300.0) < 2.0)
+        share = w[close].sum() / w[near].sum()
+        assert (share > 0.4) if weighed else (share < 0.25), share
+        assert w.min() >= (0.1 - 1e-9 if weighed else 1.0)  # the floor: a far particle survives
+    assert max(errs) < (1.0 if weighed else 6.0), errs
+
+
+def test_the_estimate_is_the_heaviest_edge_and_direction() -> None:
+    """At the start an edge holds particles heading both ways: 60 % of the weight heading +x
+    (spread over 10 m), 40 % heading -x in one heavy particle's neighbourhood. The estimate
+    pools the direction that holds most, not the one of the single heaviest particle."""
+    rmap, _ = _map()
+    f = RailMcl(rmap, FilterConfig(particles=100), MeasureConfig(), seed=0)
+    f.start(np.array([300.0, 0.0]), 0.5)
+    edge = int(rmap.nearest(np.array([[300.0, 0.0]]))[0][0])
+    e, fr, _, _ = rmap.nearest(np.column_stack([np.linspace(295.0, 305.0, 100), np.zeros(100)]))
+    assert np.all(e == edge)
+    f.edge, f.frac, f.lat = e, fr, np.zeros(100)
+    f.dirn = np.where(np.arange(100) < 60, 1, -1).astype(np.int64)
+    w = np.where(np.arange(100) < 60, 0.01, 0.0)
+    w[60:] = 0.4 / 40 * np.linspace(0.5, 1.5, 40) / np.linspace(0.5, 1.5, 40).mean()
+    f.logw, f._cache = np.log(w), None
+    est = f.estimate()
+    assert abs(est.mass - 0.6) < 1e-6, est.mass

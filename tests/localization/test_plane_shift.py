@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from railseg.localization.odometry import Odometry, OdometryConfig, se2
-from railseg.localization.plane_shift import PlaneCost, SlowShift, best_shift, thin
+from railseg.localization.plane_shift import FineShift, PlaneCost, SlowShift, best_shift, thin
 
 
 def _scan(s: float, poles: bool = True) -> np.ndarray:
@@ -56,10 +56,11 @@ def _ground() -> np.ndarray:
 
 
 def test_odometry_leaving_a_stop_sees_the_motion_only_with_the_slow_refinement() -> None:
-    """KISS-ICP on the fixed pattern: about nothing of 2.03 m at 0.07 m a scan."""
+    """KISS-ICP on the fixed pattern: about nothing of 2.03 m at 0.07 m a scan (and with both
+    refinements off: the fine one would refine every scan then)."""
     moved = {}
     for slow in (0.0, 1.0):
-        odo = Odometry(OdometryConfig(slow_refine_m=slow))
+        odo = Odometry(OdometryConfig(slow_refine_m=slow, fine_refine=slow > 0))
         motion, total = np.eye(4), 0.0
         for k in range(30):
             step = odo.step(np.vstack([_scan(0.07 * k), _ground()]), motion)
@@ -80,3 +81,18 @@ def test_odometry_off_switch_and_keyframe_reset() -> None:
     assert slow.key is not first and np.allclose(slow.pose, np.eye(3))
     slow.reset()
     assert slow.key is None
+
+
+def test_fine_shift_corrects_a_short_icp_motion_at_speed() -> None:
+    """At 1.5 m a scan, ICP's guess 0.1 m short on the fixed wall pattern: the poles that
+    face the track give the motion to a centimetre; the first scan only keeps its cloud."""
+    fine = FineShift()
+    assert fine.refine(thin(_scan(0.0)), se2(0.0, 0.0, 0.0)) is None
+    got = [fine.refine(thin(_scan(1.5 * k)), se2(1.4, 0.0, 0.0)) for k in (1, 2, 3)]
+    assert all(g is not None and abs(g - 1.5) < 0.01 for g in got), got
+
+
+def test_fine_shift_keeps_icps_motion_where_nothing_faces_the_track() -> None:
+    fine = FineShift()
+    fine.refine(thin(_scan(0.0, poles=False)), se2(0.0, 0.0, 0.0))
+    assert fine.refine(thin(_scan(1.5, poles=False)), se2(1.4, 0.0, 0.0)) is None
