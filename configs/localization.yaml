@@ -66,7 +66,7 @@ localization:
     init_radius_m: 15.0      # least radius around the first fix
     init_sigmas: 3.0         # radius in fix std when larger
     start_weighed: true      # the particles drawn at the start weighed by the fix they start at
-    start_floor: 0.1         # least start weight, the best one's 1 (a fix may be worse than it says)
+    start_floor: 0.01        # least start weight, the best one's 1 (a fix may be worse than it says)
     resample_ratio: 0.5      # resample when N_eff/N is below
     recover_after: 3         # disagreeing good fixes before re-injecting
     recover_gate_m: 12.0     # a fix this far disagrees (m)

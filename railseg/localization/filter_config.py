@@ -23,7 +23,7 @@ class FilterConfig(Section):
         True, description="weigh the particles drawn at the start by the fix they start at"
     )
     start_floor: float = Field(
-        0.1, gt=0, le=1, description="least start weight, the best one's 1 (a fix may be off)"
+        0.01, gt=0, le=1, description="least start weight, the best one's 1 (a fix may be off)"
     )
     resample_ratio: float = Field(0.5, gt=0, le=1, description="resample when N_eff/N is below")
     recover_after: int = Field(3, ge=1, description="disagreeing good fixes before re-injecting")

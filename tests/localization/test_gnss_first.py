@@ -70,7 +70,7 @@ def test_a_wrong_first_fix_is_corrected_by_later_fixes_or_by_the_poles(
     """A first fix 14 m ahead: --gnss all follows the later fixes back; --gnss first comes back
     by the poles it sees (the particles start within 15 m of the fix, weighed by it down to
     ``filter.start_floor``). With the motion noise of the refined odometry (0.02 m + 2 % a scan)
-    the poles take it back within 0.55 m in 25 scans and 0.35 m in 40."""
+    the poles take it back within 0.5 m in 25 scans and 0.4 m in 40."""
     trip = make_trip(tmp_path / "trip", scans=40, gnss_offset=(14.0, 0.0))
     for mode in ("all", "first"):
         assert _replay(trip, tmp_path / mode, config, "--gnss", mode) == 0

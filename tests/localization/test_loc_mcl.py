@@ -113,16 +113,17 @@ def test_particles_held_at_a_dead_end_do_not_outweigh_those_that_follow_the_trai
     assert np.abs(err[10:]).max() < 3.0  # (without the term: 50-140 m behind, at the end)
     assert all(np.cos(e.heading) > 0 for e in ests[10:])  # heading forwards, the train's way
     _, old = _from_near_a_dead_end(False)
-    # without it the pile keeps most of the weight (the estimate sat at the map's end until it
-    # pooled the heaviest edge and direction rather than the heaviest edge's heaviest particle)
-    assert max(e.mass for e in old[10:]) < 0.5 < min(e.mass for e in ests[10:])
+    # without it the pile keeps about half the weight, with it a fifth or less (the estimate sat
+    # at the map's end until it pooled the heaviest edge and direction, not the heaviest edge's
+    # heaviest particle)
+    assert max(e.mass for e in old[10:]) < 0.6 and min(e.mass for e in ests[10:]) > 0.75
 
 
 @pytest.mark.parametrize("weighed", [False, True])
 def test_the_start_is_weighed_by_its_fix(weighed: bool) -> None:
     """Particles are drawn within 15 m of the first fix whatever its std (a fix may be worse
     than it says); weighed by it (``start_weighed``, down to ``start_floor``), a fix of 0.1 m
-    holds about half the weight within the GNSS term's 2 m, where the drawn spread alone leaves
+    holds over half the weight within the GNSS term's 2 m, where the drawn spread alone leaves
     a seventh there."""
     rmap, _ = _map()
     errs = []
@@ -135,8 +136,8 @@ def test_the_start_is_weighed_by_its_fix(weighed: bool) -> None:
         errs.append(abs(float(np.average(xy[near, 0], weights=w[near])) - 300.0))
         close = near & (np.abs(xy[:, 0] - 300.0) < 2.0)
         share = w[close].sum() / w[near].sum()
-        assert (share > 0.4) if weighed else (share < 0.25), share
-        assert w.min() >= (0.1 - 1e-9 if weighed else 1.0)  # the floor: a far particle survives
+        assert (share > 0.5) if weighed else (share < 0.25), share
+        assert w.min() >= (0.01 - 1e-12 if weighed else 1.0)  # the floor: a far one survives
     assert max(errs) < (1.0 if weighed else 6.0), errs
 
 
