@@ -19,7 +19,9 @@ keypoint on the dev trips of bench/results/localization.md, against 0.08-0.12 wi
 Below ``slow_refine_m`` of forward motion per scan, point-to-point ICP still sees too little
 (a beam pattern samples the same sensor-relative places every scan):
 :class:`~railseg.localization.plane_shift.SlowShift` measures that motion point to plane
-against a keyframe instead.
+against a keyframe instead; above it (``fine_refine``),
+:class:`~railseg.localization.plane_shift.FineShift` refines ICP's forward motion point to plane
+against the scan before (ICP ran 0.1-0.15 % short at speed: docs/localization.md).
 
 :func:`deskew` undoes the sweep's motion before anything else uses a scan: column time comes
 from the azimuth (``sweep_start_deg``, sweeping clockwise over ``sweep_deg`` in one period) and

@@ -18,6 +18,9 @@ sleeper ends, platform edges), so its best shift is the train's.
   every ``odometry.keyframe_m``) with the lateral motion and yaw ICP found, and replaces ICP's
   where the cost prefers it clearly. ``replay_inputs.scan_speed`` (the LiDAR start speed) uses
   the same cost.
+- :class:`FineShift`: above it (``odometry.fine_refine``), each scan's forward motion refined by
+  Gauss-Newton on point-to-plane distances to the scan before it: the same pull towards no
+  motion leaves ICP 0.1-0.15 % short at speed.
 """
 
 from __future__ import annotations
