@@ -48,10 +48,10 @@ HELD_OUT = {"many104", "many107", "few203", "few208"}
 
 def record(work: Path, trips: list[Path], pairs: list[str] | None = None) -> None:
     work.mkdir(parents=True, exist_ok=True)
+    cfg = settings(pairs or [])
     for trip in trips:
         if trip.name in HELD_OUT:
             sys.exit(f"{trip}: a held-out trip of bench.quality.localization; not for development")
-        cfg = settings(pairs or [])
         res = replay(trip, work / f"r_{trip.name}", cfg=cfg, progress=False, keep_inputs=True)
         m = res.metrics
         with open(work / f"{trip.name}.pkl", "wb") as f:
