@@ -46,6 +46,27 @@ def stopped_seed(sensor: str, base: int, duration: float) -> int:
     raise SystemExit(f"{sensor}: no seed in {base}-{base + 99} starts at a standstill")
 
 
+def standing_args(doc: str, base: int, out: str) -> argparse.Namespace:
+    """The arguments of a bench over one standing-start trip per preset."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--work", type=Path, required=True)
+    ap.add_argument("--presets", nargs="*", default=list(SENSORS), choices=list(SENSORS))
+    ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--base", type=int, default=base)
+    ap.add_argument("--out", type=Path, default=RESULTS / out)
+    return ap.parse_args()
+
+
+def standing_trip(work: Path, sensor: str, base: int, duration: float) -> tuple[Path, int, dict]:
+    """The preset's standing-start trip in ``work`` (written if missing): its folder, its seed
+    and its speed summary (``trip.json``)."""
+    seed = stopped_seed(sensor, base + 100 * SENSORS.index(sensor), duration)
+    trip = work / f"{sensor}_{seed}"
+    if not (trip / "trip.json").is_file():
+        generate_trip(trip, seed, duration, sensor=sensor, progress=False, overwrite=True)
+    return trip, seed, json.loads((trip / "trip.json").read_text())["speed"]
+
+
 def run(trip: Path, out: Path, slow: float) -> dict:
     cfg = LocalizationConfig(odometry=OdometryConfig(slow_refine_m=slow))
     res = replay(trip, out, landmarks="classical", cfg=cfg, progress=False, keep_inputs=True)
@@ -65,20 +86,10 @@ def run(trip: Path, out: Path, slow: float) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--work", type=Path, required=True)
-    ap.add_argument("--presets", nargs="*", default=list(SENSORS), choices=list(SENSORS))
-    ap.add_argument("--duration", type=float, default=40.0)
-    ap.add_argument("--base", type=int, default=9400)
-    ap.add_argument("--out", type=Path, default=RESULTS / "odometry.md")
-    a = ap.parse_args()
+    a = standing_args(__doc__, 9400, "odometry.md")
     rows = []
     for sensor in a.presets:
-        seed = stopped_seed(sensor, a.base + 100 * SENSORS.index(sensor), a.duration)
-        trip = a.work / f"{sensor}_{seed}"
-        if not (trip / "trip.json").is_file():
-            generate_trip(trip, seed, a.duration, sensor=sensor, progress=False, overwrite=True)
-        speed = json.loads((trip / "trip.json").read_text())["speed"]
+        trip, seed, speed = standing_trip(a.work, sensor, a.base, a.duration)
         on, off = (run(trip, a.work / f"r_{sensor}_{s}", s) for s in (1.0, 0.0))
         rows.append(
             f"| {sensor} | {seed} | {speed['distance_m']:.0f} m | {speed['v_max_kmh']:.0f} km/h "

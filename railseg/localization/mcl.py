@@ -13,7 +13,10 @@ Per scan:
    (c) GNSS, optional and gated, while its fixes are good (:mod:`railseg.localization.measure`;
    with ``gnss_tau_s``, each particle carries its estimate of the receiver's bias); (d) the
    neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`)
-   and the way the own track bends ahead (:mod:`railseg.localization.bend`);
+   and the way the own track bends ahead (:mod:`railseg.localization.bend`). (b) and (d) are
+   the scene a scan sees: they weigh by the motion since the last scan, in full from
+   ``scene_full_m`` (:mod:`railseg.localization.scene`; a standing train sees one scene), and
+   a fix weighs as the scene of its scan does, down to ``gnss_still_share``;
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both
@@ -34,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railseg.localization.bend import Bend, BendConfig, bend_loglik
+from railseg.localization.bend import Bend, BendConfig
 from railseg.localization.filter_config import FilterConfig
 from railseg.localization.hop import RailGraph, parallel_hops
 from railseg.localization.measure import (
@@ -43,11 +46,11 @@ from railseg.localization.measure import (
     MeasureConfig,
     dead_end_loglik,
     gnss_loglik,
-    landmark_loglik,
     motion_loglik,
 )
 from railseg.localization.recovery import Recovery
-from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig, seen_loglik
+from railseg.localization.scene import SceneView, scene_weight
+from railseg.localization.tracks_seen import SeenHold, TracksSeenConfig
 
 
 @dataclass
@@ -91,6 +94,7 @@ class RailMcl(Recovery):
         self.held = SeenHold(self.tcfg)  # the last neighbour track seen on each side
         self.memory = GnssMemory(self.mcfg, n)  # each particle's GNSS bias (gnss_tau_s)
         self._cache: tuple[np.ndarray, np.ndarray] | None = None
+        self.view: SceneView | None = None  # the last scan's (:mod:`.scene`)
 
     # -- state --------------------------------------------------------------------------
     def poses(self) -> tuple[np.ndarray, np.ndarray]:
@@ -192,19 +196,23 @@ class RailMcl(Recovery):
         if self.mcfg.dead_end_term:
             stopped = self.map.at_dead_end(self.edge, self.frac, self.dirn * (1 if dx >= 0 else -1))
             ll += dead_end_loglik(old_xy, old_h, xy, stopped, dx, self.noise(dx, degenerate))
-        ll += landmark_loglik(xy, h, feet, sigma, self.map.poles, self.mcfg, self.spread)
-        if seen is not None:
-            ll += seen_loglik(self.map, xy, h, self.held.fill(seen, dx), self.tcfg)
-        ll += bend_loglik(self.map, self.edge, self.frac, self.dirn, h, bend, self.bcfg)
+        held = None if seen is None else self.held.fill(seen, dx)
+        self.view = SceneView(feet, sigma, held, bend, self.spread)
+        weight = scene_weight(dx, self.mcfg.scene_full_m, self.heading is None)
+        cfgs = (self.mcfg, self.tcfg, self.bcfg)
+        ll += weight * self.view.loglik(self.map, self.edge, self.frac, self.dirn, xy, h, cfgs)
+        # a standing receiver's fixes share one bias: a fix weighs as its scan's scene does,
+        # down to the floor
+        still = max(weight, self.mcfg.gnss_still_share)
         if fix is not None and self.mcfg.gnss_tau_s > 0 and len(fix) > 2:
-            ll += self.memory.loglik(xy, fix[0], fix[1], fix[2])
+            ll += still * self.memory.loglik(xy, fix[0], fix[1], fix[2])
         elif fix is not None:
             extra = (
                 0.0
                 if self.heading is None
                 else self.scatter.extra(fix[0], fix[1], self.xy, self.heading)
             )
-            ll += gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
+            ll += still * gnss_loglik(xy, fix[0], fix[1], self.mcfg, h, extra)
         self.logw += ll
         self.logw -= self.logw.max()
         est, recovered = self.estimate(), False
@@ -213,14 +221,16 @@ class RailMcl(Recovery):
         est.recovered = recovered
         self.spread, self.xy, self.heading = est.spread_m, est.xy, est.heading
         self._resample_if_needed()
-        self._hop(abs(dx) < self.cfg.flip_below_m)
+        # hops only where something will weigh them: the scene's new share, or a fix
+        self._hop(abs(dx) < self.cfg.flip_below_m, 1.0 if fix is not None else weight)
         return est
 
-    def _hop(self, flip: bool = True) -> None:
-        """Offer ``hop_fraction`` of the particles the same place on a parallel track (:mod:`.hop`)
-        after the scan's weights, so that no motion term sees the jump."""
+    def _hop(self, flip: bool = True, share: float = 1.0) -> None:
+        """Offer ``share`` x ``hop_fraction`` of the particles the same place on a parallel
+        track (:mod:`.hop`) after the scan's weights, so that no motion term sees the jump."""
         c, n = self.cfg, len(self.edge)
-        if (k := int(self.rng.binomial(n, c.hop_fraction)) if c.hop_fraction > 0 else 0) == 0:
+        rate = c.hop_fraction * share
+        if (k := int(self.rng.binomial(n, rate)) if rate > 0 else 0) == 0:
             return
         idx = np.sort(self.rng.choice(n, k, replace=False))
         xy, h = self.poses()

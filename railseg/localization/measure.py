@@ -37,7 +37,20 @@ class MeasureConfig(Section):
     landmark_temper: float = Field(
         0.4, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
     )
+    scene_full_m: float = Field(
+        1.0,
+        ge=0,
+        description="the scene terms (poles, tracks seen, bend) weigh fully from this motion a "
+        "scan (m), in proportion below it: a standing train sees one scene (0: always fully)",
+    )
     gnss_bias_m: float = Field(2.0, ge=0, description="added to a fix's std (m)")
+    gnss_still_share: float = Field(
+        0.05,
+        ge=0,
+        le=1,
+        description="least share of a fix's term while the scene terms weigh less (a standing "
+        "train's fixes share one bias)",
+    )
     gnss_max_std_m: float = Field(3.0, gt=0, description="fixes with a larger std are not used")
     gnss_interval_s: float = Field(
         1.0, ge=0, description="least time between fixes used (their errors correlate)"

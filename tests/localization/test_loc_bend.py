@@ -73,15 +73,15 @@ def test_map_bend_turns_with_the_direction_of_travel() -> None:
     assert np.all(bend_loglik(rmap, edge, frac, dirn, h, None, BendConfig(weight=0.5)) == 0)
 
 
-def _wrong_share(bend_on: bool, seed: int) -> float:
-    """Share of scans on the wrong track or heading the wrong way: 40 scans standing, then 0.1 m
+def _wrong(bend_on: bool, seed: int, scene_full_m: float) -> np.ndarray:
+    """Per scan, on the wrong track or heading the wrong way: 40 scans standing, then 0.1 m
     a scan; fixes at 1 Hz reporting 0.5 m but 3.5 m towards the outer track."""
     rmap = _arcs()
     rng = np.random.default_rng(seed + 10)
     f = RailMcl(
         rmap,
         FilterConfig(particles=400, hop_flip=0.5),
-        MeasureConfig(),
+        MeasureConfig(scene_full_m=scene_full_m),
         seed,
         TracksSeenConfig(weight=0.3),
         BendConfig(weight=0.3 if bend_on else 0.0),
@@ -100,13 +100,23 @@ def _wrong_share(bend_on: bool, seed: int) -> float:
         est = f.step(dx, 0.0, dx / RADIUS, False, np.zeros((0, 2)), np.zeros(0), fix, seen,
                      bend)  # fmt: skip
         wrong.append(est.edge != 0 or np.cos(est.heading - a) < 0)
-    return float(np.mean(wrong))
+    return np.array(wrong)
 
 
 def test_bend_tells_the_twin_from_the_truth_at_a_standstill() -> None:
+    """Every scan's view counted in full (``scene_full_m: 0``), the bend outweighs the biased
+    fixes while standing; without it the filter takes the twin and keeps it."""
     for seed in (0, 1):
-        assert _wrong_share(False, seed) > 0.3  # the twin: other track, heading backwards
-        assert _wrong_share(True, seed) < 0.05
+        assert _wrong(False, seed, 0.0).mean() > 0.3  # the twin: other track, heading backwards
+        assert _wrong(True, seed, 0.0).mean() < 0.05
+
+
+def test_the_bend_seen_once_while_standing_decides_once_moving() -> None:
+    """With the defaults a standing train's view counts once, as one view of the bend against
+    the fixes' shared bias: undecided while it stands, right from about 3 m on."""
+    assert MeasureConfig().scene_full_m > 0
+    for seed in (0, 1):
+        assert not _wrong(True, seed, MeasureConfig().scene_full_m)[70:].any()
 
 
 @settings(max_examples=40, deadline=None)

@@ -45,7 +45,8 @@ def _run(hold_m: float, seed: int = 0, steps: int = 150) -> float:
     track 1 while reporting 0.5 m."""
     rng = np.random.default_rng(3)
     tcfg = TracksSeenConfig(weight=0.3, hold_m=hold_m)
-    f = RailMcl(_map(), FilterConfig(particles=400, hop_flip=0.5), MeasureConfig(), seed, tcfg)
+    mcfg = MeasureConfig(scene_full_m=0.0)  # every scan in full: the hold alone at work
+    f = RailMcl(_map(), FilterConfig(particles=400, hop_flip=0.5), mcfg, seed, tcfg)
     bias = np.array([0.0, 3.5])
     f.start(bias + rng.normal(0.0, 0.3, 2), 0.5)
     x, wrong = 0.0, []

@@ -21,10 +21,11 @@ from railseg.localization.measure import GnssScatter, MeasureConfig
 from railseg.localization.railmap import RailMap
 
 GAP = 4.5  # m between the tracks
-# the start left unweighed: these settings are tried for the scatter and hop terms alone (with
-# the start weighed by its fix, one seed of three has 96 % of the scans on track 0, not 99 %)
+# the start left unweighed and every scan counted in full: these settings are tried for the
+# scatter and hop terms alone (with the start weighed by its fix, one seed of three has 96 % of
+# the scans on track 0, not 99 %)
 STICKY = dict(filter=FilterConfig(particles=400, hop_weight=0.1, start_weighed=False),
-              measure=MeasureConfig(gnss_scatter_gain=32.0))  # fmt: skip
+              measure=MeasureConfig(gnss_scatter_gain=32.0, scene_full_m=0.0))  # fmt: skip
 STAND = 200  # scans standing (20 s at 10 Hz)
 
 
@@ -65,7 +66,9 @@ def _run(fcfg: FilterConfig, mcfg: MeasureConfig, seed: int = 0, steps: int = 30
 
 
 def test_old_filter_follows_the_multipath_onto_the_parallel_track() -> None:
-    old_f, old_m = FilterConfig(particles=400, hop_weight=1.0), MeasureConfig(gnss_scatter_scans=0)
+    old_f = FilterConfig(particles=400, hop_weight=1.0)
+    # and every scan's view and fix counted in full, as before the scene weighed by the motion
+    old_m = MeasureConfig(gnss_scatter_scans=0, scene_full_m=0.0, gnss_still_share=1.0)
     wrong = [np.mean(_run(old_f, old_m, seed)) for seed in range(3)]
     assert min(wrong) > 0.2  # a fifth of the scans or more on track 1, whatever the seed
 
