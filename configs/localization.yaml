@@ -94,7 +94,7 @@ localization:
     tau_variance: 0.25       # while tau is widened, this x tau is added as a std to the landmark variance
     map_sigma_m: 0.25        # std of map pole positions (m)
     landmark_temper: 0.4     # power on the landmark likelihood (correlated detections)
-    scene_full_m: 1.0        # poles, tracks seen and bend weigh fully from this motion a scan (m), in proportion below (0: always fully)
+    scene_full_m: 0.0        # poles, tracks seen and bend weigh fully from this motion a scan (m), in proportion below (0: always fully; 1: standing starts, docs/localization.md)
     gnss_bias_m: 2.0         # added to a fix's std (m)
     gnss_still_share: 0.05   # least share of a fix's term while the scene weighs less (a standing receiver's fixes share one bias)
     gnss_max_std_m: 3.0      # fixes with a larger std are not used

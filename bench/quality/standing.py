@@ -1,17 +1,17 @@
 """Standing starts on every sensor preset: one scan's view counted once, against every scan.
 
     python -m bench.quality.standing --work W [--presets os1-128 at128 ...] [--duration 40] \
-        [--base 49400] [--out bench/results/localization_standing.md]
+        [--base 49400] [--scene-full-m 1] [--out bench/results/localization_standing.md]
 
 For each train-LiDAR preset of ``python -m synthetic trip --sensor`` one trip of
 ``--duration`` seconds that starts at a standstill (the first seed from ``--base + 100 k``
 whose speed profile starts with a stop, as ``bench.quality.odometry`` draws them; the default
 base is no other bench's and was never used to develop the filter). Each trip is replayed as
 ``railseg replay`` does (the scan network as pole detector), with every good GNSS fix and with
-the first only (``--gnss all`` / ``first``), twice: with the defaults and with every scan's
-scene counted in full (``measure.scene_full_m: 0``, ``measure.gnss_still_share: 1``: the filter
-before the scene was weighed by the motion). Printed per trip: the along-track ATE RMSE (m) and
-the share of scans on the correct track, before -> after.
+the first only (``--gnss all`` / ``first``), twice: with every scan's scene counted in full
+(``measure.scene_full_m: 0``, the default) and with the scene weighed by the scan's motion
+(``measure.scene_full_m`` from ``--scene-full-m``). Printed per trip: the along-track ATE RMSE
+(m) and the share of scans on the correct track, before -> after.
 """
 
 from __future__ import annotations
@@ -26,10 +26,13 @@ from railseg.localization.measure import MeasureConfig
 from railseg.localization.replay import replay
 
 
-def configs() -> dict[str, LocalizationConfig]:
-    """The defaults, and the same with every scan's scene counted in full."""
-    before = MeasureConfig(scene_full_m=0.0, gnss_still_share=1.0)
-    return {"before": LocalizationConfig(measure=before), "after": LocalizationConfig()}
+def configs(full_m: float) -> dict[str, LocalizationConfig]:
+    """Every scan's scene counted in full, and weighed by the motion from ``full_m``."""
+    before, after = MeasureConfig(scene_full_m=0.0), MeasureConfig(scene_full_m=full_m)
+    return {
+        "before": LocalizationConfig(measure=before),
+        "after": LocalizationConfig(measure=after),
+    }
 
 
 def run(trip: Path, out: Path, cfg: LocalizationConfig, gnss: str) -> tuple[float, float]:
@@ -44,7 +47,7 @@ def cell(before: tuple[float, float], after: tuple[float, float]) -> str:
 
 
 def main() -> None:
-    a = standing_args(__doc__, 49400, "localization_standing.md")
+    a = standing_args(__doc__, 49400, "localization_standing.md", scene=True)
     rows, res = [], {"all": [], "first": []}
     for sensor in a.presets:
         trip, seed, speed = standing_trip(a.work, sensor, a.base, a.duration)
@@ -52,7 +55,7 @@ def main() -> None:
         for gnss in ("all", "first"):
             got = {
                 k: run(trip, a.work / f"r_{sensor}_{gnss}_{k}", cfg, gnss)
-                for k, cfg in configs().items()
+                for k, cfg in configs(a.scene_full_m).items()
             }
             res[gnss].append((got["before"], got["after"]))
             cells.append(cell(got["before"], got["after"]))
@@ -68,10 +71,11 @@ def main() -> None:
     text = (
         "# Standing starts on every sensor preset (`python -m bench.quality.standing`)\n\n"
         f"Command: `python -m bench.quality.standing --work W --duration {a.duration:g} "
-        f"--base {a.base}`. Each trip starts at a standstill. Along-track ATE RMSE (m) and the "
-        "share of scans on the correct track, every scan's scene counted in full "
-        "(`measure.scene_full_m: 0`, `measure.gnss_still_share: 1`) -> the defaults; the scan "
-        "network as pole detector, filter seed 0.\n\n"
+        f"--base {a.base} --scene-full-m {a.scene_full_m:g}`. Each trip starts at a standstill. "
+        "Along-track ATE RMSE (m) and the share of scans on the correct track, every scan's "
+        f"scene counted in full (`measure.scene_full_m: 0`) -> weighed by the motion "
+        f"(`measure.scene_full_m: {a.scene_full_m:g}`); the scan network as pole detector, "
+        "filter seed 0.\n\n"
         "| preset | seed | distance | top speed | every fix | first fix only |\n"
         "|---|---|---|---|---|---|\n" + "\n".join(rows) + f"\n| mean | | | | {means[0]} "
         f"| {means[1]} |\n"

@@ -14,9 +14,10 @@ Per scan:
    with ``gnss_tau_s``, each particle carries its estimate of the receiver's bias); (d) the
    neighbour tracks the LiDAR sees beside the train (:mod:`railseg.localization.tracks_seen`)
    and the way the own track bends ahead (:mod:`railseg.localization.bend`). (b) and (d) are
-   the scene a scan sees: they weigh by the motion since the last scan, in full from
-   ``scene_full_m`` (:mod:`railseg.localization.scene`; a standing train sees one scene), and
-   a fix weighs as the scene of its scan does, down to ``gnss_still_share``;
+   the scene a scan sees: with ``scene_full_m`` set (off by default) they weigh by the motion
+   since the last scan, in full from it (:mod:`railseg.localization.scene`: a standing train
+   sees one scene), and a fix weighs as the scene of its scan does, down to
+   ``gnss_still_share``;
 3. low-variance resampling when N_eff drops below ``resample_ratio * N``.
 
 Initialisation spreads particles along the edges near the first good GNSS fix, both

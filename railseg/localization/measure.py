@@ -38,7 +38,7 @@ class MeasureConfig(Section):
         0.4, gt=0, le=1, description="power on the landmark likelihood (correlated detections)"
     )
     scene_full_m: float = Field(
-        1.0,
+        0.0,
         ge=0,
         description="the scene terms (poles, tracks seen, bend) weigh fully from this motion a "
         "scan (m), in proportion below it: a standing train sees one scene (0: always fully)",

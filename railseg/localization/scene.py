@@ -7,7 +7,7 @@ bends ahead (:mod:`railseg.localization.bend`). A standing train sees the same s
 after scan, with the same errors (a map pole placed 1.6 m off stays 1.6 m off): counted in
 full every scan, one view of it decides among hypotheses as if it were hundreds.
 :func:`scene_weight` counts a scan's view in proportion to the motion since the last one, in
-full from ``MeasureConfig.scene_full_m``.
+full from ``MeasureConfig.scene_full_m`` (0, the default: every scan in full; docs/localization.md).
 """
 
 from __future__ import annotations

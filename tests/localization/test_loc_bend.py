@@ -112,11 +112,11 @@ def test_bend_tells_the_twin_from_the_truth_at_a_standstill() -> None:
 
 
 def test_the_bend_seen_once_while_standing_decides_once_moving() -> None:
-    """With the defaults a standing train's view counts once, as one view of the bend against
-    the fixes' shared bias: undecided while it stands, right from about 3 m on."""
-    assert MeasureConfig().scene_full_m > 0
+    """With the scene weighed by the motion (``scene_full_m`` 1 m) a standing train's view
+    counts once, as one view of the bend against the fixes' shared bias: undecided while it
+    stands, right from about 3 m on."""
     for seed in (0, 1):
-        assert not _wrong(True, seed, MeasureConfig().scene_full_m)[70:].any()
+        assert not _wrong(True, seed, 1.0)[70:].any()
 
 
 @settings(max_examples=40, deadline=None)

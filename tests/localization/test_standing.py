@@ -71,6 +71,6 @@ def test_a_standing_train_does_not_count_one_view_of_a_misplaced_pole_again_and_
     """Each scan's view of the misplaced pole costs the right hypothesis 1.8 nats that the twin
     does not pay; counted once per scan it outweighs the fixes (2 nats a second) and the filter
     stands on the other track (the control). Counted once, the fixes hold it."""
-    right = _stand(MeasureConfig().scene_full_m, seed)  # the default
+    right = _stand(1.0, seed)
     assert right == (0, 1), right
     assert _stand(0.0, seed) == (1, -1)  # the control, counted every scan: the twin
