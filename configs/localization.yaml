@@ -50,6 +50,7 @@ localization:
     ground_clearance_m: 0.4  # points this close above the local ground left out of ICP (0: off; the ground's rings stall ICP at low speed)
     min_above_ground: 200    # fewer points above the ground: ICP keeps the whole scan
     slow_refine_m: 1.0       # forward motion per scan below which it is measured point to plane (0: off; a fixed beam pattern holds ICP at low speed)
+    slow_max_drop: 0.1       # the slow refinement takes at most this share of ICP's forward motion off it (near 1 m a scan ICP followed a lowered motion down)
     keyframe_m: 3.0          # the slow refinement's keyframe is renewed after this much motion (m)
     fine_refine: true        # faster scans: forward motion refined point to plane against the last scan (ICP ran 0.1 % short)
     deskew: true             # undo the sweep's motion (constant velocity)

@@ -68,6 +68,11 @@ class OdometryConfig(Section):
         1.0, ge=0, description="forward motion per scan below which it is measured point to plane"
     )
     keyframe_m: float = Field(3.0, gt=0, description="the slow refinement's keyframe renewal (m)")
+    slow_max_drop: float = Field(
+        0.1,
+        ge=0,
+        description="the slow refinement takes at most this share of ICP's forward motion off it",
+    )
     fine_refine: bool = Field(
         True, description="refine each faster scan's forward motion point to plane (FineShift)"
     )
@@ -167,7 +172,7 @@ class Odometry:
         kc.registration.convergence_criterion = self.cfg.convergence
         kc.registration.max_num_threads = self.cfg.threads
         self.icp = KissICP(kc)
-        self.slow = SlowShift(self.cfg.keyframe_m)
+        self.slow = SlowShift(self.cfg.keyframe_m, max_drop=self.cfg.slow_max_drop)
         self.forward = FineShift()
         self.started = False
         self._fine: np.ndarray | None = None

@@ -93,8 +93,10 @@ def _se2(x: float, y: float, yaw: float) -> np.ndarray:
 class SlowShift:
     """The forward motion of slow scans against a keyframe (module docstring)."""
 
-    def __init__(self, keyframe_m: float = 3.0, min_gain: float = 0.01) -> None:
-        self.keyframe_m, self.min_gain = keyframe_m, min_gain
+    def __init__(
+        self, keyframe_m: float = 3.0, min_gain: float = 0.01, max_drop: float = 0.1
+    ) -> None:
+        self.keyframe_m, self.min_gain, self.max_drop = keyframe_m, min_gain, max_drop
         self.key: PlaneCost | None = None
         self.pose = np.eye(3)  # the last scan's pose in the keyframe's frame (SE2)
 
@@ -105,7 +107,9 @@ class SlowShift:
     def refine(self, cloud: np.ndarray, dx: float, dy: float, dyaw: float) -> float:
         """This scan's forward motion (m), given its thinned above-ground ``cloud`` and ICP's
         motion since the last scan; ICP's ``dx`` where the cost does not clearly prefer
-        another."""
+        another. It takes at most ``max_drop`` x max(|dx|, 5 cm) off ICP's motion: near 1 m a
+        scan a lowered motion became ICP's next guess, and ICP followed it down to a standstill
+        while the train sped on (docs/localization.md)."""
         if self.key is None:  # the slow phase begins: this scan is its keyframe
             if len(cloud) >= 10:
                 self.key, self.pose = PlaneCost(cloud), np.eye(3)
@@ -123,6 +127,9 @@ class SlowShift:
         x, c = best_shift(cost, x0, at_centre=c0)
         if c > c0 - max(self.min_gain * c0, 1e-3):
             x = x0  # no clear preference: a surface the cost cannot see along either
+        s = float(np.sign(dx))  # towards no motion is -s
+        if s and s * (x - x0) < -(cut := self.max_drop * max(abs(dx), 0.05)):
+            x = x0 - s * cut
         out = dx + (x - x0)
         pose[0, 2] = x
         self.pose = pose

@@ -5,6 +5,7 @@ facing the track do, and SlowShift finds it where ICP reported none."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from railseg.localization.odometry import Odometry, OdometryConfig, se2
 from railseg.localization.plane_shift import FineShift, PlaneCost, SlowShift, best_shift, thin
@@ -96,3 +97,17 @@ def test_fine_shift_keeps_icps_motion_where_nothing_faces_the_track() -> None:
     fine = FineShift()
     fine.refine(thin(_scan(0.0, poles=False)), se2(0.0, 0.0, 0.0))
     assert fine.refine(thin(_scan(1.5, poles=False)), se2(1.4, 0.0, 0.0)) is None
+
+
+def test_slow_shift_takes_at_most_max_drop_off_icps_motion() -> None:
+    """ICP reports 0.5 m where the scan moved 0.2 m: unguarded the keyframe finds 0.2 m; the
+    guard keeps 90 % of ICP's motion (a lowered motion became ICP's next guess and ICP followed
+    it down to a standstill at speed), and raising ICP's motion stays free."""
+    free, guarded = SlowShift(max_drop=np.inf), SlowShift()
+    for slow in (free, guarded):
+        slow.refine(thin(_scan(0.0)), 0.0, 0.0, 0.0)
+    assert abs(free.refine(thin(_scan(0.2)), 0.5, 0.0, 0.0) - 0.2) < 0.03
+    assert guarded.refine(thin(_scan(0.2)), 0.5, 0.0, 0.0) == pytest.approx(0.45)
+    up = SlowShift()
+    up.refine(thin(_scan(0.0)), 0.0, 0.0, 0.0)
+    assert abs(up.refine(thin(_scan(0.2)), 0.05, 0.0, 0.0) - 0.2) < 0.03
