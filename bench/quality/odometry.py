@@ -46,7 +46,7 @@ def stopped_seed(sensor: str, base: int, duration: float) -> int:
     raise SystemExit(f"{sensor}: no seed in {base}-{base + 99} starts at a standstill")
 
 
-def standing_args(doc: str, base: int, out: str, scene: bool = False) -> argparse.Namespace:
+def standing_parser(doc: str, base: int, out: str) -> argparse.ArgumentParser:
     """The arguments of a bench over one standing-start trip per preset."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--work", type=Path, required=True)
@@ -54,9 +54,7 @@ def standing_args(doc: str, base: int, out: str, scene: bool = False) -> argpars
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--base", type=int, default=base)
     ap.add_argument("--out", type=Path, default=RESULTS / out)
-    if scene:  # bench.quality.standing
-        ap.add_argument("--scene-full-m", type=float, default=1.0)
-    return ap.parse_args()
+    return ap
 
 
 def standing_trip(work: Path, sensor: str, base: int, duration: float) -> tuple[Path, int, dict]:
@@ -88,7 +86,7 @@ def run(trip: Path, out: Path, slow: float) -> dict:
 
 
 def main() -> None:
-    a = standing_args(__doc__, 9400, "odometry.md")
+    a = standing_parser(__doc__, 9400, "odometry.md").parse_args()
     rows = []
     for sensor in a.presets:
         trip, seed, speed = standing_trip(a.work, sensor, a.base, a.duration)

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.quality.odometry import standing_args, standing_trip
+from bench.quality.odometry import standing_parser, standing_trip
 from railseg.localization.config import LocalizationConfig
 from railseg.localization.measure import MeasureConfig
 from railseg.localization.replay import replay
@@ -47,7 +47,9 @@ def cell(before: tuple[float, float], after: tuple[float, float]) -> str:
 
 
 def main() -> None:
-    a = standing_args(__doc__, 49400, "localization_standing.md", scene=True)
+    ap = standing_parser(__doc__, 49400, "localization_standing.md")
+    ap.add_argument("--scene-full-m", type=float, default=1.0)
+    a = ap.parse_args()
     rows, res = [], {"all": [], "first": []}
     for sensor in a.presets:
         trip, seed, speed = standing_trip(a.work, sensor, a.base, a.duration)
